@@ -1,0 +1,12 @@
+"""Depth-averaged shock model of a granular avalanche impacting a rigid wall.
+
+After Albaba, Lambert and Faug (seed paper): the incoming flow meets the dead
+zone piled against the wall across a strong compressible jump (:mod:`.bore`);
+the wall carries the force of the jump plus the apparent weight of the dead zone
+(:mod:`.history`).  :mod:`.formulas` holds the engineering design formulas it is
+compared with.
+"""
+
+from shockmodel.bore import PHI_MAX, BoreSolution, jump_residuals, solve_bore
+
+__all__ = ["PHI_MAX", "BoreSolution", "jump_residuals", "solve_bore"]

@@ -1,0 +1,374 @@
+r"""The granular bore: jump conditions between the incoming flow and the dead zone.
+
+Derivation
+----------
+In the chute frame (x along the bed, downslope positive), the incoming flow of
+thickness :math:`h_1`, depth-averaged velocity :math:`u_1 > 0` and volume
+fraction :math:`\phi_1` meets, across a shock moving at :math:`v_n`, material at
+rest (:math:`u_2 = 0`) of thickness :math:`h_2` and volume fraction
+:math:`\phi_2 = \phi_{dz}`.  Mass and momentum conservation across the shock
+(seed paper, Eqs. 1-2, hydrostatic pressure, plug flow, no source) read
+
+.. math::
+
+    \phi_1 h_1 (u_1 - v_n) = -\phi_2 h_2 v_n, \qquad
+    \phi_1 h_1 u_1 (u_1 - v_n) + \tfrac12 \phi_1 g h_1^2 \cos\alpha
+        = \tfrac12 \phi_2 g h_2^2 \cos\alpha .
+
+With :math:`x = h_2/h_1`, :math:`\lambda = \phi_2/\phi_1` and
+:math:`Fr_1^2 = u_1^2/(g h_1 \cos\alpha)`, mass gives
+:math:`v_n = -u_1/(\lambda x - 1)` (Eq. 3) and momentum then gives
+
+.. math::
+
+    x^3 - \frac{x^2}{\lambda} - \frac{1 + 2Fr_1^2}{\lambda} x + \frac{1}{\lambda^2} = 0 ,
+
+which is the printed Eq. 4 with the sign of :math:`A` corrected
+(:math:`A = -1/\lambda`, not :math:`+1/\lambda`).
+
+Well-conditioned unknown
+------------------------
+The bore speed needs :math:`s = \lambda x - 1`, which vanishes for a weak bore
+(:math:`\lambda \to 1`, :math:`Fr_1 \to 0`), so ``s`` is solved for directly.
+With :math:`\delta = \lambda - 1` (computed as :math:`(\phi_2-\phi_1)/\phi_1`)
+and :math:`q = 2\lambda Fr_1^2` the cubic becomes
+
+.. math::
+
+    f(s) = s^3 + 2 s^2 - (\delta + q) s - q = 0 .
+
+:math:`f(0) = -q < 0`, :math:`f(-1) = 1 + \delta > 0`: the cubic has one root
+below -1, one in (-1, 0] and exactly one positive root, the physical one
+(the bore moves upslope, :math:`\lambda x > 1`).  It is found from the
+initial guess :math:`s_0 = w/(1+\sqrt{1+w})`, :math:`w = \delta + q + q/e`,
+:math:`e = (\delta + \sqrt{\delta^2 + 8q})/4` (exact in both the weak-bore and
+the strong-bore limits, within 6 % in between) and four Newton steps, which
+converge monotonically because :math:`f` is convex for :math:`s > -2/3`.  No
+quantity is formed as a difference of nearly equal numbers.
+
+The force of the jump on the dead zone (Eq. 9) is evaluated as
+:math:`F_s = \rho_p \phi_1 h_1 w\,(u_1^2 (1+s)/s + \tfrac12 g h_1 \cos\alpha)`,
+which has neither the :math:`0 \cdot \infty` of :math:`u_1^2/(2Fr_1^2)` nor the
+:math:`1/(\lambda x - 1)` cancellation.  By the momentum jump condition it equals
+the hydrostatic thrust of the bore, :math:`\tfrac12\rho_p\phi_2 g h_2^2\cos\alpha\,w`.
+
+Inputs without a bore
+---------------------
+Where the incoming section carries no mass (``h1 == 0`` or ``phi1 == 0``) the
+result is ``h2 = 0``, ``vn = 0``, ``force = 0`` and ``froude = 0``, whatever
+``u1`` is (it may be NaN there: velocity is undefined without mass).  Where the
+flow is at rest or moves away from the wall (``u1 <= 0``) no bore forms: ``vn =
+0``, ``h2 = h1 sqrt(phi1/phi2)`` (the incoming layer compacted to ``phi2`` at
+equal hydrostatic thrust) and ``force`` is the hydrostatic thrust of the
+incoming layer, :math:`\tfrac12\rho_p\phi_1 g h_1^2\cos\alpha\,w`; these are the
+limits of ``h2`` and ``force`` for :math:`u_1 \to 0^+`.  A Froude number below
+1e-150 is treated as a flow at rest.  Any other NaN input gives NaN outputs.
+The solution is accurate to a few ulps for :math:`10^{-150} \le Fr_1 \le 10^{150}`
+and :math:`1 \le \lambda`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from shockmodel._arrays import Array, apply_elementwise, check_range
+
+#: Largest volume fraction accepted (a little above random close packing, 0.64,
+#: to admit crystallised packings; the face-centred cubic limit is 0.7405).
+PHI_MAX = 0.74
+
+#: Elements per block: the kernel's temporaries then stay in the CPU cache.
+_BLOCK = 4096
+
+_NEWTON_STEPS = 4
+
+#: Squared Froude numbers below this are treated as a flow at rest.
+_FR2_AT_REST = 1e-300
+
+
+@dataclass(frozen=True)
+class BoreSolution:
+    """Solution of the jump conditions, element-wise over the broadcast inputs.
+
+    Attributes
+    ----------
+    h2 : ndarray or xarray.DataArray
+        Bore height normal to the bed, m.
+    vn : ndarray or xarray.DataArray
+        Bore velocity along the bed, m/s; negative when it moves upslope.
+    force : ndarray or xarray.DataArray
+        Force of the jump on the dead zone, F_s, N.
+    froude : ndarray or xarray.DataArray
+        Froude number of the incoming flow, u1 / sqrt(g h1 cos(slope)).
+    """
+
+    h2: Array
+    vn: Array
+    force: Array
+    froude: Array
+
+    def to_dataset(self) -> xr.Dataset:
+        """Return the solution as an :class:`xarray.Dataset` with CF attributes.
+
+        Returns
+        -------
+        xarray.Dataset
+            Variables ``h2``, ``vn``, ``force_jump`` and ``froude``.
+        """
+        fields = {"h2": self.h2, "vn": self.vn, "force_jump": self.force, "froude": self.froude}
+        if not all(isinstance(v, xr.DataArray) for v in fields.values()):
+            raise TypeError("to_dataset needs a solution computed from xarray.DataArray inputs")
+        return xr.Dataset({k: v.rename(k) for k, v in fields.items()})
+
+
+def compression(delta: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Positive root ``s = lambda x - 1`` of ``s^3 + 2 s^2 - (delta + q) s - q = 0``.
+
+    Parameters
+    ----------
+    delta : ndarray
+        Density contrast ``phi2/phi1 - 1``, >= 0.
+    q : ndarray
+        ``2 lambda Fr1^2``, > 0.
+
+    Returns
+    -------
+    ndarray
+        The root, > 0, to a few ulps.
+    """
+    e = np.sqrt(delta * delta + 8.0 * q)
+    e += delta
+    e *= 0.25
+    w = q / e
+    w += q
+    w += delta
+    s = np.sqrt(1.0 + w)
+    s += 1.0
+    np.divide(w, s, out=s)
+    b = delta + q
+    f = np.empty_like(s)
+    fp = np.empty_like(s)
+    for _ in range(_NEWTON_STEPS):
+        np.add(s, 2.0, out=f)
+        f *= s
+        f -= b
+        f *= s
+        f -= q
+        np.multiply(s, 3.0, out=fp)
+        fp += 4.0
+        fp *= s
+        fp -= b
+        f /= fp
+        s -= f
+    return s
+
+
+def _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2, h2, vn, force):
+    """Write the bore of flows with ``h1, u1, phi1 > 0`` into ``h2, vn, force``."""
+    delta = phi2 - phi1
+    delta /= phi1
+    q = 1.0 + delta
+    q *= 2.0 * fr2
+    s = compression(delta, q)
+    y = 1.0 + s
+    np.multiply(h1, y, out=h2)
+    h2 *= phi1
+    h2 /= phi2
+    np.divide(u1, s, out=vn)
+    np.negative(vn, out=vn)
+    np.multiply(u1, u1, out=force)
+    force *= y
+    force /= s
+    force += 0.5 * g_h1_cos
+    force *= rho_p * phi1 * h1 * width
+
+
+def _no_bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos):
+    """``h2, vn, force, froude`` where no bore forms (see the module docstring)."""
+    empty = (h1 == 0.0) | (phi1 == 0.0)
+    undefined = (np.isnan(h1) | np.isnan(u1) | np.isnan(phi1)) & ~empty
+    h2 = np.where(empty, 0.0, h1 * np.sqrt(phi1 / phi2))
+    vn = np.where(undefined, np.nan, 0.0)
+    force = np.where(empty, 0.0, 0.5 * rho_p * phi1 * h1 * g_h1_cos * width)
+    froude = np.divide(u1, np.sqrt(g_h1_cos), out=np.zeros_like(h1), where=~empty)
+    return h2, vn, force, froude
+
+
+def _solve_block(h1, u1, phi1, phi2, slope_deg, rho_p, width, g, h2, vn, force, froude):
+    """Fill the output blocks ``h2, vn, force, froude`` from one block of inputs."""
+    g_h1_cos = g * np.cos(np.deg2rad(slope_deg))
+    g_h1_cos *= h1
+    bore = (h1 > 0.0) & (u1 > 0.0) & (phi1 > 0.0)
+    fr2 = np.divide(u1 * u1, g_h1_cos, out=np.zeros_like(h1), where=bore)
+    bore &= fr2 >= _FR2_AT_REST
+    np.sqrt(fr2, out=froude)
+    if bore.all():
+        _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2, h2, vn, force)
+        return
+    inputs = [np.broadcast_to(a, h1.shape) for a in (h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2)]
+    picked = [a[bore] for a in inputs]
+    outs = [np.empty_like(picked[0]) for _ in range(3)]
+    _bore_values(*picked, *outs)
+    rest = ~bore
+    values = _no_bore_values(*(a[rest] for a in inputs[:-1]))
+    for out, bore_part, rest_part in zip((h2, vn, force, froude), outs + [froude[bore]], values):
+        out[bore] = bore_part
+        out[rest] = rest_part
+
+
+def _solve_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, g):
+    """Blocked, broadcasting evaluation of the bore on numpy arrays.
+
+    Operands of size one stay scalars; the others are broadcast to the full
+    shape and walked through in blocks of :data:`_BLOCK` elements.
+    """
+    operands = [np.asarray(a, dtype=np.float64) for a in (h1, u1, phi1, phi2, slope_deg, rho_p, width)]
+    shape = np.broadcast_shapes(*(a.shape for a in operands))
+    size = int(np.prod(shape))
+    flat = [float(a.reshape(-1)[0]) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1) for a in operands]
+    outputs = [np.empty(size) for _ in range(4)]
+    for start in range(0, size, _BLOCK):
+        stop = min(start + _BLOCK, size)
+        block = [a if isinstance(a, float) else a[start:stop] for a in flat]
+        for i in range(3):  # the incoming flow is always handled as arrays
+            block[i] = np.broadcast_to(block[i], (stop - start,))
+        _solve_block(*block, g, *(o[start:stop] for o in outputs))
+    return tuple(o.reshape(shape) for o in outputs)
+
+
+def check_incoming(h1: Array, u1: Array, phi1: Array, phi2: Array) -> None:
+    """Validate an incoming flow against the dead-zone volume fraction.
+
+    Raises ``ValueError`` naming the first offending input: ``h1`` must be >= 0,
+    ``phi1`` in [0, phi2]; NaN entries are accepted (see the module docstring).
+    ``u1`` may have any sign.
+    """
+    check_range("phi2", phi2, 0.0, PHI_MAX)
+    check_range("h1", h1, 0.0, None, low_open=False, allow_nan=True)
+    check_range("phi1", phi1, 0.0, PHI_MAX, low_open=False, allow_nan=True)
+    excess = np.asarray(phi1 - phi2)
+    if np.any(excess > 0.0):
+        raise ValueError(f"phi1 must lie in [0, phi2] (a bore compacts the flow); got phi1 - phi2 = {excess.max():g}")
+    if np.any(np.isinf(np.asarray(u1))):
+        raise ValueError("u1 must be finite (or NaN where the section is empty); got inf")
+
+
+def check_flow_parameters(slope_deg: Array, rho_p: Array, width: Array, g: float) -> None:
+    """Validate the parameters shared by all shock-model functions.
+
+    Raises ``ValueError`` naming the parameter and its allowed range.
+    """
+    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
+    check_range("rho_p", rho_p, 0.0, None)
+    check_range("width", width, 0.0, None)
+    check_range("g", g, 0.0, None)
+    if np.ndim(g) != 0:
+        raise ValueError("g must be a scalar (m s-2)")
+
+
+def solve_bore(
+    h1: Array,
+    u1: Array,
+    phi1: Array,
+    *,
+    phi2: Array,
+    slope_deg: Array,
+    rho_p: Array,
+    width: Array,
+    g: float = 9.81,
+) -> BoreSolution:
+    """Solve the mass and momentum jump conditions of the granular bore.
+
+    All inputs broadcast against each other: by shape for numpy inputs, by
+    dimension name for :class:`xarray.DataArray` inputs (whose results are
+    DataArrays with ``units`` and ``long_name``).
+
+    Parameters
+    ----------
+    h1 : array_like or xarray.DataArray
+        Incoming flow thickness normal to the bed, m, >= 0.
+    u1 : array_like or xarray.DataArray
+        Incoming depth-averaged velocity along the bed, m/s (downslope positive).
+    phi1 : array_like or xarray.DataArray
+        Incoming depth-averaged volume fraction, in [0, phi2].
+    phi2 : array_like or xarray.DataArray
+        Volume fraction behind the jump (the dead zone), in (0, 0.74].
+    slope_deg : array_like or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    rho_p : array_like or xarray.DataArray
+        Particle (solid) density, kg/m3, > 0.
+    width : array_like or xarray.DataArray
+        Chute width, m, > 0.
+    g : float
+        Gravitational acceleration, m/s2, > 0.
+
+    Returns
+    -------
+    BoreSolution
+        ``h2`` (m), ``vn`` (m/s), ``force`` (F_s, N) and ``froude``.  Inputs
+        without a bore follow the rules of the module docstring.
+
+    Raises
+    ------
+    ValueError
+        A parameter outside its range, or inputs that do not broadcast.
+
+    Examples
+    --------
+    The classical bore reflected from a wall (lambda = 1): for h2/h1 = 2,
+    Fr1^2 = (x - 1)^2 (x + 1) / (2 x) = 3/4.
+
+    >>> import numpy as np
+    >>> h1, slope = 0.1, 30.0
+    >>> u1 = np.sqrt(0.75 * 9.81 * h1 * np.cos(np.radians(slope)))
+    >>> sol = solve_bore(h1, u1, 0.6, phi2=0.6, slope_deg=slope, rho_p=2500.0, width=0.2)
+    >>> round(float(sol.h2 / h1), 12)
+    2.0
+    """
+    check_incoming(h1, u1, phi1, phi2)
+    check_flow_parameters(slope_deg, rho_p, width, g)
+    inputs = {"h1": h1, "u1": u1, "phi1": phi1, "phi2": phi2, "slope_deg": slope_deg, "rho_p": rho_p, "width": width}
+    h2, vn, force, froude = apply_elementwise(
+        lambda *a: _solve_kernel(*a, float(g)), inputs, ("h2", "vn", "force_jump", "froude")
+    )
+    return BoreSolution(h2=h2, vn=vn, force=force, froude=froude)
+
+
+def jump_residuals(
+    h1: Array, u1: Array, phi1: Array, solution: BoreSolution, *, phi2: Array, slope_deg: Array, g: float = 9.81
+) -> tuple[Array, Array]:
+    """Relative residuals of the mass and momentum jump conditions.
+
+    Each residual is the difference of the two sides of the conservation law
+    divided by the sum of the magnitudes of its terms, so a solution exact to
+    rounding gives a few times 1e-16.
+
+    Parameters
+    ----------
+    h1, u1, phi1 : array_like
+        The incoming flow given to :func:`solve_bore`.
+    solution : BoreSolution
+        Its result.
+    phi2, slope_deg, g
+        As given to :func:`solve_bore`.
+
+    Returns
+    -------
+    mass, momentum : ndarray or xarray.DataArray
+        Relative residuals; 0 where the incoming section is empty.
+    """
+    c = g * np.cos(np.deg2rad(slope_deg))
+    h2, vn = solution.h2, solution.vn
+    flux_in = phi1 * h1 * (u1 - vn)
+    flux_out = -phi2 * h2 * vn
+    mom_flux = flux_in * u1
+    p_in = 0.5 * phi1 * c * h1 * h1
+    p_out = 0.5 * phi2 * c * h2 * h2
+    mass_scale = abs(flux_in) + abs(flux_out)
+    mom_scale = abs(mom_flux) + p_in + p_out
+    mass = abs(flux_in - flux_out) / np.where(mass_scale > 0, mass_scale, 1.0)
+    momentum = abs(mom_flux + p_in - p_out) / np.where(mom_scale > 0, mom_scale, 1.0)
+    return mass, momentum

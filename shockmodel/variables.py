@@ -1,0 +1,45 @@
+"""The one declaration of every variable the shock model produces.
+
+Each entry gives the CF ``units`` and ``long_name``; writers and documentation
+read them from here.  Heights and lengths are measured in the chute frame:
+heights normal to the bed, lengths along it.
+"""
+
+from __future__ import annotations
+
+VARIABLES: dict[str, tuple[str, str]] = {
+    # the incoming flow
+    "h1": ("m", "incoming flow thickness, normal to the bed"),
+    "u1": ("m s-1", "incoming depth-averaged velocity, along the bed (downslope positive)"),
+    "phi1": ("1", "incoming depth-averaged solid volume fraction"),
+    "froude": ("1", "incoming Froude number u1 / sqrt(g h1 cos(slope))"),
+    # the bore
+    "h2": ("m", "bore (jump) height, normal to the bed"),
+    "vn": ("m s-1", "bore velocity along the bed (negative: moving upslope)"),
+    "force_jump": ("N", "force of the jump on the dead zone F_s"),
+    # the dead zone and the wall
+    "shock_distance": ("m", "distance L_s travelled by the bore from the wall"),
+    "dead_zone_length": ("m", "dead-zone length l_dz (L_s capped by the released mass)"),
+    "runup": ("m", "run-up h_dz of the dead zone against the wall"),
+    "dead_zone_weight": ("N", "weight W_dz of the dead zone (capped at m_tot g)"),
+    "force_wall": ("N", "total wall-normal force on the wall F"),
+    "force_hydrostatic": ("N", "hydrostatic design force k/2 rho g cos(slope) h1^2 w"),
+    "force_hydrodynamic": ("N", "hydrodynamic design force C_d rho u1^2 h1 w"),
+}
+
+
+def attrs_of(name: str) -> dict[str, str]:
+    """CF attributes (``units``, ``long_name``) of a declared variable.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`VARIABLES`.
+
+    Returns
+    -------
+    dict
+        ``{"units": ..., "long_name": ...}``.
+    """
+    units, long_name = VARIABLES[name]
+    return {"units": units, "long_name": long_name}
