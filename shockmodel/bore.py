@@ -191,9 +191,11 @@ def _no_bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos):
     empty = (h1 == 0.0) | (phi1 == 0.0)
     undefined = (np.isnan(h1) | np.isnan(u1) | np.isnan(phi1)) & ~empty
     h2 = np.where(empty, 0.0, h1 * np.sqrt(phi1 / phi2))
-    vn = np.where(undefined, np.nan, 0.0)
+    vn = np.zeros_like(h2)
     force = np.where(empty, 0.0, 0.5 * rho_p * phi1 * h1 * g_h1_cos * width)
-    froude = np.divide(u1, np.sqrt(g_h1_cos), out=np.zeros_like(h1), where=~empty)
+    froude = np.divide(u1, np.sqrt(g_h1_cos), out=np.zeros_like(h2), where=~empty)
+    for out in (h2, vn, force, froude):
+        out[undefined] = np.nan
     return h2, vn, force, froude
 
 

@@ -27,6 +27,21 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "force_hydrodynamic": ("N", "hydrodynamic design force C_d rho u1^2 h1 w"),
 }
 
+#: Model parameters, recorded as coordinates of the model's datasets.
+PARAMETERS: dict[str, tuple[str, str]] = {
+    "phi_dz": ("1", "dead-zone (and bore) volume fraction phi_dz = phi2"),
+    "mu_dz": ("1", "Coulomb friction coefficient of the dead zone on the bed"),
+    "c_dz": ("1", "dead-zone shape coefficient: area / (l_dz h_dz), 1 rectangle, 1/2 triangle"),
+    "h_plus": ("m", "run-up in excess of the bore height, h_dz - max(h2)"),
+    "m_tot": ("kg", "released mass"),
+    "slope_deg": ("degree", "chute inclination"),
+    "rho_p": ("kg m-3", "particle density"),
+    "width": ("m", "chute width"),
+    "g": ("m s-2", "gravitational acceleration"),
+    "k_hydrostatic": ("1", "coefficient k of the hydrostatic design formula"),
+    "c_hydrodynamic": ("1", "coefficient C_d of the hydrodynamic design formula"),
+}
+
 
 def attrs_of(name: str) -> dict[str, str]:
     """CF attributes (``units``, ``long_name``) of a declared variable.
@@ -34,12 +49,12 @@ def attrs_of(name: str) -> dict[str, str]:
     Parameters
     ----------
     name : str
-        A key of :data:`VARIABLES`.
+        A key of :data:`VARIABLES` or :data:`PARAMETERS`.
 
     Returns
     -------
     dict
         ``{"units": ..., "long_name": ...}``.
     """
-    units, long_name = VARIABLES[name]
+    units, long_name = VARIABLES[name] if name in VARIABLES else PARAMETERS[name]
     return {"units": units, "long_name": long_name}

@@ -1,0 +1,85 @@
+"""Engineering design formulas that the shock model is compared with.
+
+Guidelines disagree on the coefficients (a hydrostatic ``k`` from 1 to about 5,
+a hydrodynamic ``C_d`` from about 0.5 to 2 or more), so both are parameters.
+The bulk density of the flow is ``rho_p * phi``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shockmodel._arrays import Array, apply_elementwise, check_range
+
+
+def _hydrostatic(h, rho_bulk, slope_deg, width, k, g):
+    return (0.5 * k * g * np.cos(np.deg2rad(slope_deg)) * rho_bulk * h * h * width,)
+
+
+def _hydrodynamic(h, u, rho_bulk, width, c_d):
+    carried = rho_bulk * h
+    u = np.where(carried > 0.0, u, 0.0)  # velocity is undefined (NaN) without mass
+    return (c_d * carried * u * u * width,)
+
+
+def hydrostatic_force(
+    h: Array, rho_bulk: Array, *, slope_deg: Array, width: Array, k: Array = 1.0, g: float = 9.81
+) -> Array:
+    """Hydrostatic design force ``k/2 rho g cos(slope) h^2 w`` on a wall.
+
+    Parameters
+    ----------
+    h : array_like or xarray.DataArray
+        Flow thickness normal to the bed, m, >= 0.
+    rho_bulk : array_like or xarray.DataArray
+        Bulk density of the flow, kg/m3, >= 0.
+    slope_deg : array_like or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    width : array_like or xarray.DataArray
+        Wall width, m, > 0.
+    k : array_like or xarray.DataArray
+        Earth-pressure coefficient, > 0.
+    g : float
+        Gravitational acceleration, m/s2.
+
+    Returns
+    -------
+    ndarray or xarray.DataArray
+        Force, N.
+    """
+    check_range("h", h, 0.0, None, low_open=False, allow_nan=True)
+    check_range("rho_bulk", rho_bulk, 0.0, None, low_open=False, allow_nan=True)
+    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
+    check_range("width", width, 0.0, None)
+    check_range("k_hydrostatic", k, 0.0, None)
+    inputs = {"h": h, "rho_bulk": rho_bulk, "slope_deg": slope_deg, "width": width, "k": k}
+    return apply_elementwise(lambda *a: _hydrostatic(*a, g), inputs, ("force_hydrostatic",))[0]
+
+
+def hydrodynamic_force(h: Array, u: Array, rho_bulk: Array, *, width: Array, c_d: Array = 1.0) -> Array:
+    """Hydrodynamic design force ``C_d rho u^2 h w`` on a wall.
+
+    Parameters
+    ----------
+    h : array_like or xarray.DataArray
+        Flow thickness normal to the bed, m, >= 0.
+    u : array_like or xarray.DataArray
+        Flow velocity, m/s; may be NaN where ``rho_bulk * h == 0`` (the force is 0 there).
+    rho_bulk : array_like or xarray.DataArray
+        Bulk density of the flow, kg/m3, >= 0.
+    width : array_like or xarray.DataArray
+        Wall width, m, > 0.
+    c_d : array_like or xarray.DataArray
+        Drag (or dynamic pressure) coefficient, > 0.
+
+    Returns
+    -------
+    ndarray or xarray.DataArray
+        Force, N.
+    """
+    check_range("h", h, 0.0, None, low_open=False, allow_nan=True)
+    check_range("rho_bulk", rho_bulk, 0.0, None, low_open=False, allow_nan=True)
+    check_range("width", width, 0.0, None)
+    check_range("c_hydrodynamic", c_d, 0.0, None)
+    inputs = {"h": h, "u": u, "rho_bulk": rho_bulk, "width": width, "c_d": c_d}
+    return apply_elementwise(_hydrodynamic, inputs, ("force_hydrodynamic",))[0]

@@ -1,0 +1,184 @@
+r"""Time history of the wall force: the bore, the growing dead zone, the wall.
+
+Given the incoming flow :math:`h_1(t), u_1(t), \phi_1(t)` at the bore, the
+model of the seed paper (section 3.2) is evaluated at every sample:
+
+* the bore (:func:`shockmodel.solve_bore`): :math:`h_2(t)`, :math:`v_n(t)`
+  and the force of the jump :math:`F_s(t)`;
+* the distance travelled by the bore, :math:`L_s(t) = \int_{t_0}^t |v_n|\,dt'`
+  by the trapezoidal rule from :math:`L_s(t_0) = 0` at the first sample;
+* the run-up :math:`h_{dz}(t) = \max_{t' \le t} h_2(t') + h_+` once a bore has
+  formed, 0 before (it never decreases);
+* the dead-zone weight (Eq. 7) :math:`W_{dz} = \rho_p \phi_{dz} g\, c_{dz}
+  l_{dz} h_{dz} w` with :math:`l_{dz} = L_s` until the dead zone holds the
+  released mass: :math:`W_{dz} \le m_{tot} g`, and :math:`l_{dz}` is then
+  :math:`m_{tot} / (\rho_p \phi_{dz} c_{dz} h_{dz} w)`;
+* the wall force (Eq. 6) :math:`F = F_s + W_{dz}(\sin\alpha -
+  \mu_{dz}\cos\alpha)`, floored at 0: where bed friction could hold more than
+  the downslope load, it holds just that load and the wall is not pulled.
+
+**Shape coefficient.** ``c_dz`` is defined here as the area ratio of the dead
+zone, area = ``c_dz * l_dz * h_dz``: 1 for a rectangle, 1/2 for a triangle.
+(The seed paper's "c_dz = 2 for a rectangle" matches no area ratio.)
+
+The engineering formulas of :mod:`shockmodel.formulas` are evaluated on the
+same incoming flow, with the bulk density :math:`\rho_p \phi_1`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from shockmodel._arrays import Array, check_range
+from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
+from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
+from shockmodel.variables import attrs_of
+
+INCOMING = ("h1", "u1", "phi1")
+
+
+def _check_incoming_dataset(incoming: xr.Dataset) -> None:
+    """Validate the structure of the incoming-flow Dataset (one-line errors)."""
+    if not isinstance(incoming, xr.Dataset):
+        raise ValueError(f"incoming must be an xarray.Dataset with {', '.join(INCOMING)}; got {type(incoming).__name__}")
+    missing = [v for v in INCOMING if v not in incoming]
+    if missing:
+        raise ValueError(f"incoming lacks the variable(s) {', '.join(missing)}")
+    for name in INCOMING:
+        if "time" not in incoming[name].dims:
+            raise ValueError(f"incoming {name} must have a 'time' dimension; its dimensions are {incoming[name].dims}")
+    if "time" not in incoming.coords:
+        raise ValueError("incoming needs a 'time' coordinate in seconds")
+    time = np.asarray(incoming["time"].values)
+    if not np.issubdtype(time.dtype, np.number) or time.size < 2:
+        raise ValueError("incoming time must be numeric (s) with at least 2 samples")
+    if not np.all(np.isfinite(time)) or not np.all(np.diff(time) > 0):
+        raise ValueError("incoming time must be finite and strictly increasing")
+    h1, u1, phi1 = (incoming[v] for v in INCOMING)
+    carried = (h1 > 0) & (phi1 > 0)
+    if bool((carried & ~np.isfinite(u1)).any()) or bool((~np.isfinite(h1) | ~np.isfinite(phi1)).any()):
+        raise ValueError("incoming h1 and phi1 must be finite, and u1 finite wherever h1 * phi1 > 0")
+
+
+def _running_max(values: xr.DataArray, dim: str) -> xr.DataArray:
+    """Running maximum of ``values`` along ``dim``."""
+    return xr.apply_ufunc(
+        np.maximum.accumulate, values, input_core_dims=[[dim]], output_core_dims=[[dim]], kwargs={"axis": -1}
+    ).transpose(*values.dims)
+
+
+def _as_parameter(name: str, value: Array) -> xr.DataArray:
+    """A model parameter as a DataArray without a time dimension, with CF attributes."""
+    if not isinstance(value, xr.DataArray):
+        if np.ndim(value) != 0:
+            raise ValueError(f"{name} must be a scalar or an xarray.DataArray with named dimensions")
+        value = xr.DataArray(float(value))
+    if "time" in value.dims:
+        raise ValueError(f"{name} must not vary with time")
+    return value.astype(float).assign_attrs(attrs_of(name))
+
+
+def wall_force_history(
+    incoming: xr.Dataset,
+    *,
+    phi_dz: Array,
+    mu_dz: Array,
+    c_dz: Array,
+    h_plus: Array,
+    m_tot: Array,
+    slope_deg: Array,
+    rho_p: Array,
+    width: Array,
+    g: float = 9.81,
+    k_hydrostatic: Array = 1.0,
+    c_hydrodynamic: Array = 1.0,
+) -> xr.Dataset:
+    """Evaluate the shock model over the time series of an incoming flow.
+
+    The incoming flow and every parameter broadcast by dimension name, so a
+    sweep (cases x time x model parameters) is one call.
+
+    Parameters
+    ----------
+    incoming : xarray.Dataset
+        ``h1`` (m, >= 0), ``u1`` (m/s) and ``phi1`` (in [0, phi_dz]), each with
+        a ``time`` dimension (coordinate in s, strictly increasing) and any
+        others.  ``u1`` may be NaN where ``h1 * phi1 == 0``.
+    phi_dz : float or xarray.DataArray
+        Dead-zone volume fraction, in (0, 0.74].
+    mu_dz : float or xarray.DataArray
+        Friction coefficient of the dead zone on the bed, >= 0.
+    c_dz : float or xarray.DataArray
+        Dead-zone shape coefficient (area ratio, see the module docstring), in (0, 1].
+    h_plus : float or xarray.DataArray
+        Run-up above the bore height, m, >= 0.
+    m_tot : float or xarray.DataArray
+        Released mass, kg, > 0.
+    slope_deg : float or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    rho_p : float or xarray.DataArray
+        Particle density, kg/m3, > 0.
+    width : float or xarray.DataArray
+        Chute width, m, > 0.
+    g : float
+        Gravitational acceleration, m/s2, > 0.
+    k_hydrostatic, c_hydrodynamic : float or xarray.DataArray
+        Coefficients of the design formulas, > 0.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``h1, u1, phi1, froude, h2, vn, force_jump, shock_distance,
+        dead_zone_length, runup, dead_zone_weight, force_wall,
+        force_hydrostatic, force_hydrodynamic``, with ``units`` and
+        ``long_name``; the parameters are coordinates.
+
+    Raises
+    ------
+    ValueError
+        A malformed incoming flow, a parameter outside its range, or
+        dimensions that do not align; raised before any computation.
+    """
+    _check_incoming_dataset(incoming)
+    check_range("phi_dz", phi_dz, 0.0, PHI_MAX)
+    check_range("mu_dz", mu_dz, 0.0, None, low_open=False)
+    check_range("c_dz", c_dz, 0.0, 1.0)
+    check_range("h_plus", h_plus, 0.0, None, low_open=False)
+    check_range("m_tot", m_tot, 0.0, None)
+    check_range("k_hydrostatic", k_hydrostatic, 0.0, None)
+    check_range("c_hydrodynamic", c_hydrodynamic, 0.0, None)
+    check_flow_parameters(slope_deg, rho_p, width, g)
+    values = {
+        "phi_dz": phi_dz, "mu_dz": mu_dz, "c_dz": c_dz, "h_plus": h_plus, "m_tot": m_tot,
+        "slope_deg": slope_deg, "rho_p": rho_p, "width": width,
+        "k_hydrostatic": k_hydrostatic, "c_hydrodynamic": c_hydrodynamic,
+    }  # fmt: skip
+    p = {name: _as_parameter(name, value) for name, value in values.items()}
+    h1, u1, phi1 = (incoming[v] for v in INCOMING)
+
+    bore = solve_bore(h1, u1, phi1, phi2=p["phi_dz"], slope_deg=p["slope_deg"], rho_p=p["rho_p"], width=p["width"], g=g)
+    shock_distance = abs(bore.vn).cumulative_integrate("time")
+    highest = _running_max(bore.h2, "time")
+    runup = xr.where(highest > 0, highest + p["h_plus"], 0.0)
+    weight_per_length = g * p["rho_p"] * p["phi_dz"] * p["c_dz"] * runup * p["width"]
+    full_weight = p["m_tot"] * g
+    capped = weight_per_length * shock_distance > full_weight
+    weight = xr.where(capped, full_weight, weight_per_length * shock_distance)
+    length = xr.where(capped, full_weight / weight_per_length.where(capped), shock_distance)
+    alpha = np.deg2rad(p["slope_deg"])
+    wall = np.maximum(bore.force + weight * (np.sin(alpha) - p["mu_dz"] * np.cos(alpha)), 0.0)
+    rho_bulk = p["rho_p"] * phi1
+    kw = {"width": p["width"]}
+    fields = {
+        "h1": h1, "u1": u1, "phi1": phi1, "froude": bore.froude, "h2": bore.h2, "vn": bore.vn,
+        "force_jump": bore.force, "shock_distance": shock_distance, "dead_zone_length": length,
+        "runup": runup, "dead_zone_weight": weight, "force_wall": wall,
+        "force_hydrostatic": hydrostatic_force(h1, rho_bulk, slope_deg=p["slope_deg"], k=p["k_hydrostatic"], g=g, **kw),
+        "force_hydrodynamic": hydrodynamic_force(h1, u1, rho_bulk, c_d=p["c_hydrodynamic"], **kw),
+    }  # fmt: skip
+    out = xr.Dataset({name: field.assign_attrs(attrs_of(name)) for name, field in fields.items()})
+    out = out.assign_coords({name: value for name, value in p.items() if name not in out.dims})
+    out.coords["g"] = xr.DataArray(float(g), attrs=attrs_of("g"))
+    out.attrs["title"] = "depth-averaged shock model of a granular impact on a rigid wall"
+    return out.transpose("time", ...)
