@@ -180,5 +180,6 @@ def wall_force_history(
     out = xr.Dataset({name: field.assign_attrs(attrs_of(name)) for name, field in fields.items()})
     out = out.assign_coords({name: value for name, value in p.items() if name not in out.dims})
     out.coords["g"] = xr.DataArray(float(g), attrs=attrs_of("g"))
+    out["time"].attrs = {"units": "s", "long_name": "time", **incoming["time"].attrs}
     out.attrs["title"] = "depth-averaged shock model of a granular impact on a rigid wall"
     return out.transpose("time", ...)
