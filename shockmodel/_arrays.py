@@ -38,29 +38,30 @@ def check_range(
     value : array_like or xarray.DataArray
         Values to check.
     low, high : float or None
-        Bounds of the interval; ``None`` for an unbounded side.
+        Bounds of the interval; ``None`` for an unbounded side (infinity itself
+        is then refused).
     low_open, high_open : bool
         Whether the bound itself is excluded.
     allow_nan : bool
         Accept NaN entries (they are skipped).
     """
     data = np.asarray(value.data if isinstance(value, xr.DataArray) else value, dtype=float)
-    ok = np.ones(data.shape, dtype=bool)
+    # comparisons with NaN are False: "bad" tests catch NaN only where asked to
+    bad = np.zeros(data.shape, dtype=bool) if allow_nan else np.isnan(data)
     if low is not None:
-        ok &= (data > low) if low_open else (data >= low)
+        bad |= (data <= low) if low_open else (data < low)
     if high is not None:
-        ok &= (data < high) if high_open else (data <= high)
-    if low is None and high is None:
-        ok &= ~np.isnan(data)
-    if allow_nan:
-        ok |= np.isnan(data)
-    if not np.all(ok):
+        bad |= (data >= high) if high_open else (data > high)
+    if low is None:
+        bad |= data == -np.inf
+    if high is None:
+        bad |= data == np.inf
+    if bad.any():
         left = "(" if low_open else "["
         right = ")" if high_open else "]"
         lo = "-inf" if low is None else f"{low:g}"
         hi = "inf" if high is None else f"{high:g}"
-        bad = data[~ok].flat[0]
-        raise ValueError(f"{name} must lie in {left}{lo}, {hi}{right}; got {bad!r}")
+        raise ValueError(f"{name} must lie in {left}{lo}, {hi}{right}; got {float(data[bad].flat[0])!r}")
 
 
 def is_xarray(values: Mapping[str, Array]) -> bool:

@@ -81,7 +81,7 @@ from shockmodel._arrays import Array, apply_elementwise, check_range
 PHI_MAX = 0.74
 
 #: Elements per block: the kernel's temporaries then stay in the CPU cache.
-_BLOCK = 4096
+_BLOCK = 8192
 
 _NEWTON_STEPS = 4
 
@@ -204,7 +204,11 @@ def _solve_block(h1, u1, phi1, phi2, slope_deg, rho_p, width, g, h2, vn, force, 
     g_h1_cos = g * np.cos(np.deg2rad(slope_deg))
     g_h1_cos *= h1
     bore = (h1 > 0.0) & (u1 > 0.0) & (phi1 > 0.0)
-    fr2 = np.divide(u1 * u1, g_h1_cos, out=np.zeros_like(h1), where=bore)
+    if bore.all():
+        fr2 = u1 * u1
+        fr2 /= g_h1_cos
+    else:
+        fr2 = np.divide(u1 * u1, g_h1_cos, out=np.zeros_like(h1), where=bore)
     bore &= fr2 >= _FR2_AT_REST
     np.sqrt(fr2, out=froude)
     if bore.all():

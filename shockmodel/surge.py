@@ -1,0 +1,93 @@
+r"""A synthetic incoming surge: the model's input where no DEM flow is at hand.
+
+The released mass :math:`m_{tot}` slides a distance ``travel`` from rest as a
+Coulomb block on the bed (friction coefficient ``mu_bed``) and reaches the wall
+at :math:`u_0 = \sqrt{2 g\,\mathrm{travel}\,(\sin\alpha - \mu_{bed}\cos\alpha)}`.
+It then passes the bore as the hydrograph
+:math:`h_1(t) = h_{peak}\,(t/T)\,e^{1 - t/T}` at constant velocity
+:math:`u_0` and volume fraction :math:`\phi_1`, with :math:`h_{peak}` set by
+mass conservation, :math:`\int \rho_p \phi_1 h_1 u_0 w\,dt = m_{tot}`, i.e.
+:math:`h_{peak} = m_{tot} / (e\,\rho_p \phi_1 u_0 w T)`.  Where the slope is too
+gentle for the block to move the flow never arrives (``h1 = 0``, ``u1`` NaN).
+
+This is a demonstration input, not a prediction of the incoming flow: the DEM
+pipeline (:mod:`coupling`) provides the real one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from shockmodel._arrays import Array, check_range
+from shockmodel.bore import PHI_MAX
+from shockmodel.variables import attrs_of
+
+
+def incoming_surge(
+    time: np.ndarray,
+    *,
+    m_tot: float,
+    slope_deg: Array,
+    rho_p: float,
+    width: float,
+    phi1: float,
+    travel: float,
+    mu_bed: float,
+    rise_time: float,
+    g: float = 9.81,
+) -> xr.Dataset:
+    """Incoming flow ``h1, u1, phi1`` of a released mass reaching the wall.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times from the arrival of the front, s, strictly increasing, >= 0.
+    m_tot : float
+        Released mass, kg, > 0.
+    slope_deg : float or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    rho_p : float
+        Particle density, kg/m3, > 0.
+    width : float
+        Chute width, m, > 0.
+    phi1 : float
+        Volume fraction of the incoming flow, in (0, 0.74].
+    travel : float
+        Distance slid from the release to the wall, m, > 0.
+    mu_bed : float
+        Coulomb friction coefficient of the flow on the bed, >= 0.
+    rise_time : float
+        Time T from the arrival to the peak thickness, s, > 0.
+    g : float
+        Gravitational acceleration, m/s2.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``h1`` (m), ``u1`` (m/s) and ``phi1`` against ``time`` (and the
+        dimensions of ``slope_deg``).
+    """
+    time = np.asarray(time, dtype=float)
+    if time.ndim != 1 or time.size < 2 or not np.all(np.diff(time) > 0) or time[0] < 0:
+        raise ValueError("time must be a 1-D, strictly increasing array of at least 2 samples from 0 s")
+    for name, value, low in (("m_tot", m_tot, 0.0), ("rho_p", rho_p, 0.0), ("width", width, 0.0),
+                             ("travel", travel, 0.0), ("rise_time", rise_time, 0.0)):  # fmt: skip
+        check_range(name, value, low, None)
+    check_range("phi1", phi1, 0.0, PHI_MAX)
+    check_range("mu_bed", mu_bed, 0.0, None, low_open=False)
+    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
+    alpha = np.deg2rad(xr.DataArray(slope_deg) if not isinstance(slope_deg, xr.DataArray) else slope_deg)
+    drive = np.maximum(np.sin(alpha) - mu_bed * np.cos(alpha), 0.0)
+    u0 = np.sqrt(2.0 * g * travel * drive)
+    t = xr.DataArray(time, dims="time", coords={"time": time})
+    moving = u0 > 0
+    h_peak = m_tot / (np.e * rho_p * phi1 * width * rise_time * u0.where(moving))
+    h1 = (h_peak * (t / rise_time) * np.exp(1.0 - t / rise_time)).fillna(0.0)
+    u1 = (u0.where(moving) + 0.0 * t).where(h1 > 0)
+    phi = xr.where(h1 > 0, phi1, 0.0)
+    out = xr.Dataset({"h1": h1.transpose("time", ...), "u1": u1.transpose("time", ...), "phi1": phi.transpose("time", ...)})
+    for name in out.data_vars:
+        out[name].attrs = attrs_of(name)
+    out["time"].attrs = {"units": "s", "long_name": "time since the front reached the wall"}
+    return out
