@@ -12,6 +12,14 @@ import numpy as np
 from shockmodel._arrays import Array, apply_elementwise, check_range
 
 
+def _check_layer(h, rho_bulk, width, coefficient_name, coefficient):
+    """Validate the flowing layer, the wall width and a formula's coefficient."""
+    check_range("h", h, 0.0, None, low_open=False, allow_nan=True)
+    check_range("rho_bulk", rho_bulk, 0.0, None, low_open=False, allow_nan=True)
+    check_range("width", width, 0.0, None)
+    check_range(coefficient_name, coefficient, 0.0, None)
+
+
 def _hydrostatic(h, rho_bulk, slope_deg, width, k, g):
     return (0.5 * k * g * np.cos(np.deg2rad(slope_deg)) * rho_bulk * h * h * width,)
 
@@ -47,11 +55,8 @@ def hydrostatic_force(
     ndarray or xarray.DataArray
         Force, N.
     """
-    check_range("h", h, 0.0, None, low_open=False, allow_nan=True)
-    check_range("rho_bulk", rho_bulk, 0.0, None, low_open=False, allow_nan=True)
+    _check_layer(h, rho_bulk, width, "k_hydrostatic", k)
     check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
-    check_range("width", width, 0.0, None)
-    check_range("k_hydrostatic", k, 0.0, None)
     inputs = {"h": h, "rho_bulk": rho_bulk, "slope_deg": slope_deg, "width": width, "k": k}
     return apply_elementwise(lambda *a: _hydrostatic(*a, g), inputs, ("force_hydrostatic",))[0]
 
@@ -77,9 +82,6 @@ def hydrodynamic_force(h: Array, u: Array, rho_bulk: Array, *, width: Array, c_d
     ndarray or xarray.DataArray
         Force, N.
     """
-    check_range("h", h, 0.0, None, low_open=False, allow_nan=True)
-    check_range("rho_bulk", rho_bulk, 0.0, None, low_open=False, allow_nan=True)
-    check_range("width", width, 0.0, None)
-    check_range("c_hydrodynamic", c_d, 0.0, None)
+    _check_layer(h, rho_bulk, width, "c_hydrodynamic", c_d)
     inputs = {"h": h, "u": u, "rho_bulk": rho_bulk, "width": width, "c_d": c_d}
     return apply_elementwise(_hydrodynamic, inputs, ("force_hydrodynamic",))[0]
