@@ -14,6 +14,25 @@ def _model(args: argparse.Namespace) -> None:
     logging.getLogger("wallimpact").info("wrote %s and %s", nc, png)
 
 
+def _deck(args: argparse.Namespace) -> None:
+    from coupling.deck import write_case
+    from coupling.scene import load_scene
+
+    scene = load_scene(args.scene)
+    directory = write_case(scene, args.output, overwrite=args.force)
+    logging.getLogger("wallimpact").info("wrote case %s (%s) to %s", scene.case_id(), args.scene, directory)
+
+
+def _simulate(args: argparse.Namespace) -> None:
+    from coupling.engine import run_case
+
+    log = logging.getLogger("wallimpact")
+    result = run_case(args.case, ranks=args.ranks, timeout=args.timeout,
+                      progress=lambda t: log.info("%s: simulated %.3f s", args.case, t))  # fmt: skip
+    if not result.ok:
+        raise RuntimeError(f"{args.case}: {result.status}: {result.reason}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wallimpact`` with its subcommands."""
     parser = argparse.ArgumentParser(prog="wallimpact", description=__doc__)
@@ -23,6 +42,16 @@ def build_parser() -> argparse.ArgumentParser:
     model.add_argument("config", help="TOML config, e.g. campaigns/model_slopes.toml")
     model.add_argument("-o", "--output", default="results/model_slopes", help="output directory")
     model.set_defaults(func=_model)
+    deck = sub.add_parser("deck", help="write a LIGGGHTS case directory (deck, meshes, resolved scene) from a scene")
+    deck.add_argument("scene", help="scene TOML file")
+    deck.add_argument("-o", "--output", required=True, help="case directory to write")
+    deck.add_argument("--force", action="store_true", help="replace the deck of an existing case directory")
+    deck.set_defaults(func=_deck)
+    simulate = sub.add_parser("simulate", help="run a case directory with LIGGGHTS")
+    simulate.add_argument("case", help="case directory written by 'wallimpact deck'")
+    simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
+    simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
+    simulate.set_defaults(func=_simulate)
     return parser
 
 
@@ -32,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="%(name)s: %(message)s")
     try:
         args.func(args)
-    except (ValueError, FileNotFoundError) as err:
+    except (ValueError, FileNotFoundError, FileExistsError, RuntimeError) as err:
         print(f"wallimpact {args.command}: error: {err}", file=sys.stderr)
         return 2
     return 0

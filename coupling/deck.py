@@ -1,0 +1,351 @@
+"""Compose a LIGGGHTS case directory from a scene: deck, meshes, records.
+
+The deck is made of the fragments in ``liggghts_inputs/`` (Jinja2 templates,
+one per physical effect or output), and only of those the scene needs: the
+rolling-resistance and cohesion models appear only when a contact asks for
+them, multisphere only for clumps, side walls only without a periodic width,
+the gate only with a settling stage, the dump only with a dump interval, and
+the dump holds just the fields the scene lists.
+
+Every value a template receives is a :class:`~coupling.deckformat.DeckText`
+made from a float, an integer or a word of a fixed vocabulary; the renderer
+refuses anything else, so no text from a scene file can reach the deck.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+
+from coupling.deckformat import DeckText, integer, number, word
+from coupling.files import atomic_output
+from coupling.mesh import Rectangle, stl_text
+from coupling.scene import CLUMPS, DUMP_FIELDS, Scene
+
+TEMPLATES = Path(__file__).resolve().parents[1] / "liggghts_inputs"
+
+DECK_FILE = "in.liggghts"
+SCENE_FILE = "scene.json"
+RECORD_FILE = "deck.json"
+FORCE_FILE = "wall_force.txt"
+DUMP_FILE = "post/particles.bin"
+GRAVITY = 9.81  # m s-2
+
+
+def _only_deck_text(value: object) -> str:
+    """Jinja2 ``finalize`` hook: every printed value must be DeckText."""
+    if not isinstance(value, DeckText):
+        raise TypeError(f"refusing to print {type(value).__name__} {value!r} into a deck: only DeckText is allowed")
+    return value
+
+
+_ENV = jinja2.Environment(
+    loader=jinja2.FileSystemLoader(TEMPLATES),
+    undefined=jinja2.StrictUndefined,
+    finalize=_only_deck_text,
+    autoescape=False,
+    keep_trailing_newline=True,
+    trim_blocks=True,
+    lstrip_blocks=True,
+)
+_ENV.filters["join"] = lambda items, sep: DeckText(sep.join(_only_deck_text(i) for i in items))
+
+
+def _prime_at_least(n: int) -> int:
+    """The smallest prime >= n (LIGGGHTS wants prime seeds above 10000)."""
+    n = max(n, 10007)
+    while any(n % k == 0 for k in range(2, math.isqrt(n) + 1)):
+        n += 1
+    return n
+
+
+def seeds(scene: Scene, count: int) -> list[int]:
+    """``count`` distinct prime seeds derived from ``numerics.seed``."""
+    base = 10007 + 104729 * (scene.numerics.seed - 1) % 2_000_000_000
+    out: list[int] = []
+    n = base
+    for _ in range(count):
+        n = _prime_at_least(n + 1)
+        out.append(n)
+    return out
+
+
+@dataclass(frozen=True)
+class Fragment:
+    """One template and the values it is rendered with."""
+
+    template: str
+    context: dict
+
+    def render(self) -> str:
+        return _ENV.get_template(self.template).render(**self.context)
+
+
+def _pair_matrix(pp: float, pb: float, pw: float) -> list[DeckText]:
+    """3 x 3 per-type-pair matrix (types: particle, bed, wall); bed-wall pairs never touch."""
+    rows = [[pp, pb, pw], [pb, pb, pw], [pw, pw, pw]]
+    return [number(v) for row in rows for v in row]
+
+
+def _contact_model(scene: Scene) -> DeckText:
+    c = scene.contacts
+    contacts = (c.particle_particle, c.particle_bed, c.particle_wall)
+    parts = ["model", "hertz", "tangential", "history"]
+    if any(k.rolling_friction > 0 for k in contacts):
+        parts += ["rolling_friction", "epsd2"]
+    if any(k.cohesion > 0 for k in contacts):
+        parts += ["cohesion", "sjkr"]
+    return DeckText(" ".join(parts))
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """A mesh of the case: its fix id, file, LIGGGHTS style and faces."""
+
+    name: str
+    style: str
+    material_type: int
+    rectangles: tuple[Rectangle, ...]
+
+    @property
+    def file(self) -> str:
+        return f"meshes/{self.name}.stl"
+
+
+def meshes(scene: Scene) -> list[MeshSpec]:
+    """The meshes the scene needs, in deck order."""
+    g, r = scene.geometry, scene.release
+    length, width, height = g.chute_length, g.width, g.wall_height
+    out = [
+        MeshSpec("bed", "mesh/surface/stress" if scene.outputs.bed_force else "mesh/surface", 2,
+                 (Rectangle((0.0, 0.0, 0.0), (length, 0.0, 0.0), (0.0, width, 0.0)),)),
+        MeshSpec("wall", "mesh/surface/stress", 3, (Rectangle((length, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),)),
+        MeshSpec("back", "mesh/surface", 3, (Rectangle((0.0, 0.0, 0.0), (0.0, width, 0.0), (0.0, 0.0, height)),)),
+    ]  # fmt: skip
+    if g.lateral == "walls":
+        out += [
+            MeshSpec("side_left", "mesh/surface", 3, (Rectangle((0.0, 0.0, 0.0), (0.0, 0.0, height), (length, 0.0, 0.0)),)),
+            MeshSpec("side_right", "mesh/surface", 3,
+                     (Rectangle((0.0, width, 0.0), (length, 0.0, 0.0), (0.0, 0.0, height)),)),
+        ]  # fmt: skip
+    if r.settle_time > 0:
+        x_gate = r.start + r.length
+        out.append(MeshSpec("gate", "mesh/surface", 3, (Rectangle((x_gate, 0.0, 0.0), (0.0, width, 0.0), (0.0, 0.0, height)),)))
+    return out
+
+
+def _steps(interval: float, dt: float) -> int:
+    return max(1, round(interval / dt))
+
+
+def _clump_classes(scene: Scene, class_seeds: list[int]) -> list[dict]:
+    spheres = CLUMPS[scene.particles.shape]
+    out = []
+    for i, ((d, fraction), seed) in enumerate(zip(scene.diameters(), class_seeds)):
+        scaled = [[number(c * d) for c in s] for s in spheres]
+        out.append({"id": DeckText(f"template{i + 1}"), "seed": integer(seed), "fraction": number(fraction), "spheres": scaled, "n_spheres": integer(len(scaled)),
+                    "body_type": integer(i + 1)})
+    return out
+
+
+def _walls(model: DeckText, names: list[str]) -> Fragment:
+    """The one wall/gran fix over the given meshes."""
+    return Fragment("walls.j2", {"contact_model": model, "n_meshes": integer(len(names)), "wall_meshes": [word(n) for n in names]})
+
+
+def fragments(scene: Scene) -> list[Fragment]:
+    """The deck of a scene as the ordered list of fragments it needs."""
+    g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
+    c = scene.contacts
+    dt = scene.timestep()
+    alpha = math.radians(g.slope_deg)
+    rough = scene.bed.kind == "rough"
+    grain = scene.bed.grain_diameter or scene.d50
+    clumps = p.shape != "sphere"
+    mesh_list = meshes(scene)
+    model = _contact_model(scene)
+    seed_list = seeds(scene, p.classes + 2)
+    margin = p.d_max
+    contacts = (c.particle_particle, c.particle_bed, c.particle_wall)
+
+    domain = {"x0": number(-margin), "x1": number(g.chute_length + margin), "y0": number(0.0),
+              "y1": number(g.width), "z0": number(-(grain if rough else margin)), "z1": number(g.wall_height)}  # fmt: skip
+    out = [
+        Fragment("base.j2", {
+            "atom_style": word("sphere" if clumps else "granular"),
+            "atom_sort": DeckText(" sort 0 0" if clumps else ""),
+            "y_boundary": word("p" if g.lateral == "periodic" else "f"),
+            "processors": [word("*") if k == 0 else integer(k) for k in n.processors],
+            "domain": domain, "skin": number(n.skin * p.d_max), "timestep": number(dt),
+            "gravity": number(GRAVITY), "gravity_x": number(math.sin(alpha)), "gravity_z": number(-math.cos(alpha)),
+        }),
+        Fragment("materials.j2", {
+            "youngs": [number(m.youngs_modulus) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],
+            "poisson": [number(m.poisson_ratio) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],
+            "restitution": _pair_matrix(*(k.restitution for k in contacts)),
+            "friction": _pair_matrix(*(k.friction for k in contacts)),
+        }),
+    ]  # fmt: skip
+    if any(k.rolling_friction > 0 for k in contacts):
+        out.append(Fragment("contact_rolling.j2", {"rolling": _pair_matrix(*(k.rolling_friction for k in contacts))}))
+    if any(k.cohesion > 0 for k in contacts):
+        out.append(Fragment("contact_cohesion.j2", {"cohesion": _pair_matrix(*(k.cohesion for k in contacts))}))
+    out.append(Fragment("contact_model.j2", {"contact_model": model}))
+    if rough:
+        nx = max(1, round(g.chute_length / grain))
+        ny = max(1, round(g.width / grain))
+        out.append(Fragment("bed_rough.j2", {"rough": {
+            "dx": number(g.chute_length / nx), "dy": number(g.width / ny), "dz": number(grain),
+            "length": number(g.chute_length), "width": number(g.width),
+            "z_low": number(-0.25 * grain), "z_high": number(0.25 * grain),
+            "diameter": number(grain), "density": number(p.density),
+        }}))  # fmt: skip
+    out.append(Fragment("meshes.j2", {"meshes": [
+        {"id": word(m.name), "style": word(m.style), "file": DeckText(m.file), "type": integer(m.material_type)}
+        for m in mesh_list
+    ]}))  # fmt: skip
+    out.append(_walls(model, [m.name for m in mesh_list]))
+    classes = scene.diameters()
+    if clumps:
+        out.append(Fragment("particles_clump.j2", {
+            "classes": _clump_classes(scene, seed_list[: len(classes)]),
+            "density": number(p.density), "distribution_seed": integer(seed_list[-2]), "n_classes": integer(len(classes)),
+        }))  # fmt: skip
+    else:
+        out.append(Fragment("particles_sphere.j2", {
+            "classes": [{"id": DeckText(f"template{i + 1}"), "seed": integer(s), "radius": number(d / 2),
+                         "fraction": number(f)} for i, ((d, f), s) in enumerate(zip(classes, seed_list))],
+            "density": number(p.density), "distribution_seed": integer(seed_list[-2]), "n_classes": integer(len(classes)),
+        }))  # fmt: skip
+    z_floor = 0.25 * grain + 0.5 * p.d_max if rough else 0.0
+    out.append(Fragment("release.j2", {
+        "box": {"x0": number(r.start), "x1": number(r.start + r.length), "y0": number(0.0), "y1": number(g.width),
+                "z0": number(z_floor), "z1": number(z_floor + r.height)},
+        "insert_seed": integer(seed_list[-1]),
+        "amount_keyword": DeckText("mass_in_region" if r.mass is not None else "particles_in_region"),
+        "amount": number(r.mass) if r.mass is not None else integer(r.particles),
+        "integrator": word("multisphere" if clumps else "nve/sphere"),
+    }))  # fmt: skip
+    if r.settle_time > 0:
+        out.append(Fragment("settle.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
+        out.append(_walls(model, [m.name for m in mesh_list if m.name != "gate"]))
+    if r.velocity != 0:
+        out.append(Fragment("release_velocity.j2", {"release_velocity": number(r.velocity)}))
+    out.append(Fragment("monitor.j2", {
+        "clumps": clumps, "released_mass": number(r.mass) if clumps else DeckText(""),
+        "thermo_steps": integer(_steps(o.thermo_interval, dt)),
+        "timestep_fraction_warn": number(min(1.0, 1.01 * n.timestep_fraction)),
+    }))  # fmt: skip
+    out.append(Fragment("output_force.j2", {
+        "force_steps": integer(_steps(o.force_interval, dt)),
+        "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
+        "force_file": DeckText(FORCE_FILE),
+    }))  # fmt: skip
+    if o.dump_interval > 0:
+        out.append(Fragment("output_dump.j2", {
+            "dump_steps": integer(_steps(o.dump_interval, dt)), "dump_file": DeckText(DUMP_FILE),
+            "dump_columns": [DeckText(col) for col in dump_columns(scene)],
+        }))  # fmt: skip
+    run_steps = _steps(n.duration, dt)
+    if n.end == "time":
+        out.append(Fragment("run_time.j2", {"run_steps": integer(run_steps)}))
+    else:
+        chunk = _steps(n.arrest_check, dt)
+        out.append(Fragment("run_arrest.j2", {
+            "arrest_speed": number(n.arrest_speed), "arrest_chunk_steps": integer(chunk),
+            "arrest_chunks": integer(math.ceil(run_steps / chunk)),
+        }))  # fmt: skip
+    out.append(Fragment("end.j2", {}))
+    return out
+
+
+def force_sources(scene: Scene) -> list[str]:
+    """Meshes whose total force is logged, in column order."""
+    return ["wall", "bed"] if scene.outputs.bed_force else ["wall"]
+
+
+def dump_columns(scene: Scene) -> list[str]:
+    """LIGGGHTS columns of the particle dump, in order."""
+    return [col for f in scene.outputs.fields for col in DUMP_FIELDS[f]]
+
+
+def render_deck(scene: Scene) -> str:
+    """The complete LIGGGHTS input deck of a scene (deterministic text)."""
+    header = (
+        f"# wallimpact case {scene.case_id()}: granular impact on a rigid wall at the foot of a chute\n"
+        "# generated by coupling.deck from liggghts_inputs/; run with: liggghts -in in.liggghts\n"
+    )
+    return header + "".join(f.render() for f in fragments(scene))
+
+
+def deck_record(scene: Scene) -> dict:
+    """What downstream readers need to know about the deck: files, columns, steps."""
+    dt = scene.timestep()
+    o = scene.outputs
+    return {
+        "case_id": scene.case_id(),
+        "deck": DECK_FILE,
+        "timestep": dt,
+        "rayleigh_time": scene.rayleigh_time(),
+        "run_steps": _steps(scene.numerics.duration, dt),
+        "settle_steps": _steps(scene.release.settle_time, dt) if scene.release.settle_time > 0 else 0,
+        "counts_particles": scene.particles.shape == "sphere",
+        "force_file": FORCE_FILE,
+        "force_steps": _steps(o.force_interval, dt),
+        "force_columns": [f"{name}_f{axis}" for name in force_sources(scene) for axis in "xyz"],
+        "dump_file": DUMP_FILE if o.dump_interval > 0 else None,
+        "dump_steps": _steps(o.dump_interval, dt) if o.dump_interval > 0 else None,
+        "dump_columns": dump_columns(scene) if o.dump_interval > 0 else [],
+        "meshes": [m.file for m in meshes(scene)],
+        "fragments": [f.template for f in fragments(scene)],
+    }
+
+
+def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) -> Path:
+    """Write a complete case directory that runs with plain ``liggghts -in in.liggghts``.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+    directory : str or Path
+        The case directory; created if needed.
+    overwrite : bool
+        Replace the generated files of an existing case (its results are kept).
+
+    Returns
+    -------
+    Path
+        The case directory.
+
+    Raises
+    ------
+    FileExistsError
+        The directory already holds a deck and ``overwrite`` is false.
+    """
+    directory = Path(directory)
+    if (directory / DECK_FILE).exists() and not overwrite:
+        raise FileExistsError(f"{directory} already holds a case (pass overwrite to replace its deck)")
+    deck = render_deck(scene)  # render first: nothing is written if the scene cannot be rendered
+    (directory / "meshes").mkdir(parents=True, exist_ok=True)
+    post = directory / Path(DUMP_FILE).parent
+    if post.exists() and overwrite:
+        shutil.rmtree(post)
+    post.mkdir(exist_ok=True)
+    for mesh in meshes(scene):
+        with atomic_output(directory / mesh.file) as tmp:
+            tmp.write_text(stl_text(mesh.name, list(mesh.rectangles), max_tile=scene.geometry.width))
+    outputs = {
+        SCENE_FILE: json.dumps(scene.to_dict(), indent=2, sort_keys=True) + "\n",
+        RECORD_FILE: json.dumps(deck_record(scene), indent=2, sort_keys=True) + "\n",
+        DECK_FILE: deck,
+    }
+    for name, text in outputs.items():
+        with atomic_output(directory / name) as tmp:
+            tmp.write_text(text)
+    return directory

@@ -1,0 +1,317 @@
+"""A scene: one granular impact on a rigid wall at the foot of an inclined chute.
+
+Frame (LIGGGHTS tilts gravity, so the bed is the plane z = 0): x along the
+chute, downslope positive, from its upper end (x = 0) to the wall
+(x = ``geometry.chute_length``); y across, from 0 to ``geometry.width``; z
+normal to the bed.  Every value is in SI units; :func:`load_scene` reads a TOML
+file and validates it completely before anything else happens.  The tables and
+keys are those of the records below (``wallimpact scene-keys`` lists them with
+units, defaults and meaning).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from coupling.typed import ConfigError, from_mapping, param, to_mapping
+
+#: Largest volume fraction at which insert/pack reliably places the released
+#: particles at random without overlaps.
+INSERT_PACKING_MAX = 0.3
+
+#: Shapes of clumps of spheres (relative sphere centres and radii, in units of
+#: the clump's bounding diameter).  "sphere" is a single sphere.
+CLUMPS: dict[str, tuple[tuple[float, float, float, float], ...]] = {
+    "dimer": ((-0.25, 0.0, 0.0, 0.25), (0.25, 0.0, 0.0, 0.25)),
+    "trimer": ((-0.3, -0.1732, 0.0, 0.2), (0.3, -0.1732, 0.0, 0.2), (0.0, 0.3464, 0.0, 0.2)),
+    "tetrahedron": (
+        (0.0, 0.0, 0.3, 0.2),
+        (0.2828, 0.0, -0.1, 0.2),
+        (-0.1414, 0.2449, -0.1, 0.2),
+        (-0.1414, -0.2449, -0.1, 0.2),
+    ),
+}
+
+#: Per-particle dump fields and the LIGGGHTS columns each one writes.
+DUMP_FIELDS: dict[str, tuple[str, ...]] = {
+    "id": ("id",),
+    "type": ("type",),
+    "position": ("x", "y", "z"),
+    "velocity": ("vx", "vy", "vz"),
+    "radius": ("radius",),
+    "mass": ("mass",),
+    "omega": ("omegax", "omegay", "omegaz"),
+    "force": ("fx", "fy", "fz"),
+}
+
+
+@dataclass(frozen=True)
+class Geometry:
+    slope_deg: float = param(40.0, unit="degree", doc="chute inclination", low=0.0, high=89.0, low_open=True)
+    chute_length: float = param(2.0, unit="m", doc="bed length from the chute's upper end to the wall",
+                                low=0.0, high=1000.0, low_open=True)  # fmt: skip
+    width: float = param(0.1, unit="m", doc="chute width (the period of a periodic slab)",
+                         low=0.0, high=100.0, low_open=True)  # fmt: skip
+    lateral: str = param("periodic", unit="", doc="lateral boundaries: periodic slab or side walls",
+                         choices=("periodic", "walls"))  # fmt: skip
+    wall_height: float = param(0.6, unit="m", doc="height of the wall and of the domain, normal to the bed",
+                               low=0.0, high=1000.0, low_open=True)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Release:
+    mass: float | None = param(None, unit="kg", doc="released mass (give this or particles)",
+                               low=0.0, high=1e7, low_open=True)  # fmt: skip
+    particles: int | None = param(None, unit="1", doc="released particle count (give this or mass)",
+                                  low=1, high=10_000_000)  # fmt: skip
+    start: float = param(0.0, unit="m", doc="distance of the release box's upper end from the chute's upper end",
+                         low=0.0, high=1000.0)  # fmt: skip
+    length: float = param(0.5, unit="m", doc="release box length along the chute", low=0.0, high=1000.0, low_open=True)
+    height: float = param(0.3, unit="m", doc="release box height normal to the bed", low=0.0, high=1000.0, low_open=True)
+    velocity: float = param(0.0, unit="m s-1", doc="velocity along the chute given at release", low=-100.0, high=100.0)
+    settle_time: float = param(0.3, unit="s", doc="time the mass settles behind a gate before release (0: no gate)",
+                               low=0.0, high=100.0)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Particles:
+    d_min: float = param(0.0125, unit="m", doc="smallest diameter", low=0.0, high=10.0, low_open=True)
+    d_max: float = param(0.025, unit="m", doc="largest diameter", low=0.0, high=10.0, low_open=True)
+    classes: int = param(4, unit="1", doc="size classes discretising [d_min, d_max] (equal mass fractions)",
+                         low=1, high=50)  # fmt: skip
+    density: float = param(2500.0, unit="kg m-3", doc="particle density", low=1.0, high=30000.0)
+    shape: str = param("sphere", unit="", doc="sphere, or a clump of spheres (LIGGGHTS multisphere)",
+                       choices=("sphere", *CLUMPS))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Material:
+    youngs_modulus: float = param(1e7, unit="Pa", doc="Young's modulus", low=1e3, high=1e12)
+    poisson_ratio: float = param(0.3, unit="1", doc="Poisson ratio", low=0.0, high=0.5, high_open=True)
+
+
+@dataclass(frozen=True)
+class Materials:
+    particle: Material
+    bed: Material
+    wall: Material
+
+
+@dataclass(frozen=True)
+class Contact:
+    restitution: float = param(0.5, unit="1", doc="coefficient of restitution", low=0.01, high=1.0)
+    friction: float = param(0.5, unit="1", doc="Coulomb friction coefficient", low=0.0, high=10.0)
+    rolling_friction: float = param(0.0, unit="1", doc="rolling-resistance coefficient (epsd2 model; 0: off)",
+                                    low=0.0, high=10.0)  # fmt: skip
+    cohesion: float = param(0.0, unit="J m-3", doc="cohesion energy density (sjkr model; 0: off)", low=0.0, high=1e9)
+
+
+@dataclass(frozen=True)
+class Contacts:
+    particle_particle: Contact
+    particle_bed: Contact
+    particle_wall: Contact
+
+
+@dataclass(frozen=True)
+class Bed:
+    kind: str = param("smooth", unit="", doc="smooth frictional plane, or rough: a layer of fixed grains",
+                      choices=("smooth", "rough"))  # fmt: skip
+    grain_diameter: float | None = param(None, unit="m", doc="diameter of the fixed grains of a rough bed "
+                                         "(default: the mean of d_min and d_max)", low=0.0, high=10.0,
+                                         low_open=True)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Numerics:
+    timestep_fraction: float = param(0.1, unit="1", doc="time step as a fraction of the Rayleigh time of the "
+                                     "smallest particle", low=0.0, high=0.5, low_open=True)  # fmt: skip
+    skin: float = param(0.5, unit="1", doc="neighbour skin in units of d_max", low=0.01, high=5.0)
+    processors: tuple[int, ...] = param([1, 0, 1], unit="1", doc="processor grid along x, y, z (0: chosen by "
+                                        "LIGGGHTS)", low=0, high=4096)  # fmt: skip
+    end: str = param("time", unit="", doc="stop after duration, or at arrest (kinetic energy below threshold)",
+                     choices=("time", "arrest"))  # fmt: skip
+    duration: float = param(2.0, unit="s", doc="simulated time after release (the upper limit with end = arrest)",
+                            low=0.0, high=1e4, low_open=True)  # fmt: skip
+    arrest_speed: float = param(0.01, unit="m s-1", doc="arrest when the rms particle speed falls below this",
+                                low=0.0, high=100.0, low_open=True)  # fmt: skip
+    arrest_check: float = param(0.05, unit="s", doc="interval between arrest checks", low=0.0, high=100.0,
+                                low_open=True)  # fmt: skip
+    seed: int = param(1, unit="1", doc="random seed of the packing (insertion)", low=1, high=2**31 - 1000)
+
+
+@dataclass(frozen=True)
+class Outputs:
+    fields: tuple[str, ...] = param(["id", "position", "velocity", "radius"], unit="",
+                                    doc="per-particle fields dumped", choices=tuple(DUMP_FIELDS))  # fmt: skip
+    dump_interval: float = param(0.01, unit="s", doc="time between particle dumps (0: no dump)", low=0.0, high=1e4)
+    force_interval: float = param(0.001, unit="s", doc="wall-force averaging and sampling interval",
+                                  low=0.0, high=100.0, low_open=True)  # fmt: skip
+    bed_force: bool = param(False, unit="", doc="also record the total force on the bed")
+    thermo_interval: float = param(0.01, unit="s", doc="time between progress lines in the log",
+                                   low=0.0, high=100.0, low_open=True)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Scene:
+    geometry: Geometry
+    release: Release
+    particles: Particles
+    materials: Materials
+    contacts: Contacts
+    bed: Bed
+    numerics: Numerics
+    outputs: Outputs
+
+    @property
+    def d50(self) -> float:
+        """Median diameter by mass of the size distribution, m."""
+        return 0.5 * (self.particles.d_min + self.particles.d_max)
+
+    def diameters(self) -> list[tuple[float, float]]:
+        """Size classes ``(diameter m, mass fraction)``: equal mass fractions at the class centres."""
+        p = self.particles
+        n = p.classes
+        if n == 1 or p.d_min == p.d_max:
+            return [(p.d_min if p.d_min == p.d_max else 0.5 * (p.d_min + p.d_max), 1.0)]
+        step = (p.d_max - p.d_min) / n
+        return [(p.d_min + (i + 0.5) * step, 1.0 / n) for i in range(n)]
+
+    def rayleigh_time(self) -> float:
+        """Rayleigh time of the smallest particle, s (as LIGGGHTS' check/timestep/gran computes it)."""
+        m = self.materials.particle
+        shear = m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio))
+        r_min = min(d for d, _ in self.diameters()) / 2.0
+        if self.particles.shape != "sphere":
+            r_min *= min(s[3] for s in CLUMPS[self.particles.shape]) * 2.0
+        return math.pi * r_min * math.sqrt(self.particles.density / shear) / (0.1631 * m.poisson_ratio + 0.8766)
+
+    def timestep(self) -> float:
+        """DEM time step, s."""
+        return self.numerics.timestep_fraction * self.rayleigh_time()
+
+    def to_dict(self) -> dict:
+        """The canonical mapping of the scene, every default included."""
+        return to_mapping(self)
+
+    def case_id(self) -> str:
+        """Hash of the canonical, typed scene (``0.1`` and ``0.10`` are the same case)."""
+        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def replace(self, **changes: dict) -> Scene:
+        """A copy with some sections' fields changed: ``scene.replace(geometry={"slope_deg": 35})``."""
+        data = self.to_dict()
+        for section, values in changes.items():
+            data[section].update(values)
+        return scene_from_dict(data)
+
+
+def _check_consistency(scene: Scene) -> None:
+    """Cross-field rules; one-line errors naming the field."""
+    g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
+    if p.d_min > p.d_max:
+        raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")
+    if (r.mass is None) == (r.particles is None):
+        raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
+    if r.start + r.length > g.chute_length - p.d_max:
+        raise ConfigError(
+            f"release.start + release.length must end at least d_max before the wall "
+            f"(<= {g.chute_length - p.d_max:g} m); got {r.start + r.length:g}"
+        )
+    if r.height + p.d_max > g.wall_height:
+        raise ConfigError(f"release.height must be below geometry.wall_height - d_max ({g.wall_height - p.d_max:g} m)")
+    if g.width < 2.0 * p.d_max:
+        raise ConfigError(f"geometry.width must be at least 2 d_max ({2 * p.d_max:g} m); got {g.width:g}")
+    if r.height < p.d_max or r.length < p.d_max:
+        raise ConfigError(f"release.length and release.height must be at least d_max ({p.d_max:g} m)")
+    volume = r.length * g.width * r.height
+    if r.mass is not None:
+        solid = r.mass / p.density
+    else:
+        mean_volume = sum(f / d**3 for d, f in scene.diameters()) ** -1 * math.pi / 6  # mass-weighted classes
+        solid = r.particles * mean_volume
+    if solid > INSERT_PACKING_MAX * volume:
+        limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
+        what = "release.mass" if r.mass is not None else "release.particles"
+        raise ConfigError(
+            f"{what} does not fit the release box at the insertion volume fraction {INSERT_PACKING_MAX}: "
+            f"enlarge the box or release less (at most {limit:.4g} {'kg' if r.mass is not None else 'm3 of solid'})"
+        )
+    if len(n.processors) != 3:
+        raise ConfigError(f"numerics.processors must have 3 entries (x, y, z); got {len(n.processors)}")
+    if p.shape != "sphere" and any(k != 1 for k in n.processors):
+        raise ConfigError("numerics.processors must be [1, 1, 1] for clumps (multisphere is unreliable across ranks)")
+    if p.shape != "sphere" and r.mass is None:
+        raise ConfigError("release.mass is required for clumps (release.particles counts spheres only)")
+    if o.dump_interval > n.duration:
+        raise ConfigError(f"outputs.dump_interval must not exceed numerics.duration ({n.duration:g} s)")
+    dt = scene.timestep()
+    for name, value in (("outputs.force_interval", o.force_interval), ("outputs.thermo_interval", o.thermo_interval),
+                        ("numerics.arrest_check", n.arrest_check)):  # fmt: skip
+        if value < dt:
+            raise ConfigError(f"{name} must be at least one time step ({dt:.3g} s); got {value:g}")
+    if n.duration / dt > 1e9:
+        raise ConfigError(f"numerics.duration needs {n.duration / dt:.3g} steps; at most 1e9 are allowed")
+    if o.dump_interval and "position" not in o.fields:
+        raise ConfigError("outputs.fields must include 'position' when particles are dumped")
+
+
+def scene_from_dict(data: dict) -> Scene:
+    """Build and validate a scene from a mapping (as read from TOML).
+
+    Parameters
+    ----------
+    data : dict
+        Tables ``geometry, release, particles, materials, contacts, bed,
+        numerics, outputs``; anything left out takes its default.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ConfigError
+        One line naming the offending field and its allowed values.
+    """
+    scene = from_mapping(Scene, data)
+    _check_consistency(scene)
+    return scene
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene TOML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ConfigError
+        Invalid TOML or an invalid value, in one line naming the file and the field.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+    try:
+        return scene_from_dict(data)
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {err}") from None
+
+
+SECTIONS = tuple(f.name for f in dataclasses.fields(Scene))

@@ -1,0 +1,188 @@
+"""Typed, documented, range-checked configuration records.
+
+A record is a frozen dataclass whose fields are declared with :func:`param`
+(a leaf: number, integer, flag, choice or list, with unit, range and doc) or
+as another record (a section).  :func:`from_mapping` builds a record from the
+mapping of a TOML file and refuses, with one line naming the dotted field and
+what is allowed, unknown keys, missing values, wrong types, NaN, infinities and
+values out of range.  :func:`to_mapping` gives the canonical mapping back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+REQUIRED = dataclasses.MISSING
+
+
+class ConfigError(ValueError):
+    """A configuration value that is not allowed; the message is one line."""
+
+
+def param(
+    default: Any = REQUIRED,
+    *,
+    unit: str,
+    doc: str,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    choices: tuple | None = None,
+) -> Any:
+    """Declare a leaf field of a record.
+
+    Parameters
+    ----------
+    default
+        The default value; omit for a required field.  Lists are copied.
+    unit : str
+        Unit of the value ("1" for dimensionless, "" for names and flags).
+    doc : str
+        What the value is.
+    low, high : float, optional
+        Allowed range of a number (or of each number of a list).
+    low_open, high_open : bool
+        Whether the bounds themselves are excluded.
+    choices : tuple, optional
+        The allowed values of a name (or of each item of a list).
+    """
+    meta = {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
+            "high_open": high_open, "choices": choices}  # fmt: skip
+    if isinstance(default, list):
+        frozen = tuple(default)
+        return dataclasses.field(default=frozen, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _range_text(meta: Mapping[str, Any]) -> str:
+    left = "(" if meta["low_open"] else "["
+    right = ")" if meta["high_open"] else "]"
+    low = "-inf" if meta["low"] is None else f"{meta['low']:g}"
+    high = "inf" if meta["high"] is None else f"{meta['high']:g}"
+    unit = f" {meta['unit']}" if meta["unit"] not in ("", "1") else ""
+    return f"{left}{low}, {high}{right}{unit}"
+
+
+def _check_number(name: str, value: Any, kind: type, meta: Mapping[str, Any]) -> float | int:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{name} must be a {'whole number' if kind is int else 'number'}; got {value!r}")
+    if kind is int and not isinstance(value, int):
+        raise ConfigError(f"{name} must be a whole number; got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{name} must be a finite number in {_range_text(meta)}; got {value!r}")
+    low, high = meta["low"], meta["high"]
+    too_low = low is not None and (value <= low if meta["low_open"] else value < low)
+    too_high = high is not None and (value >= high if meta["high_open"] else value > high)
+    if too_low or too_high:
+        raise ConfigError(f"{name} must lie in {_range_text(meta)}; got {value!r}")
+    return kind(value)
+
+
+def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> Any:
+    origin = typing.get_origin(kind)
+    if origin is typing.Union or isinstance(kind, type(int | None)):
+        options = [k for k in typing.get_args(kind) if k is not type(None)]
+        if value is None and type(None) in typing.get_args(kind):
+            return None
+        errors = []
+        for option in options:
+            try:
+                return _check_leaf(name, value, option, meta)
+            except ConfigError as err:
+                errors.append(str(err))
+        raise ConfigError(errors[0])
+    if origin is tuple:
+        (item,) = {a for a in typing.get_args(kind) if a is not Ellipsis}
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{name} must be a list; got {value!r}")
+        return tuple(_check_leaf(f"{name}[{i}]", v, item, meta) for i, v in enumerate(value))
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{name} must be true or false; got {value!r}")
+        return value
+    if kind is str:
+        choices = meta["choices"]
+        if not isinstance(value, str) or value not in choices:
+            raise ConfigError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
+        return value
+    if kind in (int, float):
+        return _check_number(name, value, kind, meta)
+    raise TypeError(f"unsupported field type {kind!r} for {name}")
+
+
+def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
+    """Build the record ``cls`` from a (TOML) mapping, validating every value.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose fields are declared with :func:`param` or are records.
+    data : mapping
+        The values; missing optional ones take their defaults.
+    prefix : str
+        Dotted path of ``data`` in the whole configuration, for messages.
+
+    Returns
+    -------
+    cls
+        The record.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the dotted field and what it may be.
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{prefix.rstrip('.') or 'the configuration'} must be a table")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(f"unknown key {prefix}{unknown[0]}; allowed: {', '.join(fields)}")
+    values = {}
+    for name, field in fields.items():
+        dotted = f"{prefix}{name}"
+        kind = hints[name]
+        if dataclasses.is_dataclass(kind):
+            values[name] = from_mapping(kind, data.get(name, {}), f"{dotted}.")
+        elif name in data:
+            values[name] = _check_leaf(dotted, data[name], kind, field.metadata)
+        elif field.default is REQUIRED:
+            raise ConfigError(f"missing key {dotted} ({field.metadata['doc']}, {field.metadata['unit'] or 'name'})")
+        else:
+            values[name] = field.default
+    return cls(**values)
+
+
+def to_mapping(record: Any) -> dict[str, Any]:
+    """The canonical mapping of a record: every field, defaults included, tuples as lists."""
+    out = {}
+    for field in dataclasses.fields(record):
+        value = getattr(record, field.name)
+        if dataclasses.is_dataclass(value):
+            out[field.name] = to_mapping(value)
+        elif isinstance(value, tuple):
+            out[field.name] = list(value)
+        else:
+            out[field.name] = value
+    return out
+
+
+def describe(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:
+    """Rows ``(dotted name, unit, default, doc)`` for every leaf of a record type, for documentation."""
+    rows = []
+    hints = typing.get_type_hints(cls)
+    for field in dataclasses.fields(cls):
+        kind = hints[field.name]
+        if dataclasses.is_dataclass(kind):
+            rows += describe(kind, f"{prefix}{field.name}.")
+            continue
+        meta = field.metadata
+        default = "required" if field.default is REQUIRED else repr(field.default)
+        rows.append((f"{prefix}{field.name}", meta["unit"], default, meta["doc"]))
+    return rows
