@@ -135,7 +135,7 @@ def meshes(scene: Scene) -> list[MeshSpec]:
         ]  # fmt: skip
     if r.settle_time > 0:
         x_gate = r.start + r.length
-        out.append(MeshSpec("gate", "mesh/surface", 3, (Rectangle((x_gate, 0.0, 0.0), (0.0, width, 0.0), (0.0, 0.0, height)),)))
+        out.append(MeshSpec("gate", "mesh/surface", 3, (Rectangle((x_gate, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),)))
     return out
 
 
