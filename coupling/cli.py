@@ -33,6 +33,16 @@ def _simulate(args: argparse.Namespace) -> None:
         raise RuntimeError(f"{args.case}: {result.status}: {result.reason}")
 
 
+def _scene_keys(args: argparse.Namespace) -> None:
+    from coupling.scene import Scene
+    from coupling.typed import describe
+
+    rows = describe(Scene)
+    width = max(len(r[0]) for r in rows)
+    for name, unit, default, doc in rows:
+        print(f"{name:<{width}}  {unit or '-':<8} {default:<26} {doc}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wallimpact`` with its subcommands."""
     parser = argparse.ArgumentParser(prog="wallimpact", description=__doc__)
@@ -52,6 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
     simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
     simulate.set_defaults(func=_simulate)
+    keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
+    keys.set_defaults(func=_scene_keys)
     return parser
 
 

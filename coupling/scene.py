@@ -60,7 +60,7 @@ class Geometry:
                          low=0.0, high=100.0, low_open=True)  # fmt: skip
     lateral: str = param("periodic", unit="", doc="lateral boundaries: periodic slab or side walls",
                          choices=("periodic", "walls"))  # fmt: skip
-    wall_height: float = param(0.6, unit="m", doc="height of the wall and of the domain, normal to the bed",
+    wall_height: float = param(0.6, unit="m", doc="height of the wall normal to the bed (the domain grows above it as needed)",
                                low=0.0, high=1000.0, low_open=True)  # fmt: skip
 
 

@@ -1,0 +1,152 @@
+"""Real LIGGGHTS runs, sized to seconds: the force pipeline against statics, and a real impact."""
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coupling.cli import main
+from coupling.deck import write_case
+from coupling.engine import child_environment, run_case
+from coupling.scene import load_scene
+
+HERE = Path(__file__).resolve().parent
+PILE = HERE / "scenes" / "pile.toml"
+IMPACT = HERE.parent / "campaigns" / "scenes" / "impact_small.toml"
+G = 9.81
+
+
+def forces(case, scene):
+    """Time (s after release) and the logged force columns of a run."""
+    record = json.loads((case / "deck.json").read_text())
+    data = np.loadtxt(case / record["force_file"], ndmin=2)
+    return data[:, 0] * scene.timestep(), dict(zip(record["force_columns"], data[:, 1:].T))
+
+
+def quantisation(scene, count):
+    """How far the mass of ``count`` particles drawn at random from the size classes may miss the mean.
+
+    LIGGGHTS inserts the particle count that carries the requested mass on
+    average, drawing each size at random: 3 standard deviations of that sum,
+    plus one largest particle.
+    """
+    d = np.array([d for d, _ in scene.diameters()])
+    share = np.array([f for _, f in scene.diameters()]) / d**3
+    share /= share.sum()  # number fractions of the mass fractions
+    masses = scene.particles.density * np.pi / 6 * d**3
+    spread = np.sqrt(np.sum(share * (masses - np.sum(share * masses)) ** 2))
+    return 3 * spread * np.sqrt(count) + masses.max()
+
+
+def check_mass_and_count(scene, result):
+    assert result.ok, result.reason
+    assert result.final_particles == result.released  # no particle left the domain
+    assert abs(scene.release.mass - result.released_mass) <= quantisation(scene, result.released)
+    assert result.liggghts_version.startswith("Version LIGGGHTS")
+
+
+@pytest.fixture(scope="module")
+def piles(tmp_path_factory):
+    """The same pile settled against the wall on a frictionless and on a frictional bed."""
+    out = {}
+    for mu in (0.0, 0.4):
+        scene = load_scene(PILE).replace(contacts={"particle_bed": {"friction": mu}})
+        case = write_case(scene, tmp_path_factory.mktemp(f"pile{mu}"))
+        out[mu] = scene, case, run_case(case)
+    return out
+
+
+def settled(scene, case, window=0.3):
+    """Forces averaged over the last ``window`` seconds of the run."""
+    t, f = forces(case, scene)
+    late = t > t[-1] - window
+    return {name: float(values[late].mean()) for name, values in f.items()}
+
+
+def test_settled_pile_on_a_frictionless_bed_loads_the_wall_with_its_downslope_weight(piles):
+    scene, case, result = piles[0.0]
+    check_mass_and_count(scene, result)
+    weight = result.released_mass * G * math.sin(math.radians(scene.geometry.slope_deg))
+    f = settled(scene, case)
+    assert f["wall_fx"] == pytest.approx(weight, rel=0.01)
+    assert abs(f["bed_fx"]) < 1e-9 * weight  # a frictionless bed takes no shear
+
+
+def test_bed_friction_unloads_the_wall_and_the_balance_closes(piles):
+    scene, case, result = piles[0.4]
+    check_mass_and_count(scene, result)
+    weight = result.released_mass * G * math.sin(math.radians(scene.geometry.slope_deg))
+    f = settled(scene, case)
+    assert f["wall_fx"] < 0.97 * weight
+    assert f["wall_fx"] + f["bed_fx"] == pytest.approx(weight, rel=0.01)
+    # the bed carries the normal weight, less what wall friction holds
+    normal = result.released_mass * G * math.cos(math.radians(scene.geometry.slope_deg))
+    assert -(f["bed_fz"] + f["wall_fz"]) == pytest.approx(normal, rel=0.01)
+
+
+@pytest.fixture(scope="module")
+def impact(tmp_path_factory):
+    scene = load_scene(IMPACT)
+    case = tmp_path_factory.mktemp("impact")
+    assert main(["-q", "deck", str(IMPACT), "-o", str(case)]) == 0
+    return scene, case, run_case(case, ranks=2)
+
+
+def test_real_impact_has_a_rise_a_peak_and_a_residual(impact):
+    scene, case, result = impact
+    check_mass_and_count(scene, result)
+    assert result.ranks == 2 and result.cpu_time > result.wall_time  # both ranks worked
+    t, f = forces(case, scene)
+    force = f["wall_fx"]
+    assert t[-1] == pytest.approx(scene.numerics.duration, abs=2 * scene.outputs.force_interval)
+    arrival = t[np.argmax(force > 1.0)]
+    assert arrival > 0.2  # the front needs time to slide down the chute
+    assert np.all(np.abs(force[t < arrival - 0.05]) < 1e-9)  # nothing touches the wall before
+    i_peak = int(np.argmax(force))
+    residual = force[t > t[-1] - 0.3].mean()
+    weight = result.released_mass * G * math.sin(math.radians(scene.geometry.slope_deg))
+    assert t[i_peak] > arrival
+    assert force[i_peak] > 1.5 * residual
+    assert 0.5 * weight < residual < 1.3 * weight  # locked-in stress can push it above m g sin(alpha)
+    assert (case / "post" / "particles.bin").stat().st_size > 0
+
+
+def test_case_runs_with_plain_liggghts_without_the_package(impact, tmp_path):
+    scene = load_scene(PILE).replace(numerics={"duration": 0.05}, outputs={"bed_force": False})
+    write_case(scene, tmp_path)
+    done = subprocess.run(["liggghts", "-in", "in.liggghts", "-log", "log.plain"], cwd=tmp_path,
+                          env=child_environment(), capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0, done.stdout[-2000:]
+    assert "wallimpact: end of deck" in done.stdout
+    assert (tmp_path / "wall_force.txt").exists()
+
+
+def test_a_failing_deck_is_reported_with_its_reason_and_log_tail(tmp_path):
+    write_case(load_scene(PILE), tmp_path)
+    deck = tmp_path / "in.liggghts"
+    deck.write_text(deck.read_text().replace("pair_coeff      * *", "pair_coeff      * * nonsense_model"))
+    result = run_case(tmp_path)
+    assert result.status == "failure"
+    assert result.reason.startswith("ERROR")
+    assert "pair_coeff" in result.log_tail or "ERROR" in result.log_tail
+    recorded = json.loads((tmp_path / "run.json").read_text())
+    assert recorded["status"] == "failure" and recorded["reason"] == result.reason
+
+
+def test_a_run_past_its_timeout_is_killed_and_reported(tmp_path):
+    write_case(load_scene(IMPACT), tmp_path)
+    result = run_case(tmp_path, timeout=1.0, poll_interval=0.1)
+    assert result.status == "timeout"
+    assert result.wall_time < 10.0
+
+
+def test_particles_that_leave_the_domain_fail_the_run(tmp_path):
+    # a low wall: the surge overtops it and leaves the domain through its downstream end
+    scene = load_scene(IMPACT).replace(geometry={"wall_height": 0.4}, release={"mass": 10.0, "height": 0.3},
+                                       numerics={"duration": 1.2})  # fmt: skip
+    result = run_case(write_case(scene, tmp_path))
+    assert result.status == "failure"
+    assert "left the domain" in result.reason
