@@ -1,0 +1,203 @@
+"""Turn a finished LIGGGHTS case into one netCDF4 file of depth-averaged fields.
+
+:func:`convert_case` reads the case's own records (``scene.json``,
+``deck.json``, ``run.json``), walks the particle dump frame by frame (bounded
+memory), coarse-grains each frame (:mod:`coupling.coarse`), measures the impact
+(:mod:`coupling.impact`), reads the wall-force log, and returns an
+:class:`xarray.Dataset` with dimensions ``time`` (dump frames), ``x`` (cells
+along the chute) and ``force_time`` (force samples).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from coupling.coarse import KERNELS, THICKNESS_RULES, depth_averaged_fields, support_radius, uniform_grid
+from coupling.deck import RECORD_FILE, SCENE_FILE
+from coupling.dump import iter_frames
+from coupling.engine import RUN_FILE
+from coupling.files import atomic_output
+from coupling.impact import dead_zone_measures, dead_zone_members, incoming_flow, wall_runup
+from coupling.scene import Scene, scene_from_dict
+from coupling.typed import from_mapping, param, to_mapping
+from coupling.variables import attrs_of
+
+log = logging.getLogger(__name__)
+
+FIELDS_FILE = "fields.nc"
+GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class Conversion:
+    """How particles become fields; lengths in units of the scene's d50."""
+
+    kernel: str = param("lucy", unit="", doc="coarse-graining kernel along the chute", choices=KERNELS)
+    width: float = param(2.0, unit="d50", doc="kernel width (heaviside: the cell length)", low=0.1, high=100.0)
+    spacing: float = param(0.5, unit="d50", doc="cell length of the grid (heaviside: ignored, = width)",
+                           low=0.05, high=100.0)  # fmt: skip
+    thickness_rule: str = param("cumulative", unit="", doc="thickness rule", choices=THICKNESS_RULES)
+    window: float = param(15.0, unit="d50", doc="length of the incoming-flow window upstream of the bore",
+                          low=0.5, high=1000.0)  # fmt: skip
+    rest_speed: float = param(0.05, unit="m s-1", doc="particles slower than this are at rest", low=0.0,
+                              high=100.0, low_open=True)  # fmt: skip
+    contact_gap: float = param(0.05, unit="d50", doc="contact tolerance of the dead-zone search", low=0.0, high=1.0)
+
+    def to_dict(self) -> dict:
+        return to_mapping(self)
+
+
+def conversion_from_dict(data: dict | None) -> Conversion:
+    """Validated conversion settings from a mapping (a TOML table); defaults for what is left out."""
+    return from_mapping(Conversion, data or {}, "conversion.")
+
+
+def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
+    cols = frame.columns
+    missing = [c for c in ("x", "y", "z", "radius", "vx") if c not in cols]
+    if missing:
+        raise ValueError(f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
+                         f"'radius' to outputs.fields")  # fmt: skip
+    r = cols["radius"]
+    mass = cols["mass"] if "mass" in cols else scene.particles.density * (4.0 / 3.0 * math.pi) * r**3
+    speed = np.sqrt(cols["vx"] ** 2 + cols.get("vy", 0.0) ** 2 + cols.get("vz", 0.0) ** 2)
+    return {"x": cols["x"], "y": cols["y"], "z": cols["z"], "r": r, "m": mass, "vx": cols["vx"], "speed": speed}
+
+
+def _force_series(case_dir: Path, record: dict, dt: float) -> xr.Dataset:
+    data = np.loadtxt(case_dir / record["force_file"], ndmin=2, comments="#")
+    t = xr.DataArray(data[:, 0] * dt, dims="force_time", attrs=attrs_of("force_time"))
+    names = {"wall_fx": "force_wall", "wall_fy": "force_wall_y", "wall_fz": "force_wall_z",
+             "bed_fx": "force_bed_x", "bed_fy": "force_bed_y", "bed_fz": "force_bed_z"}  # fmt: skip
+    out = {}
+    for i, column in enumerate(record["force_columns"]):
+        name = names[column]
+        out[name] = xr.DataArray(data[:, i + 1], dims="force_time", attrs=attrs_of(name))
+    return xr.Dataset(out, coords={"force_time": t})
+
+
+def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr.Dataset:
+    """Depth-averaged fields, impact diagnostics and wall force of a finished case.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        A case directory whose run succeeded (``run.json`` says so).
+    settings : Conversion, optional
+        Kernel, widths and windows; defaults of :class:`Conversion`.
+
+    Returns
+    -------
+    xarray.Dataset
+        CF attributes on every variable; the resolved scene, the settings, the
+        kernel and its width, and the LIGGGHTS version in the attributes.
+
+    Raises
+    ------
+    ValueError
+        The run did not succeed, or the dump lacks what the conversion needs.
+    """
+    case_dir = Path(case_dir)
+    settings = settings or Conversion()
+    run = json.loads((case_dir / RUN_FILE).read_text()) if (case_dir / RUN_FILE).exists() else None
+    if run is None or run["status"] != "success":
+        raise ValueError(f"{case_dir}: no successful run to convert ({run['status'] if run else 'not run'})")
+    scene = scene_from_dict(json.loads((case_dir / SCENE_FILE).read_text()))
+    record = json.loads((case_dir / RECORD_FILE).read_text())
+    if not record["dump_file"]:
+        raise ValueError(f"{case_dir}: the scene dumps no particles (outputs.dump_interval = 0)")
+    d50 = scene.d50
+    g = scene.geometry
+    wall = g.chute_length
+    kernel_width = settings.width * d50
+    spacing = kernel_width if settings.kernel == "heaviside" else settings.spacing * d50
+    grid = uniform_grid(0.0, wall, spacing)
+    periodic = g.width if g.lateral == "periodic" else None
+    dt = record["timestep"]
+    cos_a = math.cos(math.radians(g.slope_deg))
+    if support_radius(settings.kernel, kernel_width) > 0.5 * wall:
+        raise ValueError(f"conversion.width: the kernel reaches beyond half the chute ({0.5 * wall:g} m)")
+
+    started = time.perf_counter()
+    frames_out: dict[str, list] = {k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity",
+                                                   "volume_fraction", "scalars")}  # fmt: skip
+    for frame in iter_frames(case_dir / record["dump_file"], record["dump_columns"]):
+        p = _particle_arrays(frame, scene)
+        f = depth_averaged_fields(p["x"], p["z"], p["r"], p["m"], p["vx"], grid=grid, width_y=g.width,
+                                  kernel=settings.kernel, kernel_width=kernel_width,
+                                  rule=settings.thickness_rule)  # fmt: skip
+        runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50)
+        members = dead_zone_members(p["x"], p["y"], p["z"], p["r"], p["speed"], wall_x=wall, width_y=periodic,
+                                    rest_speed=settings.rest_speed, gap=settings.contact_gap * d50)  # fmt: skip
+        dz = dead_zone_measures(p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width,
+                                runup=runup)  # fmt: skip
+        x_s = wall - dz["length"]
+        h1, u1, phi1 = incoming_flow(f, grid, x_s - settings.window * d50, x_s)
+        upstream = grid.centres[grid.centres < x_s]
+        section = incoming_flow(f, grid, upstream[-1], x_s) if upstream.size else (0.0, float("nan"), 0.0)
+        scalars = {"runup": runup, "dead_zone_length": dz["length"], "dead_zone_area": dz["area"],
+                   "dead_zone_mass": dz["mass"], "dead_zone_volume_fraction": dz["volume_fraction"],
+                   "dead_zone_shape_coefficient": dz["shape_coefficient"], "bore_position": x_s,
+                   "h1": h1, "u1": u1, "phi1": phi1, "h1_section": section[0], "u1_section": section[1],
+                   "phi1_section": section[2], "particle_count": float(frame.count),
+                   "total_mass": float(p["m"].sum())}  # fmt: skip
+        frames_out["time"].append(frame.step * dt)
+        for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
+            frames_out[name].append(getattr(f, name))
+        frames_out["scalars"].append(scalars)
+    if not frames_out["time"]:
+        raise ValueError(f"{case_dir}: the dump holds no complete frame")
+    elapsed = time.perf_counter() - started
+    log.info("%s: %d frames converted in %.2f s", case_dir, len(frames_out["time"]), elapsed)
+
+    tx = ("time", "x")
+    stack = {name: np.array(frames_out[key]) for name, key in (
+        ("mass_per_area", "mass"), ("momentum_per_area", "momentum"), ("solid_volume_per_area", "volume"),
+        ("thickness", "thickness"), ("velocity", "velocity"), ("volume_fraction", "volume_fraction"))}  # fmt: skip
+    h = stack["thickness"]
+    stack["froude"] = np.divide(stack["velocity"], np.sqrt(GRAVITY * cos_a * h), out=np.full(h.shape, np.nan),
+                                where=h > 0)  # fmt: skip
+    data = {name: xr.DataArray(values, dims=tx, attrs=attrs_of(name)) for name, values in stack.items()}
+    for name in frames_out["scalars"][0]:
+        values = np.array([s[name] for s in frames_out["scalars"]])
+        data[name] = xr.DataArray(values, dims="time", attrs=attrs_of(name))
+    data["particle_count"] = data["particle_count"].astype(np.int64).assign_attrs(attrs_of("particle_count"))
+    ds = xr.Dataset(data, coords={
+        "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
+        "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
+    })  # fmt: skip
+    ds = xr.merge([ds, _force_series(case_dir, record, dt)], combine_attrs="override")
+    ds.attrs = {
+        "Conventions": "CF-1.8",
+        "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",
+        "case_id": record["case_id"],
+        "scene": json.dumps(scene.to_dict(), sort_keys=True),
+        "conversion": json.dumps(settings.to_dict(), sort_keys=True),
+        "kernel": settings.kernel,
+        "kernel_width_m": kernel_width,
+        "kernel_width_d50": settings.width,
+        "cell_length_m": float(grid.widths[0]),
+        "d50_m": d50,
+        "liggghts_version": run["liggghts_version"],
+        "dem_wall_time_s": run["wall_time"],
+        "dem_cpu_time_s": run["cpu_time"],
+        "conversion_time_s": elapsed,
+    }
+    return ds
+
+
+def write_fields(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write a fields Dataset as netCDF4, atomically (temporary name, then rename)."""
+    path = Path(path)
+    encoding = {name: {"zlib": True, "complevel": 1} for name in ds.data_vars}
+    with atomic_output(path) as tmp:
+        ds.to_netcdf(tmp, format="NETCDF4", encoding=encoding)
+    return path

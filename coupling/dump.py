@@ -1,0 +1,224 @@
+"""Readers of LIGGGHTS ``dump custom`` files, text and binary, frame by frame.
+
+Only one frame is held in memory at a time, so a long run of many particles can
+be read with bounded memory.
+
+Binary dumps (file name ending in ``.bin``) have no column names: the columns
+come from the case's record of its deck (``deck.json``, ``dump_columns``).
+Their frame layout (LIGGGHTS 3.8, little-endian) is: int64 step, int64 number
+of atoms, int32 triclinic flag, 6 x int32 boundary flags, 6 x float64 box
+bounds (+ 3 tilt factors when triclinic), int32 values per atom, int32 number
+of chunks, then per chunk an int32 count and that many float64 values.
+
+A last frame cut short (a run killed while writing) is dropped with a
+:class:`TruncatedDumpWarning` naming the frame and its byte offset; a frame
+that is malformed while more data follows it raises :class:`CorruptDumpError`
+naming the file and the byte offset.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+_HEAD = struct.Struct("<qqi6i6d")
+_TILT = struct.Struct("<3d")
+_SIZES = struct.Struct("<ii")
+_COUNT = struct.Struct("<i")
+#: Largest atom count accepted in a frame header (beyond it the header is taken as corrupt).
+MAX_ATOMS = 2**40
+
+
+class CorruptDumpError(ValueError):
+    """A dump frame is malformed; the message names the file and byte offset."""
+
+
+class TruncatedDumpWarning(UserWarning):
+    """The last frame of a dump is incomplete and was dropped."""
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One dump frame.
+
+    Attributes
+    ----------
+    step : int
+        Time step of the frame.
+    box : ndarray
+        Box bounds, shape (3, 2): ``[[xlo, xhi], [ylo, yhi], [zlo, zhi]]``, m.
+    columns : dict of str to ndarray
+        Per-atom values by LIGGGHTS column name (``x``, ``vx``, ``radius``...).
+    offset : int
+        Byte offset of the frame in its file.
+    """
+
+    step: int
+    box: np.ndarray
+    columns: dict[str, np.ndarray]
+    offset: int
+
+    @property
+    def count(self) -> int:
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+
+def columns_from_record(case_dir: str | Path) -> list[str]:
+    """Dump columns recorded by the deck of a case directory (``deck.json``)."""
+    record = json.loads((Path(case_dir) / "deck.json").read_text())
+    return list(record["dump_columns"])
+
+
+def iter_frames(path: str | Path, columns: Sequence[str] | None = None) -> Iterator[Frame]:
+    """Yield the frames of a dump file one at a time.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``dump custom`` file; binary when its name ends in ``.bin``.
+    columns : sequence of str, optional
+        Column names of a binary dump, in order (required for ``.bin``; for
+        text dumps they are read from the file and this is ignored).
+
+    Yields
+    ------
+    Frame
+
+    Raises
+    ------
+    CorruptDumpError
+        A malformed frame followed by more data.
+    """
+    path = Path(path)
+    if path.suffix == ".bin":
+        if not columns:
+            raise ValueError(f"{path}: a binary dump has no column names; pass the columns of its deck record")
+        yield from _binary_frames(path, list(columns))
+    else:
+        yield from _text_frames(path)
+
+
+def _truncated(path: Path, index: int, offset: int, what: str) -> None:
+    warnings.warn(
+        f"{path}: frame {index} at byte {offset} is cut short ({what}); it was dropped",
+        TruncatedDumpWarning,
+        stacklevel=3,
+    )
+
+
+def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        index = 0
+        while True:
+            offset = f.tell()
+            if offset == size:
+                return
+            head = f.read(_HEAD.size)
+            if len(head) < _HEAD.size:
+                _truncated(path, index, offset, "incomplete header")
+                return
+            step, natoms, triclinic, *rest = _HEAD.unpack(head)
+            box = np.array(rest[6:12], dtype=float).reshape(3, 2)
+            if triclinic not in (0, 1) or not 0 <= natoms <= MAX_ATOMS or step < 0:
+                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: implausible header "
+                                       f"(step {step}, atoms {natoms}, triclinic {triclinic})")  # fmt: skip
+            if triclinic and len(f.read(_TILT.size)) < _TILT.size:
+                _truncated(path, index, offset, "incomplete header")
+                return
+            sizes = f.read(_SIZES.size)
+            if len(sizes) < _SIZES.size:
+                _truncated(path, index, offset, "incomplete header")
+                return
+            per_atom, nchunk = _SIZES.unpack(sizes)
+            if per_atom != len(columns) or nchunk < 0 or nchunk > max(natoms, 1) * 4096:
+                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {per_atom} values per atom and "
+                                       f"{nchunk} chunks, expected {len(columns)} columns {columns}")  # fmt: skip
+            parts = []
+            expected = natoms * per_atom
+            got = 0
+            for _ in range(nchunk):
+                raw = f.read(_COUNT.size)
+                if len(raw) < _COUNT.size:
+                    _truncated(path, index, offset, "incomplete chunk")
+                    return
+                (n,) = _COUNT.unpack(raw)
+                if n < 0 or got + n > expected or n % per_atom:
+                    raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: chunk of {n} values does "
+                                           f"not fit {natoms} atoms x {per_atom} columns")  # fmt: skip
+                data = f.read(8 * n)
+                if len(data) < 8 * n:
+                    _truncated(path, index, offset, "incomplete data")
+                    return
+                parts.append(np.frombuffer(data, dtype="<f8"))
+                got += n
+            if got != expected:
+                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {got} values for "
+                                       f"{natoms} atoms x {per_atom} columns")  # fmt: skip
+            table = np.concatenate(parts).reshape(natoms, per_atom) if parts else np.empty((0, per_atom))
+            yield Frame(int(step), box, {name: table[:, i].copy() for i, name in enumerate(columns)}, offset)
+            index += 1
+
+
+def _text_frames(path: Path) -> Iterator[Frame]:
+    with open(path, "rb") as f:
+        index = 0
+        while True:
+            offset = f.tell()
+            first = f.readline()
+            if not first:
+                return
+            try:
+                frame = _text_frame(f, first, offset)
+            except EOFError as err:
+                _truncated(path, index, offset, str(err))
+                return
+            except (ValueError, IndexError) as err:
+                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {err}") from None
+            yield frame
+            index += 1
+
+
+def _expect(f, label: bytes) -> bytes:
+    line = f.readline()
+    if not line:
+        raise EOFError(f"ends before {label.decode()}")
+    if not line.startswith(label):
+        raise ValueError(f"expected {label.decode()!r}, found {line[:40]!r}")
+    return line
+
+
+def _value_line(f) -> bytes:
+    line = f.readline()
+    if not line or not line.endswith(b"\n"):
+        raise EOFError("ends inside the header")
+    return line
+
+
+def _text_frame(f, first: bytes, offset: int) -> Frame:
+    if not first.startswith(b"ITEM: TIMESTEP"):
+        raise ValueError(f"expected 'ITEM: TIMESTEP', found {first[:40]!r}")
+    step = int(_value_line(f))
+    _expect(f, b"ITEM: NUMBER OF ATOMS")
+    natoms = int(_value_line(f))
+    if not 0 <= natoms <= MAX_ATOMS:
+        raise ValueError(f"implausible atom count {natoms}")
+    _expect(f, b"ITEM: BOX BOUNDS")
+    box = np.array([[float(v) for v in _value_line(f).split()[:2]] for _ in range(3)])
+    names = _expect(f, b"ITEM: ATOMS").decode().split()[2:]
+    rows = [f.readline() for _ in range(natoms)]
+    complete = sum(1 for r in rows if r.endswith(b"\n"))
+    if complete < natoms:
+        raise EOFError(f"{complete} of {natoms} atom rows")
+    values = np.array(b" ".join(rows).split(), dtype=float) if natoms else np.empty(0)
+    if values.size != natoms * len(names):
+        raise ValueError(f"{values.size} values for {natoms} atoms x {len(names)} columns")
+    table = values.reshape(natoms, len(names))
+    return Frame(step, box, {name: table[:, i].copy() for i, name in enumerate(names)}, offset)
+
