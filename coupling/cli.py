@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from pathlib import Path
 
 
 def _model(args: argparse.Namespace) -> None:
@@ -31,6 +32,17 @@ def _simulate(args: argparse.Namespace) -> None:
                       progress=lambda t: log.info("%s: simulated %.3f s", args.case, t))  # fmt: skip
     if not result.ok:
         raise RuntimeError(f"{args.case}: {result.status}: {result.reason}")
+
+
+def _convert(args: argparse.Namespace) -> None:
+    from coupling.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+
+    given = {k: v for k, v in (("kernel", args.kernel), ("width", args.width), ("spacing", args.spacing),
+                               ("window", args.window)) if v is not None}  # fmt: skip
+    settings = conversion_from_dict(given)
+    for case in args.cases:
+        path = write_fields(convert_case(case, settings), Path(case) / FIELDS_FILE)
+        logging.getLogger("wallimpact").info("wrote %s", path)
 
 
 def _scene_keys(args: argparse.Namespace) -> None:
@@ -62,6 +74,13 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
     simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
     simulate.set_defaults(func=_simulate)
+    convert = sub.add_parser("convert", help="turn finished case directories into fields.nc (depth-averaged fields)")
+    convert.add_argument("cases", nargs="+", help="case directories")
+    convert.add_argument("--kernel", choices=("heaviside", "lucy", "gaussian"), help="coarse-graining kernel")
+    convert.add_argument("--width", type=float, help="kernel width in d50")
+    convert.add_argument("--spacing", type=float, help="grid cell length in d50")
+    convert.add_argument("--window", type=float, help="incoming-flow window in d50 (default 15)")
+    convert.set_defaults(func=_convert)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
     keys.set_defaults(func=_scene_keys)
     return parser

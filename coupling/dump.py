@@ -140,8 +140,9 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
             if per_atom != len(columns) or nchunk < 0 or nchunk > max(natoms, 1) * 4096:
                 raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {per_atom} values per atom and "
                                        f"{nchunk} chunks, expected {len(columns)} columns {columns}")  # fmt: skip
-            parts = []
             expected = natoms * per_atom
+            values = np.empty(expected, dtype="<f8")  # chunks are read straight into one buffer
+            view = memoryview(values).cast("B")
             got = 0
             for _ in range(nchunk):
                 raw = f.read(_COUNT.size)
@@ -152,16 +153,14 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                 if n < 0 or got + n > expected or n % per_atom:
                     raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: chunk of {n} values does "
                                            f"not fit {natoms} atoms x {per_atom} columns")  # fmt: skip
-                data = f.read(8 * n)
-                if len(data) < 8 * n:
+                if f.readinto(view[8 * got : 8 * (got + n)]) < 8 * n:
                     _truncated(path, index, offset, "incomplete data")
                     return
-                parts.append(np.frombuffer(data, dtype="<f8"))
                 got += n
             if got != expected:
                 raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {got} values for "
                                        f"{natoms} atoms x {per_atom} columns")  # fmt: skip
-            table = np.concatenate(parts).reshape(natoms, per_atom) if parts else np.empty((0, per_atom))
+            table = values.reshape(natoms, per_atom)
             yield Frame(int(step), box, {name: table[:, i].copy() for i, name in enumerate(columns)}, offset)
             index += 1
 

@@ -1,0 +1,76 @@
+"""Open many case files as one Dataset along a ``case`` dimension."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+
+def flatten(mapping: dict, prefix: str = "") -> dict[str, object]:
+    """Dotted keys of a nested mapping: ``{"geometry": {"slope_deg": 40}}`` -> ``{"geometry.slope_deg": 40}``."""
+    out: dict[str, object] = {}
+    for key, value in mapping.items():
+        if isinstance(value, dict):
+            out.update(flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def swept_parameters(scenes: list[dict]) -> dict[str, list]:
+    """Scene parameters that differ between scenes, named by their last key where that is unambiguous.
+
+    Returns a mapping of coordinate name to the values, one per scene.
+    """
+    flat = [flatten(s) for s in scenes]
+    keys = sorted({k for f in flat for k in f})
+    differing = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat}) > 1]
+    leaves = [k.rsplit(".", 1)[-1] for k in differing]
+    out = {}
+    for key, leaf in zip(differing, leaves):
+        name = leaf if leaves.count(leaf) == 1 else key.replace(".", "_")
+        out[name] = [f.get(key) for f in flat]
+    return out
+
+
+def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
+    """Open case fields files (netCDF) as one Dataset along ``case``.
+
+    Parameters
+    ----------
+    paths : iterable of str or Path
+        Fields files written by :func:`coupling.convert.write_fields`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables of all cases along ``case`` (time and x joined by union,
+        NaN where a case has no value); coordinates ``case_id`` and every scene
+        parameter that differs between the cases (``slope_deg``...); each
+        case's resolved scene as JSON in the variable ``scene``.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise ValueError("open_cases needs at least one fields file")
+    datasets = []
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            datasets.append(ds.load())
+    scenes = [json.loads(ds.attrs["scene"]) for ds in datasets]
+    params = swept_parameters(scenes)
+    combined = xr.concat(datasets, dim="case", join="outer", combine_attrs="drop_conflicts",
+                         data_vars="all", coords="minimal", compat="override")  # fmt: skip
+    combined = combined.assign_coords(case=np.arange(len(paths)))
+    combined.coords["case_id"] = ("case", [ds.attrs["case_id"] for ds in datasets])
+    for name, values in params.items():
+        if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+            combined.coords[name] = ("case", np.asarray(values, dtype=float))
+        else:
+            combined.coords[name] = ("case", [json.dumps(v) if not isinstance(v, str) else v for v in values])
+    combined["scene"] = ("case", [ds.attrs["scene"] for ds in datasets])
+    combined["scene"].attrs = {"long_name": "resolved scene of the case (JSON)"}
+    return combined
