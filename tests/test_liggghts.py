@@ -8,14 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupling.cli import main
 from coupling.deck import write_case
 from coupling.engine import child_environment, run_case
 from coupling.scene import load_scene
 
-HERE = Path(__file__).resolve().parent
-PILE = HERE / "scenes" / "pile.toml"
-IMPACT = HERE.parent / "campaigns" / "scenes" / "impact_small.toml"
+from conftest import IMPACT, PILE
 G = 9.81
 
 
@@ -85,14 +82,6 @@ def test_bed_friction_unloads_the_wall_and_the_balance_closes(piles):
     # the bed carries the normal weight, less what wall friction holds
     normal = result.released_mass * G * math.cos(math.radians(scene.geometry.slope_deg))
     assert -(f["bed_fz"] + f["wall_fz"]) == pytest.approx(normal, rel=0.01)
-
-
-@pytest.fixture(scope="module")
-def impact(tmp_path_factory):
-    scene = load_scene(IMPACT)
-    case = tmp_path_factory.mktemp("impact")
-    assert main(["-q", "deck", str(IMPACT), "-o", str(case)]) == 0
-    return scene, case, run_case(case, ranks=2)
 
 
 def test_real_impact_has_a_rise_a_peak_and_a_residual(impact):

@@ -1,0 +1,125 @@
+"""From a real LIGGGHTS run to the fields file, and many cases along ``case``."""
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from conftest import PILE
+from coupling.cli import main
+from coupling.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+from coupling.dataset import open_cases
+from coupling.deck import write_case
+from coupling.dump import TruncatedDumpWarning, columns_from_record, iter_frames
+from coupling.engine import run_case
+from coupling.scene import load_scene
+from coupling.typed import ConfigError
+
+
+@pytest.fixture(scope="module")
+def converted(impact, tmp_path_factory):
+    scene, case, result = impact
+    assert result.ok, result.reason
+    out = tmp_path_factory.mktemp("fields") / FIELDS_FILE
+    assert main(["-q", "convert", str(case)]) == 0
+    shutil.copy(case / FIELDS_FILE, out)
+    return scene, case, result, xr.open_dataset(out).load()
+
+
+def test_fields_conserve_the_mass_and_momentum_of_every_frame(converted):
+    scene, case, result, ds = converted
+    area = float(ds.attrs["cell_length_m"]) * scene.geometry.width
+    np.testing.assert_allclose((ds.mass_per_area * area).sum("x"), result.released_mass, rtol=1e-6)  # log: 7 digits
+    np.testing.assert_allclose((ds.mass_per_area * area).sum("x"), ds.total_mass, rtol=1e-12)
+    frames = list(iter_frames(case / "post" / "particles.bin", columns_from_record(case)))
+    assert len(frames) == ds.sizes["time"]
+    for i in (0, len(frames) // 2, len(frames) - 1):
+        c = frames[i].columns
+        m = scene.particles.density * 4 / 3 * math.pi * c["radius"] ** 3
+        momentum = float((ds.momentum_per_area.isel(time=i) * area).sum())
+        assert abs(momentum - np.sum(m * c["vx"])) <= 1e-12 * np.sum(np.abs(m * c["vx"])) + 1e-15
+
+
+def test_fields_are_finite_or_masked_by_rule(converted):
+    _, _, _, ds = converted
+    assert np.all(np.isfinite(ds.thickness)) and float(ds.thickness.min()) >= 0
+    carried = ds.mass_per_area > 0
+    assert bool(np.isnan(ds.velocity).equals(~carried))
+    assert float(ds.volume_fraction.max()) <= 0.74
+    assert bool((ds.h1 >= 0).all()) and bool(((ds.phi1 >= 0) & (ds.phi1 <= 0.74)).all())
+    assert bool((np.isnan(ds.u1) == (ds.h1 == 0)).all())
+
+
+def test_impact_diagnostics_describe_a_dead_zone_growing_at_the_wall(converted):
+    scene, _, result, ds = converted
+    wall = scene.geometry.chute_length
+    assert float(ds.dead_zone_mass[0]) == 0.0 and float(ds.runup[0]) == 0.0  # before the flow arrives
+    final = ds.isel(time=-1)
+    assert 0.5 * result.released_mass < float(final.dead_zone_mass) <= float(final.total_mass)
+    assert 0 < float(final.dead_zone_length) < wall
+    np.testing.assert_allclose(ds.bore_position, wall - ds.dead_zone_length, rtol=1e-15)
+    assert 0.3 < float(final.dead_zone_volume_fraction) < 0.74
+    assert 0.2 < float(final.dead_zone_shape_coefficient) <= 1.0
+    assert float(final.runup) > 5 * scene.d50
+    moving = ds.u1 > 0.5
+    assert bool(moving.any())  # the incoming flow was measured while it came
+
+
+def test_file_records_units_scene_kernel_and_version(converted):
+    scene, _, result, ds = converted
+    for name, var in ds.variables.items():
+        assert var.attrs.get("units") and var.attrs.get("long_name"), name
+    assert json.loads(ds.attrs["scene"]) == scene.to_dict()
+    assert ds.attrs["kernel"] == "lucy" and ds.attrs["kernel_width_d50"] == 2.0
+    assert ds.attrs["kernel_width_m"] == pytest.approx(2.0 * scene.d50)
+    assert ds.attrs["liggghts_version"] == result.liggghts_version
+    assert ds.force_wall.sizes["force_time"] > ds.sizes["time"]
+
+
+def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
+    _, _, _, ds = converted
+    again = tmp_path / "again.nc"
+    write_fields(ds, again)
+    with xr.open_dataset(again) as back:
+        xr.testing.assert_identical(back.load(), ds)
+
+
+def test_a_truncated_dump_converts_without_its_last_frame(converted, tmp_path):
+    _, case, _, ds = converted
+    copy = tmp_path / "case"
+    shutil.copytree(case, copy)
+    dump = copy / "post" / "particles.bin"
+    dump.write_bytes(dump.read_bytes()[:-100])
+    with pytest.warns(TruncatedDumpWarning, match=f"frame {ds.sizes['time'] - 1} at byte"):
+        short = convert_case(copy)
+    assert short.sizes["time"] == ds.sizes["time"] - 1
+    np.testing.assert_array_equal(short.thickness, ds.thickness.isel(time=slice(0, -1)))
+
+
+def test_settings_are_validated_and_a_failed_run_is_not_converted(tmp_path):
+    with pytest.raises(ConfigError, match="conversion.kernel must be one of"):
+        conversion_from_dict({"kernel": "box"})
+    with pytest.raises(ConfigError, match="unknown key conversion.widht"):
+        conversion_from_dict({"widht": 2})
+    write_case(load_scene(PILE), tmp_path)
+    with pytest.raises(ValueError, match="no successful run"):
+        convert_case(tmp_path)
+
+
+def test_cases_open_along_case_with_the_swept_parameters(tmp_path):
+    paths = []
+    for slope in (25.0, 35.0):
+        scene = load_scene(PILE).replace(geometry={"slope_deg": slope}, numerics={"duration": 0.2},
+                                         outputs={"dump_interval": 0.05})  # fmt: skip
+        case = write_case(scene, tmp_path / f"s{slope:g}")
+        assert run_case(case).ok
+        paths.append(write_fields(convert_case(case), case / FIELDS_FILE))
+    ds = open_cases(paths)
+    assert ds.sizes["case"] == 2
+    np.testing.assert_array_equal(ds.slope_deg, [25.0, 35.0])
+    assert set(ds.coords) >= {"case", "case_id", "slope_deg", "time", "x"}
+    assert json.loads(str(ds.scene[1].values))["geometry"]["slope_deg"] == 35.0
+    assert ds.thickness.dims == ("case", "time", "x")
