@@ -198,35 +198,32 @@ def layer_heights(
     zz, rr, ww = (np.tile(a, k) for a in (z, r, weight))
     target = (np.asarray(fractions)[:, None] * total[None, :]).ravel()
     low, high = np.tile(bottom, k), np.tile(top, k)
-    height = 0.5 * (low + high)
-    live = np.flatnonzero(np.tile(filled, k))  # problems still being solved
-    compacted = -1
+    share = np.repeat(np.asarray(fractions, dtype=float), groups)
+    height = low + share * (high - low)  # start as if the density were uniform in height
+    solving = np.tile(filled, k)  # problems still being solved
+    settled = np.zeros(n)  # mass of the contributions wholly below a problem's bracket
     for _ in range(_MAX_STEPS):
+        # keep only contributions that straddle their unsolved problem's bracket
+        wholly_below = zz + rr <= low[rows]
+        np.add.at(settled, rows[wholly_below], ww[wholly_below])
+        keep = solving[rows] & ~wholly_below & (zz - rr < high[rows])
+        rows, zz, rr, ww = rows[keep], zz[keep], rr[keep], ww[keep]
+        live = np.flatnonzero(solving)
         if live.size == 0:
             break
-        slot = np.full(n, -1)
-        slot[live] = np.arange(live.size)
-        if live.size < 0.7 * compacted or compacted < 0:  # drop the contributions of solved problems
-            keep = slot[rows] >= 0
-            rows, zz, rr, ww = rows[keep], zz[keep], rr[keep], ww[keep]
-            compacted = live.size
-        local = slot[rows]
-        ww_live = np.where(local >= 0, ww, 0.0)
-        local = np.maximum(local, 0)
         zeta = (height[rows] - zz) / rr
-        below = np.bincount(local, weights=ww_live * _sphere_cdf(zeta), minlength=live.size)
-        slope = np.bincount(local, weights=ww_live * _sphere_pdf(zeta) / rr, minlength=live.size)
-        miss = target[live] - below
-        lo, hi, h = low[live], high[live], height[live]
-        done = (np.abs(miss) <= _MASS_TOLERANCE * target[live]) | (hi - lo <= _HEIGHT_TOLERANCE)
+        below = settled + np.bincount(rows, weights=ww * _sphere_cdf(zeta), minlength=n)
+        slope = np.bincount(rows, weights=ww * _sphere_pdf(zeta) / rr, minlength=n)
+        miss = target - below
+        done = (np.abs(miss) <= _MASS_TOLERANCE * target) | (high - low <= _HEIGHT_TOLERANCE)
         under = miss > 0
-        lo = np.where(under, h, lo)
-        hi = np.where(under, hi, h)
-        trial = h + np.divide(miss, slope, out=np.full(live.size, np.inf), where=slope > 0)
-        inside = (trial > lo) & (trial < hi)
-        low[live], high[live] = lo, hi
-        height[live] = np.where(done, h, np.where(inside, trial, 0.5 * (lo + hi)))  # Newton in the bracket, else bisect
-        live = live[~done]
+        low = np.where(solving & under, height, low)
+        high = np.where(solving & ~under, height, high)
+        trial = height + np.divide(miss, slope, out=np.full(n, np.inf), where=slope > 0)
+        inside = (trial > low) & (trial < high)
+        step = np.where(inside, trial, 0.5 * (low + high))  # Newton inside the bracket, else bisect
+        height = np.where(solving & ~done, step, height)
+        solving &= ~done
     out = height.reshape(k, groups)
     out[:, ~filled] = np.nan
     return out
