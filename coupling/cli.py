@@ -45,6 +45,23 @@ def _convert(args: argparse.Namespace) -> None:
         logging.getLogger("wallimpact").info("wrote %s", path)
 
 
+def _run(args: argparse.Namespace) -> None:
+    from mpi4py import MPI
+
+    from coupling.campaign import load_campaign
+    from coupling.scheduler import run_campaign
+    from coupling.summary import write_campaign
+
+    campaign = load_campaign(args.campaign, output=args.output)
+    outcomes = run_campaign(campaign, retry_failed=args.retry_failed, progress_interval=args.progress)
+    if MPI.COMM_WORLD.Get_rank() == 0:
+        write_campaign(campaign)
+        failed = [o for o in outcomes.values() if o.status != "success"]
+        if failed:
+            logging.getLogger("wallimpact").warning("%d case(s) failed; see %s", len(failed),
+                                                    campaign.output / "ledger.jsonl")  # fmt: skip
+
+
 def _scene_keys(args: argparse.Namespace) -> None:
     from coupling.scene import Scene
     from coupling.typed import describe
@@ -81,6 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
     convert.add_argument("--spacing", type=float, help="grid cell length in d50")
     convert.add_argument("--window", type=float, help="incoming-flow window in d50 (default 15)")
     convert.set_defaults(func=_convert)
+    run = sub.add_parser("run", help="run a campaign (under mpirun: cases side by side on the ranks)")
+    run.add_argument("campaign", help="campaign TOML, e.g. campaigns/smoke.toml")
+    run.add_argument("-o", "--output", help="results directory (default: campaign.output)")
+    run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
+    run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
+    run.set_defaults(func=_run)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
     keys.set_defaults(func=_scene_keys)
     return parser

@@ -113,6 +113,18 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
     return core if ranks == 1 else [mpirun, "-np", str(ranks), *core]
 
 
+def latest_simulated_time(log_path: str | Path) -> float:
+    """Simulated time after release of the last progress line of a LIGGGHTS log, s (0 before any)."""
+    path = Path(log_path)
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, path.stat().st_size - 4096))
+            rows = _THERMO_ROW.findall(f.read().decode(errors="replace"))
+    except FileNotFoundError:
+        return 0.0
+    return float(rows[-1][1]) if rows else 0.0
+
+
 def _read(path: Path) -> str:
     return path.read_text(errors="replace") if path.exists() else ""
 
@@ -220,9 +232,7 @@ def run_case(
                 pid, status, usage = os.wait4(proc.pid, 0)
                 break
             if progress is not None:
-                rows = _THERMO_ROW.findall(_tail(_read(case_dir / LOG_FILE), 3))
-                if rows:
-                    progress(float(rows[-1][1]))
+                progress(latest_simulated_time(case_dir / LOG_FILE))
             time.sleep(poll_interval)
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.monotonic() - start

@@ -38,3 +38,68 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> None:
     ax_s.legend(fontsize="small")
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _case_label(ds: xr.Dataset, i: int) -> str:
+    import json
+
+    swept = json.loads(ds.attrs.get("swept", "[]"))
+    names = [n.rsplit(".", 1)[-1] for n in swept]
+    parts = [f"{n} = {ds[n].values[i]:g}" for n in names if n in ds.coords and np.ndim(ds[n].values) == 1]
+    return ", ".join(parts) or str(ds.case_id.values[i])
+
+
+def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
+    """Wall force against time, DEM against the shock model, one panel per case; and peaks per case.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign Dataset (:func:`coupling.summary.assemble`).
+    directory : str or Path
+        Where the PNG files are written.
+
+    Returns
+    -------
+    list of Path
+        The figure files.
+    """
+    from coupling.files import atomic_output
+
+    directory = Path(directory)
+    n = ds.sizes["case"]
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True,
+                             constrained_layout=True)  # fmt: skip
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.set_visible(False)
+            continue
+        one = ds.isel(case=i)
+        ax.plot(one.force_time, one.force_wall, color="0.4", lw=0.8, label="DEM")
+        ax.plot(one.time, one.model_force_wall, color="C3", lw=1.6, label="shock model (DEM inflow)")
+        ax.set_title(_case_label(ds, i), fontsize="medium")
+        ax.set_xlabel("time since release (s)")
+        if i % cols == 0:
+            ax.set_ylabel("wall force (N)")
+    axes.flat[0].legend(fontsize="small")
+    forces = directory / "campaign_forces.png"
+    with atomic_output(forces) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    x = np.arange(n)
+    ax.plot(x, ds.dem_force_peak, "o", color="0.3", label="DEM peak")
+    ax.plot(x, ds.model_force_peak, "x", color="C3", ms=9, label="model peak")
+    ax.plot(x, ds.dem_force_residual, "s", mfc="none", color="0.3", label="DEM residual")
+    ax.plot(x, ds.model_force_residual, "+", color="C3", ms=9, label="model residual")
+    ax.set_xticks(x, [_case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
+    ax.set_ylabel("force (N)")
+    ax.legend(fontsize="small")
+    peaks = directory / "campaign_peaks.png"
+    with atomic_output(peaks) as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return [forces, peaks]

@@ -107,6 +107,10 @@ def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> An
         return value
     if kind is str:
         choices = meta["choices"]
+        if choices is None:  # free text (a path): one line, never used in a deck
+            if not isinstance(value, str) or not value or any(c in value for c in "\n\r\0"):
+                raise ConfigError(f"{name} must be a non-empty, one-line string; got {value!r}")
+            return value
         if not isinstance(value, str) or value not in choices:
             raise ConfigError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
         return value

@@ -1,0 +1,207 @@
+"""Campaign configs: a base scene, a sweep, and how each case is run, converted and modelled.
+
+A campaign TOML file has the tables
+
+``[campaign]``
+    ``base_scene`` (path, relative to the campaign file), ``output`` (results
+    directory, relative to the campaign file), ``ranks_per_case``,
+    ``timeout`` (s per case), ``packings`` (independent random packings of
+    every case: ``numerics.seed`` 1..N, along a ``packing`` dimension).
+``[sweep]``
+    Product axes: dotted scene keys with lists of values,
+    ``"geometry.slope_deg" = [30.0, 40.0]``.  ``[[sweep.together]]`` tables
+    hold axes that vary together (equal lengths, zipped); each such table is
+    one more product axis.
+``[conversion]``
+    :class:`coupling.convert.Conversion` settings.
+``[model]``
+    :class:`ModelSettings`: how the shock model's parameters are obtained.
+
+Everything is validated, and every case's scene built and validated, before
+anything runs: one line names the offending key.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from coupling.convert import Conversion, conversion_from_dict
+from coupling.dataset import flatten
+from coupling.scene import Scene, load_scene, scene_from_dict
+from coupling.typed import ConfigError, from_mapping, param
+
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    base_scene: str = param(unit="", doc="base scene TOML, relative to the campaign file")
+    output: str = param(unit="", doc="results directory, relative to the campaign file")
+    ranks_per_case: int = param(1, unit="1", doc="MPI ranks of each LIGGGHTS run", low=1, high=4096)
+    timeout: float = param(3600.0, unit="s", doc="wall time after which a case's run is killed", low=1.0, high=1e7)
+    packings: int = param(1, unit="1", doc="independent random packings of every case (numerics.seed = 1..N)",
+                          low=1, high=1000)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ModelSettings:
+    """Where the shock model's parameters come from ("measured": from the DEM fields of the same case)."""
+
+    phi_dz: str = param("measured", unit="", doc="dead-zone volume fraction: measured from the final deposit",
+                        choices=("measured",))  # fmt: skip
+    c_dz: str = param("measured", unit="", doc="shape coefficient: measured from the final dead zone",
+                      choices=("measured",))  # fmt: skip
+    h_plus: str = param("measured", unit="", doc="run-up excess: final DEM run-up minus the model's highest bore",
+                        choices=("measured", "zero"))  # fmt: skip
+    mu_dz: str = param("bed", unit="", doc="dead-zone friction: the scene's particle-bed friction, or fitted to the "
+                       "DEM residual force", choices=("bed", "residual"))  # fmt: skip
+    k_hydrostatic: float = param(1.0, unit="1", doc="hydrostatic design coefficient", low=0.0, high=100.0,
+                                 low_open=True)  # fmt: skip
+    c_hydrodynamic: float = param(1.0, unit="1", doc="hydrodynamic design coefficient", low=0.0, high=100.0,
+                                  low_open=True)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a campaign: a validated scene and where its sweep put it."""
+
+    scene: Scene
+    values: dict  # the swept values, by dotted key
+    packing: int
+
+    @property
+    def case_id(self) -> str:
+        return self.scene.case_id()
+
+    def estimated_cost(self) -> float:
+        """Particle-steps of the run (a relative cost, used to start long cases first)."""
+        s = self.scene
+        mean_volume = math.pi / 6 / sum(f / d**3 for d, f in s.diameters())
+        count = s.release.particles or s.release.mass / (s.particles.density * mean_volume)
+        steps = (s.numerics.duration + s.release.settle_time) / s.timestep()
+        return count * steps
+
+
+@dataclass(frozen=True)
+class Campaign:
+    name: str
+    path: Path
+    settings: CampaignSettings
+    conversion: Conversion
+    model: ModelSettings
+    cases: tuple[Case, ...]
+    axes: tuple[str, ...]
+
+    @property
+    def output(self) -> Path:
+        return (self.path.parent / self.settings.output).resolve()
+
+
+def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:
+    """Product axes, each a list of points; a point is a tuple of (dotted key, value)."""
+    axes = []
+    for key, values in sweep.items():
+        if key == "together":
+            continue
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{path}: sweep.{key} must be a non-empty list of values")
+        axes.append([((key, v),) for v in values])
+    together = sweep.get("together", [])
+    if not isinstance(together, list):
+        raise ConfigError(f"{path}: sweep.together must be an array of tables ([[sweep.together]])")
+    for i, group in enumerate(together):
+        if not isinstance(group, dict) or not group:
+            raise ConfigError(f"{path}: sweep.together[{i}] must be a table of lists")
+        lengths = {k: len(v) if isinstance(v, list) else -1 for k, v in group.items()}
+        if any(n <= 0 for n in lengths.values()) or len(set(lengths.values())) != 1:
+            raise ConfigError(f"{path}: sweep.together[{i}] needs non-empty lists of one length; got {lengths}")
+        n = next(iter(lengths.values()))
+        axes.append([tuple((k, group[k][j]) for k in group) for j in range(n)])
+    return axes
+
+
+def _apply(base: dict, point: tuple[tuple[str, object], ...], path: Path) -> dict:
+    data = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    valid = flatten(base)
+    for key, value in point:
+        if key not in valid:
+            raise ConfigError(f"{path}: sweep over {key!r}, which is not a scene field (see wallimpact scene-keys)")
+        *sections, leaf = key.split(".")
+        node = data
+        for section in sections:
+            node[section] = dict(node[section])
+            node = node[section]
+        node[leaf] = value
+    return data
+
+
+def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Campaign:
+    """Read, validate and expand a campaign file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The campaign TOML.
+    output : str or Path, optional
+        Results directory overriding ``campaign.output``.
+
+    Returns
+    -------
+    Campaign
+        With every case's scene validated; cases ordered longest first.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file and the offending key.
+    """
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such campaign file") from None
+    unknown = sorted(set(raw) - {"campaign", "sweep", "conversion", "model"})
+    if unknown:
+        raise ConfigError(f"{path}: unknown table [{unknown[0]}]; allowed: campaign, sweep, conversion, model")
+    try:
+        settings = from_mapping(CampaignSettings, raw.get("campaign", {}), "campaign.")
+        if output is not None:
+            settings = CampaignSettings(**{**settings.__dict__, "output": str(Path(output).resolve())})
+        conversion = conversion_from_dict(raw.get("conversion"))
+        model = from_mapping(ModelSettings, raw.get("model", {}), "model.")
+        base_path = (path.parent / settings.base_scene).resolve()
+        base = load_scene(base_path).to_dict()
+        sweep = raw.get("sweep", {})
+        if not isinstance(sweep, dict):
+            raise ConfigError("sweep must be a table")
+        axes = _axes(sweep, path)
+        cases = []
+        for combo in itertools.product(*axes) if axes else [()]:
+            point = tuple(kv for part in combo for kv in part)
+            for packing in range(1, settings.packings + 1):
+                data = _apply(base, point, path)
+                if settings.packings > 1:
+                    data["numerics"] = {**data["numerics"], "seed": packing}
+                try:
+                    scene = scene_from_dict(data)
+                except ConfigError as err:
+                    where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
+                    raise ConfigError(f"{path}: case {where}: {err}") from None
+                cases.append(Case(scene, dict(point), packing))
+    except ConfigError as err:
+        message = str(err)
+        raise ConfigError(message if message.startswith(str(path)) else f"{path}: {message}") from None
+    ids = [c.case_id for c in cases]
+    if len(set(ids)) != len(ids):
+        raise ConfigError(f"{path}: the sweep makes identical cases (a value repeated?)")
+    if settings.packings > 1 and "numerics.seed" in {k for c in cases for k in c.values}:
+        raise ConfigError(f"{path}: sweep over numerics.seed together with campaign.packings")
+    if cases[0].scene.particles.shape != "sphere" and settings.ranks_per_case > 1:
+        raise ConfigError(f"{path}: campaign.ranks_per_case must be 1 for clumps")
+    names = sorted({k for c in cases for k in c.values})
+    ordered = sorted(cases, key=lambda c: -c.estimated_cost())
+    return Campaign(path.stem, path.resolve(), settings, conversion, model, tuple(ordered), tuple(names))

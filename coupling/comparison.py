@@ -1,0 +1,123 @@
+"""The shock model fed with a DEM case's own incoming flow and measured parameters.
+
+Parameters (see :class:`coupling.campaign.ModelSettings`):
+
+* ``phi_dz``: the volume fraction of the final dead zone in the DEM;
+* ``c_dz``: the shape coefficient of the final dead zone, area / (l_dz h_dz);
+* ``h_plus``: the final DEM run-up minus the model's highest bore (>= 0);
+* ``mu_dz``: the scene's particle-bed friction coefficient, or fitted so that
+  the model's residual equals the DEM's: ``mu = (sin a - F_res / W) / cos a``
+  with ``W`` the weight of the final dead zone (recorded as a fit);
+* ``m_tot``: the released mass; slope, density and width from the scene.
+
+The incoming flow is the window average of :mod:`coupling.impact`.  Where the
+measured ``phi1`` exceeds ``phi_dz`` (the DEM window caught a denser patch than
+the deposit's mean) it is capped at ``phi_dz``; the number of capped samples is
+recorded in the attributes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import xarray as xr
+
+from coupling.campaign import ModelSettings
+from coupling.scene import Scene
+from shockmodel import PHI_MAX, wall_force_history
+
+GRAVITY = 9.81
+#: Share of the run, at its end, over which the DEM residual force is averaged.
+RESIDUAL_SHARE = 0.1
+
+
+def dem_residual_force(fields: xr.Dataset) -> float:
+    """Mean DEM wall force over the last :data:`RESIDUAL_SHARE` of the run, N."""
+    t = fields.force_time
+    late = t >= float(t[-1]) - RESIDUAL_SHARE * float(t[-1] - t[0])
+    return float(fields.force_wall.where(late).mean())
+
+
+def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> dict[str, float | str]:
+    """Model parameters measured from a case's DEM fields (``h_plus`` excluded: it needs the model).
+
+    Returns
+    -------
+    dict
+        ``phi_dz, c_dz, mu_dz, m_tot`` and ``notes`` (how each was obtained).
+    """
+    final = fields.isel(time=-1)
+    notes = {}
+    phi_dz = float(final.dead_zone_volume_fraction)
+    if not 0 < phi_dz <= PHI_MAX:
+        phi_dz = float(min(max(fields.volume_fraction.max(), 0.05), PHI_MAX))
+        notes["phi_dz"] = "no final dead zone: the largest depth-averaged volume fraction"
+    else:
+        notes["phi_dz"] = "volume fraction of the final DEM dead zone"
+    c_dz = float(final.dead_zone_shape_coefficient)
+    if not 0 < c_dz <= 1:
+        c_dz = min(max(c_dz, 0.05), 1.0) if math.isfinite(c_dz) else 0.5
+        notes["c_dz"] = "final dead-zone shape coefficient out of (0, 1]: clipped (0.5 if undefined)"
+    else:
+        notes["c_dz"] = "shape coefficient of the final DEM dead zone"
+    m_tot = float(fields.total_mass[0])
+    alpha = math.radians(scene.geometry.slope_deg)
+    if settings.mu_dz == "bed":
+        mu = scene.contacts.particle_bed.friction
+        notes["mu_dz"] = "the scene's particle-bed friction coefficient"
+    else:
+        weight = float(final.dead_zone_mass) * GRAVITY
+        residual = dem_residual_force(fields)
+        mu = max((math.sin(alpha) - residual / weight) / math.cos(alpha), 0.0) if weight > 0 else 0.0
+        notes["mu_dz"] = f"fitted to the DEM residual force {residual:.4g} N with W_dz = {weight:.4g} N"
+    return {"phi_dz": phi_dz, "c_dz": c_dz, "mu_dz": mu, "m_tot": m_tot, "notes": notes}
+
+
+def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> xr.Dataset:
+    """Evaluate the shock model on a case's DEM incoming flow.
+
+    Parameters
+    ----------
+    fields : xarray.Dataset
+        The case's fields (:func:`coupling.convert.convert_case`).
+    scene : Scene
+        The case's scene.
+    settings : ModelSettings
+        Where the parameters come from.
+
+    Returns
+    -------
+    xarray.Dataset
+        The model's time history on the DEM frame times (variables of
+        :func:`shockmodel.wall_force_history`), plus ``dem_force_wall`` (the
+        DEM wall force interpolated to the frame times); the parameters and
+        how they were obtained in the attributes.
+    """
+    p = measured_parameters(fields, scene, settings)
+    incoming = fields[["h1", "u1", "phi1"]].copy()
+    capped = int((incoming.phi1 > p["phi_dz"]).sum())
+    incoming["phi1"] = incoming.phi1.clip(max=p["phi_dz"])
+    common = {
+        "phi_dz": p["phi_dz"], "mu_dz": p["mu_dz"], "c_dz": p["c_dz"], "m_tot": p["m_tot"],
+        "slope_deg": scene.geometry.slope_deg, "rho_p": scene.particles.density, "width": scene.geometry.width,
+        "k_hydrostatic": settings.k_hydrostatic, "c_hydrodynamic": settings.c_hydrodynamic,
+    }  # fmt: skip
+    h_plus = 0.0
+    if settings.h_plus == "measured":
+        first = wall_force_history(incoming, h_plus=0.0, **common)
+        h_plus = max(float(fields.runup.max()) - float(first.h2.max()), 0.0)
+        p["notes"]["h_plus"] = "final DEM run-up minus the model's highest bore"
+    else:
+        p["notes"]["h_plus"] = "zero"
+    model = wall_force_history(incoming, h_plus=h_plus, **common)
+    dem = fields.force_wall.interp(force_time=fields.time.values, kwargs={"fill_value": 0.0})
+    model["dem_force_wall"] = (("time",), dem.values, {"units": "N", "long_name": "DEM wall force at the frame times"})
+    model.attrs.update({
+        "model_parameters": json.dumps({k: v for k, v in p.items() if k != "notes"} | {"h_plus": h_plus}),
+        "model_parameter_sources": json.dumps(p["notes"]),
+        "phi1_capped_samples": capped,
+        "case_id": fields.attrs["case_id"],
+    })  # fmt: skip
+    return model

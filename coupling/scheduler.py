@@ -1,0 +1,254 @@
+"""Run a campaign's cases side by side on the ranks of an MPI job.
+
+The ranks of each node are split into groups of ``ranks_per_case``; the first
+rank of a group (its leader) runs one case at a time, as a LIGGGHTS child job
+on the group's cores (``mpirun -np ranks_per_case``, see
+:mod:`coupling.engine`), while the other ranks of the group sleep.  World rank
+0 hands out the cases, longest first, to whichever leader asks next; it is a
+leader too, and answers requests while its own case runs.  It alone writes the
+ledger, prints progress, and assembles the campaign at the end.
+
+Idle ranks wait on non-blocking requests with short sleeps, so that they leave
+their cores to LIGGGHTS.  Without ``mpirun`` the job is one rank and runs the
+cases one after the other.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import logging
+import os
+import socket
+import time
+import uuid
+from dataclasses import dataclass, field
+from importlib.metadata import version
+from pathlib import Path
+
+from mpi4py import MPI
+
+from coupling.campaign import Campaign
+from coupling.engine import LOG_FILE, latest_simulated_time
+from coupling.pipeline import Outcome, case_directory, finished_status, process_case
+
+log = logging.getLogger(__name__)
+
+LEDGER_FILE = "ledger.jsonl"
+_REQUEST, _ASSIGN, _STOP = 1, 2, 3
+_SLEEP = 0.2  # s between polls of a waiting rank
+
+
+def _receive(comm: MPI.Comm, source: int, tag: int) -> object:
+    """Receive a message without spinning on the CPU (Open MPI's blocking receive busy-polls)."""
+    request = comm.irecv(source=source, tag=tag)
+    while True:
+        done, value = request.test()
+        if done:
+            return value
+        time.sleep(_SLEEP)
+
+
+def _barrier(comm: MPI.Comm) -> None:
+    request = comm.Ibarrier()
+    while not request.Test():
+        time.sleep(_SLEEP)
+
+
+def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
+    """This rank's role: ``(is a leader, world ranks of its group)``.
+
+    Groups are formed inside each node (the child ``mpirun`` runs on the
+    leader's node); ranks left over on a node sit out.
+
+    Raises
+    ------
+    ValueError
+        No node has ``ranks_per_case`` ranks (raised on every rank alike).
+    """
+    node = comm.Split_type(MPI.COMM_TYPE_SHARED, key=comm.Get_rank())
+    try:
+        largest = comm.allreduce(node.Get_size(), op=MPI.MAX)
+        if ranks_per_case > largest:
+            raise ValueError(f"campaign.ranks_per_case = {ranks_per_case} is larger than the job's ranks on one "
+                             f"node ({largest}): start more ranks or lower it")  # fmt: skip
+        local = node.Get_rank()
+        members = node.allgather(comm.Get_rank())
+        usable = node.Get_size() - node.Get_size() % ranks_per_case
+        first = local - local % ranks_per_case
+        group = members[first : first + ranks_per_case] if local < usable else []
+        return bool(group) and local == first, group
+    finally:
+        node.Free()
+
+
+@dataclass
+class Dispatcher:
+    """World rank 0: the queue, the ledger, the progress line."""
+
+    campaign: Campaign
+    comm: MPI.Comm
+    queue: list[int]
+    skipped: int
+    run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
+    started: float = field(default_factory=time.monotonic)
+    running: dict[int, int] = field(default_factory=dict)  # leader rank -> case index
+    outcomes: dict[int, Outcome] = field(default_factory=dict)
+    cost_done: float = 0.0
+    stopped: int = 0
+    interval: float = 10.0
+    _last_line: float = -1e9
+
+    def next_case(self) -> int | None:
+        return self.queue.pop(0) if self.queue else None
+
+    def serve(self) -> None:
+        """Answer every pending request of the other leaders."""
+        status = MPI.Status()
+        while self.comm.iprobe(source=MPI.ANY_SOURCE, tag=_REQUEST, status=status):
+            source = status.Get_source()
+            message = self.comm.recv(source=source, tag=_REQUEST)
+            if message["outcome"] is not None:
+                self.finish(self.running.pop(source), Outcome(**message["outcome"]), message["group"], message["host"])
+            index = self.next_case()
+            self.comm.send(index, dest=source, tag=_ASSIGN)
+            if index is None:
+                self.stopped += 1
+            else:
+                self.running[source] = index
+        self.report()
+
+    def finish(self, index: int, outcome: Outcome, group: list[int], host: str) -> None:
+        case = self.campaign.cases[index]
+        self.outcomes[index] = outcome
+        self.cost_done += case.estimated_cost()
+        entry = {
+            "time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "run_id": self.run_id, "campaign": self.campaign.name, "case_id": case.case_id,
+            "packing": case.packing, "values": case.values, "host": host, "ranks": group,
+            "ranks_per_case": self.campaign.settings.ranks_per_case, "wallimpact_version": version("wallimpact"),
+            "liggghts_version": outcome.liggghts_version, "status": outcome.status, "reason": outcome.reason,
+            "timings": outcome.timings,
+        }  # fmt: skip
+        append_ledger(self.campaign.output / LEDGER_FILE, entry)
+        level = logging.INFO if outcome.status == "success" else logging.WARNING
+        log.log(level, "case %s %s: %s%s in %.1f s", case.case_id, case.values, outcome.status,
+                f" ({outcome.reason})" if outcome.reason else "", outcome.timings.get("total_s", 0.0))  # fmt: skip
+
+    def report(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._last_line < self.interval:
+            return
+        self._last_line = now
+        cases = self.campaign.cases
+        left = sum(cases[i].estimated_cost() for i in self.queue)
+        parts = []
+        for leader, index in sorted(self.running.items()):
+            case = cases[index]
+            simulated = latest_simulated_time(case_directory(self.campaign, case) / LOG_FILE)
+            end = case.scene.numerics.duration
+            left += case.estimated_cost() * max(0.0, 1.0 - simulated / end)
+            parts.append(f"{case.case_id[:8]} on rank {leader}: {simulated:.2f}/{end:g} s")
+        rate = self.cost_done / (now - self.started)
+        eta = f"{left / rate:.0f} s" if rate > 0 else "unknown"
+        failed = sum(o.status != "success" for o in self.outcomes.values())
+        log.info("%s: %d/%d done (%d failed), %d running, %d queued, %d finished before; time left %s%s",
+                 self.campaign.name, len(self.outcomes), len(self.outcomes) + len(self.running) + len(self.queue),
+                 failed, len(self.running), len(self.queue), self.skipped, eta,
+                 "; " + ", ".join(parts) if parts else "")  # fmt: skip
+
+
+def append_ledger(path: Path, entry: dict) -> None:
+    """Append one JSON line to the ledger in a single write (no partial line on a kill)."""
+    line = (json.dumps(entry, sort_keys=True, default=str) + "\n").encode()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+    finally:
+        os.close(fd)
+
+
+def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], int]:
+    """Indices of the cases still to run (longest first), and how many are finished already."""
+    todo, skipped = [], 0
+    for i, case in enumerate(campaign.cases):
+        status = finished_status(campaign, case)
+        if status is not None and (status["status"] == "success" or not retry_failed):
+            skipped += 1
+        else:
+            todo.append(i)
+    return todo, skipped
+
+
+def run_campaign(
+    campaign: Campaign, *, comm: MPI.Comm | None = None, retry_failed: bool = False, progress_interval: float = 10.0
+) -> dict[int, Outcome] | None:
+    """Run every unfinished case of a campaign on the ranks of ``comm``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        A loaded campaign (:func:`coupling.campaign.load_campaign`).
+    comm : mpi4py.MPI.Comm, optional
+        The job's communicator (default: ``COMM_WORLD``).
+    retry_failed : bool
+        Run again the cases recorded as failed.
+    progress_interval : float
+        Seconds between progress lines on rank 0.
+
+    Returns
+    -------
+    dict or None
+        On world rank 0, the outcome of every case run now, by case index;
+        None on the other ranks.
+    """
+    comm = comm or MPI.COMM_WORLD
+    rank = comm.Get_rank()
+    leader, group = groups(comm, campaign.settings.ranks_per_case)
+    host = socket.gethostname()
+    rpc = campaign.settings.ranks_per_case
+    if rank == 0:
+        campaign.output.mkdir(parents=True, exist_ok=True)
+        queue, skipped = pending_cases(campaign, retry_failed)
+        others = comm.allreduce(int(leader), op=MPI.SUM) - 1
+        dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)
+        log.info("%s: %d cases, %d to run on %d group(s) of %d rank(s)", campaign.name, len(campaign.cases),
+                 len(queue), others + 1, rpc)  # fmt: skip
+
+        def tick(_simulated: float) -> None:
+            dispatcher.serve()
+
+        while (index := dispatcher.next_case()) is not None:
+            dispatcher.running[0] = index
+            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, progress=tick)
+            dispatcher.running.pop(0)
+            dispatcher.finish(index, outcome, group, host)
+            dispatcher.serve()
+        while dispatcher.stopped < others:
+            dispatcher.serve()
+            time.sleep(_SLEEP)
+        dispatcher.report(force=True)
+        _release(comm, group)
+        _barrier(comm)
+        return dispatcher.outcomes
+    comm.allreduce(int(leader), op=MPI.SUM)
+    if leader:
+        outcome = None
+        while True:
+            comm.send({"outcome": outcome.to_dict() if outcome else None, "group": group, "host": host},
+                      dest=0, tag=_REQUEST)  # fmt: skip
+            index = _receive(comm, 0, _ASSIGN)
+            if index is None:
+                break
+            outcome = process_case(campaign, campaign.cases[index], ranks=rpc)
+        _release(comm, group)
+    elif group:
+        _receive(comm, group[0], _STOP)
+    _barrier(comm)
+    return None
+
+
+def _release(comm: MPI.Comm, group: list[int]) -> None:
+    """A leader tells the rest of its group that there is no more work."""
+    for member in group[1:]:
+        comm.send(None, dest=member, tag=_STOP)
