@@ -4,8 +4,9 @@ PYTHON ?= python3
 STAMPS := .stamps
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := liggghts openmpi-bin
+MPIRUN_FLAGS := $(shell [ "$$(id -u)" = 0 ] && echo --allow-run-as-root)
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo model test bench clean
 
 $(STAMPS)/debian:
 	@mkdir -p $(STAMPS)
@@ -23,6 +24,9 @@ $(STAMPS)/python: pyproject.toml
 setup: $(STAMPS)/debian $(STAMPS)/python
 
 demo: setup
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/smoke.toml -o results/smoke
+
+model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
 test: setup
@@ -30,6 +34,7 @@ test: setup
 
 bench: setup
 	$(PYTHON) benchmarks/bench_bore.py
+	$(PYTHON) benchmarks/bench_convert.py
 
 clean:
 	rm -rf $(STAMPS) results

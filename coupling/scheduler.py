@@ -168,6 +168,20 @@ def append_ledger(path: Path, entry: dict) -> None:
         os.close(fd)
 
 
+def remove_stale_temporaries(directory: Path) -> int:
+    """Remove temporary files (of :func:`coupling.files.atomic_output`) left by a killed run.
+
+    Called by rank 0 before any case starts: no writer of this campaign is
+    active then (two campaigns must not share an output directory).
+    """
+    count = 0
+    for path in directory.rglob(".*.tmp*"):
+        if path.is_file():
+            path.unlink(missing_ok=True)
+            count += 1
+    return count
+
+
 def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], int]:
     """Indices of the cases still to run (longest first), and how many are finished already."""
     todo, skipped = [], 0
@@ -209,6 +223,9 @@ def run_campaign(
     rpc = campaign.settings.ranks_per_case
     if rank == 0:
         campaign.output.mkdir(parents=True, exist_ok=True)
+        removed = remove_stale_temporaries(campaign.output)
+        if removed:
+            log.info("%s: removed %d temporary file(s) left by an interrupted run", campaign.name, removed)
         queue, skipped = pending_cases(campaign, retry_failed)
         others = comm.allreduce(int(leader), op=MPI.SUM) - 1
         dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)

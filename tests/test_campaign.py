@@ -1,0 +1,155 @@
+"""Campaigns: validation, expansion, and real two-rank runs that fail, get killed and resume."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from conftest import ROOT
+from coupling.campaign import load_campaign
+from coupling.cli import main
+from coupling.engine import child_environment
+from coupling.typed import ConfigError
+
+TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
+WALLIMPACT = [sys.executable, "-m", "coupling.cli"]
+
+
+def write_campaign(tmp_path, sweep, campaign="", extra="", name="c"):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'[campaign]\nbase_scene = "{TINY}"\noutput = "out"\n{campaign}\n[sweep]\n{sweep}\n{extra}')
+    return path
+
+
+def mpirun(np_, *args, timeout=600, **kwargs):
+    cmd = ["mpirun", "-np", str(np_), *WALLIMPACT, *args]
+    return subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=timeout, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("sweep", "campaign", "extra", "message"),
+    [
+        ('"geometry.slope_deg" = []', "", "", "sweep.geometry.slope_deg must be a non-empty list"),
+        ('"geometry.slope" = [30.0]', "", "", "sweep over 'geometry.slope', which is not a scene field"),
+        ('"geometry.slope_deg" = [30.0]', "ranks = 2", "", "unknown key campaign.ranks"),
+        ('"geometry.slope_deg" = [30.0]', "", "[extra]\na = 1", r"unknown table \[extra\]"),
+        ('"geometry.slope_deg" = [30.0]', "", "[conversion]\nkernel = 'box'", "conversion.kernel must be one of"),
+        ('"geometry.slope_deg" = [30.0, 95.0]', "", "", "case geometry.slope_deg = 95.0: geometry.slope_deg must lie"),
+        ('"geometry.slope_deg" = [30.0, 30.0]', "", "", "identical cases"),
+        ('[[sweep.together]]\n"release.mass" = [1.0, 2.0]\n"release.length" = [0.25]', "", "", "one length"),
+        ('"geometry.slope_deg" = [30.0]', "ranks_per_case = 0", "", "campaign.ranks_per_case must lie in"),
+    ],
+)
+def test_bad_campaigns_fail_at_once_with_one_line(tmp_path, capsys, sweep, campaign, extra, message):
+    path = write_campaign(tmp_path, sweep, campaign, extra)
+    with pytest.raises(ConfigError) as err:
+        load_campaign(path)
+    assert "\n" not in str(err.value) and re.search(message, str(err.value)), str(err.value)
+    assert main(["-q", "run", str(path)]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_ranks_per_case_larger_than_the_job_fails_before_any_case(tmp_path, capsys):
+    path = write_campaign(tmp_path, '"geometry.slope_deg" = [30.0]', "ranks_per_case = 3")
+    assert main(["-q", "run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "ranks_per_case = 3 is larger than the job's ranks" in err
+    assert not list((tmp_path / "out").glob("cases/*"))
+
+
+def test_sweeps_combine_as_products_and_zips_and_packings_vary_the_seed(tmp_path):
+    sweep = ('"geometry.slope_deg" = [30.0, 40.0, 50.0]\n[[sweep.together]]\n'
+             '"release.mass" = [1.0, 2.0]\n"release.length" = [0.2, 0.25]')  # fmt: skip
+    campaign = load_campaign(write_campaign(tmp_path, sweep, "packings = 2"))
+    assert len(campaign.cases) == 3 * 2 * 2
+    pairs = {(c.values["release.mass"], c.values["release.length"]) for c in campaign.cases}
+    assert pairs == {(1.0, 0.2), (2.0, 0.25)}
+    assert {c.scene.numerics.seed for c in campaign.cases} == {1, 2}
+    costs = [c.estimated_cost() for c in campaign.cases]
+    assert costs == sorted(costs, reverse=True)  # longest first
+    assert len({c.case_id for c in campaign.cases}) == 12
+
+
+@pytest.fixture(scope="module")
+def faulty(tmp_path_factory):
+    """A two-rank campaign in which one case cannot finish within the timeout."""
+    tmp = tmp_path_factory.mktemp("faulty")
+    path = write_campaign(tmp, '"numerics.duration" = [0.3, 0.4, 60.0]', "timeout = 6.0")
+    done = mpirun(2, "run", str(path), "--progress", "1")
+    return path, done
+
+
+def test_a_failing_case_is_recorded_and_the_others_finish(faulty):
+    path, done = faulty
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = path.parent / "out"
+    statuses = {json.loads(p.read_text())["values"]["numerics.duration"]: json.loads(p.read_text())
+                for p in out.glob("cases/*/status.json")}  # fmt: skip
+    assert statuses[60.0]["status"] == "timeout" and "timeout" in statuses[60.0]["reason"]
+    assert statuses[0.3]["status"] == statuses[0.4]["status"] == "success"
+    ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
+    assert sorted(e["status"] for e in ledger) == ["success", "success", "timeout"]
+    assert {tuple(e["ranks"]) for e in ledger} <= {(0,), (1,)}
+    assert all(e["liggghts_version"].startswith("Version LIGGGHTS") and e["wallimpact_version"] for e in ledger)
+    with xr.open_dataset(out / "campaign.nc") as ds:
+        assert ds.sizes["case"] == 2
+        assert [f["values"] for f in json.loads(ds.attrs["failed_cases"])] == [{"numerics.duration": 60.0}]
+    log = done.stdout + done.stderr
+    assert re.search(r"\d/3 done \(\d failed\), \d running", log)
+    assert re.search(r"on rank \d: \d+\.\d\d/60 s", log)  # a running case against its end time
+
+
+def test_rerunning_skips_finished_cases(faulty):
+    path, _ = faulty
+    ledger = path.parent / "out" / "ledger.jsonl"
+    before = ledger.read_text()
+    start = time.monotonic()
+    done = mpirun(2, "run", str(path))
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert ledger.read_text() == before
+    assert time.monotonic() - start < 30
+
+
+def every_file_is_whole(out: Path):
+    for path in out.rglob("*.json"):
+        json.loads(path.read_text())
+    for line in (out / "ledger.jsonl").read_text().splitlines() if (out / "ledger.jsonl").exists() else []:
+        json.loads(line)
+    for path in out.rglob("*.nc"):
+        with xr.open_dataset(path) as ds:
+            ds.load()
+
+
+def test_a_killed_campaign_resumes_and_finishes(tmp_path):
+    path = write_campaign(tmp_path, '"numerics.seed" = [1, 2, 3, 4, 5, 6]')
+    cmd = ["mpirun", "-np", "2", *WALLIMPACT, "run", str(path)]
+    proc = subprocess.Popen(cmd, env=child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # fmt: skip
+    out = tmp_path / "out"
+    deadline = time.monotonic() + 120
+    while not list(out.glob("cases/*/status.json")) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(0.7)  # into the middle of the next cases
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = len(list(out.glob("cases/*/status.json")))
+    assert 1 <= finished < 6
+    every_file_is_whole(out)
+    done = mpirun(2, "run", str(path))
+    assert done.returncode == 0, done.stderr[-3000:]
+    every_file_is_whole(out)
+    assert not list(out.rglob(".*.tmp*"))
+    with xr.open_dataset(out / "campaign.nc") as ds:
+        assert ds.sizes["case"] == 6
+        assert np.all(ds.dem_force_peak > 0)
+    ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
+    assert {e["case_id"] for e in ledger} == {c.case_id for c in load_campaign(path).cases}

@@ -1,0 +1,75 @@
+"""The two-core smoke campaign: real impacts on two ranks, checked end to end.
+
+CI runs the campaign under ``mpirun -np 2`` in ``.ci/run`` and points
+``WALLIMPACT_SMOKE_OUTPUT`` at its results; elsewhere this module runs it.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from conftest import ROOT
+from coupling.campaign import load_campaign
+from coupling.engine import child_environment
+
+SMOKE = ROOT / "campaigns" / "smoke.toml"
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    given = os.environ.get("WALLIMPACT_SMOKE_OUTPUT")
+    if given:
+        out = Path(given).resolve()
+    else:
+        out = tmp_path_factory.mktemp("smoke")
+        cmd = ["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(SMOKE), "-o", str(out)]
+        done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=1200)
+        assert done.returncode == 0, done.stderr[-3000:]
+    with xr.open_dataset(out / "campaign.nc") as ds:
+        return out, ds.load()
+
+
+def test_every_case_succeeded_on_its_own_rank(smoke):
+    out, ds = smoke
+    campaign = load_campaign(SMOKE, output=out)
+    assert ds.sizes["case"] == len(campaign.cases) >= 2
+    ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
+    latest = {e["case_id"]: e for e in ledger}
+    assert {e["status"] for e in latest.values()} == {"success"}
+    assert sorted(ds.slope_deg.values) == sorted(c.values["geometry.slope_deg"] for c in campaign.cases)
+
+
+def test_fields_exist_and_conserve_mass(smoke):
+    _, ds = smoke
+    for name in ("thickness", "velocity", "volume_fraction", "mass_per_area", "runup", "h1", "u1", "phi1"):
+        assert name in ds and ds[name].attrs["units"]
+    for i in range(ds.sizes["case"]):
+        one = ds.isel(case=i)
+        scene = json.loads(str(one.scene.values))
+        area = float(one.x.diff("x").mean()) * scene["geometry"]["width"]
+        mass = (one.mass_per_area * area).sum("x").dropna("time", how="all")
+        np.testing.assert_allclose(mass, scene["release"]["mass"], rtol=0.02)  # released within quantisation
+        np.testing.assert_allclose(mass, one.total_mass.dropna("time"), rtol=1e-9)
+
+
+def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smoke):
+    _, ds = smoke
+    for i in range(ds.sizes["case"]):
+        one = ds.isel(case=i)
+        slope = math.radians(float(one.slope_deg))
+        weight = float(one.total_mass.max()) * 9.81 * math.sin(slope)
+        assert float(one.dem_force_peak) > weight  # the impact overshoots the static load
+        assert float(one.model_force_peak) > 0
+        assert np.all(np.isfinite(one.model_force_wall.dropna("time")))
+        carried = one.h1.dropna("time") > 0
+        assert int(carried.sum()) > 5  # the model saw the incoming flow
+        assert float(one.model_h2.max()) > 0
+    figures = [p.name for p in smoke[0].glob("*.png")]
+    assert {"campaign_forces.png", "campaign_peaks.png"} <= set(figures)
