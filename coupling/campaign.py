@@ -11,7 +11,9 @@ A campaign TOML file has the tables
     Product axes: dotted scene keys with lists of values,
     ``"geometry.slope_deg" = [30.0, 40.0]``.  ``[[sweep.together]]`` tables
     hold axes that vary together (equal lengths, zipped); each such table is
-    one more product axis.
+    one more product axis.  With ``one_at_a_time = true`` the axes are not
+    combined: the cases are the base scene and each axis varied alone (an
+    accuracy ladder).
 ``[conversion]``
     :class:`coupling.convert.Conversion` settings.
 ``[model]``
@@ -103,7 +105,7 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
     """Product axes, each a list of points; a point is a tuple of (dotted key, value)."""
     axes = []
     for key, values in sweep.items():
-        if key == "together":
+        if key in ("together", "one_at_a_time"):
             continue
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{path}: sweep.{key} must be a non-empty list of values")
@@ -179,9 +181,15 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         if not isinstance(sweep, dict):
             raise ConfigError("sweep must be a table")
         axes = _axes(sweep, path)
-        cases = []
-        for combo in itertools.product(*axes) if axes else [()]:
-            point = tuple(kv for part in combo for kv in part)
+        ladder = sweep.get("one_at_a_time", False)
+        if not isinstance(ladder, bool):
+            raise ConfigError("sweep.one_at_a_time must be true or false")
+        if ladder:  # the base case, and each axis varied alone
+            points = [()] + [part for axis in axes for part in axis]
+        else:
+            points = [tuple(kv for part in combo for kv in part) for combo in itertools.product(*axes)] if axes else [()]
+        cases, seen = [], set()
+        for point in points:
             for packing in range(1, settings.packings + 1):
                 data = _apply(base, point, path)
                 if settings.packings > 1:
@@ -191,6 +199,9 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
                 except ConfigError as err:
                     where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
                     raise ConfigError(f"{path}: case {where}: {err}") from None
+                if ladder and scene.case_id() in seen:  # a rung at the base value is the base case
+                    continue
+                seen.add(scene.case_id())
                 cases.append(Case(scene, dict(point), packing))
     except ConfigError as err:
         message = str(err)

@@ -205,7 +205,7 @@ def layer_heights(
     for _ in range(_MAX_STEPS):
         # keep only contributions that straddle their unsolved problem's bracket
         wholly_below = zz + rr <= low[rows]
-        np.add.at(settled, rows[wholly_below], ww[wholly_below])
+        settled += np.bincount(rows[wholly_below], weights=ww[wholly_below], minlength=n)
         keep = solving[rows] & ~wholly_below & (zz - rr < high[rows])
         rows, zz, rr, ww = rows[keep], zz[keep], rr[keep], ww[keep]
         live = np.flatnonzero(solving)

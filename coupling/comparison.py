@@ -10,7 +10,8 @@ Parameters (see :class:`coupling.campaign.ModelSettings`):
   with ``W`` the weight of the final dead zone (recorded as a fit);
 * ``m_tot``: the released mass; slope, density and width from the scene.
 
-The incoming flow is the window average of :mod:`coupling.impact`.  Where the
+The incoming flow is the window average of :mod:`coupling.impact`, from the
+first wall contact in the DEM on (before it there is no bore: ``h1 = 0``).  Where the
 measured ``phi1`` exceeds ``phi_dz`` (the DEM window caught a denser patch than
 the deposit's mean) it is capped at ``phi_dz``; the number of capped samples is
 recorded in the attributes.
@@ -25,6 +26,7 @@ import numpy as np
 import xarray as xr
 
 from coupling.campaign import ModelSettings
+from coupling.measures import first_contact
 from coupling.scene import Scene
 from shockmodel import PHI_MAX, wall_force_history
 
@@ -97,6 +99,10 @@ def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> x
     """
     p = measured_parameters(fields, scene, settings)
     incoming = fields[["h1", "u1", "phi1"]].copy()
+    contact = float(first_contact(fields.force_wall))
+    before = fields.time < contact if np.isfinite(contact) else xr.ones_like(fields.time, dtype=bool)
+    incoming["h1"] = incoming.h1.where(~before, 0.0)  # no bore before the flow reaches the wall
+    incoming["phi1"] = incoming.phi1.where(~before, 0.0)
     capped = int((incoming.phi1 > p["phi_dz"]).sum())
     incoming["phi1"] = incoming.phi1.clip(max=p["phi_dz"])
     common = {
@@ -118,6 +124,7 @@ def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> x
         "model_parameters": json.dumps({k: v for k, v in p.items() if k != "notes"} | {"h_plus": h_plus}),
         "model_parameter_sources": json.dumps(p["notes"]),
         "phi1_capped_samples": capped,
+        "model_start_s": contact,
         "case_id": fields.attrs["case_id"],
     })  # fmt: skip
     return model

@@ -49,8 +49,19 @@ def _case_label(ds: xr.Dataset, i: int) -> str:
     return ", ".join(parts) or str(ds.case_id.values[i])
 
 
+def _band(ax, t, mean, std, colour, width, label):
+    """A mean line with a band of one standard deviation (over packings) where there is one."""
+    ax.plot(t, mean, color=colour, lw=width, label=label)
+    if bool(np.isfinite(std).any()):
+        ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
+
+
 def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     """Wall force against time, DEM against the shock model, one panel per case; and peaks per case.
+
+    With several packings a case shows the mean and a band of one standard
+    deviation over the packings, for the DEM and for the model fed with each
+    packing's own incoming flow.
 
     Parameters
     ----------
@@ -77,8 +88,8 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
             ax.set_visible(False)
             continue
         one = ds.isel(case=i)
-        ax.plot(one.force_time, one.force_wall, color="0.4", lw=0.8, label="DEM")
-        ax.plot(one.time, one.model_force_wall, color="C3", lw=1.6, label="shock model (DEM inflow)")
+        _band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
+        _band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, "shock model (DEM inflow)")
         ax.set_title(_case_label(ds, i), fontsize="medium")
         ax.set_xlabel("time since release (s)")
         if i % cols == 0:
@@ -91,10 +102,11 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     x = np.arange(n)
-    ax.plot(x, ds.dem_force_peak, "o", color="0.3", label="DEM peak")
-    ax.plot(x, ds.model_force_peak, "x", color="C3", ms=9, label="model peak")
-    ax.plot(x, ds.dem_force_residual, "s", mfc="none", color="0.3", label="DEM residual")
-    ax.plot(x, ds.model_force_residual, "+", color="C3", ms=9, label="model residual")
+    for name, marker, colour, label in (("dem_peak", "o", "0.3", "DEM peak"), ("model_peak", "x", "C3", "model peak"),
+                                        ("dem_residual", "s", "0.3", "DEM residual"),
+                                        ("model_residual", "+", "C3", "model residual")):  # fmt: skip
+        ax.errorbar(x, ds[f"{name}_mean"], yerr=ds[f"{name}_std"].fillna(0.0), fmt=marker, color=colour,
+                    mfc="none", ms=8, capsize=3, label=label)  # fmt: skip
     ax.set_xticks(x, [_case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
     ax.set_ylabel("force (N)")
     ax.legend(fontsize="small")

@@ -13,6 +13,7 @@ from coupling.campaign import Campaign
 from coupling.convert import FIELDS_FILE
 from coupling.dataset import open_cases
 from coupling.files import atomic_output
+from coupling.measures import force_measures, over_packings
 from coupling.pipeline import MODEL_FILE, case_directory, finished_status
 
 log = logging.getLogger(__name__)
@@ -59,7 +60,7 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     for name in ("phi_dz", "c_dz", "mu_dz", "h_plus"):
         ds[f"model_{name}"] = ("case", np.array([p[name] for p in parameters]),
                                {"units": "m" if name == "h_plus" else "1", "long_name": f"model parameter {name}"})  # fmt: skip
-    ds["packing"] = ("case", np.array([c.packing for c, _ in done]), {"units": "1", "long_name": "packing number"})
+    ds.coords["packing"] = ("case", np.array([c.packing for c, _ in done]))
     tail = ds.force_time >= ds.force_time.max("force_time") * 0.9
     ds["dem_force_peak"] = ds.force_wall.max("force_time").assign_attrs(units="N", long_name="DEM peak wall force")
     ds["dem_force_residual"] = ds.force_wall.where(tail).mean("force_time").assign_attrs(
@@ -67,11 +68,40 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     ds["model_force_peak"] = ds.model_force_wall.max("time").assign_attrs(units="N", long_name="model peak wall force")
     ds["model_force_residual"] = ds.model_force_wall.isel(time=-1).assign_attrs(
         units="N", long_name="model residual wall force (last frame)")
+    swept = [n for n in fields.coords if n not in ("case", "case_id", "time", "x", "force_time", "seed")]
+    ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], swept)
+    ds = ds.assign(_packing_statistics(ds).data_vars)
     ds.attrs.update({"title": f"campaign {campaign.name}: granular impact on a rigid wall, DEM and shock model",
                      "campaign": campaign.name, "swept": json.dumps(list(campaign.axes)),
                      "failed_cases": json.dumps([{"case_id": c.case_id, "values": c.values, "status": s["status"],
                                                   "reason": s["reason"]} for c, s in failed])})  # fmt: skip
     return ds
+
+
+def _by_packing(ds: xr.Dataset, settings: list[str], swept: list[str]) -> xr.Dataset:
+    """Reshape the flat ``case`` dimension into ``case`` (distinct swept values) x ``packing``."""
+    keys = list(dict.fromkeys(settings))
+    per_case = {name: [ds[name].values[settings.index(k)] for k in keys] for name in swept}
+    ds = ds.drop_vars([n for n in [*swept, "seed"] if n in ds.coords])
+    ds = ds.assign_coords(setting=("case", [keys.index(k) for k in settings]))
+    ds = ds.set_index(case=["setting", "packing"]).unstack("case").rename(setting="case")
+    ds = ds.transpose("case", "packing", ...)
+    for name, values in per_case.items():
+        ds.coords[name] = ("case", np.asarray(values))
+    ds["packing"].attrs = {"units": "1", "long_name": "random packing (numerics.seed)"}
+    return ds
+
+
+def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
+    """Force measures of DEM and model with their mean, spread and 95 % interval over the packings."""
+    dem = force_measures(ds.force_wall, dim="force_time")
+    model = force_measures(ds.model_force_wall, dim="time")
+    out = []
+    for prefix, measures in (("dem", dem), ("model", model)):
+        statistics = over_packings(measures)
+        out.append(statistics.rename({v: f"{prefix}_{v}" for v in statistics.data_vars}))
+    series = over_packings(ds[["force_wall", "model_force_wall"]])
+    return xr.merge([*out, series.drop_vars("count")])
 
 
 def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:

@@ -33,7 +33,8 @@ def smoke(tmp_path_factory):
         done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=1200)
         assert done.returncode == 0, done.stderr[-3000:]
     with xr.open_dataset(out / "campaign.nc") as ds:
-        return out, ds.load()
+        assert ds.sizes["packing"] == 1
+        return out, ds.load().squeeze("packing")
 
 
 def test_every_case_succeeded_on_its_own_rank(smoke):

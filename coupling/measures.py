@@ -1,0 +1,154 @@
+"""Scalar measures of a wall-force history, and their statistics over random packings.
+
+A DEM run is one random packing: its instantaneous peak force scatters by
+several per cent from packing to packing, while windowed and integral measures
+scatter far less.  :func:`force_measures` offers both; :func:`over_packings`
+gives the mean, the standard deviation and a Student-t confidence interval of
+any quantity over a ``packing`` dimension.
+
+Time series of different packings are compared **aligned on the release**
+(t = 0 when the gate opens): the packings of a case share the time step and
+the output intervals, so their samples coincide and no interpolation is
+involved.  :func:`align_on_contact` shifts them to the first wall contact
+instead, for comparing the shape of the impact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from scipy import stats
+
+
+def _window_mean(force: xr.DataArray, dim: str, start: xr.DataArray, length: float) -> xr.DataArray:
+    t = force[dim]
+    inside = (t >= start) & (t <= start + length)
+    return force.where(inside).mean(dim)
+
+
+def first_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = 1.0) -> xr.DataArray:
+    """Time of the first sample whose force exceeds ``threshold`` (N), s; NaN if none does."""
+    above = force > threshold
+    t = force[dim].broadcast_like(force)
+    return t.where(above).min(dim)
+
+
+def running_mean(force: xr.DataArray, dim: str, window: float) -> xr.DataArray:
+    """Centred running mean over ``window`` seconds (an odd number of samples, at least 1)."""
+    dt = float(force[dim].diff(dim).median())
+    samples = max(1, int(round(window / dt)) // 2 * 2 + 1)
+    return force.rolling({dim: samples}, center=True, min_periods=samples).mean()
+
+
+def force_measures(
+    force: xr.DataArray,
+    *,
+    dim: str = "force_time",
+    surge_window: float = 0.5,
+    running_window: float = 0.05,
+    residual_share: float = 0.1,
+    settle_tolerance: float = 0.05,
+    contact_threshold: float = 1.0,
+) -> xr.Dataset:
+    """Scalar measures of wall-force histories (any leading dimensions).
+
+    Parameters
+    ----------
+    force : xarray.DataArray
+        Wall force, N, along ``dim`` (time, s).
+    dim : str
+        The time dimension.
+    surge_window : float
+        Length of the window, from the first contact, of the surge-mean force, s.
+    running_window : float
+        Window of the running mean whose peak is reported, s.
+    residual_share : float
+        Share of the record, at its end, over which the residual is averaged.
+    settle_tolerance : float
+        The force has settled once it stays within this fraction of the residual.
+    contact_threshold : float
+        Force that marks the first contact, N.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``peak`` (N, the instantaneous maximum), ``peak_running_mean`` (N),
+        ``surge_mean`` (N), ``impulse`` (N s, the time integral of the force),
+        ``residual`` (N), ``contact_time`` and ``settle_time`` (s).
+    """
+    t = force[dim]
+    span = float(t[-1] - t[0])
+    late = t >= float(t[-1]) - residual_share * span
+    residual = force.where(late).mean(dim)
+    contact = first_contact(force, dim, contact_threshold)
+    outside = np.abs(force - residual) > settle_tolerance * np.abs(residual)
+    settle = t.broadcast_like(force).where(outside).max(dim)
+    out = xr.Dataset({
+        "peak": force.max(dim).assign_attrs(units="N", long_name="peak wall force"),
+        "peak_running_mean": running_mean(force, dim, running_window).max(dim).assign_attrs(
+            units="N", long_name=f"peak of the {running_window:g} s running mean of the wall force"),
+        "surge_mean": _window_mean(force, dim, contact, surge_window).assign_attrs(
+            units="N", long_name=f"mean wall force over {surge_window:g} s from the first contact"),
+        "impulse": force.fillna(0.0).integrate(dim).assign_attrs(units="N s", long_name="impulse on the wall"),
+        "residual": residual.assign_attrs(units="N", long_name="residual wall force"),
+        "contact_time": contact.assign_attrs(units="s", long_name="time of the first wall contact"),
+        "settle_time": settle.assign_attrs(units="s", long_name=f"time after which the force stays within "
+                                           f"{100 * settle_tolerance:g} % of the residual"),
+    })  # fmt: skip
+    return out
+
+
+def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confidence: float = 0.95) -> xr.Dataset:
+    """Mean, standard deviation and confidence interval over random packings.
+
+    Parameters
+    ----------
+    values : xarray.DataArray or xarray.Dataset
+        Quantities with a ``dim`` dimension (NaN samples are left out).
+    dim : str
+        The packing dimension.
+    confidence : float
+        Confidence level of the interval of the mean (Student t).
+
+    Returns
+    -------
+    xarray.Dataset
+        For each variable ``v``: ``v_mean``, ``v_std`` (sample standard
+        deviation, ddof = 1), ``v_ci_low`` and ``v_ci_high``; and ``count``.
+        With a single packing the spread is NaN.
+    """
+    ds = values.to_dataset(name=values.name or "value") if isinstance(values, xr.DataArray) else values
+    out = {}
+    for name, da in ds.data_vars.items():
+        n = da.count(dim)
+        mean = da.mean(dim)
+        std = da.std(dim, ddof=1).where(n > 1)
+        t = xr.apply_ufunc(lambda k: stats.t.ppf(0.5 + confidence / 2, np.maximum(k - 1, 1)), n)
+        half = (t * std / np.sqrt(n)).where(n > 1)
+        attrs = da.attrs
+        out[f"{name}_mean"] = mean.assign_attrs(attrs)
+        out[f"{name}_std"] = std.assign_attrs(attrs | {"long_name": f"standard deviation over packings of {name}"})
+        out[f"{name}_ci_low"] = (mean - half).assign_attrs(attrs | {"long_name": f"{confidence:.0%} CI low, {name}"})
+        out[f"{name}_ci_high"] = (mean + half).assign_attrs(attrs | {"long_name": f"{confidence:.0%} CI high, {name}"})
+        out["count"] = n
+    return xr.Dataset(out)
+
+
+def resolved(a_mean, a_std, a_count, b_mean, b_std, b_count, sigmas: float = 2.0):
+    """Whether two packing means differ by more than ``sigmas`` combined standard errors."""
+    error = np.sqrt(a_std**2 / a_count + b_std**2 / b_count)
+    return np.abs(a_mean - b_mean) > sigmas * error
+
+
+def align_on_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = 1.0) -> xr.DataArray:
+    """Shift each history so that t = 0 at its first wall contact (linear interpolation onto the common grid)."""
+    contact = first_contact(force, dim, threshold)
+    t = force[dim].values
+
+    def shift(series, t0):
+        if not np.isfinite(t0):
+            return np.full_like(series, np.nan)
+        return np.interp(t, t - t0, series, left=np.nan, right=np.nan)
+
+    return xr.apply_ufunc(shift, force, contact, input_core_dims=[[dim], []], output_core_dims=[[dim]],
+                          vectorize=True).transpose(*force.dims)  # fmt: skip
