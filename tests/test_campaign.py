@@ -153,3 +153,18 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
         assert np.all(ds.dem_force_peak > 0)
     ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
     assert {e["case_id"] for e in ledger} == {c.case_id for c in load_campaign(path).cases}
+
+
+def test_packings_land_along_a_packing_dimension(tmp_path):
+    path = write_campaign(tmp_path, '"geometry.slope_deg" = [35.0, 45.0]', "packings = 3")
+    done = mpirun(2, "run", str(path))
+    assert done.returncode == 0, done.stderr[-3000:]
+    with xr.open_dataset(tmp_path / "out" / "campaign.nc") as ds:
+        assert dict(ds.sizes)["case"] == 2 and dict(ds.sizes)["packing"] == 3
+        np.testing.assert_array_equal(ds.slope_deg, [35.0, 45.0])
+        assert ds.force_wall.dims == ("case", "packing", "force_time")
+        assert len(set(ds.case_id.values.ravel())) == 6
+        assert np.all(ds.dem_peak_std > 0) and np.all(ds.dem_impulse_std > 0)
+        for name in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual", "settle_time"):
+            assert f"dem_{name}_ci_high" in ds and f"model_{name}_mean" in ds
+        assert np.all(ds.dem_peak_ci_low <= ds.dem_peak_mean) and np.all(ds.dem_peak_mean <= ds.dem_peak_ci_high)
