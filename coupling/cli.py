@@ -62,6 +62,15 @@ def _run(args: argparse.Namespace) -> None:
                                                     campaign.output / "ledger.jsonl")  # fmt: skip
 
 
+def _study(args: argparse.Namespace) -> None:
+    from coupling.campaign import load_campaign
+    from coupling.study_report import write_study
+
+    ladder = load_campaign(args.ladder, output=args.ladder_output) if args.ladder else None
+    slopes = load_campaign(args.slopes, output=args.slopes_output) if args.slopes else None
+    write_study(ladder, slopes, Path(args.output))
+
+
 def _scene_keys(args: argparse.Namespace) -> None:
     from coupling.scene import Scene
     from coupling.typed import describe
@@ -104,6 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
     run.set_defaults(func=_run)
+    study = sub.add_parser("study", help="analyse finished ladder and slope campaigns: figures, tables, study.md")
+    study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")
+    study.add_argument("--ladder-output", help="its results directory (default: its campaign.output)")
+    study.add_argument("--slopes", help="the slope campaign TOML (finished)")
+    study.add_argument("--slopes-output", help="its results directory (default: its campaign.output)")
+    study.add_argument("-o", "--output", default="results/study", help="where the study is written")
+    study.set_defaults(func=_study)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
     keys.set_defaults(func=_scene_keys)
     return parser

@@ -77,7 +77,9 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
     return {"phi_dz": phi_dz, "c_dz": c_dz, "mu_dz": mu, "m_tot": m_tot, "notes": notes}
 
 
-def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> xr.Dataset:
+def model_on_dem(
+    fields: xr.Dataset, scene: Scene, settings: ModelSettings, incoming: xr.Dataset | None = None
+) -> xr.Dataset:
     """Evaluate the shock model on a case's DEM incoming flow.
 
     Parameters
@@ -88,6 +90,9 @@ def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> x
         The case's scene.
     settings : ModelSettings
         Where the parameters come from.
+    incoming : xarray.Dataset, optional
+        ``h1, u1, phi1`` against ``time`` to feed the model instead of the
+        fields' own window average (another window, a single section).
 
     Returns
     -------
@@ -98,7 +103,7 @@ def model_on_dem(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> x
         how they were obtained in the attributes.
     """
     p = measured_parameters(fields, scene, settings)
-    incoming = fields[["h1", "u1", "phi1"]].copy()
+    incoming = (fields if incoming is None else incoming)[["h1", "u1", "phi1"]].copy()
     contact = float(first_contact(fields.force_wall))
     before = fields.time < contact if np.isfinite(contact) else xr.ones_like(fields.time, dtype=bool)
     incoming["h1"] = incoming.h1.where(~before, 0.0)  # no bore before the flow reaches the wall

@@ -74,3 +74,17 @@ def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smok
         assert float(one.model_h2.max()) > 0
     figures = [p.name for p in smoke[0].glob("*.png")]
     assert {"campaign_forces.png", "campaign_peaks.png"} <= set(figures)
+
+
+def test_incoming_flow_over_any_window_is_recomputed_from_the_fields(smoke):
+    from coupling.study import incoming_over_window
+
+    out, _ = smoke
+    for path in (out / "cases").glob("*/fields.nc"):
+        with xr.open_dataset(path) as fields:
+            for window, suffix in ((15.0, ""), (None, "_section")):
+                again = incoming_over_window(fields, window)
+                for name in ("h1", "u1", "phi1"):
+                    np.testing.assert_allclose(again[name], fields[name + suffix], rtol=1e-12, atol=1e-14)
+            wide = incoming_over_window(fields, 30.0)
+            assert bool(((wide.h1 > 0) >= (fields.h1 > 0)).all())  # a wider window sees flow whenever 15 d50 does

@@ -1,0 +1,262 @@
+"""The study: the shock model against the DEM across slopes, and what accuracy costs in time.
+
+Two campaigns feed it (``campaigns/ladder.toml`` and ``campaigns/slopes.toml``).
+Everything here reads their finished case files; nothing reruns LIGGGHTS.
+
+* :func:`incoming_over_window` recomputes the incoming flow over any window
+  upstream of the bore (or the single cell just upstream) from a case's fields,
+  so the model can be fed with each window without converting again.
+* :func:`ladder_rows` gives, for every rung of the accuracy ladder, its cost
+  and the error of its DEM wall force (per unit width) against the finest rung
+  of the same knob, with both packing spreads and whether the difference is
+  resolved (more than two combined standard errors).
+* :func:`slope_rows` gives, for every slope, DEM and model peak and residual
+  force and the normalised L2 error of the whole history, for the packing
+  means, with the spreads.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from coupling.campaign import Campaign, Case
+from coupling.comparison import model_on_dem
+from coupling.convert import FIELDS_FILE, Conversion, convert_case
+from coupling.measures import force_measures, resolved
+from coupling.pipeline import STATUS_FILE, case_directory
+
+#: Which end of each ladder knob is the finest (most accurate) rung.
+FINEST = {
+    "numerics.timestep_fraction": min,
+    "materials.particle.youngs_modulus": max,
+    "outputs.dump_interval": min,
+    "geometry.width": max,
+}
+
+
+def incoming_over_window(fields: xr.Dataset, window_d50: float | None) -> xr.Dataset:
+    """Incoming ``h1, u1, phi1`` over ``window_d50`` d50 upstream of the bore (None: the cell just upstream).
+
+    The same rule as :func:`coupling.impact.incoming_flow`, vectorised over the
+    frames of a fields Dataset.
+    """
+    d50 = float(fields.attrs["d50_m"])
+    x, dx = fields.x, float(fields.attrs["cell_length_m"])
+    x_s = fields.bore_position
+    if window_d50 is None:
+        last = x.where(x < x_s).max("x")
+        inside = x == last
+    else:
+        inside = (x >= x_s - window_d50 * d50) & (x < x_s)
+    mass = (fields.mass_per_area * dx).where(inside).sum("x")
+    h_dx = (fields.thickness * dx).where(inside).sum("x")
+    length = (inside * dx).sum("x")
+    carried = mass > 0
+    h1 = (h_dx / length.where(length > 0)).where(carried, 0.0)
+    u1 = ((fields.momentum_per_area * dx).where(inside).sum("x") / mass.where(carried)).where(carried)
+    phi1 = ((fields.solid_volume_per_area * dx).where(inside).sum("x") / h_dx.where(h_dx > 0)).where(carried, 0.0)
+    return xr.Dataset({"h1": h1, "u1": u1, "phi1": phi1.fillna(0.0)})
+
+
+def _status(campaign: Campaign, case: Case) -> dict:
+    return json.loads((case_directory(campaign, case) / STATUS_FILE).read_text())
+
+
+def _fields(campaign: Campaign, case: Case) -> xr.Dataset:
+    with xr.open_dataset(case_directory(campaign, case) / FIELDS_FILE) as ds:
+        return ds.load()
+
+
+def _per_width(force: xr.DataArray, case: Case) -> xr.DataArray:
+    return force / case.scene.geometry.width
+
+
+def _common(a: xr.DataArray, b: xr.DataArray, dim: str, step: float = 0.005) -> tuple[np.ndarray, np.ndarray]:
+    end = min(float(a[dim][-1]), float(b[dim][-1]))
+    grid = np.arange(0.0, end, step)
+    return np.interp(grid, a[dim], a), np.interp(grid, b[dim], b)
+
+
+def l2_error(model: xr.DataArray, reference: xr.DataArray, dim: str = "force_time") -> float:
+    """``||model - reference|| / ||reference||`` on a common 5 ms grid."""
+    a, b = _common(model, reference, dim)
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+@dataclass
+class Sample:
+    """One setting's packings: DEM force histories per unit width, their measures, costs."""
+
+    values: dict
+    forces: list[xr.DataArray]
+    measures: xr.Dataset  # along packing
+    dem_cpu: float
+    dem_wall: float
+    convert: float
+
+    def mean_force(self) -> xr.DataArray:
+        t = self.forces[0].force_time
+        return xr.concat([f.interp(force_time=t) for f in self.forces], "packing").mean("packing")
+
+
+def collect(campaign: Campaign) -> dict[str, Sample]:
+    """The finished cases of a campaign grouped by their swept values (over packings)."""
+    groups: dict[str, list[Case]] = {}
+    for case in campaign.cases:
+        if (case_directory(campaign, case) / FIELDS_FILE).exists():
+            groups.setdefault(json.dumps(case.values, sort_keys=True), []).append(case)
+    out = {}
+    for key, cases in groups.items():
+        forces, statuses = [], []
+        for case in sorted(cases, key=lambda c: c.packing):
+            forces.append(_per_width(_fields(campaign, case).force_wall, case))
+            statuses.append(_status(campaign, case)["timings"])
+        measures = xr.concat([force_measures(f) for f in forces], "packing")
+        out[key] = Sample(cases[0].values, forces, measures, statistics.median(s["dem_cpu_s"] for s in statuses),
+                          statistics.median(s["dem_wall_s"] for s in statuses),
+                          statistics.median(s["convert_s"] for s in statuses))  # fmt: skip
+    return out
+
+
+def ladder_rows(campaign: Campaign) -> list[dict]:
+    """One row per ladder rung: knob, value, cost, errors against the knob's finest rung, spreads."""
+    samples = collect(campaign)
+    base = samples[json.dumps({})]
+    base_scene = next(c.scene for c in campaign.cases if not c.values)
+    rows = []
+    for knob, pick in FINEST.items():
+        rungs = {s.values[knob]: s for s in samples.values() if knob in s.values}
+        rungs[_lookup(base_scene, knob)] = base
+        finest = rungs[pick(rungs)]
+        for value in sorted(rungs):
+            rows.append(_compare(knob, value, rungs[value], finest))
+    return rows
+
+
+def _lookup(scene, dotted: str):
+    node = scene
+    for part in dotted.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
+    row = {"knob": knob, "value": value, "packings": int(rung.measures.sizes["packing"]),
+           "dem_wall_s": rung.dem_wall, "core_s": rung.dem_cpu + rung.convert}  # fmt: skip
+    for measure in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual"):
+        a, b = rung.measures[measure], finest.measures[measure]
+        row[f"{measure}_error"] = float(a.mean() / b.mean() - 1.0)
+        row[f"{measure}_spread"] = float(a.std(ddof=1) / a.mean()) if a.size > 1 else float("nan")
+        row[f"{measure}_finest_spread"] = float(b.std(ddof=1) / b.mean()) if b.size > 1 else float("nan")
+        row[f"{measure}_resolved"] = bool(resolved(float(a.mean()), float(a.std(ddof=1)), a.size,
+                                                   float(b.mean()), float(b.std(ddof=1)), b.size))  # fmt: skip
+    row["history_l2"] = l2_error(rung.mean_force(), finest.mean_force())
+    pairs = [l2_error(p, q) for i, p in enumerate(finest.forces) for q in finest.forces[i + 1 :]]
+    row["history_l2_packing_noise"] = statistics.mean(pairs) if pairs else float("nan")
+    return row
+
+
+def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict]:
+    """Per knob, the cheapest rung whose mean peak force is within ``tolerance`` of the finest."""
+    out = {}
+    for knob in FINEST:
+        ok = [r for r in rows if r["knob"] == knob and abs(r["peak_error"]) <= tolerance]
+        if ok:
+            out[knob] = min(ok, key=lambda r: r["core_s"])
+    return out
+
+
+def kernel_rows(campaign: Campaign, widths=(1.0, 2.0, 4.0)) -> list[dict]:
+    """The coarse-graining width rung: reconvert the base case's packings and feed the model each time.
+
+    The width does not change the DEM; it changes the model's input.  Errors
+    are those of the model's peak and residual force against the finest width.
+    """
+    base = [c for c in campaign.cases if not c.values]
+    results = {}
+    for width in widths:
+        settings = Conversion(**{**campaign.conversion.to_dict(), "width": width})
+        peaks, residuals, times = [], [], []
+        for case in base:
+            fields = convert_case(case_directory(campaign, case), settings)
+            model = model_on_dem(fields, case.scene, campaign.model)
+            measures = force_measures(model.force_wall / case.scene.geometry.width, dim="time")
+            peaks.append(float(measures.peak))
+            residuals.append(float(measures.residual))
+            times.append(float(fields.attrs["conversion_time_s"]))
+        results[width] = (np.array(peaks), np.array(residuals), statistics.median(times))
+    finest = results[min(widths)]
+    rows = []
+    for width, (peaks, residuals, seconds) in results.items():
+        rows.append({"knob": "conversion.width (d50)", "value": width, "packings": len(peaks), "core_s": seconds,
+                     "model_peak_error": float(peaks.mean() / finest[0].mean() - 1),
+                     "model_peak_spread": float(peaks.std(ddof=1) / peaks.mean()) if len(peaks) > 1 else math.nan,
+                     "model_residual_error": float(residuals.mean() / finest[1].mean() - 1)})  # fmt: skip
+    return rows
+
+
+def slope_rows(campaign: Campaign, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) -> tuple[list[dict], dict]:
+    """Per slope and window: DEM and model peak, residual and history error, over packings.
+
+    Returns the rows and, per slope, the packing-mean series used by the figures.
+    """
+    by_slope: dict[float, list[Case]] = {}
+    for case in campaign.cases:
+        if (case_directory(campaign, case) / FIELDS_FILE).exists():
+            by_slope.setdefault(case.scene.geometry.slope_deg, []).append(case)
+    rows, series = [], {}
+    for slope, cases in sorted(by_slope.items()):
+        fields = [_fields(campaign, c) for c in cases]
+        dem = [f.force_wall for f in fields]
+        dem_m = xr.concat([force_measures(f) for f in dem], "packing")
+        series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
+        for window in windows:
+            models = [model_on_dem(f, c.scene, campaign.model, incoming_over_window(f, window))
+                      for f, c in zip(fields, cases)]  # fmt: skip
+            series[slope]["models"][window] = models
+            mod_m = xr.concat([force_measures(m.force_wall, dim="time") for m in models], "packing")
+            l2 = [l2_error(m.force_wall.rename(time="force_time"), d) for m, d in zip(models, dem)]
+            row = {"slope_deg": slope, "window_d50": "section" if window is None else window, "packings": len(cases)}
+            for name in ("peak", "residual", "surge_mean", "impulse"):
+                d, m = dem_m[name], mod_m[name]
+                row[f"dem_{name}"], row[f"model_{name}"] = float(d.mean()), float(m.mean())
+                row[f"dem_{name}_sd"] = float(d.std(ddof=1)) if d.size > 1 else math.nan
+                row[f"model_{name}_sd"] = float(m.std(ddof=1)) if m.size > 1 else math.nan
+                row[f"{name}_error"] = float(m.mean() / d.mean() - 1)
+            row["history_l2"] = float(np.mean(l2))
+            row["history_l2_sd"] = float(np.std(l2, ddof=1)) if len(l2) > 1 else math.nan
+            row["model_h2_max"] = float(np.mean([float(m.h2.max()) for m in models]))
+            row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
+            rows.append(row)
+    return rows, series
+
+
+def rise_rates(times: xr.DataArray, values: xr.DataArray, start: float, end: float) -> float:
+    """Slope of a least-squares line through ``values`` between ``start`` and ``end`` (per second)."""
+    t = np.asarray(times)
+    inside = (t >= start) & (t <= end) & np.isfinite(np.asarray(values))
+    if inside.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(t[inside], np.asarray(values)[inside], 1)[0])
+
+
+def write_table(rows: list[dict], columns: list[tuple[str, str, str]], path: Path) -> str:
+    """A Markdown table of ``rows``: columns are (key, header, format)."""
+    lines = ["| " + " | ".join(h for _, h, _ in columns) + " |", "|" + "---|" * len(columns)]
+    for row in rows:
+        cells = []
+        for key, _, fmt in columns:
+            value = row.get(key, "")
+            cells.append(format(value, fmt) if isinstance(value, int | float) and not isinstance(value, bool)
+                         else str(value))  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    text = "\n".join(lines) + "\n"
+    path.write_text(text)
+    return text

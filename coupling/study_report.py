@@ -1,0 +1,242 @@
+"""Figures and the Markdown report of the study (:mod:`coupling.study`)."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import xarray as xr  # noqa: E402
+
+from coupling.campaign import Campaign  # noqa: E402
+from coupling.measures import running_mean  # noqa: E402
+from coupling.study import (  # noqa: E402
+    cheapest_within,
+    kernel_rows,
+    ladder_rows,
+    rise_rates,
+    slope_rows,
+    write_table,
+)
+
+log = logging.getLogger(__name__)
+
+#: Running-mean window (s) of the DEM force whose rise (first contact to its peak) is compared with the model's.
+RISE_SMOOTHING = 0.05
+
+
+def _mean_band(ax, t, runs, colour, label, width=1.2):
+    stack = np.vstack([np.interp(t, r[r.dims[0]].values, r.values) for r in runs])
+    mean, sd = stack.mean(0), stack.std(0, ddof=1) if len(runs) > 1 else np.zeros(len(t))
+    ax.plot(t, mean, color=colour, lw=width, label=label)
+    ax.fill_between(t, mean - sd, mean + sd, color=colour, alpha=0.25, lw=0)
+
+
+def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
+    fig, (ax_p, ax_h) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    knobs = sorted({r["knob"] for r in rows})
+    for i, knob in enumerate(knobs):
+        mine = [r for r in rows if r["knob"] == knob]
+        cost = [r["core_s"] for r in mine]
+        err = [max(abs(r["peak_error"]), 1e-4) for r in mine]
+        spread = [r["peak_spread"] for r in mine]
+        ax_p.errorbar(cost, err, yerr=spread, fmt="o-", color=f"C{i}", capsize=3, label=knob.rsplit(".", 1)[-1])
+        ax_h.plot(cost, [max(r["history_l2"], 1e-4) for r in mine], "o-", color=f"C{i}", label=knob.rsplit(".", 1)[-1])
+        for r in mine:
+            ax_p.annotate(f"{r['value']:g}", (r["core_s"], max(abs(r["peak_error"]), 1e-4)), fontsize=7)
+    noise = np.nanmean([r["history_l2_packing_noise"] for r in rows])
+    ax_h.axhline(noise, color="0.5", ls=":", label="between packings")
+    for ax in (ax_p, ax_h):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("cost per case (core-seconds)")
+    ax_p.axhline(0.05, color="k", ls="--", lw=0.8)
+    ax_p.set_ylabel("|peak force error| vs finest rung (bars: packing sd)")
+    ax_h.set_ylabel("normalised L2 error of the force history")
+    ax_p.legend(fontsize="small")
+    ax_h.legend(fontsize="small")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
+    """One panel per slope, drawn by ``draw(ax, series_of_that_slope)``."""
+    slopes = sorted(series)
+    cols = min(len(slopes), 4)
+    nrows = -(-len(slopes) // cols)
+    fig, axes = plt.subplots(nrows, cols, figsize=(4 * cols, 3 * nrows), squeeze=False, constrained_layout=True)
+    for ax, slope in zip(axes.flat, slopes):
+        draw(ax, series[slope])
+        ax.set_title(f"{slope:g} degrees")
+        ax.set_xlabel("time since release (s)")
+        ax.set_ylabel(ylabel)
+    for ax in list(axes.flat)[len(slopes):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize="x-small")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _forces(ax, s):
+    t = np.arange(0, float(s["dem"][0].force_time[-1]), 0.005)
+    _mean_band(ax, t, s["dem"], "0.35", "DEM", 0.8)
+    _mean_band(ax, t, [m.force_wall for m in s["models"][15.0]], "C3", "model, 15 d50 window", 1.6)
+    _mean_band(ax, t, [m.force_wall for m in s["models"][None]], "C0", "model, single section", 1.0)
+
+
+def _heights(ax, s):
+    t = np.arange(0, float(s["runup"][0].time[-1]), 0.01)
+    _mean_band(ax, t, s["runup"], "0.35", "DEM run-up h_dz")
+    _mean_band(ax, t, [m.h2 for m in s["models"][15.0]], "C3", "model bore h2")
+
+
+def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
+    """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity."""
+    slopes = sorted(series)
+    n = len(slopes)
+    paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, "wall force (N)")]
+    # Figure 5: peak and residual against slope
+    main = [r for r in rows if r["window_d50"] == 15.0]
+    x = [r["slope_deg"] for r in main]
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    for key, colour, marker, label in (("dem_peak", "0.3", "o", "DEM peak"), ("model_peak", "C3", "x", "model peak"),
+                                       ("dem_residual", "0.3", "s", "DEM residual"),
+                                       ("model_residual", "C3", "+", "model residual")):  # fmt: skip
+        ax.errorbar(x, [r[key] for r in main], yerr=[r[f"{key}_sd"] for r in main], fmt=marker + "-",
+                    color=colour, mfc="none", capsize=3, label=label)  # fmt: skip
+    hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
+    hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
+    ax.plot(slopes, hs, "--", color="C2", label="hydrostatic (k = 1), peak")
+    ax.plot(slopes, hd, ":", color="C1", label="hydrodynamic (C_d = 1), peak")
+    ax.set(xlabel="slope (degrees)", ylabel="force (N)")
+    ax.legend(fontsize="small")
+    paths.append(directory / "fig5_peak_residual.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    paths.append(_per_slope(series, directory / "fig6_runup_bore.png", _heights, "height (m)"))
+    # window sensitivity
+    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    windows = sorted({r["window_d50"] for r in rows if r["window_d50"] != "section"})
+    for i, slope in enumerate(slopes):
+        mine = {r["window_d50"]: r for r in rows if r["slope_deg"] == slope}
+        ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=plt.cm.viridis(i / max(n - 1, 1)),
+                label=f"{slope:g} deg")  # fmt: skip
+        ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=plt.cm.viridis(i / max(n - 1, 1)))
+    ax.set(xlabel="averaging window upstream of the bore (d50); x at 2: single section",
+           ylabel="normalised L2 error of F(t), model vs DEM")  # fmt: skip
+    ax.legend(fontsize="x-small", ncol=2)
+    paths.append(directory / "window_sensitivity.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def claims(rows: list[dict], series: dict) -> list[dict]:
+    """The seed's claims (field notes, section 2) checked against the slope study."""
+    main = sorted((r for r in rows if r["window_d50"] == 15.0), key=lambda r: r["slope_deg"])
+    slopes = np.array([r["slope_deg"] for r in main])
+    l2 = np.array([r["history_l2"] for r in main])
+    trend = float(np.corrcoef(slopes, l2)[0, 1]) if len(main) > 2 else math.nan
+    out = [{"claim": "agreement improves with slope (best at the steepest)",
+            "measure": f"correlation of the L2 error with slope: {trend:+.2f}; L2 error {l2[0]:.2f} at "
+                       f"{slopes[0]:g} deg, {l2[-1]:.2f} at {slopes[-1]:g} deg",
+            "holds": bool(trend < -0.5)}]  # fmt: skip
+    rise, runup = [], []
+    for slope in slopes:
+        s = series[slope]
+        for dem, model, h_dz in zip(s["dem"], s["models"][15.0], s["runup"]):
+            smooth = running_mean(dem, "force_time", RISE_SMOOTHING)  # the rise, not the first collisions' spikes
+            t0 = float(dem.force_time[np.argmax(dem.values > 1.0)])
+            t_peak = float(smooth.idxmax("force_time"))
+            rise.append(rise_rates(model.time, model.force_wall, t0, t_peak)
+                        / rise_rates(smooth.force_time, smooth, t0, t_peak))  # fmt: skip
+            rate_model = rise_rates(model.time, model.h2, t0, t_peak)
+            rate_dem = rise_rates(h_dz.time, h_dz, t0, t_peak)
+            runup.append((float(model.h2.max()) < float(h_dz.max()), rate_model / rate_dem))
+    rise = np.array(rise)
+    out.append({"claim": "the early rise of F(t) is captured at every slope",
+                "measure": f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's "
+                           f"{RISE_SMOOTHING:g} s running mean): median {np.nanmedian(rise):.2f}, "
+                           f"range {np.nanmin(rise):.2f}-{np.nanmax(rise):.2f}",
+                "holds": bool(np.nanmin(rise) > 0.7 and np.nanmax(rise) < 1.3)})  # fmt: skip
+    under = np.mean([u for u, _ in runup])
+    ratio = np.array([r for _, r in runup])
+    out.append({"claim": "h2 underestimates the run-up h_dz",
+                "measure": f"max h2 < max h_dz in {100 * under:.0f} % of the runs", "holds": bool(under == 1.0)})
+    out.append({"claim": "dh2/dt and dh_dz/dt are alike during the rise",
+                "measure": f"ratio of the rise rates: median {np.nanmedian(ratio):.2f}, "
+                           f"range {np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f}",
+                "holds": bool(0.7 < np.nanmedian(ratio) < 1.3)})  # fmt: skip
+    section = {r["slope_deg"]: r["history_l2"] for r in rows if r["window_d50"] == "section"}
+    worse = [section[r["slope_deg"]] > r["history_l2"] for r in main]
+    out.append({"claim": "a single section just upstream of the bore does not work; the 15 d50 average does",
+                "measure": f"single-section L2 error above the 15 d50 one at {sum(worse)} of {len(worse)} slopes "
+                           f"(median {np.median(list(section.values())):.2f} against {np.median(l2):.2f})",
+                "holds": bool(all(worse))})  # fmt: skip
+    return out
+
+
+def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Path) -> Path:
+    """Run the analyses, write the figures, the tables and ``study.md``; return the report's path."""
+    directory.mkdir(parents=True, exist_ok=True)
+    parts = ["# Study: the shock model against the DEM, and what accuracy costs\n"]
+    if ladder is not None:
+        rows = ladder_rows(ladder)
+        kernel = kernel_rows(ladder)
+        ladder_figure(rows, kernel, directory / "ladder_error_cost.png")
+        choice = cheapest_within(rows)
+        parts.append("## Accuracy against cost (ladder, forces per unit width)\n")
+        parts.append(write_table(rows, [
+            ("knob", "knob", ""), ("value", "value", "g"), ("packings", "packings", "d"),
+            ("core_s", "core-s", ".1f"), ("dem_wall_s", "wall s", ".1f"),
+            ("peak_error", "peak error", "+.3f"), ("peak_spread", "peak sd", ".3f"),
+            ("peak_resolved", "resolved", ""), ("surge_mean_error", "surge-mean error", "+.3f"),
+            ("impulse_error", "impulse error", "+.3f"), ("residual_error", "residual error", "+.3f"),
+            ("residual_spread", "residual sd", ".3f"), ("history_l2", "history L2", ".3f"),
+            ("history_l2_packing_noise", "L2 between packings", ".3f")], directory / "ladder.md"))  # fmt: skip
+        parts.append("\nCoarse-graining width (conversion only; errors of the model fed with each):\n\n")
+        parts.append(write_table(kernel, [("value", "width (d50)", "g"), ("core_s", "conversion s", ".2f"),
+                                          ("model_peak_error", "model peak error", "+.3f"),
+                                          ("model_peak_spread", "model peak sd", ".3f"),
+                                          ("model_residual_error", "model residual error", "+.3f")],
+                                 directory / "kernel.md"))  # fmt: skip
+        parts.append("\nCheapest rung of each knob with the mean peak force within 5 % of its finest rung: "
+                     + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
+                     + "\n\n![ladder](ladder_error_cost.png)\n")  # fmt: skip
+        (directory / "ladder.json").write_text(json.dumps({"rows": rows, "kernel": kernel}, indent=1, default=str))
+    if slopes is not None:
+        rows, series = slope_rows(slopes)
+        figures = slope_figures(series, rows, directory)
+        parts.append("\n## Model against DEM across slopes (means over packings, sd in brackets)\n")
+        main = [r for r in rows if r["window_d50"] == 15.0]
+        parts.append(write_table(main, [
+            ("slope_deg", "slope", "g"), ("packings", "packings", "d"), ("dem_peak", "DEM peak N", ".0f"),
+            ("dem_peak_sd", "sd", ".0f"), ("model_peak", "model peak N", ".0f"), ("peak_error", "peak error", "+.2f"),
+            ("dem_residual", "DEM residual N", ".0f"), ("model_residual", "model residual N", ".0f"),
+            ("residual_error", "residual error", "+.2f"), ("history_l2", "history L2", ".2f"),
+            ("history_l2_sd", "sd", ".2f"), ("dem_runup_max", "DEM max run-up m", ".3f"),
+            ("model_h2_max", "model max h2 m", ".3f")], directory / "slopes.md"))  # fmt: skip
+        parts.append("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
+        pivot = []
+        for slope in sorted({r["slope_deg"] for r in rows}):
+            pivot.append({"slope": slope} | {str(r["window_d50"]): r["history_l2"] for r in rows if r["slope_deg"] == slope})
+        keys = [k for k in pivot[0] if k != "slope"]
+        parts.append(write_table(pivot, [("slope", "slope", "g")] + [(k, k if k == "section" else f"{k} d50", ".2f")
+                                                                      for k in keys], directory / "windows.md"))  # fmt: skip
+        checked = claims(rows, series)
+        parts.append("\n## The seed's claims\n\n")
+        parts.append(write_table(checked, [("claim", "claim", ""), ("measure", "measured here", ""),
+                                           ("holds", "holds", "")], directory / "claims.md"))  # fmt: skip
+        parts.append("\n" + "\n".join(f"![{p.stem}]({p.name})" for p in figures) + "\n")
+        (directory / "slopes.json").write_text(json.dumps({"rows": rows, "claims": checked}, indent=1, default=str))
+    report = directory / "study.md"
+    report.write_text("".join(parts))
+    log.info("wrote %s", report)
+    return report
