@@ -35,6 +35,8 @@ RECORD_FILE = "deck.json"
 FORCE_FILE = "wall_force.txt"
 DUMP_FILE = "post/particles.bin"
 GRAVITY = 9.81  # m s-2
+#: Young's modulus (Pa) below which LIGGGHTS needs ``soft_particles yes`` in SI units.
+SOFT_LIMIT = 5e6
 
 
 def _only_deck_text(value: object) -> str:
@@ -184,6 +186,10 @@ def fragments(scene: Scene) -> list[Fragment]:
             "domain": domain, "skin": number(n.skin * p.d_max), "timestep": number(dt),
             "gravity": number(GRAVITY), "gravity_x": number(math.sin(alpha)), "gravity_z": number(-math.cos(alpha)),
         }),
+    ]  # fmt: skip
+    if min(m.youngs_modulus for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)) < SOFT_LIMIT:
+        out.append(Fragment("soft_particles.j2", {}))
+    out += [
         Fragment("materials.j2", {
             "youngs": [number(m.youngs_modulus) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],
             "poisson": [number(m.poisson_ratio) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],

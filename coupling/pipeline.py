@@ -21,7 +21,7 @@ import xarray as xr
 from coupling.campaign import Campaign, Case
 from coupling.comparison import model_on_dem
 from coupling.convert import FIELDS_FILE, convert_case, write_fields
-from coupling.deck import DECK_FILE, SCENE_FILE, write_case
+from coupling.deck import DECK_FILE, render_deck, write_case
 from coupling.engine import run_case
 from coupling.files import atomic_output
 
@@ -81,8 +81,8 @@ def process_case(
     version = ""
     try:
         t = time.perf_counter()
-        existing = directory / SCENE_FILE
-        if not (directory / DECK_FILE).exists() or json.loads(existing.read_text()) != case.scene.to_dict():
+        deck = directory / DECK_FILE
+        if not deck.exists() or deck.read_text() != render_deck(case.scene):  # new case, or a newer deck generator
             write_case(case.scene, directory, overwrite=True)
         timings["deck_s"] = time.perf_counter() - t
         result = run_case(directory, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)

@@ -90,13 +90,19 @@ def l2_error(model: xr.DataArray, reference: xr.DataArray, dim: str = "force_tim
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
+#: Running-mean window (s) of the "peak force" that the ladder's 5 % criterion is applied to: robust to
+#: packing noise (the instantaneous peak is reported beside it).
+PEAK_WINDOW = 0.05
+
+
 @dataclass
 class Sample:
-    """One setting's packings: DEM force histories per unit width, their measures, costs."""
+    """One setting's packings: DEM and model force histories per unit width, their measures, costs."""
 
     values: dict
     forces: list[xr.DataArray]
     measures: xr.Dataset  # along packing
+    model_measures: xr.Dataset  # along packing
     dem_cpu: float
     dem_wall: float
     convert: float
@@ -114,12 +120,17 @@ def collect(campaign: Campaign) -> dict[str, Sample]:
             groups.setdefault(json.dumps(case.values, sort_keys=True), []).append(case)
     out = {}
     for key, cases in groups.items():
-        forces, statuses = [], []
+        forces, models, statuses = [], [], []
         for case in sorted(cases, key=lambda c: c.packing):
-            forces.append(_per_width(_fields(campaign, case).force_wall, case))
+            fields = _fields(campaign, case)
+            forces.append(_per_width(fields.force_wall, case))
+            models.append(_per_width(model_on_dem(fields, case.scene, campaign.model).force_wall, case))
             statuses.append(_status(campaign, case)["timings"])
-        measures = xr.concat([force_measures(f) for f in forces], "packing")
-        out[key] = Sample(cases[0].values, forces, measures, statistics.median(s["dem_cpu_s"] for s in statuses),
+        measures = xr.concat([force_measures(f, running_window=PEAK_WINDOW) for f in forces], "packing")
+        model_measures = xr.concat([force_measures(m, dim="time", running_window=PEAK_WINDOW) for m in models],
+                                   "packing")  # fmt: skip
+        out[key] = Sample(cases[0].values, forces, measures, model_measures,
+                          statistics.median(s["dem_cpu_s"] for s in statuses),
                           statistics.median(s["dem_wall_s"] for s in statuses),
                           statistics.median(s["convert_s"] for s in statuses))  # fmt: skip
     return out
@@ -157,6 +168,9 @@ def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
         row[f"{measure}_finest_spread"] = float(b.std(ddof=1) / b.mean()) if b.size > 1 else float("nan")
         row[f"{measure}_resolved"] = bool(resolved(float(a.mean()), float(a.std(ddof=1)), a.size,
                                                    float(b.mean()), float(b.std(ddof=1)), b.size))  # fmt: skip
+    for measure in ("peak_running_mean", "residual"):
+        a, b = rung.model_measures[measure], finest.model_measures[measure]
+        row[f"model_{measure}_error"] = float(a.mean() / b.mean() - 1.0)
     row["history_l2"] = l2_error(rung.mean_force(), finest.mean_force())
     pairs = [l2_error(p, q) for i, p in enumerate(finest.forces) for q in finest.forces[i + 1 :]]
     row["history_l2_packing_noise"] = statistics.mean(pairs) if pairs else float("nan")
@@ -164,10 +178,12 @@ def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
 
 
 def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict]:
-    """Per knob, the cheapest rung whose mean peak force is within ``tolerance`` of the finest."""
+    """Per knob, the cheapest rung whose mean peak force (of the DEM, and of the model fed by it) is within
+    ``tolerance`` of the finest rung's; the peak is that of the :data:`PEAK_WINDOW` running mean."""
     out = {}
     for knob in FINEST:
-        ok = [r for r in rows if r["knob"] == knob and abs(r["peak_error"]) <= tolerance]
+        ok = [r for r in rows if r["knob"] == knob and abs(r["peak_running_mean_error"]) <= tolerance
+              and abs(r["model_peak_running_mean_error"]) <= tolerance]  # fmt: skip
         if ok:
             out[knob] = min(ok, key=lambda r: r["core_s"])
     return out

@@ -17,6 +17,7 @@ import xarray as xr  # noqa: E402
 from coupling.campaign import Campaign  # noqa: E402
 from coupling.measures import running_mean  # noqa: E402
 from coupling.study import (  # noqa: E402
+    PEAK_WINDOW,
     cheapest_within,
     kernel_rows,
     ladder_rows,
@@ -44,12 +45,12 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
     for i, knob in enumerate(knobs):
         mine = [r for r in rows if r["knob"] == knob]
         cost = [r["core_s"] for r in mine]
-        err = [max(abs(r["peak_error"]), 1e-4) for r in mine]
-        spread = [r["peak_spread"] for r in mine]
+        err = [max(abs(r["peak_running_mean_error"]), 1e-4) for r in mine]
+        spread = [r["peak_running_mean_spread"] for r in mine]
         ax_p.errorbar(cost, err, yerr=spread, fmt="o-", color=f"C{i}", capsize=3, label=knob.rsplit(".", 1)[-1])
         ax_h.plot(cost, [max(r["history_l2"], 1e-4) for r in mine], "o-", color=f"C{i}", label=knob.rsplit(".", 1)[-1])
         for r in mine:
-            ax_p.annotate(f"{r['value']:g}", (r["core_s"], max(abs(r["peak_error"]), 1e-4)), fontsize=7)
+            ax_p.annotate(f"{r['value']:g}", (r["core_s"], max(abs(r["peak_running_mean_error"]), 1e-4)), fontsize=7)
     noise = np.nanmean([r["history_l2_packing_noise"] for r in rows])
     ax_h.axhline(noise, color="0.5", ls=":", label="between packings")
     for ax in (ax_p, ax_h):
@@ -57,7 +58,7 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
         ax.set_yscale("log")
         ax.set_xlabel("cost per case (core-seconds)")
     ax_p.axhline(0.05, color="k", ls="--", lw=0.8)
-    ax_p.set_ylabel("|peak force error| vs finest rung (bars: packing sd)")
+    ax_p.set_ylabel(f"|peak ({PEAK_WINDOW:g} s mean) force error| vs finest (bars: sd)")
     ax_h.set_ylabel("normalised L2 error of the force history")
     ax_p.legend(fontsize="small")
     ax_h.legend(fontsize="small")
@@ -197,7 +198,11 @@ def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Pat
             ("knob", "knob", ""), ("value", "value", "g"), ("packings", "packings", "d"),
             ("core_s", "core-s", ".1f"), ("dem_wall_s", "wall s", ".1f"),
             ("peak_error", "peak error", "+.3f"), ("peak_spread", "peak sd", ".3f"),
-            ("peak_resolved", "resolved", ""), ("surge_mean_error", "surge-mean error", "+.3f"),
+            ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+            ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
+            ("peak_running_mean_resolved", "resolved", ""),
+            ("model_peak_running_mean_error", "model peak error", "+.3f"),
+            ("surge_mean_error", "surge-mean error", "+.3f"),
             ("impulse_error", "impulse error", "+.3f"), ("residual_error", "residual error", "+.3f"),
             ("residual_spread", "residual sd", ".3f"), ("history_l2", "history L2", ".3f"),
             ("history_l2_packing_noise", "L2 between packings", ".3f")], directory / "ladder.md"))  # fmt: skip
@@ -207,7 +212,8 @@ def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Pat
                                           ("model_peak_spread", "model peak sd", ".3f"),
                                           ("model_residual_error", "model residual error", "+.3f")],
                                  directory / "kernel.md"))  # fmt: skip
-        parts.append("\nCheapest rung of each knob with the mean peak force within 5 % of its finest rung: "
+        parts.append(f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
+                     "model fed by it) is within 5 % of its finest rung's: "
                      + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
                      + "\n\n![ladder](ladder_error_cost.png)\n")  # fmt: skip
         (directory / "ladder.json").write_text(json.dumps({"rows": rows, "kernel": kernel}, indent=1, default=str))

@@ -109,6 +109,8 @@ def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
     from coupling.figures import plot_campaign
 
     ds = assemble(campaign)
+    for variable in ds.variables.values():
+        variable.encoding = {}  # the cases' on-disk encodings (integer counts) do not fit missing packings
     path = campaign.output / CAMPAIGN_FILE
     with atomic_output(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4")

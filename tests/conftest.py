@@ -1,16 +1,21 @@
 """Shared, session-scoped LIGGGHTS runs (each costs seconds: run them once)."""
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
+import xarray as xr
 
 from coupling.cli import main
-from coupling.engine import run_case
+from coupling.engine import child_environment, run_case
 from coupling.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 IMPACT = ROOT / "campaigns" / "scenes" / "impact_small.toml"
 PILE = ROOT / "tests" / "scenes" / "pile.toml"
+SMOKE = ROOT / "campaigns" / "smoke.toml"
 
 
 @pytest.fixture(scope="session")
@@ -20,3 +25,19 @@ def impact(tmp_path_factory):
     case = tmp_path_factory.mktemp("impact")
     assert main(["-q", "deck", str(IMPACT), "-o", str(case)]) == 0
     return scene, case, run_case(case, ranks=2)
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory):
+    """The two-core smoke campaign: CI's own run (``WALLIMPACT_SMOKE_OUTPUT``), or one made here."""
+    given = os.environ.get("WALLIMPACT_SMOKE_OUTPUT")
+    if given:
+        out = Path(given).resolve()
+    else:
+        out = tmp_path_factory.mktemp("smoke")
+        cmd = ["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(SMOKE), "-o", str(out)]
+        done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=1200)
+        assert done.returncode == 0, done.stderr[-3000:]
+    with xr.open_dataset(out / "campaign.nc") as ds:
+        assert ds.sizes["packing"] == 1
+        return out, ds.load().squeeze("packing")

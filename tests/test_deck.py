@@ -37,7 +37,7 @@ def diff(effect):
     return sorted(key(line) for line in (other - base).elements()), sorted(key(line) for line in (base - other).elements())
 
 
-OPTIONAL_MARKS = ["rolling_friction", "coefficientRollingFriction", "cohesion", "multisphere", "side_left",
+OPTIONAL_MARKS = ["soft_particles", "rolling_friction", "coefficientRollingFriction", "cohesion", "multisphere", "side_left",
                   "side_right", "gate", "dump ", "lattice", "create_atoms", "velocity ", "label", "jump",
                   "mesh/surface/stress file meshes/bed"]  # fmt: skip
 
@@ -68,6 +68,8 @@ def rolling(**c):
         ({"release": {"mass": 5.0, "settle_time": 0.2}},
          ["fix gate", "fix walls", "run {settle}", "unfix gate", "unfix walls"], []),
         ({"outputs": {"dump_interval": 0.01}}, ["dump particles"], []),
+        ({"materials": {"wall": {"youngs_modulus": 1e6}}},
+         ["fix m_young", "soft_particles yes"], ["fix m_young"]),
         ({"outputs": {"bed_force": True}}, ["fix bed", "fix force_log"], ["fix bed", "fix force_log"]),
         ({"release": {"mass": 5.0, "settle_time": 0.0, "velocity": 2.0}}, ["velocity flow"], []),
         ({"bed": {"kind": "rough"}},

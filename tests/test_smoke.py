@@ -6,35 +6,12 @@ CI runs the campaign under ``mpirun -np 2`` in ``.ci/run`` and points
 
 import json
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
-import pytest
 import xarray as xr
 
-from conftest import ROOT
+from conftest import SMOKE
 from coupling.campaign import load_campaign
-from coupling.engine import child_environment
-
-SMOKE = ROOT / "campaigns" / "smoke.toml"
-
-
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    given = os.environ.get("WALLIMPACT_SMOKE_OUTPUT")
-    if given:
-        out = Path(given).resolve()
-    else:
-        out = tmp_path_factory.mktemp("smoke")
-        cmd = ["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(SMOKE), "-o", str(out)]
-        done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=1200)
-        assert done.returncode == 0, done.stderr[-3000:]
-    with xr.open_dataset(out / "campaign.nc") as ds:
-        assert ds.sizes["packing"] == 1
-        return out, ds.load().squeeze("packing")
 
 
 def test_every_case_succeeded_on_its_own_rank(smoke):
