@@ -16,7 +16,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import xarray as xr
 
 from coupling.campaign import Campaign, Case
 from coupling.comparison import model_on_dem
@@ -115,8 +114,3 @@ def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float) ->
         tmp.write_text(json.dumps(status, indent=2, default=str) + "\n")
     return outcome
 
-
-def open_model(directory: Path) -> xr.Dataset:
-    """The model results of a finished case."""
-    with xr.open_dataset(directory / MODEL_FILE) as ds:
-        return ds.load()

@@ -12,7 +12,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
 
 from coupling.campaign import Campaign  # noqa: E402
 from coupling.measures import running_mean  # noqa: E402

@@ -111,7 +111,7 @@ def test_clumps_use_multisphere_and_nothing_of_spheres():
 
 def test_dump_holds_just_the_fields_asked_for():
     s = make(outputs={"dump_interval": 0.01, "fields": ["position", "velocity", "mass"]})
-    line = next(l for l in render_deck(s).splitlines() if l.startswith("dump "))
+    line = next(row for row in render_deck(s).splitlines() if row.startswith("dump "))
     assert line.split()[6:] == ["x", "y", "z", "vx", "vy", "vz", "mass"]
     assert deck_record(s)["dump_columns"] == ["x", "y", "z", "vx", "vy", "vz", "mass"]
     assert line.split()[5] == DUMP_FILE
