@@ -5,7 +5,8 @@
 memory), coarse-grains each frame (:mod:`coupling.coarse`), measures the impact
 (:mod:`coupling.impact`), reads the wall-force log, and returns an
 :class:`xarray.Dataset` with dimensions ``time`` (dump frames), ``x`` (cells
-along the chute) and ``force_time`` (force samples).
+along the chute), ``force_time`` (force samples) and ``thermo_time`` (the
+kinetic energy from the LIGGGHTS log).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import xarray as xr
 from coupling.coarse import KERNELS, THICKNESS_RULES, depth_averaged_fields, support_radius, uniform_grid
 from coupling.deck import RECORD_FILE, SCENE_FILE
 from coupling.dump import iter_frames
-from coupling.engine import RUN_FILE
+from coupling.engine import LOG_FILE, RUN_FILE, thermo_series
 from coupling.files import atomic_output
 from coupling.impact import dead_zone_measures, dead_zone_members, incoming_flow, wall_runup
 from coupling.scene import Scene, scene_from_dict
@@ -174,7 +175,10 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
         "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
     })  # fmt: skip
-    ds = xr.merge([ds, _force_series(case_dir, record, dt)], combine_attrs="override")
+    thermo = thermo_series(case_dir / LOG_FILE)
+    energy = xr.DataArray(thermo["kinetic_energy"], dims="thermo_time", attrs=attrs_of("kinetic_energy"),
+                          coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))})  # fmt: skip
+    ds = xr.merge([ds, _force_series(case_dir, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override")
     ds.attrs = {
         "Conventions": "CF-1.8",
         "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",

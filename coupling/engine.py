@@ -40,6 +40,8 @@ _INSERTED = re.compile(r"a total of (\d+) particle templates \(mass ([0-9.eE+-]+
 _THERMO_ROW = re.compile(r"^\s*(\d+)\s+([0-9.eE+-]+)\s+(\d+)\s+([0-9.eE+-]+|nan|-nan|inf)\s*$", re.MULTILINE)
 _ERROR = re.compile(r"^(ERROR.*)$", re.MULTILINE)
 _LOST = re.compile(r"WARNING: Lost atoms")
+#: The deck's line after which the log's progress lines count from the release.
+RELEASE_MARK = "reset_timestep  0"
 _END = re.compile(r"^wallimpact: end of deck at step", re.MULTILINE)
 _ARRESTED = re.compile(r"^wallimpact: arrested at step (\d+)", re.MULTILINE)
 
@@ -123,6 +125,15 @@ def latest_simulated_time(log_path: str | Path) -> float:
     except FileNotFoundError:
         return 0.0
     return float(rows[-1][1]) if rows else 0.0
+
+
+def thermo_series(log_path: str | Path) -> dict[str, list[float]]:
+    """Progress lines of the run after the release: ``time`` (s), ``count`` and ``kinetic_energy`` (J)."""
+    text = Path(log_path).read_text(errors="replace")
+    start = text.find(RELEASE_MARK)
+    rows = _THERMO_ROW.findall(text[start:] if start >= 0 else "")
+    return {"time": [float(r[1]) for r in rows], "count": [float(r[2]) for r in rows],
+            "kinetic_energy": [float(r[3]) for r in rows]}  # fmt: skip
 
 
 def _read(path: Path) -> str:

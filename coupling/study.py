@@ -249,6 +249,10 @@ def slope_rows(campaign: Campaign, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) 
             row["history_l2"] = float(np.mean(l2))
             row["history_l2_sd"] = float(np.std(l2, ddof=1)) if len(l2) > 1 else math.nan
             row["model_h2_max"] = float(np.mean([float(m.h2.max()) for m in models]))
+            fitted = [json.loads(m.attrs["model_parameters"]) for m in models]
+            for name in ("phi_dz", "c_dz", "h_plus", "mu_dz"):
+                row[name] = float(np.mean([p[name] for p in fitted]))
+                row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
             rows.append(row)
     return rows, series

@@ -228,6 +228,12 @@ def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Pat
             ("residual_error", "residual error", "+.2f"), ("history_l2", "history L2", ".2f"),
             ("history_l2_sd", "sd", ".2f"), ("dem_runup_max", "DEM max run-up m", ".3f"),
             ("model_h2_max", "model max h2 m", ".3f")], directory / "slopes.md"))  # fmt: skip
+        parts.append("\nModel parameters measured on each packing's DEM (mean, sd over packings); mu_dz is a fit to "
+                     "the DEM residual force:\n\n")
+        parts.append(write_table(main, [("slope_deg", "slope", "g"), ("phi_dz", "phi_dz", ".3f"), ("phi_dz_sd", "sd", ".3f"),
+                                        ("c_dz", "c_dz", ".3f"), ("c_dz_sd", "sd", ".3f"), ("h_plus", "h_plus m", ".3f"),
+                                        ("h_plus_sd", "sd", ".3f"), ("mu_dz", "mu_dz (fit)", ".3f"),
+                                        ("mu_dz_sd", "sd", ".3f")], directory / "parameters.md"))  # fmt: skip
         parts.append("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
         pivot = []
         for slope in sorted({r["slope_deg"] for r in rows}):

@@ -100,7 +100,10 @@ def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
     for prefix, measures in (("dem", dem), ("model", model)):
         statistics = over_packings(measures)
         out.append(statistics.rename({v: f"{prefix}_{v}" for v in statistics.data_vars}))
-    series = over_packings(ds[["force_wall", "model_force_wall"]])
+    heights = xr.Dataset({"runup_max": ds.runup.max("time").assign_attrs(units="m", long_name="largest DEM run-up"),
+                          "model_h2_max": ds.model_h2.max("time").assign_attrs(units="m", long_name="largest bore")})
+    out.append(over_packings(heights).drop_vars("count"))
+    series = over_packings(ds[["force_wall", "model_force_wall", "runup", "model_h2"]])
     return xr.merge([*out, series.drop_vars("count")])
 
 

@@ -11,6 +11,8 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "time": ("s", "time since the release"),
     "x": ("m", "position along the chute from its upper end (cell centre)"),
     "force_time": ("s", "time since the release (end of each force averaging interval)"),
+    "thermo_time": ("s", "time since the release (LIGGGHTS progress lines)"),
+    "kinetic_energy": ("J", "translational kinetic energy of the flowing particles (LIGGGHTS log)"),
     # depth-averaged fields
     "mass_per_area": ("kg m-2", "depth-integrated mass per unit bed area"),
     "momentum_per_area": ("kg m-1 s-1", "depth-integrated downslope momentum per unit bed area"),

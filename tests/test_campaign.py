@@ -168,3 +168,4 @@ def test_packings_land_along_a_packing_dimension(tmp_path):
         for name in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual", "settle_time"):
             assert f"dem_{name}_ci_high" in ds and f"model_{name}_mean" in ds
         assert np.all(ds.dem_peak_ci_low <= ds.dem_peak_mean) and np.all(ds.dem_peak_mean <= ds.dem_peak_ci_high)
+        assert ds.runup_mean.dims == ("case", "time") and np.all(ds.runup_max_std >= 0)

@@ -79,6 +79,14 @@ def test_file_records_units_scene_kernel_and_version(converted):
     assert ds.force_wall.sizes["force_time"] > ds.sizes["time"]
 
 
+def test_kinetic_energy_from_the_log_rises_and_decays(converted):
+    _, _, _, ds = converted
+    energy = ds.kinetic_energy
+    assert energy.dims == ("thermo_time",) and energy.attrs["units"] == "J"
+    assert float(ds.thermo_time[0]) == 0.0 and bool((ds.thermo_time.diff("thermo_time") > 0).all())
+    assert float(energy.max()) > 100 * float(energy[-1])  # the surge stops at the wall
+
+
 def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
     _, _, _, ds = converted
     again = tmp_path / "again.nc"

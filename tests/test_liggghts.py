@@ -138,3 +138,39 @@ def test_particles_that_leave_the_domain_fail_the_run(tmp_path):
     result = run_case(write_case(scene, tmp_path))
     assert result.status == "failure"
     assert "left the domain" in result.reason
+
+
+TINY = PILE.parent / "tiny_impact.toml"
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"bed": {"kind": "rough"}},
+        {"geometry": {"lateral": "walls"}},
+        {"contacts": {"particle_particle": {"rolling_friction": 0.1}}},
+        {"contacts": {"particle_wall": {"cohesion": 500.0}}},
+        {"release": {"mass": 2.0, "settle_time": 0.02, "velocity": 1.0}},
+        {"materials": {"particle": {"youngs_modulus": 2e6}}},
+        {"particles": {"shape": "dimer"}, "numerics": {"processors": [1, 1, 1]}},
+    ],
+    ids=["rough-bed", "side-walls", "rolling", "cohesion", "gate-and-velocity", "soft", "clumps"],
+)
+def test_every_optional_effect_runs_in_liggghts(tmp_path, changes):
+    sections = {"numerics": {"duration": 0.03}, "outputs": {"dump_interval": 0.01}}
+    for name, values in changes.items():
+        sections[name] = sections.get(name, {}) | values
+    scene = load_scene(TINY).replace(**sections)
+    result = run_case(write_case(scene, tmp_path))
+    assert result.ok, result.reason
+    assert result.simulated_time == pytest.approx(0.03, abs=2 * scene.timestep())
+
+
+def test_a_run_ends_at_arrest(tmp_path):
+    # a pile released at rest against the wall settles at once: the arrest criterion ends the run early
+    scene = load_scene(PILE).replace(numerics={"end": "arrest", "duration": 5.0, "arrest_speed": 0.05,
+                                               "arrest_check": 0.05})  # fmt: skip
+    result = run_case(write_case(scene, tmp_path))
+    assert result.ok, result.reason
+    assert result.arrested_step is not None
+    assert result.simulated_time < 2.0
