@@ -62,9 +62,9 @@ flow is at rest or moves away from the wall (``u1 <= 0``) no bore forms: ``vn =
 equal hydrostatic thrust) and ``force`` is the hydrostatic thrust of the
 incoming layer, :math:`\tfrac12\rho_p\phi_1 g h_1^2\cos\alpha\,w`; these are the
 limits of ``h2`` and ``force`` for :math:`u_1 \to 0^+`.  A Froude number below
-1e-150 is treated as a flow at rest.  Any other NaN input gives NaN outputs.
-The solution is accurate to a few ulps for :math:`10^{-150} \le Fr_1 \le 10^{150}`
-and :math:`1 \le \lambda`.
+1e-150 is treated as a flow at rest; above 1e100 the strong-bore asymptote
+:math:`s = \sqrt{q} - 1/2` is used, exact to rounding there.  Any other NaN input
+gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.
 """
 
 from __future__ import annotations
@@ -85,8 +85,12 @@ _BLOCK = 8192
 
 _NEWTON_STEPS = 4
 
-#: Squared Froude numbers below this are treated as a flow at rest.
-_FR2_AT_REST = 1e-300
+#: Froude numbers below this are treated as a flow at rest.
+_FR_AT_REST = 1e-150
+#: Froude numbers above this take the strong-bore asymptote, exact to rounding (the cubic would overflow).
+_FR_ASYMPTOTIC = 1e100
+#: Largest incoming speed accepted, m/s.
+U_MAX = 1e100
 
 
 @dataclass(frozen=True)
@@ -166,22 +170,29 @@ def compression(delta: np.ndarray, q: np.ndarray) -> np.ndarray:
     return s
 
 
-def _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2, h2, vn, force):
+def _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr, h2, vn, force):
     """Write the bore of flows with ``h1, u1, phi1 > 0`` into ``h2, vn, force``."""
     delta = phi2 - phi1
     delta /= phi1
-    q = 1.0 + delta
-    q *= 2.0 * fr2
+    largest = fr.max() if fr.size else 0.0
+    bounded = np.minimum(fr, _FR_ASYMPTOTIC) if largest > _FR_ASYMPTOTIC else fr
+    q = bounded * bounded
+    q *= 2.0
+    q *= 1.0 + delta
     s = compression(delta, q)
+    if largest > _FR_ASYMPTOTIC:  # s = sqrt(q) - 1/2 + O(1/sqrt(q)): exact to rounding there
+        huge = fr > _FR_ASYMPTOTIC
+        lam = np.broadcast_to(1.0 + delta, fr.shape)[huge]
+        s[huge] = np.sqrt(2.0 * lam) * fr[huge] - 0.5
     y = 1.0 + s
     np.multiply(h1, y, out=h2)
     h2 *= phi1
     h2 /= phi2
     np.divide(u1, s, out=vn)
     np.negative(vn, out=vn)
-    np.multiply(u1, u1, out=force)
-    force *= y
-    force /= s
+    np.divide(y, s, out=force)
+    force *= u1
+    force *= u1
     force += 0.5 * g_h1_cos
     force *= rho_p * phi1 * h1 * width
 
@@ -204,17 +215,18 @@ def _solve_block(h1, u1, phi1, phi2, slope_deg, rho_p, width, g, h2, vn, force, 
     g_h1_cos = g * np.cos(np.deg2rad(slope_deg))
     g_h1_cos *= h1
     bore = (h1 > 0.0) & (u1 > 0.0) & (phi1 > 0.0)
+    fr = froude  # the Froude number is an output, and the bore's input
     if bore.all():
-        fr2 = u1 * u1
-        fr2 /= g_h1_cos
+        np.sqrt(g_h1_cos, out=fr)
+        np.divide(u1, fr, out=fr)
     else:
-        fr2 = np.divide(u1 * u1, g_h1_cos, out=np.zeros_like(h1), where=bore)
-    bore &= fr2 >= _FR2_AT_REST
-    np.sqrt(fr2, out=froude)
+        fr[...] = 0.0
+        np.divide(u1, np.sqrt(g_h1_cos), out=fr, where=bore)
+    bore &= fr >= _FR_AT_REST
     if bore.all():
-        _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2, h2, vn, force)
+        _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr, h2, vn, force)
         return
-    inputs = [np.broadcast_to(a, h1.shape) for a in (h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr2)]
+    inputs = [np.broadcast_to(a, h1.shape) for a in (h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr)]
     picked = [a[bore] for a in inputs]
     outs = [np.empty_like(picked[0]) for _ in range(3)]
     _bore_values(*picked, *outs)
@@ -258,8 +270,8 @@ def check_incoming(h1: Array, u1: Array, phi1: Array, phi2: Array) -> None:
     excess = np.asarray(phi1 - phi2)
     if np.any(excess > 0.0):
         raise ValueError(f"phi1 must lie in [0, phi2] (a bore compacts the flow); got phi1 - phi2 = {excess.max():g}")
-    if np.any(np.isinf(np.asarray(u1))):
-        raise ValueError("u1 must be finite (or NaN where the section is empty); got inf")
+    if np.any(np.abs(np.asarray(u1)) > U_MAX):
+        raise ValueError(f"u1 must lie in [-{U_MAX:g}, {U_MAX:g}] m/s (or be NaN where the section is empty)")
 
 
 def check_flow_parameters(slope_deg: Array, rho_p: Array, width: Array, g: float) -> None:

@@ -222,3 +222,21 @@ def test_sweep_over_three_named_dimensions_equals_a_loop_over_scalars():
                         assert float(getattr(sol, name)[at]) == float(getattr(one, name))
     ds = sol.to_dataset()
     assert ds["h2"].attrs["long_name"].startswith("bore")
+
+
+@pytest.mark.parametrize("h1", [1e-200, 1e-12, 10.0])
+@pytest.mark.parametrize("lam", [1.0, 1.0 + 1e-12, 10.0])
+def test_far_beyond_the_physical_range_the_solution_stays_exact_and_silent(h1, lam):
+    # Froude numbers up to 1e199 (the strong-bore asymptote takes over above 1e100) and down to 1e-149
+    fr = np.logspace(-149, 250, 400)
+    phi1 = PHI2 / lam
+    u1 = np.minimum(flow(fr, h1, phi1), 1e100)
+    sol = solve(h1, u1, phi1)
+    assert np.all(np.isfinite(sol.force)) and np.all(sol.vn < 0)
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=35.0, g=G)
+    assert np.max(mass) < 1e-12 and np.max(momentum) < 1e-12
+
+
+def test_an_absurd_speed_is_refused():
+    with pytest.raises(ValueError, match=r"^u1 must lie in \[-1e\+100, 1e\+100\] m/s"):
+        solve(0.1, 1e101, 0.5)
