@@ -68,7 +68,8 @@ def _study(args: argparse.Namespace) -> None:
 
     ladder = load_campaign(args.ladder, output=args.ladder_output) if args.ladder else None
     slopes = load_campaign(args.slopes, output=args.slopes_output) if args.slopes else None
-    write_study(ladder, slopes, Path(args.output))
+    check = load_campaign(args.check) if args.check else None
+    write_study(ladder, slopes, Path(args.output), check)
 
 
 def _scene_keys(args: argparse.Namespace) -> None:
@@ -118,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--ladder-output", help="its results directory (default: its campaign.output)")
     study.add_argument("--slopes", help="the slope campaign TOML (finished)")
     study.add_argument("--slopes-output", help="its results directory (default: its campaign.output)")
+    study.add_argument("--check", help="a finished campaign of the combined setting against the finest (ladder_check)")
     study.add_argument("-o", "--output", default="results/study", help="where the study is written")
     study.set_defaults(func=_study)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")

@@ -177,6 +177,15 @@ def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
     return row
 
 
+def combined_check(campaign: Campaign) -> list[dict]:
+    """Each setting of a campaign against its finest (smallest time step): the combined-setting check."""
+    samples = list(collect(campaign).values())
+    finest = min(samples, key=lambda s: s.values.get("numerics.timestep_fraction", math.inf))
+    label = ", ".join
+    return [_compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
+            for s in samples]  # fmt: skip
+
+
 def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict]:
     """Per knob, the cheapest rung whose mean peak force (of the DEM, and of the model fed by it) is within
     ``tolerance`` of the finest rung's; the peak is that of the :data:`PEAK_WINDOW` running mean."""

@@ -18,6 +18,7 @@ from coupling.measures import running_mean  # noqa: E402
 from coupling.study import (  # noqa: E402
     PEAK_WINDOW,
     cheapest_within,
+    combined_check,
     kernel_rows,
     ladder_rows,
     rise_rates,
@@ -183,7 +184,9 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     return out
 
 
-def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Path) -> Path:
+def write_study(
+    ladder: Campaign | None, slopes: Campaign | None, directory: Path, check: Campaign | None = None
+) -> Path:
     """Run the analyses, write the figures, the tables and ``study.md``; return the report's path."""
     directory.mkdir(parents=True, exist_ok=True)
     parts = ["# Study: the shock model against the DEM, and what accuracy costs\n"]
@@ -216,6 +219,17 @@ def write_study(ladder: Campaign | None, slopes: Campaign | None, directory: Pat
                      + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
                      + "\n\n![ladder](ladder_error_cost.png)\n")  # fmt: skip
         (directory / "ladder.json").write_text(json.dumps({"rows": rows, "kernel": kernel}, indent=1, default=str))
+    if check is not None:
+        rows = combined_check(check)
+        parts.append("\nThe combined cheap setting against all the finest rungs at once (40 degrees, forces per unit "
+                     "width):\n\n")
+        parts.append(write_table(rows, [
+            ("value", "setting", ""), ("packings", "packings", "d"), ("core_s", "core-s", ".0f"),
+            ("peak_error", "peak error", "+.3f"), ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+            ("peak_running_mean_spread", "sd", ".3f"), ("model_peak_running_mean_error", "model peak error", "+.3f"),
+            ("surge_mean_error", "surge-mean error", "+.3f"), ("impulse_error", "impulse error", "+.3f"),
+            ("residual_error", "residual error", "+.3f"), ("history_l2", "history L2", ".3f"),
+            ("history_l2_packing_noise", "L2 between packings", ".3f")], directory / "combined.md"))  # fmt: skip
     if slopes is not None:
         rows, series = slope_rows(slopes)
         figures = slope_figures(series, rows, directory)

@@ -1,0 +1,74 @@
+"""The study's analyses on tiny real campaigns: every number is finite and the tables are written."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from coupling.campaign import load_campaign
+from coupling.engine import child_environment
+from coupling.study import cheapest_within, combined_check, ladder_rows, slope_rows
+from coupling.study_report import write_study
+
+TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
+
+
+def campaign(tmp_path, name, body):
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'[campaign]\nbase_scene = "{TINY}"\noutput = "{name}"\npackings = 2\n{body}')
+    done = subprocess.run(["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(path)],
+                          env=child_environment(), capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-3000:]
+    return load_campaign(path)
+
+
+@pytest.fixture(scope="module")
+def campaigns(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("study")
+    ladder = campaign(tmp, "ladder", '[sweep]\none_at_a_time = true\n"numerics.timestep_fraction" = [0.1, 0.2]\n'
+                                     '[[sweep.together]]\n"geometry.width" = [0.1, 0.15]\n"release.mass" = [2.0, 3.0]\n')
+    slopes = campaign(tmp, "slopes", '[sweep]\n"geometry.slope_deg" = [35.0, 45.0]\n[model]\nmu_dz = "residual"\n')
+    return tmp, ladder, slopes
+
+
+def test_ladder_rows_compare_every_rung_with_its_finest(campaigns):
+    _, ladder, _ = campaigns
+    rows = ladder_rows(ladder)
+    knobs = {r["knob"] for r in rows}
+    assert {"numerics.timestep_fraction", "geometry.width"} <= knobs
+    finest = [r for r in rows if r["knob"] == "numerics.timestep_fraction" and r["value"] == 0.1]
+    assert finest[0]["peak_error"] == 0.0 and finest[0]["history_l2"] == 0.0
+    for row in rows:
+        assert row["packings"] == 2 and row["core_s"] > 0
+        assert np.isfinite(row["peak_running_mean_error"]) and np.isfinite(row["model_peak_running_mean_error"])
+        assert row["history_l2_packing_noise"] > 0
+    chosen = cheapest_within(rows, tolerance=10.0)  # everything qualifies: the cheapest rung wins
+    assert chosen["numerics.timestep_fraction"]["value"] == 0.2
+    check = combined_check(ladder)
+    assert any(r["history_l2"] == 0.0 for r in check)
+
+
+def test_slope_rows_feed_the_model_with_every_window(campaigns):
+    _, _, slopes = campaigns
+    rows, series = slope_rows(slopes, windows=(None, 5.0, 15.0))
+    assert {r["window_d50"] for r in rows} == {"section", 5.0, 15.0}
+    assert sorted(series) == [35.0, 45.0]
+    for row in rows:
+        assert row["dem_peak"] > 0 and row["model_peak"] > 0 and 0 < row["history_l2"] < 2
+        assert 0 < row["phi_dz"] <= 0.74 and row["mu_dz"] >= 0
+
+
+def test_the_report_is_written(campaigns):
+    tmp, ladder, slopes = campaigns
+    report = write_study(ladder, slopes, tmp / "report", check=ladder)
+    text = report.read_text()
+    for heading in ("Accuracy against cost", "Model against DEM", "Window sensitivity", "The seed's claims"):
+        assert heading in text
+    claims = json.loads((tmp / "report" / "slopes.json").read_text())["claims"]
+    assert len(claims) == 5 and all(isinstance(c["holds"], bool) for c in claims)
+    for name in ("fig4_force_histories", "fig5_peak_residual", "fig6_runup_bore", "window_sensitivity",
+                 "ladder_error_cost"):  # fmt: skip
+        assert (tmp / "report" / f"{name}.png").stat().st_size > 10_000
