@@ -8,12 +8,15 @@ written under a temporary name and renamed, so none is ever half-written.
 
 from __future__ import annotations
 
+import datetime
 import hashlib
 import json
 import logging
+import socket
 import time
+import uuid
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 
@@ -54,25 +57,35 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
 
 @dataclass
 class Outcome:
-    """What happened to a case."""
+    """What happened to a case, and where and when (``token`` identifies this run of it)."""
 
     case_id: str
     status: str
     reason: str
     timings: dict
     liggghts_version: str
+    token: str = ""
+    finished: str = ""
+    host: str = ""
+    ranks: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
 
+    @classmethod
+    def from_status(cls, status: dict) -> Outcome:
+        """The outcome recorded in a case's ``status.json``."""
+        return cls(**{f.name: status[f.name] for f in fields(cls) if f.name in status})
+
 
 def process_case(
-    campaign: Campaign, case: Case, *, ranks: int, progress: Callable[[float], None] | None = None
+    campaign: Campaign, case: Case, *, ranks: int, group: list[int], progress: Callable[[float], None] | None = None
 ) -> Outcome:
     """Run one case through the whole chain and record its status.
 
     Never raises for a failing case: the failure (LIGGGHTS, conversion or
     model) is recorded with its reason, so that the other cases go on.
+    ``group`` (the world ranks running it) is recorded with the outcome.
     """
     directory = case_directory(campaign, case)
     timings: dict[str, float] = {}
@@ -88,7 +101,8 @@ def process_case(
         version = result.liggghts_version
         timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
         if not result.ok:
-            return _record(campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version), started)
+            return _record(campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version),
+                           started, group)  # fmt: skip
         t = time.perf_counter()
         fields = convert_case(directory, campaign.conversion)
         write_fields(fields, directory / FIELDS_FILE)
@@ -102,11 +116,15 @@ def process_case(
     except Exception as err:  # a broken case must not end the campaign: record why it failed
         log.exception("%s: failed", directory)
         outcome = Outcome(case.case_id, "failure", f"{type(err).__name__}: {err}", timings, version)
-    return _record(campaign, case, outcome, started)
+    return _record(campaign, case, outcome, started, group)
 
 
-def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float) -> Outcome:
+def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, group: list[int]) -> Outcome:
     outcome.timings["total_s"] = time.perf_counter() - started
+    outcome.token = uuid.uuid4().hex
+    outcome.finished = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    outcome.host = socket.gethostname()
+    outcome.ranks = list(group)
     directory = case_directory(campaign, case)
     directory.mkdir(parents=True, exist_ok=True)
     status = outcome.to_dict() | {"settings": settings_key(campaign), "values": case.values, "packing": case.packing}

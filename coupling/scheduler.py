@@ -15,11 +15,9 @@ cases one after the other.
 
 from __future__ import annotations
 
-import datetime
 import json
 import logging
 import os
-import socket
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -109,7 +107,7 @@ class Dispatcher:
             source = status.Get_source()
             message = self.comm.recv(source=source, tag=_REQUEST)
             if message["outcome"] is not None:
-                self.finish(self.running.pop(source), Outcome(**message["outcome"]), message["group"], message["host"])
+                self.finish(self.running.pop(source), Outcome(**message["outcome"]))
             index = self.next_case()
             self.comm.send(index, dest=source, tag=_ASSIGN)
             if index is None:
@@ -118,19 +116,11 @@ class Dispatcher:
                 self.running[source] = index
         self.report()
 
-    def finish(self, index: int, outcome: Outcome, group: list[int], host: str) -> None:
+    def finish(self, index: int, outcome: Outcome) -> None:
         case = self.campaign.cases[index]
         self.outcomes[index] = outcome
         self.cost_done += case.estimated_cost()
-        entry = {
-            "time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "run_id": self.run_id, "campaign": self.campaign.name, "case_id": case.case_id,
-            "packing": case.packing, "values": case.values, "host": host, "ranks": group,
-            "ranks_per_case": self.campaign.settings.ranks_per_case, "wallimpact_version": version("wallimpact"),
-            "liggghts_version": outcome.liggghts_version, "status": outcome.status, "reason": outcome.reason,
-            "timings": outcome.timings,
-        }  # fmt: skip
-        append_ledger(self.campaign.output / LEDGER_FILE, entry)
+        append_ledger(self.campaign.output / LEDGER_FILE, ledger_entry(self.campaign, case, outcome, self.run_id))
         level = logging.INFO if outcome.status == "success" else logging.WARNING
         log.log(level, "case %s %s: %s%s in %.1f s", case.case_id, case.values, outcome.status,
                 f" ({outcome.reason})" if outcome.reason else "", outcome.timings.get("total_s", 0.0))  # fmt: skip
@@ -156,6 +146,38 @@ class Dispatcher:
                  self.campaign.name, len(self.outcomes), len(self.outcomes) + len(self.running) + len(self.queue),
                  failed, len(self.running), len(self.queue), self.skipped, eta,
                  "; " + ", ".join(parts) if parts else "")  # fmt: skip
+
+
+def ledger_entry(campaign: Campaign, case, outcome: Outcome, run_id: str, **extra) -> dict:
+    """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome."""
+    return {
+        "time": outcome.finished, "run_id": run_id, "token": outcome.token, "campaign": campaign.name,
+        "case_id": case.case_id, "packing": case.packing, "values": case.values, "host": outcome.host,
+        "ranks": outcome.ranks, "ranks_per_case": campaign.settings.ranks_per_case,
+        "wallimpact_version": version("wallimpact"), "liggghts_version": outcome.liggghts_version,
+        "status": outcome.status, "reason": outcome.reason, "timings": outcome.timings, **extra,
+    }  # fmt: skip
+
+
+def recover_ledger(campaign: Campaign, run_id: str) -> int:
+    """Append the runs that finished but were not yet in the ledger (a kill between the two); return how many.
+
+    A case's ``status.json`` is written before its ledger line, by another
+    rank; a campaign killed in between would otherwise lose that line.
+    """
+    path = campaign.output / LEDGER_FILE
+    known = set()
+    if path.exists():
+        for line in path.read_text().splitlines():
+            known.add(json.loads(line).get("token"))
+    count = 0
+    for case in campaign.cases:
+        status = finished_status(campaign, case)
+        if status is not None and status.get("token") and status["token"] not in known:
+            entry = ledger_entry(campaign, case, Outcome.from_status(status), run_id, recovered=True)
+            append_ledger(path, entry)
+            count += 1
+    return count
 
 
 def append_ledger(path: Path, entry: dict) -> None:
@@ -219,7 +241,6 @@ def run_campaign(
     comm = comm or MPI.COMM_WORLD
     rank = comm.Get_rank()
     leader, group = groups(comm, campaign.settings.ranks_per_case)
-    host = socket.gethostname()
     rpc = campaign.settings.ranks_per_case
     if rank == 0:
         campaign.output.mkdir(parents=True, exist_ok=True)
@@ -229,6 +250,9 @@ def run_campaign(
         queue, skipped = pending_cases(campaign, retry_failed)
         others = comm.allreduce(int(leader), op=MPI.SUM) - 1
         dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)
+        recovered = recover_ledger(campaign, dispatcher.run_id)
+        if recovered:
+            log.info("%s: %d finished run(s) added to the ledger after an interruption", campaign.name, recovered)
         log.info("%s: %d cases, %d to run on %d group(s) of %d rank(s)", campaign.name, len(campaign.cases),
                  len(queue), others + 1, rpc)  # fmt: skip
 
@@ -237,9 +261,9 @@ def run_campaign(
 
         while (index := dispatcher.next_case()) is not None:
             dispatcher.running[0] = index
-            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, progress=tick)
+            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group, progress=tick)
             dispatcher.running.pop(0)
-            dispatcher.finish(index, outcome, group, host)
+            dispatcher.finish(index, outcome)
             dispatcher.serve()
         while dispatcher.stopped < others:
             dispatcher.serve()
@@ -252,12 +276,11 @@ def run_campaign(
     if leader:
         outcome = None
         while True:
-            comm.send({"outcome": outcome.to_dict() if outcome else None, "group": group, "host": host},
-                      dest=0, tag=_REQUEST)  # fmt: skip
+            comm.send({"outcome": outcome.to_dict() if outcome else None}, dest=0, tag=_REQUEST)
             index = _receive(comm, 0, _ASSIGN)
             if index is None:
                 break
-            outcome = process_case(campaign, campaign.cases[index], ranks=rpc)
+            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group)
         _release(comm, group)
     elif group:
         _receive(comm, group[0], _STOP)

@@ -46,7 +46,9 @@ def test_ladder_rows_compare_every_rung_with_its_finest(campaigns):
         assert np.isfinite(row["peak_running_mean_error"]) and np.isfinite(row["model_peak_running_mean_error"])
         assert row["history_l2_packing_noise"] > 0
     chosen = cheapest_within(rows, tolerance=10.0)  # everything qualifies: the cheapest rung wins
-    assert chosen["numerics.timestep_fraction"]["value"] == 0.2
+    steps = [r for r in rows if r["knob"] == "numerics.timestep_fraction"]
+    assert chosen["numerics.timestep_fraction"]["core_s"] == min(r["core_s"] for r in steps)
+    assert cheapest_within(rows, tolerance=-1.0) == {}  # nothing qualifies
     check = combined_check(ladder)
     assert any(r["history_l2"] == 0.0 for r in check)
 
