@@ -169,3 +169,22 @@ def test_packings_land_along_a_packing_dimension(tmp_path):
             assert f"dem_{name}_ci_high" in ds and f"model_{name}_mean" in ds
         assert np.all(ds.dem_peak_ci_low <= ds.dem_peak_mean) and np.all(ds.dem_peak_mean <= ds.dem_peak_ci_high)
         assert ds.runup_mean.dims == ("case", "time") and np.all(ds.runup_max_std >= 0)
+
+
+def test_a_run_finished_but_missing_from_the_ledger_is_recovered(tmp_path):
+    from coupling.pipeline import Outcome, _record
+    from coupling.scheduler import LEDGER_FILE, recover_ledger
+
+    campaign = load_campaign(write_campaign(tmp_path, '"geometry.slope_deg" = [30.0, 40.0]'))
+    campaign.output.mkdir(parents=True)
+    first, second = campaign.cases
+    for case in (first, second):  # both finished; the kill came before the second's ledger line
+        _record(campaign, case, Outcome(case.case_id, "success", "", {}, "Version test"), time.perf_counter(), [1])
+    ledger = campaign.output / LEDGER_FILE
+    status = json.loads((campaign.output / "cases" / first.case_id / "status.json").read_text())
+    ledger.write_text(json.dumps({"token": status["token"], "case_id": first.case_id}) + "\n")
+    assert recover_ledger(campaign, "run") == 1
+    lines = [json.loads(line) for line in ledger.read_text().splitlines()]
+    assert [e["case_id"] for e in lines] == [first.case_id, second.case_id]
+    assert lines[1]["recovered"] is True and lines[1]["ranks"] == [1] and lines[1]["host"]
+    assert recover_ledger(campaign, "run") == 0  # once only
