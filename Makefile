@@ -6,7 +6,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := liggghts openmpi-bin
 MPIRUN_FLAGS := $(shell [ "$$(id -u)" = 0 ] && echo --allow-run-as-root)
 
-.PHONY: setup demo model test bench clean
+.PHONY: setup demo model study test bench clean
 
 $(STAMPS)/debian:
 	@mkdir -p $(STAMPS)
@@ -35,6 +35,15 @@ test: setup
 bench: setup
 	$(PYTHON) benchmarks/bench_bore.py
 	$(PYTHON) benchmarks/bench_convert.py
+	$(PYTHON) benchmarks/bench_campaign.py
+
+# The study (about 35 min on 2 cores): the accuracy ladder, the check of the
+# combined setting, the slope campaign, then the report in results/study.
+study: setup
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder_check.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
+	wallimpact study --ladder campaigns/ladder.toml --check campaigns/ladder_check.toml --slopes campaigns/slopes.toml -o results/study
 
 clean:
 	rm -rf $(STAMPS) results
