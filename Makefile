@@ -37,7 +37,7 @@ bench: setup
 	$(PYTHON) benchmarks/bench_convert.py
 	$(PYTHON) benchmarks/bench_campaign.py
 
-# The study (about 35 min on 2 cores): the accuracy ladder, the check of the
+# The study (about 40 min on 2 cores): the accuracy ladder, the check of the
 # combined setting, the slope campaign, then the report in results/study.
 study: setup
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder.toml
