@@ -34,6 +34,7 @@ from coupling.variables import attrs_of
 log = logging.getLogger(__name__)
 
 FIELDS_FILE = "fields.nc"
+PROGRESS_INTERVAL = 10.0  # s between progress lines of a long conversion
 GRAVITY = 9.81
 
 
@@ -128,6 +129,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise ValueError(f"conversion.width: the kernel reaches beyond half the chute ({0.5 * wall:g} m)")
 
     started = time.perf_counter()
+    last_line = started
     frames_out: dict[str, list] = {k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity",
                                                    "volume_fraction", "scalars")}  # fmt: skip
     for frame in iter_frames(case_dir / record["dump_file"], record["dump_columns"]):
@@ -154,6 +156,10 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
             frames_out[name].append(getattr(f, name))
         frames_out["scalars"].append(scalars)
+        if time.perf_counter() - last_line > PROGRESS_INTERVAL:
+            last_line = time.perf_counter()
+            log.info("%s: %d frames converted, t = %.3f s of %g s", case_dir, len(frames_out["time"]),
+                     frame.step * dt, scene.numerics.duration)  # fmt: skip
     if not frames_out["time"]:
         raise ValueError(f"{case_dir}: the dump holds no complete frame")
     elapsed = time.perf_counter() - started
