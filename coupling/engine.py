@@ -13,6 +13,8 @@ others.  The cost is a process start per case (a fraction of a second).
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import json
 import logging
 import os
@@ -29,6 +31,7 @@ from coupling.files import atomic_output
 
 log = logging.getLogger(__name__)
 
+_PR_SET_PDEATHSIG = 1
 LOG_FILE = "log.liggghts"
 SCREEN_FILE = "screen.txt"
 RUN_FILE = "run.json"
@@ -105,6 +108,16 @@ def child_environment(base: dict[str, str] | None = None) -> dict[str, str]:
         env["OMPI_ALLOW_RUN_AS_ROOT"] = "1"
         env["OMPI_ALLOW_RUN_AS_ROOT_CONFIRM"] = "1"
     return env
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: be killed when the process that started it dies (Linux prctl).
+
+    A campaign killed with SIGKILL must not leave LIGGGHTS runs behind that
+    would go on writing into case directories while the rerun uses them.
+    """
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
 def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -> list[str]:
@@ -229,7 +242,8 @@ def run_case(
     with open(case_dir / SCREEN_FILE, "wb") as screen:
         try:
             proc = subprocess.Popen(cmd, cwd=case_dir, stdin=subprocess.DEVNULL, stdout=screen,
-                                    stderr=subprocess.STDOUT, env=child_environment(), start_new_session=True)  # fmt: skip
+                                    stderr=subprocess.STDOUT, env=child_environment(), start_new_session=True,
+                                    preexec_fn=_die_with_parent)  # fmt: skip
         except FileNotFoundError as err:
             return _finish(case_dir, RunResult("failure", f"cannot start LIGGGHTS: {err}", 0.0, 0.0, ranks, "", None,
                                                command=cmd))  # fmt: skip

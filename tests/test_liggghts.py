@@ -3,6 +3,7 @@
 import json
 import math
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,3 +175,38 @@ def test_a_run_ends_at_arrest(tmp_path):
     assert result.ok, result.reason
     assert result.arrested_step is not None
     assert result.simulated_time < 2.0
+
+
+def _liggghts_in(directory):
+    """PIDs of LIGGGHTS processes working in ``directory``."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            if "liggghts" in (proc / "cmdline").read_bytes().decode() and (proc / "cwd").resolve() == directory:
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_a_killed_runner_leaves_no_liggghts_behind(tmp_path, ranks):
+    import signal
+    import sys
+    import time
+
+    case = write_case(load_scene(IMPACT), tmp_path).resolve()
+    code = f"from coupling.engine import run_case; run_case({str(case)!r}, ranks={ranks})"
+    runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
+    deadline = time.monotonic() + 60
+    while not _liggghts_in(case) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _liggghts_in(case), "LIGGGHTS did not start"
+    runner.send_signal(signal.SIGKILL)
+    runner.wait()
+    deadline = time.monotonic() + 15
+    while _liggghts_in(case) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert _liggghts_in(case) == []
