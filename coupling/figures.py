@@ -49,7 +49,7 @@ def _case_label(ds: xr.Dataset, i: int) -> str:
     return ", ".join(parts) or str(ds.case_id.values[i])
 
 
-def _band(ax, t, mean, std, colour, width, label):
+def band(ax, t, mean, std, colour, width, label):
     """A mean line with a band of one standard deviation (over packings) where there is one."""
     ax.plot(t, mean, color=colour, lw=width, label=label)
     if bool(np.isfinite(std).any()):
@@ -88,8 +88,8 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
             ax.set_visible(False)
             continue
         one = ds.isel(case=i)
-        _band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
-        _band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, "shock model (DEM inflow)")
+        band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
+        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, "shock model (DEM inflow)")
         ax.set_title(_case_label(ds, i), fontsize="medium")
         ax.set_xlabel("time since release (s)")
         if i % cols == 0:

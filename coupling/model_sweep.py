@@ -7,33 +7,60 @@ Dataset (netCDF4) and a figure of the wall force.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from coupling.files import atomic_output
+from coupling.typed import ConfigError, from_mapping, param, to_mapping
 from shockmodel import wall_force_history
 from shockmodel.surge import incoming_surge
 
 log = logging.getLogger(__name__)
 
-#: Allowed keys of each table, with their types.
-SCHEMA: dict[str, dict[str, type]] = {
-    "sweep": {"slope_deg": list},
-    "surge": {"m_tot": float, "rho_p": float, "width": float, "phi1": float, "travel": float,
-              "mu_bed": float, "rise_time": float, "duration": float, "samples": int},
-    "model": {"phi_dz": float, "mu_dz": float, "c_dz": float, "h_plus": float,
-              "k_hydrostatic": float, "c_hydrodynamic": float},
-}  # fmt: skip
-OPTIONAL = {("model", "k_hydrostatic"), ("model", "c_hydrodynamic")}
+@dataclass(frozen=True)
+class Sweep:
+    slope_deg: tuple[float, ...] = param(unit="degree", doc="chute inclinations of the sweep")
+
+
+@dataclass(frozen=True)
+class Surge:
+    m_tot: float = param(unit="kg", doc="released mass")
+    rho_p: float = param(unit="kg m-3", doc="particle density")
+    width: float = param(unit="m", doc="chute width")
+    phi1: float = param(unit="1", doc="incoming volume fraction")
+    travel: float = param(unit="m", doc="slide from the release to the wall")
+    mu_bed: float = param(unit="1", doc="Coulomb friction on the bed")
+    rise_time: float = param(unit="s", doc="arrival to peak thickness")
+    duration: float = param(unit="s", doc="simulated time after the arrival", low=0.0, low_open=True)
+    samples: int = param(unit="1", doc="time samples", low=2)
+
+
+@dataclass(frozen=True)
+class Model:
+    phi_dz: float = param(unit="1", doc="dead-zone volume fraction")
+    mu_dz: float = param(unit="1", doc="dead-zone friction on the bed")
+    c_dz: float = param(unit="1", doc="dead-zone area / (l_dz h_dz)")
+    h_plus: float = param(unit="m", doc="run-up above the bore height")
+    k_hydrostatic: float = param(1.0, unit="1", doc="hydrostatic design coefficient")
+    c_hydrodynamic: float = param(1.0, unit="1", doc="hydrodynamic design coefficient")
+
+
+@dataclass(frozen=True)
+class ModelSweep:
+    sweep: Sweep
+    surge: Surge
+    model: Model
 
 
 def load_config(path: str | Path) -> dict[str, dict]:
-    """Read and type-check a model-sweep config.
+    """Read and type-check a model-sweep config (ranges are checked by the shock model).
 
     Parameters
     ----------
@@ -43,60 +70,30 @@ def load_config(path: str | Path) -> dict[str, dict]:
     Returns
     -------
     dict
-        The tables, with numbers as floats (``samples`` as int).
+        The tables, numbers as floats (``samples`` as int), defaults filled in.
 
     Raises
     ------
     ValueError
         Unknown or missing tables and keys, wrong types, an empty sweep; one line
-        naming the key.
+        naming the file and the key.
     """
     path = Path(path)
     try:
         raw = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"{path}: not valid TOML: {err}") from None
+    tables = [f.name for f in dataclasses.fields(ModelSweep)]
     for table in raw:
-        if table not in SCHEMA:
-            raise ValueError(f"{path}: unknown table [{table}]; allowed: {', '.join(SCHEMA)}")
-    config: dict[str, dict] = {}
-    for table, keys in SCHEMA.items():
-        given = raw.get(table)
-        if not isinstance(given, dict):
-            raise ValueError(f"{path}: missing table [{table}]")
-        for key in given:
-            if key not in keys:
-                raise ValueError(f"{path}: unknown key {table}.{key}; allowed: {', '.join(keys)}")
-        config[table] = {}
-        for key, kind in keys.items():
-            if key not in given:
-                if (table, key) in OPTIONAL:
-                    continue
-                raise ValueError(f"{path}: missing key {table}.{key}")
-            config[table][key] = _typed(f"{table}.{key}", given[key], kind, path)
-    slopes = config["sweep"]["slope_deg"]
-    if not slopes:
+        if table not in tables:
+            raise ValueError(f"{path}: unknown table [{table}]; allowed: {', '.join(tables)}")
+    try:
+        config = to_mapping(from_mapping(ModelSweep, raw))
+    except ConfigError as err:
+        raise ValueError(f"{path}: {err}") from None
+    if not config["sweep"]["slope_deg"]:
         raise ValueError(f"{path}: sweep.slope_deg is empty")
     return config
-
-
-def _typed(name: str, value, kind: type, path: Path):
-    """Coerce a TOML value to ``kind``, refusing booleans and wrong types."""
-    if kind is list:
-        if not isinstance(value, list) or not all(_is_number(v) for v in value):
-            raise ValueError(f"{path}: {name} must be a list of numbers")
-        return [float(v) for v in value]
-    if kind is int:
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ValueError(f"{path}: {name} must be an integer")
-        return value
-    if not _is_number(value):
-        raise ValueError(f"{path}: {name} must be a number")
-    return float(value)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def evaluate(config: dict[str, dict]) -> xr.Dataset:
@@ -114,8 +111,6 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
         ``force_peak`` and ``force_residual`` (the force at the last sample).
     """
     surge, model = dict(config["surge"]), config["model"]
-    if surge["samples"] < 2 or surge["duration"] <= 0:
-        raise ValueError("surge.samples must be >= 2 and surge.duration > 0")
     time = np.linspace(0.0, surge.pop("duration"), surge.pop("samples"))
     slopes = config["sweep"]["slope_deg"]
     slope = xr.DataArray(slopes, dims="slope_deg", coords={"slope_deg": slopes},

@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from coupling.campaign import Campaign  # noqa: E402
+from coupling.figures import band  # noqa: E402
 from coupling.measures import running_mean  # noqa: E402
 from coupling.study import (  # noqa: E402
     PEAK_WINDOW,
@@ -33,10 +34,10 @@ RISE_SMOOTHING = 0.05
 
 
 def _mean_band(ax, t, runs, colour, label, width=1.2):
+    """Mean and band over packings of time series ``runs``, interpolated onto ``t``."""
     stack = np.vstack([np.interp(t, r[r.dims[0]].values, r.values) for r in runs])
-    mean, sd = stack.mean(0), stack.std(0, ddof=1) if len(runs) > 1 else np.zeros(len(t))
-    ax.plot(t, mean, color=colour, lw=width, label=label)
-    ax.fill_between(t, mean - sd, mean + sd, color=colour, alpha=0.25, lw=0)
+    spread = stack.std(0, ddof=1) if len(runs) > 1 else np.full(len(t), np.nan)
+    band(ax, t, stack.mean(0), spread, colour, width, label)
 
 
 def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:

@@ -6,6 +6,8 @@ Heights and thicknesses are normal to the bed, positions and lengths along it;
 
 from __future__ import annotations
 
+from shockmodel.variables import cf_attributes
+
 VARIABLES: dict[str, tuple[str, str]] = {
     # coordinates
     "time": ("s", "time since the release"),
@@ -48,6 +50,5 @@ VARIABLES: dict[str, tuple[str, str]] = {
 
 
 def attrs_of(name: str) -> dict[str, str]:
-    """CF attributes (``units``, ``long_name``) of a declared variable."""
-    units, long_name = VARIABLES[name]
-    return {"units": units, "long_name": long_name}
+    """CF attributes (``units``, ``long_name``) of a declared fields-file variable."""
+    return cf_attributes(VARIABLES, name)

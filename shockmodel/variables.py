@@ -43,18 +43,25 @@ PARAMETERS: dict[str, tuple[str, str]] = {
 }
 
 
-def attrs_of(name: str) -> dict[str, str]:
-    """CF attributes (``units``, ``long_name``) of a declared variable.
+def cf_attributes(table: dict[str, tuple[str, str]], name: str) -> dict[str, str]:
+    """CF attributes (``units``, ``long_name``) of ``name`` in a declaration table.
 
     Parameters
     ----------
+    table : dict
+        Name -> (units, long name).
     name : str
-        A key of :data:`VARIABLES` or :data:`PARAMETERS`.
+        A key of ``table``.
 
     Returns
     -------
     dict
         ``{"units": ..., "long_name": ...}``.
     """
-    units, long_name = VARIABLES[name] if name in VARIABLES else PARAMETERS[name]
+    units, long_name = table[name]
     return {"units": units, "long_name": long_name}
+
+
+def attrs_of(name: str) -> dict[str, str]:
+    """CF attributes of a shock-model variable or parameter (:data:`VARIABLES`, :data:`PARAMETERS`)."""
+    return cf_attributes(VARIABLES if name in VARIABLES else PARAMETERS, name)

@@ -46,7 +46,7 @@ def write(tmp_path, text):
         (lambda s: s.replace("m_tot = 100.0", ""), "missing key surge.m_tot"),
         (lambda s: s.replace("[30.0, 35.0, 40.0, 42.5, 45.0, 50.0, 55.0]", "[]"), "sweep.slope_deg is empty"),
         (lambda s: s.replace("width = 0.2", 'width = "wide"'), "surge.width must be a number"),
-        (lambda s: s.replace("samples = 601", "samples = true"), "surge.samples must be an integer"),
+        (lambda s: s.replace("samples = 601", "samples = true"), "surge.samples must be a whole number"),
         (lambda s: s.replace("phi_dz = 0.6", "phi_dz = 0.9"), "phi_dz must lie in"),
         (lambda s: s.replace("[30.0, 35.0", "[95.0, 35.0"), "slope_deg must lie in"),
         (lambda s: s.replace("[model]", "[model"), "not valid TOML"),
