@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from coupling.engine import child_environment
+from coupling.dem.runner import child_environment
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_small.toml"
 

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.convert import convert_case
-from coupling.deck import write_case
-from coupling.dump import iter_frames
-from coupling.engine import run_case
-from coupling.scene import load_scene
+from coupling.fields.convert import convert_case
+from coupling.dem.deck import write_case
+from coupling.fields.dump import iter_frames
+from coupling.dem.runner import run_case
+from coupling.dem.scene import load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_small.toml"
 

@@ -9,15 +9,15 @@ from pathlib import Path
 
 
 def _model(args: argparse.Namespace) -> None:
-    from coupling.model_sweep import run
+    from coupling.analysis.model_sweep import run
 
     nc, png = run(args.config, args.output)
     logging.getLogger("wallimpact").info("wrote %s and %s", nc, png)
 
 
 def _deck(args: argparse.Namespace) -> None:
-    from coupling.deck import write_case
-    from coupling.scene import load_scene
+    from coupling.dem.deck import write_case
+    from coupling.dem.scene import load_scene
 
     scene = load_scene(args.scene)
     directory = write_case(scene, args.output, overwrite=args.force)
@@ -25,7 +25,7 @@ def _deck(args: argparse.Namespace) -> None:
 
 
 def _simulate(args: argparse.Namespace) -> None:
-    from coupling.engine import run_case
+    from coupling.dem.runner import run_case
 
     log = logging.getLogger("wallimpact")
     result = run_case(args.case, ranks=args.ranks, timeout=args.timeout,
@@ -35,7 +35,7 @@ def _simulate(args: argparse.Namespace) -> None:
 
 
 def _convert(args: argparse.Namespace) -> None:
-    from coupling.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+    from coupling.fields.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
 
     given = {k: v for k, v in (("kernel", args.kernel), ("width", args.width), ("spacing", args.spacing),
                                ("window", args.window)) if v is not None}  # fmt: skip
@@ -48,9 +48,9 @@ def _convert(args: argparse.Namespace) -> None:
 def _run(args: argparse.Namespace) -> None:
     from mpi4py import MPI
 
-    from coupling.campaign import load_campaign
-    from coupling.scheduler import run_campaign
-    from coupling.summary import write_campaign
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.scheduler import run_campaign
+    from coupling.campaign.assemble import write_campaign
 
     campaign = load_campaign(args.campaign, output=args.output)
     outcomes = run_campaign(campaign, retry_failed=args.retry_failed, progress_interval=args.progress)
@@ -63,8 +63,8 @@ def _run(args: argparse.Namespace) -> None:
 
 
 def _study(args: argparse.Namespace) -> None:
-    from coupling.campaign import load_campaign
-    from coupling.study_report import write_study
+    from coupling.campaign.config import load_campaign
+    from coupling.analysis.study_report import write_study
 
     ladder = load_campaign(args.ladder, output=args.ladder_output) if args.ladder else None
     slopes = load_campaign(args.slopes, output=args.slopes_output) if args.slopes else None
@@ -73,8 +73,8 @@ def _study(args: argparse.Namespace) -> None:
 
 
 def _scene_keys(args: argparse.Namespace) -> None:
-    from coupling.scene import Scene
-    from coupling.typed import describe
+    from coupling.dem.scene import Scene
+    from coupling.records import describe
 
     rows = describe(Scene)
     width = max(len(r[0]) for r in rows)

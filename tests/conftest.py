@@ -9,8 +9,8 @@ import pytest
 import xarray as xr
 
 from coupling.cli import main
-from coupling.engine import child_environment, run_case
-from coupling.scene import load_scene
+from coupling.dem.runner import child_environment, run_case
+from coupling.dem.scene import load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 IMPACT = ROOT / "campaigns" / "scenes" / "impact_small.toml"

@@ -14,10 +14,10 @@ import pytest
 import xarray as xr
 
 from conftest import ROOT
-from coupling.campaign import load_campaign
+from coupling.campaign.config import load_campaign
 from coupling.cli import main
-from coupling.engine import child_environment
-from coupling.typed import ConfigError
+from coupling.dem.runner import child_environment
+from coupling.records import ConfigError
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 WALLIMPACT = [sys.executable, "-m", "coupling.cli"]
@@ -172,8 +172,8 @@ def test_packings_land_along_a_packing_dimension(tmp_path):
 
 
 def test_a_run_finished_but_missing_from_the_ledger_is_recovered(tmp_path):
-    from coupling.pipeline import Outcome, _record
-    from coupling.scheduler import LEDGER_FILE, recover_ledger
+    from coupling.campaign.process import Outcome, _record
+    from coupling.campaign.scheduler import LEDGER_FILE, recover_ledger
 
     campaign = load_campaign(write_campaign(tmp_path, '"geometry.slope_deg" = [30.0, 40.0]'))
     campaign.output.mkdir(parents=True)

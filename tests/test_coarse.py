@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from coupling.coarse import depth_averaged_fields, kernel_weights, uniform_grid
+from coupling.fields.coarse import depth_averaged_fields, kernel_weights, uniform_grid
 
 L, W = 1.0, 0.1
 KERNELS = [("heaviside", 0.05), ("lucy", 0.03), ("lucy", 0.12), ("gaussian", 0.01), ("gaussian", 0.05)]

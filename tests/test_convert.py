@@ -10,13 +10,13 @@ import xarray as xr
 
 from conftest import PILE
 from coupling.cli import main
-from coupling.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
-from coupling.dataset import open_cases
-from coupling.deck import write_case
-from coupling.dump import TruncatedDumpWarning, columns_from_record, iter_frames
-from coupling.engine import run_case
-from coupling.scene import load_scene
-from coupling.typed import ConfigError
+from coupling.fields.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+from coupling.fields.combine import open_cases
+from coupling.dem.deck import write_case
+from coupling.fields.dump import TruncatedDumpWarning, columns_from_record, iter_frames
+from coupling.dem.runner import run_case
+from coupling.dem.scene import load_scene
+from coupling.records import ConfigError
 
 
 @pytest.fixture(scope="module")

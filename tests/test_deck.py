@@ -7,10 +7,10 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from coupling.deck import DUMP_FILE, Fragment, deck_record, meshes, render_deck, write_case
-from coupling.deckformat import DeckText, integer, number, word
-from coupling.mesh import read_stl_triangles, stl_text
-from coupling.scene import scene_from_dict
+from coupling.dem.deck import DUMP_FILE, Fragment, deck_record, meshes, render_deck, write_case
+from coupling.dem.decktext import DeckText, integer, number, word
+from coupling.dem.mesh import read_stl_triangles, stl_text
+from coupling.dem.scene import scene_from_dict
 
 MINIMAL = {"release": {"mass": 5.0, "settle_time": 0.0}, "outputs": {"dump_interval": 0.0}}
 

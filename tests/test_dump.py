@@ -6,7 +6,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from coupling.dump import CorruptDumpError, TruncatedDumpWarning, iter_frames
+from coupling.fields.dump import CorruptDumpError, TruncatedDumpWarning, iter_frames
 
 COLUMNS = ["id", "x", "y", "z", "vx", "vy", "vz", "radius"]
 BOX = [(-0.025, 2.025), (0.0, 0.1), (-0.025, 0.6)]

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coupling.deck import write_case
-from coupling.engine import child_environment, run_case
-from coupling.scene import load_scene
+from coupling.dem.deck import write_case
+from coupling.dem.runner import child_environment, run_case
+from coupling.dem.scene import load_scene
 
 from conftest import IMPACT, PILE
 G = 9.81
@@ -198,7 +198,7 @@ def test_a_killed_runner_leaves_no_liggghts_behind(tmp_path, ranks):
     import time
 
     case = write_case(load_scene(IMPACT), tmp_path).resolve()
-    code = f"from coupling.engine import run_case; run_case({str(case)!r}, ranks={ranks})"
+    code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, ranks={ranks})"
     runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
     deadline = time.monotonic() + 60
     while not _liggghts_in(case) and time.monotonic() < deadline:

@@ -5,11 +5,11 @@ import pytest
 import xarray as xr
 
 from conftest import ROOT
-from coupling.deck import write_case
-from coupling.dump import columns_from_record, iter_frames
-from coupling.engine import run_case
-from coupling.measures import align_on_contact, force_measures, over_packings, resolved, running_mean
-from coupling.scene import load_scene
+from coupling.dem.deck import write_case
+from coupling.fields.dump import columns_from_record, iter_frames
+from coupling.dem.runner import run_case
+from coupling.analysis.measures import align_on_contact, force_measures, over_packings, resolved, running_mean
+from coupling.dem.scene import load_scene
 
 DT = 0.01
 

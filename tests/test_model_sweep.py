@@ -8,8 +8,8 @@ import pytest
 import xarray as xr
 
 from coupling.cli import main
-from coupling.files import atomic_output
-from coupling.model_sweep import load_config
+from coupling.atomic import atomic_output
+from coupling.analysis.model_sweep import load_config
 
 CONFIG = str(Path(__file__).resolve().parents[1] / "campaigns" / "model_slopes.toml")
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from coupling.scene import Scene, load_scene, scene_from_dict
-from coupling.typed import ConfigError, describe
+from coupling.dem.scene import Scene, load_scene, scene_from_dict
+from coupling.records import ConfigError, describe
 
 SCENES = Path(__file__).resolve().parents[1] / "campaigns" / "scenes"
 MINIMAL = {"release": {"mass": 5.0}}

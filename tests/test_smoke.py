@@ -11,7 +11,7 @@ import numpy as np
 import xarray as xr
 
 from conftest import SMOKE
-from coupling.campaign import load_campaign
+from coupling.campaign.config import load_campaign
 
 
 def test_every_case_succeeded_on_its_own_rank(smoke):
@@ -54,7 +54,7 @@ def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smok
 
 
 def test_incoming_flow_over_any_window_is_recomputed_from_the_fields(smoke):
-    from coupling.study import incoming_over_window
+    from coupling.analysis.study import incoming_over_window
 
     out, _ = smoke
     for path in (out / "cases").glob("*/fields.nc"):

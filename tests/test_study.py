@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from coupling.campaign import load_campaign
-from coupling.engine import child_environment
-from coupling.study import cheapest_within, combined_check, ladder_rows, slope_rows
-from coupling.study_report import write_study
+from coupling.campaign.config import load_campaign
+from coupling.dem.runner import child_environment
+from coupling.analysis.study import cheapest_within, combined_check, ladder_rows, slope_rows
+from coupling.analysis.study_report import write_study
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 

@@ -43,7 +43,7 @@ def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
     Parameters
     ----------
     paths : iterable of str or Path
-        Fields files written by :func:`coupling.convert.write_fields`.
+        Fields files written by :func:`coupling.fields.convert.write_fields`.
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""Figures and the Markdown report of the study (:mod:`coupling.study`)."""
+"""Figures and the Markdown report of the study (:mod:`coupling.analysis.study`)."""
 
 from __future__ import annotations
 
@@ -13,10 +13,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coupling.campaign import Campaign  # noqa: E402
-from coupling.figures import band  # noqa: E402
-from coupling.measures import running_mean  # noqa: E402
-from coupling.study import (  # noqa: E402
+from coupling.campaign.config import Campaign  # noqa: E402
+from coupling.analysis.figures import band  # noqa: E402
+from coupling.analysis.measures import running_mean  # noqa: E402
+from coupling.analysis.study import (  # noqa: E402
     PEAK_WINDOW,
     cheapest_within,
     combined_check,

@@ -1,7 +1,7 @@
 """The only ways text reaches a LIGGGHTS deck: formatted numbers and fixed words.
 
 Templates receive nothing but :class:`DeckText` values; the deck renderer
-refuses any other value at the point of output (see :mod:`coupling.deck`), so
+refuses any other value at the point of output (see :mod:`coupling.dem.deck`), so
 no string from a scene file can reach a deck.
 """
 

@@ -3,7 +3,7 @@
 The ranks of each node are split into groups of ``ranks_per_case``; the first
 rank of a group (its leader) runs one case at a time, as a LIGGGHTS child job
 on the group's cores (``mpirun -np ranks_per_case``, see
-:mod:`coupling.engine`), while the other ranks of the group sleep.  World rank
+:mod:`coupling.dem.runner`), while the other ranks of the group sleep.  World rank
 0 hands out the cases, longest first, to whichever leader asks next; it is a
 leader too, and answers requests while its own case runs.  It alone writes the
 ledger, prints progress, and assembles the campaign at the end.
@@ -26,9 +26,9 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from coupling.campaign import Campaign
-from coupling.engine import LOG_FILE, latest_simulated_time
-from coupling.pipeline import Outcome, case_directory, finished_status, process_case
+from coupling.campaign.config import Campaign
+from coupling.dem.runner import LOG_FILE, latest_simulated_time
+from coupling.campaign.process import Outcome, case_directory, finished_status, process_case
 
 log = logging.getLogger(__name__)
 
@@ -191,7 +191,7 @@ def append_ledger(path: Path, entry: dict) -> None:
 
 
 def remove_stale_temporaries(directory: Path) -> int:
-    """Remove temporary files (of :func:`coupling.files.atomic_output`) left by a killed run.
+    """Remove temporary files (of :func:`coupling.atomic.atomic_output`) left by a killed run.
 
     Called by rank 0 before any case starts: no writer of this campaign is
     active then (two campaigns must not share an output directory).
@@ -224,7 +224,7 @@ def run_campaign(
     Parameters
     ----------
     campaign : Campaign
-        A loaded campaign (:func:`coupling.campaign.load_campaign`).
+        A loaded campaign (:func:`coupling.campaign.config.load_campaign`).
     comm : mpi4py.MPI.Comm, optional
         The job's communicator (default: ``COMM_WORLD``).
     retry_failed : bool

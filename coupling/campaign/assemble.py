@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.campaign import Campaign
-from coupling.convert import FIELDS_FILE
-from coupling.dataset import open_cases
-from coupling.files import atomic_output
-from coupling.measures import force_measures, over_packings
-from coupling.pipeline import MODEL_FILE, case_directory, finished_status
+from coupling.campaign.config import Campaign
+from coupling.fields.convert import FIELDS_FILE
+from coupling.fields.combine import open_cases
+from coupling.atomic import atomic_output
+from coupling.analysis.measures import force_measures, over_packings
+from coupling.campaign.process import MODEL_FILE, case_directory, finished_status
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +34,7 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        The DEM fields (:func:`coupling.dataset.open_cases`), the model's
+        The DEM fields (:func:`coupling.fields.combine.open_cases`), the model's
         variables prefixed ``model_`` on the DEM frame times, peak and residual
         forces of both, the swept values as coordinates, and in the attributes
         the campaign name and the cases that failed (JSON).
@@ -109,7 +109,7 @@ def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
 
 def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
     """Assemble the campaign, write ``campaign.nc`` and its figures into the output directory."""
-    from coupling.figures import plot_campaign
+    from coupling.analysis.figures import plot_campaign
 
     ds = assemble(campaign)
     for variable in ds.variables.values():

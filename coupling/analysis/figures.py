@@ -18,7 +18,7 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> None:
     Parameters
     ----------
     ds : xarray.Dataset
-        Result of :func:`coupling.model_sweep.evaluate`.
+        Result of :func:`coupling.analysis.model_sweep.evaluate`.
     path : str or Path
         Image file to write (format from the suffix).
     """
@@ -66,7 +66,7 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     Parameters
     ----------
     ds : xarray.Dataset
-        A campaign Dataset (:func:`coupling.summary.assemble`).
+        A campaign Dataset (:func:`coupling.campaign.assemble.assemble`).
     directory : str or Path
         Where the PNG files are written.
 
@@ -75,7 +75,7 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     list of Path
         The figure files.
     """
-    from coupling.files import atomic_output
+    from coupling.atomic import atomic_output
 
     directory = Path(directory)
     n = ds.sizes["case"]

@@ -20,12 +20,12 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 
-from coupling.campaign import Campaign, Case
-from coupling.comparison import model_on_dem
-from coupling.convert import FIELDS_FILE, convert_case, write_fields
-from coupling.deck import DECK_FILE, render_deck, write_case
-from coupling.engine import run_case
-from coupling.files import atomic_output
+from coupling.campaign.config import Campaign, Case
+from coupling.analysis.model_on_dem import model_on_dem
+from coupling.fields.convert import FIELDS_FILE, convert_case, write_fields
+from coupling.dem.deck import DECK_FILE, render_deck, write_case
+from coupling.dem.runner import run_case
+from coupling.atomic import atomic_output
 
 log = logging.getLogger(__name__)
 

@@ -2,8 +2,8 @@
 
 :func:`convert_case` reads the case's own records (``scene.json``,
 ``deck.json``, ``run.json``), walks the particle dump frame by frame (bounded
-memory), coarse-grains each frame (:mod:`coupling.coarse`), measures the impact
-(:mod:`coupling.impact`), reads the wall-force log, and returns an
+memory), coarse-grains each frame (:mod:`coupling.fields.coarse`), measures the impact
+(:mod:`coupling.fields.deadzone`), reads the wall-force log, and returns an
 :class:`xarray.Dataset` with dimensions ``time`` (dump frames), ``x`` (cells
 along the chute), ``force_time`` (force samples) and ``thermo_time`` (the
 kinetic energy from the LIGGGHTS log).
@@ -21,15 +21,15 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.coarse import KERNELS, THICKNESS_RULES, depth_averaged_fields, support_radius, uniform_grid
-from coupling.deck import RECORD_FILE, SCENE_FILE
-from coupling.dump import iter_frames
-from coupling.engine import LOG_FILE, RUN_FILE, thermo_series
-from coupling.files import atomic_output
-from coupling.impact import dead_zone_measures, dead_zone_members, incoming_flow, wall_runup
-from coupling.scene import Scene, scene_from_dict
-from coupling.typed import from_mapping, param, to_mapping
-from coupling.variables import attrs_of
+from coupling.fields.coarse import KERNELS, THICKNESS_RULES, depth_averaged_fields, support_radius, uniform_grid
+from coupling.dem.deck import RECORD_FILE, SCENE_FILE
+from coupling.fields.dump import iter_frames
+from coupling.dem.runner import LOG_FILE, RUN_FILE, thermo_series
+from coupling.atomic import atomic_output
+from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, incoming_flow, wall_runup
+from coupling.dem.scene import Scene, scene_from_dict
+from coupling.records import from_mapping, param, to_mapping
+from coupling.fields.variables import attrs_of
 
 log = logging.getLogger(__name__)
 

@@ -15,7 +15,7 @@ A campaign TOML file has the tables
     combined: the cases are the base scene and each axis varied alone (an
     accuracy ladder).
 ``[conversion]``
-    :class:`coupling.convert.Conversion` settings.
+    :class:`coupling.fields.convert.Conversion` settings.
 ``[model]``
     :class:`ModelSettings`: how the shock model's parameters are obtained.
 
@@ -31,10 +31,10 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from coupling.convert import Conversion, conversion_from_dict
-from coupling.dataset import flatten
-from coupling.scene import Scene, load_scene, scene_from_dict
-from coupling.typed import ConfigError, from_mapping, param
+from coupling.fields.convert import Conversion, conversion_from_dict
+from coupling.fields.combine import flatten
+from coupling.dem.scene import Scene, load_scene, scene_from_dict
+from coupling.records import ConfigError, from_mapping, param
 
 
 @dataclass(frozen=True)

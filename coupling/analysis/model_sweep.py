@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.files import atomic_output
-from coupling.typed import ConfigError, from_mapping, param, to_mapping
+from coupling.atomic import atomic_output
+from coupling.records import ConfigError, from_mapping, param, to_mapping
 from shockmodel import wall_force_history
 from shockmodel.surge import incoming_surge
 
@@ -136,7 +136,7 @@ def run(config_path: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     tuple of Path
         The netCDF file and the figure.
     """
-    from coupling.figures import plot_model_sweep
+    from coupling.analysis.figures import plot_model_sweep
 
     config = load_config(config_path)
     ds = evaluate(config)

@@ -26,8 +26,8 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from coupling.deck import DECK_FILE, RECORD_FILE
-from coupling.files import atomic_output
+from coupling.dem.deck import DECK_FILE, RECORD_FILE
+from coupling.atomic import atomic_output
 
 log = logging.getLogger(__name__)
 
@@ -213,7 +213,7 @@ def run_case(
     Parameters
     ----------
     case_dir : str or Path
-        A directory written by :func:`coupling.deck.write_case`.
+        A directory written by :func:`coupling.dem.deck.write_case`.
     ranks : int
         MPI ranks; ``mpirun`` is used when more than one.
     timeout : float, optional

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coupling.deckformat import number
+from coupling.dem.decktext import number
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The shock model fed with a DEM case's own incoming flow and measured parameters.
 
-Parameters (see :class:`coupling.campaign.ModelSettings`):
+Parameters (see :class:`coupling.campaign.config.ModelSettings`):
 
 * ``phi_dz``: the volume fraction of the final dead zone in the DEM;
 * ``c_dz``: the shape coefficient of the final dead zone, area / (l_dz h_dz);
@@ -10,7 +10,7 @@ Parameters (see :class:`coupling.campaign.ModelSettings`):
   with ``W`` the weight of the final dead zone (recorded as a fit);
 * ``m_tot``: the released mass; slope, density and width from the scene.
 
-The incoming flow is the window average of :mod:`coupling.impact`, from the
+The incoming flow is the window average of :mod:`coupling.fields.deadzone`, from the
 first wall contact in the DEM on (before it there is no bore: ``h1 = 0``).  Where the
 measured ``phi1`` exceeds ``phi_dz`` (the DEM window caught a denser patch than
 the deposit's mean) it is capped at ``phi_dz``; the number of capped samples is
@@ -25,9 +25,9 @@ import math
 import numpy as np
 import xarray as xr
 
-from coupling.campaign import ModelSettings
-from coupling.measures import first_contact
-from coupling.scene import Scene
+from coupling.campaign.config import ModelSettings
+from coupling.analysis.measures import first_contact
+from coupling.dem.scene import Scene
 from shockmodel import PHI_MAX, wall_force_history
 
 GRAVITY = 9.81
@@ -85,7 +85,7 @@ def model_on_dem(
     Parameters
     ----------
     fields : xarray.Dataset
-        The case's fields (:func:`coupling.convert.convert_case`).
+        The case's fields (:func:`coupling.fields.convert.convert_case`).
     scene : Scene
         The case's scene.
     settings : ModelSettings

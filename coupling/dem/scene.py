@@ -19,7 +19,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from coupling.typed import ConfigError, from_mapping, param, to_mapping
+from coupling.records import ConfigError, from_mapping, param, to_mapping
 
 #: Largest volume fraction at which insert/pack reliably places the released
 #: particles at random without overlaps.

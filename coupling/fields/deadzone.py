@@ -25,7 +25,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from coupling.coarse import Fields, Grid, kernel_weights, thickness
+from coupling.fields.coarse import Fields, Grid, kernel_weights, thickness
 
 
 def dead_zone_members(

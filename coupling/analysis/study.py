@@ -26,11 +26,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.campaign import Campaign, Case
-from coupling.comparison import model_on_dem
-from coupling.convert import FIELDS_FILE, Conversion, convert_case
-from coupling.measures import force_measures, resolved
-from coupling.pipeline import STATUS_FILE, case_directory
+from coupling.campaign.config import Campaign, Case
+from coupling.analysis.model_on_dem import model_on_dem
+from coupling.fields.convert import FIELDS_FILE, Conversion, convert_case
+from coupling.analysis.measures import force_measures, resolved
+from coupling.campaign.process import STATUS_FILE, case_directory
 
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
@@ -44,7 +44,7 @@ FINEST = {
 def incoming_over_window(fields: xr.Dataset, window_d50: float | None) -> xr.Dataset:
     """Incoming ``h1, u1, phi1`` over ``window_d50`` d50 upstream of the bore (None: the cell just upstream).
 
-    The same rule as :func:`coupling.impact.incoming_flow`, vectorised over the
+    The same rule as :func:`coupling.fields.deadzone.incoming_flow`, vectorised over the
     frames of a fields Dataset.
     """
     d50 = float(fields.attrs["d50_m"])
