@@ -19,8 +19,9 @@ import time
 import numpy as np
 
 from shockmodel import BoreSolution, jump_residuals, solve_bore
+from shockmodel.constants import GRAVITY as G
 
-G, RHO, WIDTH, PHI2 = 9.81, 2500.0, 0.2, 0.64
+RHO, WIDTH, PHI2 = 2500.0, 0.2, 0.64
 
 
 def random_flows(n: int, seed: int = 2026) -> dict[str, np.ndarray]:

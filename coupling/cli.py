@@ -35,22 +35,24 @@ def _simulate(args: argparse.Namespace) -> None:
 
 
 def _convert(args: argparse.Namespace) -> None:
-    from coupling.fields.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+    from coupling.dem.casedir import CaseDirectory
+    from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
 
     given = {k: v for k, v in (("kernel", args.kernel), ("width", args.width), ("spacing", args.spacing),
                                ("window", args.window)) if v is not None}  # fmt: skip
     settings = conversion_from_dict(given)
     for case in args.cases:
-        path = write_fields(convert_case(case, settings), Path(case) / FIELDS_FILE)
+        path = write_fields(convert_case(case, settings), CaseDirectory(case) / CaseDirectory.FIELDS)
         logging.getLogger("wallimpact").info("wrote %s", path)
 
 
 def _run(args: argparse.Namespace) -> None:
     from mpi4py import MPI
 
-    from coupling.campaign.config import load_campaign
-    from coupling.campaign.scheduler import run_campaign
     from coupling.campaign.assemble import write_campaign
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.ledger import ledger_path
+    from coupling.campaign.scheduler import run_campaign
 
     campaign = load_campaign(args.campaign, output=args.output)
     outcomes = run_campaign(campaign, retry_failed=args.retry_failed, progress_interval=args.progress)
@@ -59,16 +61,17 @@ def _run(args: argparse.Namespace) -> None:
         failed = [o for o in outcomes.values() if o.status != "success"]
         if failed:
             logging.getLogger("wallimpact").warning("%d case(s) failed; see %s", len(failed),
-                                                    campaign.output / "ledger.jsonl")  # fmt: skip
+                                                    ledger_path(campaign))  # fmt: skip
 
 
 def _study(args: argparse.Namespace) -> None:
-    from coupling.campaign.config import load_campaign
     from coupling.analysis.study_report import write_study
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.process import ensemble
 
-    ladder = load_campaign(args.ladder, output=args.ladder_output) if args.ladder else None
-    slopes = load_campaign(args.slopes, output=args.slopes_output) if args.slopes else None
-    check = load_campaign(args.check) if args.check else None
+    ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
+    slopes = ensemble(load_campaign(args.slopes, output=args.slopes_output)) if args.slopes else None
+    check = ensemble(load_campaign(args.check)) if args.check else None
     write_study(ladder, slopes, Path(args.output), check)
 
 

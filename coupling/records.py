@@ -5,15 +5,21 @@ A record is a frozen dataclass whose fields are declared with :func:`param`
 as another record (a section).  :func:`from_mapping` builds a record from the
 mapping of a TOML file and refuses, with one line naming the dotted field and
 what is allowed, unknown keys, missing values, wrong types, NaN, infinities and
-values out of range.  :func:`to_mapping` gives the canonical mapping back.
+values out of range.  :func:`to_mapping` gives the canonical mapping back,
+:func:`canonical_hash` the one identity of such a mapping, and
+:func:`load_toml` the one way a configuration file is read.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
+import tomllib
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 REQUIRED = dataclasses.MISSING
@@ -190,3 +196,62 @@ def describe(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:
         default = "required" if field.default is REQUIRED else repr(field.default)
         rows.append((f"{prefix}{field.name}", meta["unit"], default, meta["doc"]))
     return rows
+
+
+def load_toml(path: str | Path, what: str = "configuration file") -> dict[str, Any]:
+    """Read a TOML file, with one-line errors naming the file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the message of a missing file.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    ConfigError
+        The file is missing, unreadable or not valid TOML.
+    """
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such {what}") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as err:
+        raise ConfigError(f"{path}: cannot read the {what}: {err}") from None
+
+
+def canonical_hash(mapping: Mapping[str, Any]) -> str:
+    """The identity of a canonical mapping: 16 hex digits of the SHA-256 of its sorted, compact JSON.
+
+    Typed values make it canonical (``0.1`` and ``0.10`` are one float), so two
+    records that are equal hash alike.
+
+    >>> canonical_hash({"b": 1, "a": [0.1]}) == canonical_hash({"a": [0.10], "b": 1})
+    True
+    """
+    text = json.dumps(mapping, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def flatten_keys(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Dotted keys of a nested mapping.
+
+    >>> flatten_keys({"geometry": {"slope_deg": 40}, "seed": 1})
+    {'geometry.slope_deg': 40, 'seed': 1}
+    """
+    out: dict[str, Any] = {}
+    for key, value in mapping.items():
+        if isinstance(value, Mapping):
+            out.update(flatten_keys(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out

@@ -4,14 +4,17 @@ After Albaba, Lambert and Faug (seed paper): the incoming flow meets the dead
 zone piled against the wall across a strong compressible jump (:mod:`.bore`);
 the wall carries the force of the jump plus the apparent weight of the dead zone
 (:mod:`.history`).  :mod:`.formulas` holds the engineering design formulas it is
-compared with; :mod:`.variables` declares every output once.
+compared with; :mod:`.variables` declares every output once and
+:mod:`.constants` holds the one ``g``.
 """
 
+from shockmodel.constants import GRAVITY
 from shockmodel.bore import PHI_MAX, BoreSolution, jump_residuals, solve_bore
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
 from shockmodel.history import wall_force_history
 
 __all__ = [
+    "GRAVITY",
     "PHI_MAX",
     "BoreSolution",
     "hydrodynamic_force",

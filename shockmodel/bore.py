@@ -75,6 +75,7 @@ import numpy as np
 import xarray as xr
 
 from shockmodel._arrays import Array, apply_elementwise, check_range
+from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction accepted (a little above random close packing, 0.64,
 #: to admit crystallised packings; the face-centred cubic limit is 0.7405).
@@ -296,7 +297,7 @@ def solve_bore(
     slope_deg: Array,
     rho_p: Array,
     width: Array,
-    g: float = 9.81,
+    g: float = GRAVITY,
 ) -> BoreSolution:
     """Solve the mass and momentum jump conditions of the granular bore.
 
@@ -340,8 +341,9 @@ def solve_bore(
     Fr1^2 = (x - 1)^2 (x + 1) / (2 x) = 3/4.
 
     >>> import numpy as np
+    >>> from shockmodel.constants import GRAVITY
     >>> h1, slope = 0.1, 30.0
-    >>> u1 = np.sqrt(0.75 * 9.81 * h1 * np.cos(np.radians(slope)))
+    >>> u1 = np.sqrt(0.75 * GRAVITY * h1 * np.cos(np.radians(slope)))
     >>> sol = solve_bore(h1, u1, 0.6, phi2=0.6, slope_deg=slope, rho_p=2500.0, width=0.2)
     >>> round(float(sol.h2 / h1), 12)
     2.0
@@ -356,7 +358,7 @@ def solve_bore(
 
 
 def jump_residuals(
-    h1: Array, u1: Array, phi1: Array, solution: BoreSolution, *, phi2: Array, slope_deg: Array, g: float = 9.81
+    h1: Array, u1: Array, phi1: Array, solution: BoreSolution, *, phi2: Array, slope_deg: Array, g: float = GRAVITY
 ) -> tuple[Array, Array]:
     """Relative residuals of the mass and momentum jump conditions.
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from shockmodel._arrays import Array, apply_elementwise, check_range
+from shockmodel.constants import GRAVITY
 
 
 def _check_layer(h, rho_bulk, width, coefficient_name, coefficient):
@@ -31,7 +32,7 @@ def _hydrodynamic(h, u, rho_bulk, width, c_d):
 
 
 def hydrostatic_force(
-    h: Array, rho_bulk: Array, *, slope_deg: Array, width: Array, k: Array = 1.0, g: float = 9.81
+    h: Array, rho_bulk: Array, *, slope_deg: Array, width: Array, k: Array = 1.0, g: float = GRAVITY
 ) -> Array:
     """Hydrostatic design force ``k/2 rho g cos(slope) h^2 w`` on a wall.
 

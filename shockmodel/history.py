@@ -34,6 +34,7 @@ from shockmodel._arrays import Array, check_range
 from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
 from shockmodel.variables import attrs_of
+from shockmodel.constants import GRAVITY
 
 INCOMING = ("h1", "u1", "phi1")
 
@@ -90,7 +91,7 @@ def wall_force_history(
     slope_deg: Array,
     rho_p: Array,
     width: Array,
-    g: float = 9.81,
+    g: float = GRAVITY,
     k_hydrostatic: Array = 1.0,
     c_hydrodynamic: Array = 1.0,
 ) -> xr.Dataset:

@@ -22,6 +22,7 @@ import xarray as xr
 from shockmodel._arrays import Array, check_range
 from shockmodel.bore import PHI_MAX
 from shockmodel.variables import attrs_of
+from shockmodel.constants import GRAVITY
 
 
 def incoming_surge(
@@ -35,7 +36,7 @@ def incoming_surge(
     travel: float,
     mu_bed: float,
     rise_time: float,
-    g: float = 9.81,
+    g: float = GRAVITY,
 ) -> xr.Dataset:
     """Incoming flow ``h1, u1, phi1`` of a released mass reaching the wall.
 

@@ -1,55 +1,71 @@
 """The one declaration of every variable the shock model produces.
 
-Each entry gives the CF ``units`` and ``long_name``; writers and documentation
-read them from here.  Heights and lengths are measured in the chute frame:
-heights normal to the bed, lengths along it.
+Each entry gives the CF ``units``, the dimensions and the ``long_name``;
+writers, documentation and tests read them from here.  The dimensions are those
+of a single time series (:func:`shockmodel.wall_force_history` on an incoming
+flow along ``time``); a sweep adds its own dimensions after ``time``.  Heights
+and lengths are measured in the chute frame: heights normal to the bed, lengths
+along it.
 """
 
 from __future__ import annotations
 
-VARIABLES: dict[str, tuple[str, str]] = {
+from typing import NamedTuple
+
+
+class Variable(NamedTuple):
+    """The declaration of one variable: CF units, dimensions, CF long name."""
+
+    units: str
+    dims: tuple[str, ...]
+    long_name: str
+
+
+T = ("time",)
+
+VARIABLES: dict[str, Variable] = {
     # the incoming flow
-    "h1": ("m", "incoming flow thickness, normal to the bed"),
-    "u1": ("m s-1", "incoming depth-averaged velocity, along the bed (downslope positive)"),
-    "phi1": ("1", "incoming depth-averaged solid volume fraction"),
-    "froude": ("1", "incoming Froude number u1 / sqrt(g h1 cos(slope))"),
+    "h1": Variable("m", T, "incoming flow thickness, normal to the bed"),
+    "u1": Variable("m s-1", T, "incoming depth-averaged velocity, along the bed (downslope positive)"),
+    "phi1": Variable("1", T, "incoming depth-averaged solid volume fraction"),
+    "froude": Variable("1", T, "incoming Froude number u1 / sqrt(g h1 cos(slope))"),
     # the bore
-    "h2": ("m", "bore (jump) height, normal to the bed"),
-    "vn": ("m s-1", "bore velocity along the bed (negative: moving upslope)"),
-    "force_jump": ("N", "force of the jump on the dead zone F_s"),
+    "h2": Variable("m", T, "bore (jump) height, normal to the bed"),
+    "vn": Variable("m s-1", T, "bore velocity along the bed (negative: moving upslope)"),
+    "force_jump": Variable("N", T, "force of the jump on the dead zone F_s"),
     # the dead zone and the wall
-    "shock_distance": ("m", "distance L_s travelled by the bore from the wall"),
-    "dead_zone_length": ("m", "dead-zone length l_dz (L_s capped by the released mass)"),
-    "runup": ("m", "run-up h_dz of the dead zone against the wall"),
-    "dead_zone_weight": ("N", "weight W_dz of the dead zone (capped at m_tot g)"),
-    "force_wall": ("N", "total wall-normal force on the wall F"),
-    "force_hydrostatic": ("N", "hydrostatic design force k/2 rho g cos(slope) h1^2 w"),
-    "force_hydrodynamic": ("N", "hydrodynamic design force C_d rho u1^2 h1 w"),
+    "shock_distance": Variable("m", T, "distance L_s travelled by the bore from the wall"),
+    "dead_zone_length": Variable("m", T, "dead-zone length l_dz (L_s capped by the released mass)"),
+    "runup": Variable("m", T, "run-up h_dz of the dead zone against the wall"),
+    "dead_zone_weight": Variable("N", T, "weight W_dz of the dead zone (capped at m_tot g)"),
+    "force_wall": Variable("N", T, "total wall-normal force on the wall F"),
+    "force_hydrostatic": Variable("N", T, "hydrostatic design force k/2 rho g cos(slope) h1^2 w"),
+    "force_hydrodynamic": Variable("N", T, "hydrodynamic design force C_d rho u1^2 h1 w"),
 }
 
-#: Model parameters, recorded as coordinates of the model's datasets.
-PARAMETERS: dict[str, tuple[str, str]] = {
-    "phi_dz": ("1", "dead-zone (and bore) volume fraction phi_dz = phi2"),
-    "mu_dz": ("1", "Coulomb friction coefficient of the dead zone on the bed"),
-    "c_dz": ("1", "dead-zone shape coefficient: area / (l_dz h_dz), 1 rectangle, 1/2 triangle"),
-    "h_plus": ("m", "run-up in excess of the bore height, h_dz - max(h2)"),
-    "m_tot": ("kg", "released mass"),
-    "slope_deg": ("degree", "chute inclination"),
-    "rho_p": ("kg m-3", "particle density"),
-    "width": ("m", "chute width"),
-    "g": ("m s-2", "gravitational acceleration"),
-    "k_hydrostatic": ("1", "coefficient k of the hydrostatic design formula"),
-    "c_hydrodynamic": ("1", "coefficient C_d of the hydrodynamic design formula"),
+#: Model parameters, recorded as (scalar, or swept) coordinates of the model's datasets.
+PARAMETERS: dict[str, Variable] = {
+    "phi_dz": Variable("1", (), "dead-zone (and bore) volume fraction phi_dz = phi2"),
+    "mu_dz": Variable("1", (), "Coulomb friction coefficient of the dead zone on the bed"),
+    "c_dz": Variable("1", (), "dead-zone shape coefficient: area / (l_dz h_dz), 1 rectangle, 1/2 triangle"),
+    "h_plus": Variable("m", (), "run-up in excess of the bore height, h_dz - max(h2)"),
+    "m_tot": Variable("kg", (), "released mass"),
+    "slope_deg": Variable("degree", (), "chute inclination"),
+    "rho_p": Variable("kg m-3", (), "particle density"),
+    "width": Variable("m", (), "chute width"),
+    "g": Variable("m s-2", (), "gravitational acceleration"),
+    "k_hydrostatic": Variable("1", (), "coefficient k of the hydrostatic design formula"),
+    "c_hydrodynamic": Variable("1", (), "coefficient C_d of the hydrodynamic design formula"),
 }
 
 
-def cf_attributes(table: dict[str, tuple[str, str]], name: str) -> dict[str, str]:
+def cf_attributes(table: dict[str, Variable], name: str) -> dict[str, str]:
     """CF attributes (``units``, ``long_name``) of ``name`` in a declaration table.
 
     Parameters
     ----------
     table : dict
-        Name -> (units, long name).
+        Name -> :class:`Variable`.
     name : str
         A key of ``table``.
 
@@ -58,8 +74,8 @@ def cf_attributes(table: dict[str, tuple[str, str]], name: str) -> dict[str, str
     dict
         ``{"units": ..., "long_name": ...}``.
     """
-    units, long_name = table[name]
-    return {"units": units, "long_name": long_name}
+    declared = table[name]
+    return {"units": declared.units, "long_name": declared.long_name}
 
 
 def attrs_of(name: str) -> dict[str, str]:

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shockmodel import jump_residuals, solve_bore
+from shockmodel.constants import GRAVITY as G
 
-G = 9.81
 RHO = 2500.0
 WIDTH = 0.2
 PHI2 = 0.6

@@ -16,6 +16,7 @@ import xarray as xr
 from conftest import ROOT
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
+from coupling.dem.deck import write_case
 from coupling.dem.runner import child_environment
 from coupling.records import ConfigError
 
@@ -150,7 +151,7 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
     assert not list(out.rglob(".*.tmp*"))
     with xr.open_dataset(out / "campaign.nc") as ds:
         assert ds.sizes["case"] == 6
-        assert np.all(ds.dem_force_peak > 0)
+        assert np.all(ds.dem_peak > 0)
     ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
     assert {e["case_id"] for e in ledger} == {c.case_id for c in load_campaign(path).cases}
 
@@ -172,14 +173,15 @@ def test_packings_land_along_a_packing_dimension(tmp_path):
 
 
 def test_a_run_finished_but_missing_from_the_ledger_is_recovered(tmp_path):
+    from coupling.campaign.ledger import LEDGER_FILE, recover_ledger
     from coupling.campaign.process import Outcome, _record
-    from coupling.campaign.scheduler import LEDGER_FILE, recover_ledger
 
     campaign = load_campaign(write_campaign(tmp_path, '"geometry.slope_deg" = [30.0, 40.0]'))
     campaign.output.mkdir(parents=True)
     first, second = campaign.cases
-    for case in (first, second):  # both finished; the kill came before the second's ledger line
-        _record(campaign, case, Outcome(case.case_id, "success", "", {}, "Version test"), time.perf_counter(), [1])
+    for case in (first, second):  # both finished (as failures); the kill came before the second's ledger line
+        write_case(case.scene, campaign.directory(case).path)
+        _record(campaign, case, Outcome(case.case_id, "failure", "test", {}, "Version test"), time.perf_counter(), [1])
     ledger = campaign.output / LEDGER_FILE
     status = json.loads((campaign.output / "cases" / first.case_id / "status.json").read_text())
     ledger.write_text(json.dumps({"token": status["token"], "case_id": first.case_id}) + "\n")

@@ -10,7 +10,9 @@ import xarray as xr
 
 from conftest import PILE
 from coupling.cli import main
-from coupling.fields.convert import FIELDS_FILE, conversion_from_dict, convert_case, write_fields
+from coupling.dem.casedir import CaseDirectory
+from coupling.fields.variables import OPTIONAL, VARIABLES
+from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
 from coupling.fields.combine import open_cases
 from coupling.dem.deck import write_case
 from coupling.fields.dump import TruncatedDumpWarning, columns_from_record, iter_frames
@@ -23,9 +25,9 @@ from coupling.records import ConfigError
 def converted(impact, tmp_path_factory):
     scene, case, result = impact
     assert result.ok, result.reason
-    out = tmp_path_factory.mktemp("fields") / FIELDS_FILE
+    out = tmp_path_factory.mktemp("fields") / CaseDirectory.FIELDS
     assert main(["-q", "convert", str(case)]) == 0
-    shutil.copy(case / FIELDS_FILE, out)
+    shutil.copy(case / CaseDirectory.FIELDS, out)
     return scene, case, result, xr.open_dataset(out).load()
 
 
@@ -41,6 +43,17 @@ def test_fields_conserve_the_mass_and_momentum_of_every_frame(converted):
         m = scene.particles.density * 4 / 3 * math.pi * c["radius"] ** 3
         momentum = float((ds.momentum_per_area.isel(time=i) * area).sum())
         assert abs(momentum - np.sum(m * c["vx"])) <= 1e-12 * np.sum(np.abs(m * c["vx"])) + 1e-15
+
+
+def test_the_fields_file_holds_exactly_what_is_declared_with_its_dims_and_units(converted):
+    _, _, _, ds = converted
+    produced, declared = set(ds.variables), set(VARIABLES)
+    assert produced <= declared, produced - declared  # nothing undeclared
+    assert declared - produced == OPTIONAL  # everything declared, but the bed force this scene does not record
+    for name in produced:
+        assert ds[name].dims == VARIABLES[name].dims, name
+        assert ds[name].attrs["units"] == VARIABLES[name].units, name
+        assert ds[name].attrs["long_name"] == VARIABLES[name].long_name, name
 
 
 def test_fields_are_finite_or_masked_by_rule(converted):
@@ -124,7 +137,7 @@ def test_cases_open_along_case_with_the_swept_parameters(tmp_path):
                                          outputs={"dump_interval": 0.05})  # fmt: skip
         case = write_case(scene, tmp_path / f"s{slope:g}")
         assert run_case(case).ok
-        paths.append(write_fields(convert_case(case), case / FIELDS_FILE))
+        paths.append(write_fields(convert_case(case), case / CaseDirectory.FIELDS))
     ds = open_cases(paths)
     assert ds.sizes["case"] == 2
     np.testing.assert_array_equal(ds.slope_deg, [25.0, 35.0])

@@ -7,7 +7,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from coupling.dem.deck import DUMP_FILE, Fragment, deck_record, meshes, render_deck, write_case
+from coupling.dem.casedir import CaseDirectory
+from coupling.dem.deck import Fragment, deck_record, meshes, render_deck, write_case
 from coupling.dem.decktext import DeckText, integer, number, word
 from coupling.dem.mesh import read_stl_triangles, stl_text
 from coupling.dem.scene import scene_from_dict
@@ -114,7 +115,7 @@ def test_dump_holds_just_the_fields_asked_for():
     line = next(row for row in render_deck(s).splitlines() if row.startswith("dump "))
     assert line.split()[6:] == ["x", "y", "z", "vx", "vy", "vz", "mass"]
     assert deck_record(s)["dump_columns"] == ["x", "y", "z", "vx", "vy", "vz", "mass"]
-    assert line.split()[5] == DUMP_FILE
+    assert line.split()[5] == CaseDirectory.DUMP
 
 
 def test_rendering_is_deterministic(tmp_path):
@@ -169,14 +170,19 @@ def test_meshes_cover_their_faces_with_small_triangles_facing_the_flow():
 def test_write_case_keeps_an_existing_case_unless_told(tmp_path):
     s = make()
     write_case(s, tmp_path)
-    (tmp_path / "post" / "old.bin").write_bytes(b"x")
+    (tmp_path / "post" / "particles.bin").write_bytes(b"x")  # results of the old deck
+    (tmp_path / "run.json").write_text("{}")
+    (tmp_path / "fields.nc").write_bytes(b"x")
+    (tmp_path / "post" / "notes.txt").write_text("the user's own file")
     before = (tmp_path / "in.liggghts").read_bytes()
     with pytest.raises(FileExistsError):
         write_case(s.replace(geometry={"slope_deg": 35.0}), tmp_path)
     assert (tmp_path / "in.liggghts").read_bytes() == before
     write_case(s.replace(geometry={"slope_deg": 35.0}), tmp_path, overwrite=True)
     assert (tmp_path / "in.liggghts").read_bytes() != before
-    assert not (tmp_path / "post" / "old.bin").exists()
+    assert not (tmp_path / "post" / "particles.bin").exists()  # the old deck's results go with it
+    assert not (tmp_path / "run.json").exists() and not (tmp_path / "fields.nc").exists()
+    assert (tmp_path / "post" / "notes.txt").read_text() == "the user's own file"  # nothing else is touched
     resolved = json.loads((tmp_path / "scene.json").read_text())
     assert resolved["geometry"]["slope_deg"] == 35.0
     assert not list(tmp_path.rglob(".*tmp*"))

@@ -5,9 +5,9 @@ import pytest
 import xarray as xr
 
 from shockmodel import hydrodynamic_force, hydrostatic_force, wall_force_history
-from shockmodel.variables import VARIABLES
+from shockmodel.variables import PARAMETERS, VARIABLES
+from shockmodel.constants import GRAVITY as G
 
-G = 9.81
 PARAMS = {
     "phi_dz": 0.6, "mu_dz": 0.45, "c_dz": 0.5, "h_plus": 0.03, "m_tot": 60.0,
     "slope_deg": 40.0, "rho_p": 2500.0, "width": 0.2,
@@ -108,6 +108,21 @@ def test_every_variable_has_units_and_long_name():
         assert var.attrs.get("units"), name
         assert var.attrs.get("long_name"), name
     assert set(VARIABLES) <= set(ds.data_vars) | {"force_jump"}
+
+
+def test_the_model_produces_exactly_what_is_declared_with_its_dims_and_units():
+    ds = wall_force_history(surge(), **PARAMS)
+    assert set(ds.data_vars) == set(VARIABLES)  # both ways: nothing undeclared, nothing declared missing
+    assert set(ds.coords) == set(PARAMETERS) | {"time"}
+    for name, declared in (VARIABLES | PARAMETERS).items():
+        var = ds[name]
+        assert var.dims == declared.dims, name
+        assert var.attrs["units"] == declared.units and var.attrs["long_name"] == declared.long_name, name
+    slopes = xr.DataArray([30.0, 45.0], dims="slope_deg", coords={"slope_deg": [30.0, 45.0]})
+    swept = wall_force_history(surge(), **(PARAMS | {"slope_deg": slopes}))
+    for name, declared in VARIABLES.items():  # a sweep adds its dimensions after the declared ones, where it acts
+        assert swept[name].dims in (declared.dims, (*declared.dims, "slope_deg")), name
+    assert swept.force_wall.dims == ("time", "slope_deg") and swept.h1.dims == ("time",)
 
 
 def test_sweep_over_three_parameter_dimensions_equals_a_loop():

@@ -8,18 +8,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import child_environment, run_case
 from coupling.dem.scene import load_scene
 
 from conftest import IMPACT, PILE
-G = 9.81
+from shockmodel.constants import GRAVITY as G
 
 
 def forces(case, scene):
     """Time (s after release) and the logged force columns of a run."""
     record = json.loads((case / "deck.json").read_text())
-    data = np.loadtxt(case / record["force_file"], ndmin=2)
+    data = np.loadtxt(case / CaseDirectory.FORCE, ndmin=2)
     return data[:, 0] * scene.timestep(), dict(zip(record["force_columns"], data[:, 1:].T))
 
 

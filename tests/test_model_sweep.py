@@ -10,6 +10,7 @@ import xarray as xr
 from coupling.cli import main
 from coupling.atomic import atomic_output
 from coupling.analysis.model_sweep import load_config
+from shockmodel.constants import GRAVITY
 
 CONFIG = str(Path(__file__).resolve().parents[1] / "campaigns" / "model_slopes.toml")
 
@@ -25,7 +26,7 @@ def test_shipped_config_runs_end_to_end(tmp_path):
         assert np.all(ds.force_peak > ds.force_residual)
         # the surge has passed: the residual is at most the released weight's load, less friction
         alpha = np.radians(ds.slope_deg)
-        load = config["surge"]["m_tot"] * 9.81 * (np.sin(alpha) - config["model"]["mu_dz"] * np.cos(alpha))
+        load = config["surge"]["m_tot"] * GRAVITY * (np.sin(alpha) - config["model"]["mu_dz"] * np.cos(alpha))
         assert np.all(ds.force_residual > 0)
         assert np.all(ds.force_residual <= load * (1 + 1e-12))
     assert not list(tmp_path.glob(".*tmp*"))

@@ -12,6 +12,7 @@ import xarray as xr
 
 from conftest import SMOKE
 from coupling.campaign.config import load_campaign
+from shockmodel.constants import GRAVITY
 
 
 def test_every_case_succeeded_on_its_own_rank(smoke):
@@ -42,9 +43,9 @@ def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smok
     for i in range(ds.sizes["case"]):
         one = ds.isel(case=i)
         slope = math.radians(float(one.slope_deg))
-        weight = float(one.total_mass.max()) * 9.81 * math.sin(slope)
-        assert float(one.dem_force_peak) > weight  # the impact overshoots the static load
-        assert float(one.model_force_peak) > 0
+        weight = float(one.total_mass.max()) * GRAVITY * math.sin(slope)
+        assert float(one.dem_peak) > weight  # the impact overshoots the static load
+        assert float(one.model_peak) > 0
         assert np.all(np.isfinite(one.model_force_wall.dropna("time")))
         carried = one.h1.dropna("time") > 0
         assert int(carried.sum()) > 5  # the model saw the incoming flow
@@ -54,14 +55,14 @@ def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smok
 
 
 def test_incoming_flow_over_any_window_is_recomputed_from_the_fields(smoke):
-    from coupling.analysis.study import incoming_over_window
+    from coupling.fields.incoming import incoming_flow
 
     out, _ = smoke
     for path in (out / "cases").glob("*/fields.nc"):
         with xr.open_dataset(path) as fields:
             for window, suffix in ((15.0, ""), (None, "_section")):
-                again = incoming_over_window(fields, window)
+                again = incoming_flow(fields, window)
                 for name in ("h1", "u1", "phi1"):
                     np.testing.assert_allclose(again[name], fields[name + suffix], rtol=1e-12, atol=1e-14)
-            wide = incoming_over_window(fields, 30.0)
+            wide = incoming_flow(fields, 30.0)
             assert bool(((wide.h1 > 0) >= (fields.h1 > 0)).all())  # a wider window sees flow whenever 15 d50 does

@@ -9,6 +9,7 @@ import pytest
 
 from conftest import ROOT
 from coupling.campaign.config import load_campaign
+from coupling.campaign.process import ensemble
 from coupling.dem.runner import child_environment
 from coupling.analysis.study import cheapest_within, combined_check, ladder_rows, slope_rows
 from coupling.analysis.study_report import write_study
@@ -22,7 +23,7 @@ def campaign(tmp_path, name, body):
     done = subprocess.run(["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(path)],
                           env=child_environment(), capture_output=True, text=True, timeout=600)  # fmt: skip
     assert done.returncode == 0, done.stderr[-3000:]
-    return load_campaign(path)
+    return ensemble(load_campaign(path))
 
 
 @pytest.fixture(scope="module")

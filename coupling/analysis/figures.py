@@ -1,18 +1,52 @@
-"""Figures written to files (matplotlib, no screen needed)."""
+"""Figures written to files.
+
+Figures are made with :class:`matplotlib.figure.Figure` directly, never through
+``pyplot``: library code chooses no backend and opens no window, so importing
+this module leaves a notebook's backend alone.
+"""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+from coupling.atomic import atomic_output
 
 
-def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> None:
+def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **subplots) -> tuple[Figure, object]:
+    """A figure with constrained layout and its axes (``Figure.subplots`` with ``subplots`` options)."""
+    fig = Figure(figsize=figsize, layout="constrained")
+    return fig, fig.subplots(rows, cols, **subplots)
+
+
+def save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Write a figure (format from the suffix), atomically; return its path."""
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
+    return path
+
+
+def colours(name: str, values: np.ndarray) -> np.ndarray:
+    """Colours of a named colormap for ``values``, scaled to their range."""
+    values = np.asarray(values, dtype=float)
+    span = max(float(np.ptp(values)), 1e-9) if values.size else 1.0
+    return matplotlib.colormaps[name]((values - values.min()) / span)
+
+
+def band(ax, t, mean, std, colour, width, label):
+    """A mean line with a band of one standard deviation (over packings) where there is one."""
+    ax.plot(t, mean, color=colour, lw=width, label=label)
+    if bool(np.isfinite(std).any()):
+        ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
+
+
+def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     """Wall force against time per slope, and peak and residual force against slope.
 
     Parameters
@@ -21,11 +55,14 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> None:
         Result of :func:`coupling.analysis.model_sweep.evaluate`.
     path : str or Path
         Image file to write (format from the suffix).
+
+    Returns
+    -------
+    Path
+        The file written.
     """
-    fig, (ax_t, ax_s) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    slopes = ds.slope_deg.values
-    colours = plt.cm.viridis_r((slopes - slopes.min()) / max(float(np.ptp(slopes)), 1e-9))
-    for colour, slope in zip(colours, ds.slope_deg.values):
+    fig, (ax_t, ax_s) = new_figure((11, 4.2), 1, 2)
+    for colour, slope in zip(colours("viridis_r", ds.slope_deg.values), ds.slope_deg.values):
         one = ds.sel(slope_deg=slope)
         ax_t.plot(one.time, one.force_wall, color=colour, label=f"{slope:g}°")
     ax_t.set(xlabel="time since arrival (s)", ylabel="wall force F (N)", title="shock model: wall force")
@@ -36,32 +73,41 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> None:
     ax_s.plot(ds.slope_deg, ds.force_hydrodynamic.max("time"), ":", label="hydrodynamic, peak")
     ax_s.set(xlabel="slope (degrees)", ylabel="force (N)", title="peak and residual force")
     ax_s.legend(fontsize="small")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return save(fig, path, dpi=120)
 
 
-def _case_label(ds: xr.Dataset, i: int) -> str:
-    import json
+def case_label(ds: xr.Dataset, i: int) -> str:
+    """What distinguishes setting ``i`` of a campaign Dataset: its swept values, or its slope and width.
 
-    swept = json.loads(ds.attrs.get("swept", "[]"))
-    names = [n.rsplit(".", 1)[-1] for n in swept]
-    parts = [f"{n} = {ds[n].values[i]:g}" for n in names if n in ds.coords and np.ndim(ds[n].values) == 1]
-    return ", ".join(parts) or str(ds.case_id.values[i])
+    The packing count follows when there is more than one packing.
+    """
+    names = json.loads(ds.attrs.get("swept_coordinates", "[]"))
+    parts = [f"{n} = {ds[n].values[i]:g}" for n in names if n in ds.coords and ds[n].dims == ("case",)]
+    if not parts:  # nothing swept: say what the one setting is
+        scene = json.loads(str(np.ravel(ds["scene"].isel(case=i).values)[0]))
+        g = scene["geometry"]
+        parts = [f"slope {g['slope_deg']:g}°, width {g['width']:g} m"]
+    count = int(ds["count"].isel(case=i)) if "count" in ds else 1
+    return ", ".join(parts) + (f" ({count} packings)" if count > 1 else "")
 
 
-def band(ax, t, mean, std, colour, width, label):
-    """A mean line with a band of one standard deviation (over packings) where there is one."""
-    ax.plot(t, mean, color=colour, lw=width, label=label)
-    if bool(np.isfinite(std).any()):
-        ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
+def model_label(ds: xr.Dataset) -> str:
+    """The shock model's settings as a legend label: its window and where mu_dz comes from."""
+    conversion = json.loads(ds.attrs.get("conversion", "{}"))
+    model = json.loads(ds.attrs.get("model_settings", "{}"))
+    window = f"{conversion['window']:g} d50 window" if "window" in conversion else "window ?"
+    source = {"bed": "bed friction", "residual": "fit to DEM residual"}.get(model.get("mu_dz", ""), "?")
+    return f"shock model ({window}, mu_dz: {source})"
 
 
 def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
-    """Wall force against time, DEM against the shock model, one panel per case; and peaks per case.
+    """Wall force against time, DEM against the shock model, one panel per setting; and peaks per setting.
 
-    With several packings a case shows the mean and a band of one standard
+    With several packings a setting shows the mean and a band of one standard
     deviation over the packings, for the DEM and for the model fed with each
-    packing's own incoming flow.
+    packing's own incoming flow.  The figure's title names the campaign, what
+    it sweeps and its packings; each panel names its setting; the legend names
+    the model's settings.
 
     Parameters
     ----------
@@ -75,43 +121,40 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     list of Path
         The figure files.
     """
-    from coupling.atomic import atomic_output
-
     directory = Path(directory)
     n = ds.sizes["case"]
+    packings = ds.sizes.get("packing", 1)
+    swept = json.loads(ds.attrs.get("swept", "[]"))
+    title = (f"campaign {ds.attrs.get('campaign', '?')}: {n} setting(s)"
+             f"{' sweeping ' + ', '.join(swept) if swept else ''}, {packings} packing(s) each")  # fmt: skip
     cols = min(n, 4)
     rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharey=True,
-                             constrained_layout=True)  # fmt: skip
+    fig, axes = new_figure((4.2 * cols, 3.2 * rows + 0.4), rows, cols, squeeze=False, sharey=True)
     for i, ax in enumerate(axes.flat):
         if i >= n:
             ax.set_visible(False)
             continue
         one = ds.isel(case=i)
         band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
-        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, "shock model (DEM inflow)")
-        ax.set_title(_case_label(ds, i), fontsize="medium")
+        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, model_label(ds))
+        ax.set_title(case_label(ds, i), fontsize="medium")
         ax.set_xlabel("time since release (s)")
         if i % cols == 0:
             ax.set_ylabel("wall force (N)")
     axes.flat[0].legend(fontsize="small")
-    forces = directory / "campaign_forces.png"
-    with atomic_output(forces) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
+    fig.suptitle(title, fontsize="medium")
+    forces = save(fig, directory / "campaign_forces.png")
 
-    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    fig, ax = new_figure((6, 4.4))
     x = np.arange(n)
     for name, marker, colour, label in (("dem_peak", "o", "0.3", "DEM peak"), ("model_peak", "x", "C3", "model peak"),
                                         ("dem_residual", "s", "0.3", "DEM residual"),
                                         ("model_residual", "+", "C3", "model residual")):  # fmt: skip
         ax.errorbar(x, ds[f"{name}_mean"], yerr=ds[f"{name}_std"].fillna(0.0), fmt=marker, color=colour,
                     mfc="none", ms=8, capsize=3, label=label)  # fmt: skip
-    ax.set_xticks(x, [_case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
-    ax.set_ylabel("force (N)")
+    ax.set_xticks(x, [case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
+    ax.set_ylabel("force (N, mean and sd over packings)")
+    ax.set_title(f"{title}\nmodel: {model_label(ds).removeprefix('shock model ')}", fontsize="small")
     ax.legend(fontsize="small")
-    peaks = directory / "campaign_peaks.png"
-    with atomic_output(peaks) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
+    peaks = save(fig, directory / "campaign_peaks.png")
     return [forces, peaks]

@@ -1,5 +1,9 @@
 """Scalar measures of a wall-force history, and their statistics over random packings.
 
+The one definition of each force measure (peak, running-mean peak, surge
+mean, impulse, residual, first contact, settle time): the campaign Dataset, the
+model's parameters, the study and the model sweep all call these.
+
 A DEM run is one random packing: its instantaneous peak force scatters by
 several per cent from packing to packing, while windowed and integral measures
 scatter far less.  :func:`force_measures` offers both; :func:`over_packings`
@@ -20,13 +24,34 @@ import xarray as xr
 from scipy import stats
 
 
+#: The measures :func:`force_measures` returns, in order.
+MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual", "contact_time", "settle_time")
+#: Share of the record, at its end, over which the residual force is averaged.
+RESIDUAL_SHARE = 0.1
+#: Force that marks the first wall contact, N.
+CONTACT_THRESHOLD = 1.0
+#: Window of the running mean whose peak is the robust "peak force", s.
+PEAK_WINDOW = 0.05
+#: Length of the surge window from the first contact, s.
+SURGE_WINDOW = 0.5
+
+
 def _window_mean(force: xr.DataArray, dim: str, start: xr.DataArray, length: float) -> xr.DataArray:
     t = force[dim]
     inside = (t >= start) & (t <= start + length)
     return force.where(inside).mean(dim)
 
 
-def first_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = 1.0) -> xr.DataArray:
+def residual_force(force: xr.DataArray, dim: str = "force_time", share: float = RESIDUAL_SHARE) -> xr.DataArray:
+    """Mean force over the last ``share`` of the record (``t >= t_end - share (t_end - t_start)``), N."""
+    t = force[dim]
+    late = t >= float(t[-1]) - share * float(t[-1] - t[0])
+    return force.where(late).mean(dim)
+
+
+def first_contact(
+    force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD
+) -> xr.DataArray:
     """Time of the first sample whose force exceeds ``threshold`` (N), s; NaN if none does."""
     above = force > threshold
     t = force[dim].broadcast_like(force)
@@ -44,11 +69,11 @@ def force_measures(
     force: xr.DataArray,
     *,
     dim: str = "force_time",
-    surge_window: float = 0.5,
-    running_window: float = 0.05,
-    residual_share: float = 0.1,
+    surge_window: float = SURGE_WINDOW,
+    running_window: float = PEAK_WINDOW,
+    residual_share: float = RESIDUAL_SHARE,
     settle_tolerance: float = 0.05,
-    contact_threshold: float = 1.0,
+    contact_threshold: float = CONTACT_THRESHOLD,
 ) -> xr.Dataset:
     """Scalar measures of wall-force histories (any leading dimensions).
 
@@ -77,9 +102,7 @@ def force_measures(
         ``residual`` (N), ``contact_time`` and ``settle_time`` (s).
     """
     t = force[dim]
-    span = float(t[-1] - t[0])
-    late = t >= float(t[-1]) - residual_share * span
-    residual = force.where(late).mean(dim)
+    residual = residual_force(force, dim, residual_share)
     contact = first_contact(force, dim, contact_threshold)
     outside = np.abs(force - residual) > settle_tolerance * np.abs(residual)
     settle = t.broadcast_like(force).where(outside).max(dim)
@@ -90,7 +113,8 @@ def force_measures(
         "surge_mean": _window_mean(force, dim, contact, surge_window).assign_attrs(
             units="N", long_name=f"mean wall force over {surge_window:g} s from the first contact"),
         "impulse": force.fillna(0.0).integrate(dim).assign_attrs(units="N s", long_name="impulse on the wall"),
-        "residual": residual.assign_attrs(units="N", long_name="residual wall force"),
+        "residual": residual.assign_attrs(units="N", long_name=f"residual wall force (mean over the last "
+                                          f"{100 * residual_share:g} % of the record)"),
         "contact_time": contact.assign_attrs(units="s", long_name="time of the first wall contact"),
         "settle_time": settle.assign_attrs(units="s", long_name=f"time after which the force stays within "
                                            f"{100 * settle_tolerance:g} % of the residual"),
@@ -140,7 +164,9 @@ def resolved(a_mean, a_std, a_count, b_mean, b_std, b_count, sigmas: float = 2.0
     return np.abs(a_mean - b_mean) > sigmas * error
 
 
-def align_on_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = 1.0) -> xr.DataArray:
+def align_on_contact(
+    force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD
+) -> xr.DataArray:
     """Shift each history so that t = 0 at its first wall contact (linear interpolation onto the common grid)."""
     contact = first_contact(force, dim, threshold)
     t = force[dim].values

@@ -1,13 +1,14 @@
 """The shock model fed with a DEM case's own incoming flow and measured parameters.
 
-Parameters (see :class:`coupling.campaign.config.ModelSettings`):
+Parameters (:class:`ModelSettings` says where each comes from):
 
 * ``phi_dz``: the volume fraction of the final dead zone in the DEM;
 * ``c_dz``: the shape coefficient of the final dead zone, area / (l_dz h_dz);
 * ``h_plus``: the final DEM run-up minus the model's highest bore (>= 0);
 * ``mu_dz``: the scene's particle-bed friction coefficient, or fitted so that
   the model's residual equals the DEM's: ``mu = (sin a - F_res / W) / cos a``
-  with ``W`` the weight of the final dead zone (recorded as a fit);
+  with ``W`` the weight of the final dead zone and ``F_res`` the DEM residual
+  (:func:`coupling.analysis.measures.residual_force`), recorded as a fit;
 * ``m_tot``: the released mass; slope, density and width from the scene.
 
 The incoming flow is the window average of :mod:`coupling.fields.deadzone`, from the
@@ -21,25 +22,38 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
-from coupling.campaign.config import ModelSettings
-from coupling.analysis.measures import first_contact
+from coupling.analysis.measures import first_contact, residual_force
 from coupling.dem.scene import Scene
+from coupling.records import param, to_mapping
 from shockmodel import PHI_MAX, wall_force_history
-
-GRAVITY = 9.81
-#: Share of the run, at its end, over which the DEM residual force is averaged.
-RESIDUAL_SHARE = 0.1
+from shockmodel.constants import GRAVITY
 
 
-def dem_residual_force(fields: xr.Dataset) -> float:
-    """Mean DEM wall force over the last :data:`RESIDUAL_SHARE` of the run, N."""
-    t = fields.force_time
-    late = t >= float(t[-1]) - RESIDUAL_SHARE * float(t[-1] - t[0])
-    return float(fields.force_wall.where(late).mean())
+@dataclass(frozen=True)
+class ModelSettings:
+    """Where the shock model's parameters come from ("measured": from the DEM fields of the same case)."""
+
+    phi_dz: str = param("measured", unit="", doc="dead-zone volume fraction: measured from the final deposit",
+                        choices=("measured",))  # fmt: skip
+    c_dz: str = param("measured", unit="", doc="shape coefficient: measured from the final dead zone",
+                      choices=("measured",))  # fmt: skip
+    h_plus: str = param("measured", unit="", doc="run-up excess: final DEM run-up minus the model's highest bore",
+                        choices=("measured", "zero"))  # fmt: skip
+    mu_dz: str = param("bed", unit="", doc="dead-zone friction: the scene's particle-bed friction, or fitted to the "
+                       "DEM residual force", choices=("bed", "residual"))  # fmt: skip
+    k_hydrostatic: float = param(1.0, unit="1", doc="hydrostatic design coefficient", low=0.0, high=100.0,
+                                 low_open=True)  # fmt: skip
+    c_hydrodynamic: float = param(1.0, unit="1", doc="hydrodynamic design coefficient", low=0.0, high=100.0,
+                                  low_open=True)  # fmt: skip
+
+    def to_dict(self) -> dict:
+        """The canonical mapping of the settings."""
+        return to_mapping(self)
 
 
 def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> dict[str, float | str]:
@@ -71,7 +85,7 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
         notes["mu_dz"] = "the scene's particle-bed friction coefficient"
     else:
         weight = float(final.dead_zone_mass) * GRAVITY
-        residual = dem_residual_force(fields)
+        residual = float(residual_force(fields.force_wall))
         mu = max((math.sin(alpha) - residual / weight) / math.cos(alpha), 0.0) if weight > 0 else 0.0
         notes["mu_dz"] = f"fitted to the DEM residual force {residual:.4g} N with W_dz = {weight:.4g} N"
     return {"phi_dz": phi_dz, "c_dz": c_dz, "mu_dz": mu, "m_tot": m_tot, "notes": notes}
@@ -92,7 +106,8 @@ def model_on_dem(
         Where the parameters come from.
     incoming : xarray.Dataset, optional
         ``h1, u1, phi1`` against ``time`` to feed the model instead of the
-        fields' own window average (another window, a single section).
+        fields' own window average (another window or the single section, from
+        :func:`coupling.fields.incoming.incoming_flow`).
 
     Returns
     -------

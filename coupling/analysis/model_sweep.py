@@ -10,19 +10,20 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from coupling.analysis.measures import force_measures
 from coupling.atomic import atomic_output
-from coupling.records import ConfigError, from_mapping, param, to_mapping
+from coupling.records import ConfigError, from_mapping, load_toml, param, to_mapping
 from shockmodel import wall_force_history
 from shockmodel.surge import incoming_surge
 
 log = logging.getLogger(__name__)
+
 
 @dataclass(frozen=True)
 class Sweep:
@@ -74,25 +75,22 @@ def load_config(path: str | Path) -> dict[str, dict]:
 
     Raises
     ------
-    ValueError
-        Unknown or missing tables and keys, wrong types, an empty sweep; one line
-        naming the file and the key.
+    ConfigError
+        Invalid TOML, unknown or missing tables and keys, wrong types, an empty
+        sweep; one line naming the file and the key.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML: {err}") from None
+    raw = load_toml(path, "model-sweep config")
     tables = [f.name for f in dataclasses.fields(ModelSweep)]
     for table in raw:
         if table not in tables:
-            raise ValueError(f"{path}: unknown table [{table}]; allowed: {', '.join(tables)}")
+            raise ConfigError(f"{path}: unknown table [{table}]; allowed: {', '.join(tables)}")
     try:
         config = to_mapping(from_mapping(ModelSweep, raw))
     except ConfigError as err:
-        raise ValueError(f"{path}: {err}") from None
+        raise ConfigError(f"{path}: {err}") from None
     if not config["sweep"]["slope_deg"]:
-        raise ValueError(f"{path}: sweep.slope_deg is empty")
+        raise ConfigError(f"{path}: sweep.slope_deg is empty")
     return config
 
 
@@ -108,7 +106,8 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
     -------
     xarray.Dataset
         The model's time history with a ``slope_deg`` dimension, plus
-        ``force_peak`` and ``force_residual`` (the force at the last sample).
+        ``force_peak`` and ``force_residual`` (as
+        :func:`coupling.analysis.measures.force_measures` defines them).
     """
     surge, model = dict(config["surge"]), config["model"]
     time = np.linspace(0.0, surge.pop("duration"), surge.pop("samples"))
@@ -119,10 +118,9 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
     ds = wall_force_history(
         incoming, slope_deg=slope, m_tot=surge["m_tot"], rho_p=surge["rho_p"], width=surge["width"], **model
     )
-    ds["force_peak"] = ds.force_wall.max("time").assign_attrs(units="N", long_name="peak wall force")
-    ds["force_residual"] = ds.force_wall.isel(time=-1).assign_attrs(
-        units="N", long_name="residual wall force (last sample)"
-    )
+    measures = force_measures(ds.force_wall, dim="time")
+    ds["force_peak"] = measures.peak
+    ds["force_residual"] = measures.residual
     ds.attrs["config"] = json.dumps(config, sort_keys=True)
     ds.attrs["source"] = "shockmodel fed with the synthetic surge of shockmodel.surge (no DEM)"
     return ds
@@ -145,8 +143,7 @@ def run(config_path: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     nc, png = out_dir / "model.nc", out_dir / "model.png"
     with atomic_output(nc) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4")
-    with atomic_output(png) as tmp:
-        plot_model_sweep(ds, tmp)
+    plot_model_sweep(ds, png)
     for slope, peak, residual in zip(ds.slope_deg.values, ds.force_peak.values, ds.force_residual.values):
         log.info("slope %5.1f deg: peak %8.1f N, residual %8.1f N", slope, peak, residual)
     return nc, png

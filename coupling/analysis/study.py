@@ -1,11 +1,11 @@
 """The study: the shock model against the DEM across slopes, and what accuracy costs in time.
 
-Two campaigns feed it (``campaigns/ladder.toml`` and ``campaigns/slopes.toml``).
-Everything here reads their finished case files; nothing reruns LIGGGHTS.
+Two campaigns feed it (``campaigns/ladder.toml`` and ``campaigns/slopes.toml``),
+each as an :class:`~coupling.analysis.ensemble.Ensemble` of its finished cases.
+Everything here reads their case files; nothing reruns LIGGGHTS.  The model is
+fed with each window upstream of the bore by
+:func:`coupling.fields.incoming.incoming_flow`, without converting again.
 
-* :func:`incoming_over_window` recomputes the incoming flow over any window
-  upstream of the bore (or the single cell just upstream) from a case's fields,
-  so the model can be fed with each window without converting again.
 * :func:`ladder_rows` gives, for every rung of the accuracy ladder, its cost
   and the error of its DEM wall force (per unit width) against the finest rung
   of the same knob, with both packing spreads and whether the difference is
@@ -17,6 +17,7 @@ Everything here reads their finished case files; nothing reruns LIGGGHTS.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import statistics
@@ -26,11 +27,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.campaign.config import Campaign, Case
+from coupling.analysis.ensemble import Ensemble, Member
+from coupling.analysis.measures import PEAK_WINDOW, first_contact, force_measures, resolved
 from coupling.analysis.model_on_dem import model_on_dem
-from coupling.fields.convert import FIELDS_FILE, Conversion, convert_case
-from coupling.analysis.measures import force_measures, resolved
-from coupling.campaign.process import STATUS_FILE, case_directory
+from coupling.fields.convert import Conversion, convert_case
+from coupling.fields.incoming import incoming_flow
 
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
@@ -41,41 +42,8 @@ FINEST = {
 }
 
 
-def incoming_over_window(fields: xr.Dataset, window_d50: float | None) -> xr.Dataset:
-    """Incoming ``h1, u1, phi1`` over ``window_d50`` d50 upstream of the bore (None: the cell just upstream).
-
-    The same rule as :func:`coupling.fields.deadzone.incoming_flow`, vectorised over the
-    frames of a fields Dataset.
-    """
-    d50 = float(fields.attrs["d50_m"])
-    x, dx = fields.x, float(fields.attrs["cell_length_m"])
-    x_s = fields.bore_position
-    if window_d50 is None:
-        last = x.where(x < x_s).max("x")
-        inside = x == last
-    else:
-        inside = (x >= x_s - window_d50 * d50) & (x < x_s)
-    mass = (fields.mass_per_area * dx).where(inside).sum("x")
-    h_dx = (fields.thickness * dx).where(inside).sum("x")
-    length = (inside * dx).sum("x")
-    carried = mass > 0
-    h1 = (h_dx / length.where(length > 0)).where(carried, 0.0)
-    u1 = ((fields.momentum_per_area * dx).where(inside).sum("x") / mass.where(carried)).where(carried)
-    phi1 = ((fields.solid_volume_per_area * dx).where(inside).sum("x") / h_dx.where(h_dx > 0)).where(carried, 0.0)
-    return xr.Dataset({"h1": h1, "u1": u1, "phi1": phi1.fillna(0.0)})
-
-
-def _status(campaign: Campaign, case: Case) -> dict:
-    return json.loads((case_directory(campaign, case) / STATUS_FILE).read_text())
-
-
-def _fields(campaign: Campaign, case: Case) -> xr.Dataset:
-    with xr.open_dataset(case_directory(campaign, case) / FIELDS_FILE) as ds:
-        return ds.load()
-
-
-def _per_width(force: xr.DataArray, case: Case) -> xr.DataArray:
-    return force / case.scene.geometry.width
+def _per_width(force: xr.DataArray, member: Member) -> xr.DataArray:
+    return force / member.scene.geometry.width
 
 
 def _common(a: xr.DataArray, b: xr.DataArray, dim: str, step: float = 0.005) -> tuple[np.ndarray, np.ndarray]:
@@ -88,11 +56,6 @@ def l2_error(model: xr.DataArray, reference: xr.DataArray, dim: str = "force_tim
     """``||model - reference|| / ||reference||`` on a common 5 ms grid."""
     a, b = _common(model, reference, dim)
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
-
-#: Running-mean window (s) of the "peak force" that the ladder's 5 % criterion is applied to: robust to
-#: packing noise (the instantaneous peak is reported beside it).
-PEAK_WINDOW = 0.05
 
 
 @dataclass
@@ -112,35 +75,38 @@ class Sample:
         return xr.concat([f.interp(force_time=t) for f in self.forces], "packing").mean("packing")
 
 
-def collect(campaign: Campaign) -> dict[str, Sample]:
-    """The finished cases of a campaign grouped by their swept values (over packings)."""
-    groups: dict[str, list[Case]] = {}
-    for case in campaign.cases:
-        if (case_directory(campaign, case) / FIELDS_FILE).exists():
-            groups.setdefault(json.dumps(case.values, sort_keys=True), []).append(case)
+def collect(ensemble: Ensemble) -> dict[str, Sample]:
+    """The members of an ensemble grouped by their swept values (over packings).
+
+    The ladder's 5 % criterion applies to the peak of the
+    :data:`~coupling.analysis.measures.PEAK_WINDOW` running mean, robust to
+    packing noise (the instantaneous peak is reported beside it).
+    """
+    groups: dict[str, list[Member]] = {}
+    for member in ensemble.members:
+        groups.setdefault(json.dumps(dict(member.values), sort_keys=True), []).append(member)
     out = {}
-    for key, cases in groups.items():
-        forces, models, statuses = [], [], []
-        for case in sorted(cases, key=lambda c: c.packing):
-            fields = _fields(campaign, case)
-            forces.append(_per_width(fields.force_wall, case))
-            models.append(_per_width(model_on_dem(fields, case.scene, campaign.model).force_wall, case))
-            statuses.append(_status(campaign, case)["timings"])
-        measures = xr.concat([force_measures(f, running_window=PEAK_WINDOW) for f in forces], "packing")
-        model_measures = xr.concat([force_measures(m, dim="time", running_window=PEAK_WINDOW) for m in models],
-                                   "packing")  # fmt: skip
-        out[key] = Sample(cases[0].values, forces, measures, model_measures,
-                          statistics.median(s["dem_cpu_s"] for s in statuses),
-                          statistics.median(s["dem_wall_s"] for s in statuses),
-                          statistics.median(s["convert_s"] for s in statuses))  # fmt: skip
+    for key, members in groups.items():
+        forces, models, timings = [], [], []
+        for member in sorted(members, key=lambda m: m.packing):
+            fields = member.fields()
+            forces.append(_per_width(fields.force_wall, member))
+            models.append(_per_width(model_on_dem(fields, member.scene, ensemble.model).force_wall, member))
+            timings.append(member.timings())
+        measures = xr.concat([force_measures(f) for f in forces], "packing")
+        model_measures = xr.concat([force_measures(m, dim="time") for m in models], "packing")
+        out[key] = Sample(dict(members[0].values), forces, measures, model_measures,
+                          statistics.median(t["dem_cpu_s"] for t in timings),
+                          statistics.median(t["dem_wall_s"] for t in timings),
+                          statistics.median(t["convert_s"] for t in timings))  # fmt: skip
     return out
 
 
-def ladder_rows(campaign: Campaign) -> list[dict]:
+def ladder_rows(ensemble: Ensemble) -> list[dict]:
     """One row per ladder rung: knob, value, cost, errors against the knob's finest rung, spreads."""
-    samples = collect(campaign)
+    samples = collect(ensemble)
     base = samples[json.dumps({})]
-    base_scene = next(c.scene for c in campaign.cases if not c.values)
+    base_scene = next(m.scene for m in ensemble.members if not m.values)
     rows = []
     for knob, pick in FINEST.items():
         rungs = {s.values[knob]: s for s in samples.values() if knob in s.values}
@@ -177,9 +143,9 @@ def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
     return row
 
 
-def combined_check(campaign: Campaign) -> list[dict]:
-    """Each setting of a campaign against its finest (smallest time step): the combined-setting check."""
-    samples = list(collect(campaign).values())
+def combined_check(ensemble: Ensemble) -> list[dict]:
+    """Each setting of an ensemble against its finest (smallest time step): the combined-setting check."""
+    samples = list(collect(ensemble).values())
     finest = min(samples, key=lambda s: s.values.get("numerics.timestep_fraction", math.inf))
     label = ", ".join
     return [_compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
@@ -198,21 +164,21 @@ def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict
     return out
 
 
-def kernel_rows(campaign: Campaign, widths=(1.0, 2.0, 4.0)) -> list[dict]:
+def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
     """The coarse-graining width rung: reconvert the base case's packings and feed the model each time.
 
     The width does not change the DEM; it changes the model's input.  Errors
     are those of the model's peak and residual force against the finest width.
     """
-    base = [c for c in campaign.cases if not c.values]
+    base = [m for m in ensemble.members if not m.values]
     results = {}
     for width in widths:
-        settings = Conversion(**{**campaign.conversion.to_dict(), "width": width})
+        settings = dataclasses.replace(ensemble.conversion, width=width)
         peaks, residuals, times = [], [], []
-        for case in base:
-            fields = convert_case(case_directory(campaign, case), settings)
-            model = model_on_dem(fields, case.scene, campaign.model)
-            measures = force_measures(model.force_wall / case.scene.geometry.width, dim="time")
+        for member in base:
+            fields = convert_case(member.directory.path, settings)
+            model = model_on_dem(fields, member.scene, ensemble.model)
+            measures = force_measures(_per_width(model.force_wall, member), dim="time")
             peaks.append(float(measures.peak))
             residuals.append(float(measures.residual))
             times.append(float(fields.attrs["conversion_time_s"]))
@@ -227,23 +193,22 @@ def kernel_rows(campaign: Campaign, widths=(1.0, 2.0, 4.0)) -> list[dict]:
     return rows
 
 
-def slope_rows(campaign: Campaign, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) -> tuple[list[dict], dict]:
+def slope_rows(ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) -> tuple[list[dict], dict]:
     """Per slope and window: DEM and model peak, residual and history error, over packings.
 
     Returns the rows and, per slope, the packing-mean series used by the figures.
     """
-    by_slope: dict[float, list[Case]] = {}
-    for case in campaign.cases:
-        if (case_directory(campaign, case) / FIELDS_FILE).exists():
-            by_slope.setdefault(case.scene.geometry.slope_deg, []).append(case)
+    by_slope: dict[float, list[Member]] = {}
+    for member in ensemble.members:
+        by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
     rows, series = [], {}
     for slope, cases in sorted(by_slope.items()):
-        fields = [_fields(campaign, c) for c in cases]
+        fields = [c.fields() for c in cases]
         dem = [f.force_wall for f in fields]
         dem_m = xr.concat([force_measures(f) for f in dem], "packing")
         series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
         for window in windows:
-            models = [model_on_dem(f, c.scene, campaign.model, incoming_over_window(f, window))
+            models = [model_on_dem(f, c.scene, ensemble.model, incoming_flow(f, window))
                       for f, c in zip(fields, cases)]  # fmt: skip
             series[slope]["models"][window] = models
             mod_m = xr.concat([force_measures(m.force_wall, dim="time") for m in models], "packing")

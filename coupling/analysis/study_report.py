@@ -7,17 +7,12 @@ import logging
 import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from coupling.campaign.config import Campaign  # noqa: E402
-from coupling.analysis.figures import band  # noqa: E402
-from coupling.analysis.measures import running_mean  # noqa: E402
-from coupling.analysis.study import (  # noqa: E402
-    PEAK_WINDOW,
+from coupling.analysis.ensemble import Ensemble
+from coupling.analysis.figures import band, colours, new_figure, save
+from coupling.analysis.measures import PEAK_WINDOW, first_contact, running_mean
+from coupling.analysis.study import (
     cheapest_within,
     combined_check,
     kernel_rows,
@@ -29,9 +24,6 @@ from coupling.analysis.study import (  # noqa: E402
 
 log = logging.getLogger(__name__)
 
-#: Running-mean window (s) of the DEM force whose rise (first contact to its peak) is compared with the model's.
-RISE_SMOOTHING = 0.05
-
 
 def _mean_band(ax, t, runs, colour, label, width=1.2):
     """Mean and band over packings of time series ``runs``, interpolated onto ``t``."""
@@ -41,7 +33,7 @@ def _mean_band(ax, t, runs, colour, label, width=1.2):
 
 
 def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
-    fig, (ax_p, ax_h) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig, (ax_p, ax_h) = new_figure((11, 4.2), 1, 2)
     knobs = sorted({r["knob"] for r in rows})
     for i, knob in enumerate(knobs):
         mine = [r for r in rows if r["knob"] == knob]
@@ -63,8 +55,7 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
     ax_h.set_ylabel("normalised L2 error of the force history")
     ax_p.legend(fontsize="small")
     ax_h.legend(fontsize="small")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
 
 
 def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
@@ -72,7 +63,7 @@ def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
     slopes = sorted(series)
     cols = min(len(slopes), 4)
     nrows = -(-len(slopes) // cols)
-    fig, axes = plt.subplots(nrows, cols, figsize=(4 * cols, 3 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = new_figure((4 * cols, 3 * nrows), nrows, cols, squeeze=False)
     for ax, slope in zip(axes.flat, slopes):
         draw(ax, series[slope])
         ax.set_title(f"{slope:g} degrees")
@@ -81,9 +72,7 @@ def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
     for ax in list(axes.flat)[len(slopes):]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize="x-small")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def _forces(ax, s):
@@ -107,7 +96,7 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
     # Figure 5: peak and residual against slope
     main = [r for r in rows if r["window_d50"] == 15.0]
     x = [r["slope_deg"] for r in main]
-    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    fig, ax = new_figure((6.5, 4.2))
     for key, colour, marker, label in (("dem_peak", "0.3", "o", "DEM peak"), ("model_peak", "C3", "x", "model peak"),
                                        ("dem_residual", "0.3", "s", "DEM residual"),
                                        ("model_residual", "C3", "+", "model residual")):  # fmt: skip
@@ -119,24 +108,19 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
     ax.plot(slopes, hd, ":", color="C1", label="hydrodynamic (C_d = 1), peak")
     ax.set(xlabel="slope (degrees)", ylabel="force (N)")
     ax.legend(fontsize="small")
-    paths.append(directory / "fig5_peak_residual.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(save(fig, directory / "fig5_peak_residual.png"))
     paths.append(_per_slope(series, directory / "fig6_runup_bore.png", _heights, "height (m)"))
     # window sensitivity
-    fig, ax = plt.subplots(figsize=(6.5, 4.2), constrained_layout=True)
+    fig, ax = new_figure((6.5, 4.2))
     windows = sorted({r["window_d50"] for r in rows if r["window_d50"] != "section"})
-    for i, slope in enumerate(slopes):
+    for colour, slope in zip(colours("viridis", np.arange(n)), slopes):
         mine = {r["window_d50"]: r for r in rows if r["slope_deg"] == slope}
-        ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=plt.cm.viridis(i / max(n - 1, 1)),
-                label=f"{slope:g} deg")  # fmt: skip
-        ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=plt.cm.viridis(i / max(n - 1, 1)))
+        ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=colour, label=f"{slope:g} deg")
+        ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=colour)
     ax.set(xlabel="averaging window upstream of the bore (d50); x at 2: single section",
            ylabel="normalised L2 error of F(t), model vs DEM")  # fmt: skip
     ax.legend(fontsize="x-small", ncol=2)
-    paths.append(directory / "window_sensitivity.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(save(fig, directory / "window_sensitivity.png"))
     return paths
 
 
@@ -154,8 +138,8 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     for slope in slopes:
         s = series[slope]
         for dem, model, h_dz in zip(s["dem"], s["models"][15.0], s["runup"]):
-            smooth = running_mean(dem, "force_time", RISE_SMOOTHING)  # the rise, not the first collisions' spikes
-            t0 = float(dem.force_time[np.argmax(dem.values > 1.0)])
+            smooth = running_mean(dem, "force_time", PEAK_WINDOW)  # the rise, not the first collisions' spikes
+            t0 = float(first_contact(dem))
             t_peak = float(smooth.idxmax("force_time"))
             rise.append(rise_rates(model.time, model.force_wall, t0, t_peak)
                         / rise_rates(smooth.force_time, smooth, t0, t_peak))  # fmt: skip
@@ -165,7 +149,7 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     rise = np.array(rise)
     out.append({"claim": "the early rise of F(t) is captured at every slope",
                 "measure": f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's "
-                           f"{RISE_SMOOTHING:g} s running mean): median {np.nanmedian(rise):.2f}, "
+                           f"{PEAK_WINDOW:g} s running mean): median {np.nanmedian(rise):.2f}, "
                            f"range {np.nanmin(rise):.2f}-{np.nanmax(rise):.2f}",
                 "holds": bool(np.nanmin(rise) > 0.7 and np.nanmax(rise) < 1.3)})  # fmt: skip
     under = np.mean([u for u, _ in runup])
@@ -186,7 +170,7 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
 
 
 def write_study(
-    ladder: Campaign | None, slopes: Campaign | None, directory: Path, check: Campaign | None = None
+    ladder: Ensemble | None, slopes: Ensemble | None, directory: Path, check: Ensemble | None = None
 ) -> Path:
     """Run the analyses, write the figures, the tables and ``study.md``; return the report's path."""
     directory.mkdir(parents=True, exist_ok=True)

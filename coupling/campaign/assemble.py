@@ -9,12 +9,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.campaign.config import Campaign
-from coupling.fields.convert import FIELDS_FILE
-from coupling.fields.combine import open_cases
+from coupling.analysis.measures import MEASURES, force_measures, over_packings
 from coupling.atomic import atomic_output
-from coupling.analysis.measures import force_measures, over_packings
-from coupling.campaign.process import MODEL_FILE, case_directory, finished_status
+from coupling.campaign.config import Campaign
+from coupling.campaign.process import finished_status
+from coupling.fields.combine import open_cases
 
 log = logging.getLogger(__name__)
 
@@ -26,6 +25,8 @@ MODEL_VARIABLES = {
     "force_hydrostatic": "force_hydrostatic", "force_hydrodynamic": "force_hydrodynamic",
     "dem_force_wall": "dem_force_wall_at_frames",
 }  # fmt: skip
+#: The model's parameters recorded per case, with their units.
+MODEL_PARAMETERS = {"phi_dz": "1", "c_dz": "1", "mu_dz": "1", "h_plus": "m"}
 
 
 def assemble(campaign: Campaign) -> xr.Dataset:
@@ -34,10 +35,14 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        The DEM fields (:func:`coupling.fields.combine.open_cases`), the model's
-        variables prefixed ``model_`` on the DEM frame times, peak and residual
-        forces of both, the swept values as coordinates, and in the attributes
-        the campaign name and the cases that failed (JSON).
+        Dimensions ``case`` (distinct swept settings) and ``packing``: the DEM
+        fields (:func:`coupling.fields.combine.open_cases`), the model's
+        variables prefixed ``model_`` on the DEM frame times, every force
+        measure of :func:`coupling.analysis.measures.force_measures` of both
+        (``dem_peak``, ``model_residual``...) per packing and over packings
+        (``_mean``, ``_std``, ``_ci_low``, ``_ci_high``), the swept values as
+        coordinates, and in the attributes the campaign name, the conversion and
+        model settings and the cases that failed (JSON).
     """
     done, failed = [], []
     for case in campaign.cases:
@@ -47,32 +52,31 @@ def assemble(campaign: Campaign) -> xr.Dataset:
         (done if status["status"] == "success" else failed).append((case, status))
     if not done:
         raise ValueError(f"{campaign.name}: no case finished successfully")
-    fields = open_cases([case_directory(campaign, c) / FIELDS_FILE for c, _ in done])
+    directories = [campaign.directory(case) for case, _ in done]
+    fields = open_cases([d / d.FIELDS for d in directories])
     models = []
-    for case, _ in done:
-        with xr.open_dataset(case_directory(campaign, case) / MODEL_FILE) as model:
+    for directory in directories:
+        with xr.open_dataset(directory / directory.MODEL) as model:
             kept = model[list(MODEL_VARIABLES)].rename(MODEL_VARIABLES)
             models.append(kept.drop_vars([c for c in kept.coords if c != "time"]).load())
             models[-1].attrs = {"model_parameters": model.attrs["model_parameters"]}
     parameters = [json.loads(m.attrs.pop("model_parameters")) for m in models]
     model = xr.concat(models, dim="case", join="outer").assign_coords(case=fields.case)
     ds = xr.merge([fields, model], compat="override", join="outer", combine_attrs="drop_conflicts")
-    for name in ("phi_dz", "c_dz", "mu_dz", "h_plus"):
+    for name, units in MODEL_PARAMETERS.items():
         ds[f"model_{name}"] = ("case", np.array([p[name] for p in parameters]),
-                               {"units": "m" if name == "h_plus" else "1", "long_name": f"model parameter {name}"})  # fmt: skip
+                               {"units": units, "long_name": f"model parameter {name}"})  # fmt: skip
     ds.coords["packing"] = ("case", np.array([c.packing for c, _ in done]))
-    tail = ds.force_time >= ds.force_time.max("force_time") * 0.9
-    ds["dem_force_peak"] = ds.force_wall.max("force_time").assign_attrs(units="N", long_name="DEM peak wall force")
-    ds["dem_force_residual"] = ds.force_wall.where(tail).mean("force_time").assign_attrs(
-        units="N", long_name="DEM residual wall force (mean over the last 10 % of the run)")
-    ds["model_force_peak"] = ds.model_force_wall.max("time").assign_attrs(units="N", long_name="model peak wall force")
-    ds["model_force_residual"] = ds.model_force_wall.isel(time=-1).assign_attrs(
-        units="N", long_name="model residual wall force (last frame)")
+    ds = ds.assign(_case_measures(ds).data_vars)
     swept = [n for n in fields.coords if n not in ("case", "case_id", "time", "x", "force_time", "seed")]
     ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], swept)
     ds = ds.assign(_packing_statistics(ds).data_vars)
+    ds["count"].attrs = {"units": "1", "long_name": "packings of the case that finished"}
     ds.attrs.update({"title": f"campaign {campaign.name}: granular impact on a rigid wall, DEM and shock model",
                      "campaign": campaign.name, "swept": json.dumps(list(campaign.axes)),
+                     "swept_coordinates": json.dumps(swept),
+                     "conversion": json.dumps(campaign.conversion.to_dict(), sort_keys=True),
+                     "model_settings": json.dumps(campaign.model.to_dict(), sort_keys=True),
                      "failed_cases": json.dumps([{"case_id": c.case_id, "values": c.values, "status": s["status"],
                                                   "reason": s["reason"]} for c, s in failed])})  # fmt: skip
     return ds
@@ -92,24 +96,42 @@ def _by_packing(ds: xr.Dataset, settings: list[str], swept: list[str]) -> xr.Dat
     return ds
 
 
-def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
-    """Force measures of DEM and model with their mean, spread and 95 % interval over the packings."""
-    dem = force_measures(ds.force_wall, dim="force_time")
-    model = force_measures(ds.model_force_wall, dim="time")
+def _case_measures(ds: xr.Dataset) -> xr.Dataset:
+    """The force measures of every case, DEM (``dem_*``) and model (``model_*``), each on its own record.
+
+    Cases are joined on a union of times, so a shorter record is padded with
+    NaN; each case's measures are taken on its own samples only.
+    """
     out = []
-    for prefix, measures in (("dem", dem), ("model", model)):
-        statistics = over_packings(measures)
-        out.append(statistics.rename({v: f"{prefix}_{v}" for v in statistics.data_vars}))
+    for i in range(ds.sizes["case"]):
+        one = ds.isel(case=i)
+        dem = force_measures(one.force_wall.dropna("force_time"), dim="force_time")
+        model = force_measures(one.model_force_wall.dropna("time"), dim="time")
+        out.append(xr.merge([dem.rename({v: f"dem_{v}" for v in dem.data_vars}),
+                             model.rename({v: f"model_{v}" for v in model.data_vars})]))  # fmt: skip
+    measures = xr.concat(out, dim="case").assign_coords(case=ds.case)
+    for name, variable in measures.data_vars.items():
+        source = "DEM" if name.startswith("dem_") else "shock model"
+        variable.attrs["long_name"] = f"{source}: {variable.attrs['long_name']}"
+    return measures
+
+
+def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
+    """Mean, spread and 95 % interval over the packings of every force measure, run-up and history."""
+    measures = [n for n in ds.data_vars if n.startswith(("dem_", "model_")) and ds[n].dims == ("case", "packing")
+                and n.removeprefix("dem_").removeprefix("model_") in MEASURES]  # fmt: skip
+    out = [over_packings(ds[measures])]
     heights = xr.Dataset({"runup_max": ds.runup.max("time").assign_attrs(units="m", long_name="largest DEM run-up"),
                           "model_h2_max": ds.model_h2.max("time").assign_attrs(units="m", long_name="largest bore")})
     out.append(over_packings(heights).drop_vars("count"))
     series = over_packings(ds[["force_wall", "model_force_wall", "runup", "model_h2"]])
-    return xr.merge([*out, series.drop_vars("count")])
+    out.append(series.drop_vars("count"))
+    return xr.merge(out)
 
 
 def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
     """Assemble the campaign, write ``campaign.nc`` and its figures into the output directory."""
-    from coupling.analysis.figures import plot_campaign
+    from coupling.analysis.figures import plot_campaign  # matplotlib only when figures are made
 
     ds = assemble(campaign)
     for variable in ds.variables.values():

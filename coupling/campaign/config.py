@@ -17,7 +17,8 @@ A campaign TOML file has the tables
 ``[conversion]``
     :class:`coupling.fields.convert.Conversion` settings.
 ``[model]``
-    :class:`ModelSettings`: how the shock model's parameters are obtained.
+    :class:`coupling.analysis.model_on_dem.ModelSettings`: how the shock
+    model's parameters are obtained.
 
 Everything is validated, and every case's scene built and validated, before
 anything runs: one line names the offending key.
@@ -25,16 +26,16 @@ anything runs: one line names the offending key.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
-import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from coupling.fields.convert import Conversion, conversion_from_dict
-from coupling.fields.combine import flatten
+from coupling.analysis.model_on_dem import ModelSettings
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.scene import Scene, load_scene, scene_from_dict
-from coupling.records import ConfigError, from_mapping, param
+from coupling.fields.convert import Conversion, conversion_from_dict
+from coupling.records import ConfigError, canonical_hash, flatten_keys, from_mapping, load_toml, param
 
 
 @dataclass(frozen=True)
@@ -45,24 +46,6 @@ class CampaignSettings:
     timeout: float = param(3600.0, unit="s", doc="wall time after which a case's run is killed", low=1.0, high=1e7)
     packings: int = param(1, unit="1", doc="independent random packings of every case (numerics.seed = 1..N)",
                           low=1, high=1000)  # fmt: skip
-
-
-@dataclass(frozen=True)
-class ModelSettings:
-    """Where the shock model's parameters come from ("measured": from the DEM fields of the same case)."""
-
-    phi_dz: str = param("measured", unit="", doc="dead-zone volume fraction: measured from the final deposit",
-                        choices=("measured",))  # fmt: skip
-    c_dz: str = param("measured", unit="", doc="shape coefficient: measured from the final dead zone",
-                      choices=("measured",))  # fmt: skip
-    h_plus: str = param("measured", unit="", doc="run-up excess: final DEM run-up minus the model's highest bore",
-                        choices=("measured", "zero"))  # fmt: skip
-    mu_dz: str = param("bed", unit="", doc="dead-zone friction: the scene's particle-bed friction, or fitted to the "
-                       "DEM residual force", choices=("bed", "residual"))  # fmt: skip
-    k_hydrostatic: float = param(1.0, unit="1", doc="hydrostatic design coefficient", low=0.0, high=100.0,
-                                 low_open=True)  # fmt: skip
-    c_hydrodynamic: float = param(1.0, unit="1", doc="hydrodynamic design coefficient", low=0.0, high=100.0,
-                                  low_open=True)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -80,10 +63,8 @@ class Case:
     def estimated_cost(self) -> float:
         """Particle-steps of the run (a relative cost, used to start long cases first)."""
         s = self.scene
-        mean_volume = math.pi / 6 / sum(f / d**3 for d, f in s.diameters())
-        count = s.release.particles or s.release.mass / (s.particles.density * mean_volume)
         steps = (s.numerics.duration + s.release.settle_time) / s.timestep()
-        return count * steps
+        return s.released_count() * steps
 
 
 @dataclass(frozen=True)
@@ -98,7 +79,16 @@ class Campaign:
 
     @property
     def output(self) -> Path:
+        """The results directory."""
         return (self.path.parent / self.settings.output).resolve()
+
+    def directory(self, case: Case) -> CaseDirectory:
+        """The case directory of ``case``: ``<output>/cases/<case id>``."""
+        return CaseDirectory(self.output / "cases" / case.case_id)
+
+    def settings_key(self) -> str:
+        """Identity of what, beyond the scene, determines a case's outputs (conversion and model settings)."""
+        return canonical_hash({"conversion": self.conversion.to_dict(), "model": self.model.to_dict()})
 
 
 def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:
@@ -126,7 +116,7 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
 
 def _apply(base: dict, point: tuple[tuple[str, object], ...], path: Path) -> dict:
     data = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
-    valid = flatten(base)
+    valid = flatten_keys(base)
     for key, value in point:
         if key not in valid:
             raise ConfigError(f"{path}: sweep over {key!r}, which is not a scene field (see wallimpact scene-keys)")
@@ -160,19 +150,14 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         One line naming the file and the offending key.
     """
     path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML: {err}") from None
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such campaign file") from None
+    raw = load_toml(path, "campaign file")
     unknown = sorted(set(raw) - {"campaign", "sweep", "conversion", "model"})
     if unknown:
         raise ConfigError(f"{path}: unknown table [{unknown[0]}]; allowed: campaign, sweep, conversion, model")
     try:
         settings = from_mapping(CampaignSettings, raw.get("campaign", {}), "campaign.")
         if output is not None:
-            settings = CampaignSettings(**{**settings.__dict__, "output": str(Path(output).resolve())})
+            settings = dataclasses.replace(settings, output=str(Path(output).resolve()))
         conversion = conversion_from_dict(raw.get("conversion"))
         model = from_mapping(ModelSettings, raw.get("model", {}), "model.")
         base_path = (path.parent / settings.base_scene).resolve()

@@ -1,58 +1,70 @@
 """One campaign case end to end: deck, LIGGGHTS, fields, shock model, status.
 
-A case lives in ``<output>/cases/<case_id>/``.  Its ``status.json`` is written
-last (atomically) and is what makes the case *finished*: a case killed at any
-moment has no status (or an older one) and is simply run again; every file is
-written under a temporary name and renamed, so none is ever half-written.
+A case lives in ``<output>/cases/<case_id>/`` (a
+:class:`~coupling.dem.casedir.CaseDirectory`).  Its ``status.json`` is written
+last (atomically); a case is *finished* when its status was recorded with the
+current conversion and model settings, its ``scene.json`` still hashes to its
+directory's name, and, on success, its fields and model files are there.
+Anything else (a kill at any moment, a hand-edited scene, a deleted result) is
+reported and the case is run again; every file is written under a temporary
+name and renamed, so none is ever half-written.
 """
 
 from __future__ import annotations
 
 import datetime
-import hashlib
-import json
 import logging
 import socket
 import time
 import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 
-
-from coupling.campaign.config import Campaign, Case
+from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.model_on_dem import model_on_dem
-from coupling.fields.convert import FIELDS_FILE, convert_case, write_fields
-from coupling.dem.deck import DECK_FILE, render_deck, write_case
-from coupling.dem.runner import run_case
 from coupling.atomic import atomic_output
+from coupling.campaign.config import Campaign, Case
+from coupling.dem.deck import render_deck, write_case
+from coupling.dem.runner import run_case
+from coupling.fields.convert import convert_case, write_fields
 
 log = logging.getLogger(__name__)
 
-STATUS_FILE = "status.json"
-MODEL_FILE = "model.nc"
-
-
-def settings_key(campaign: Campaign) -> str:
-    """Hash of what, beyond the scene, determines a case's outputs (conversion and model settings)."""
-    text = json.dumps({"conversion": campaign.conversion.to_dict(), "model": campaign.model.__dict__}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-
-def case_directory(campaign: Campaign, case: Case) -> Path:
-    return campaign.output / "cases" / case.case_id
-
 
 def finished_status(campaign: Campaign, case: Case) -> dict | None:
-    """The recorded status of a case if it is finished with the current settings, else None."""
-    path = case_directory(campaign, case) / STATUS_FILE
+    """The recorded status of a case if it is finished (see the module docstring), else None.
+
+    A status that cannot be trusted (its scene no longer hashes to the
+    directory's name, or a successful case lacks its fields or model file) is
+    reported in the log, and the case counts as unfinished.
+    """
+    directory = campaign.directory(case)
     try:
-        status = json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
+        status = directory.read_json(directory.STATUS, missing_ok=True)
+    except ValueError:
+        status = None
+    if not isinstance(status, dict):
         return None
-    if status.get("case_id") != case.case_id or status.get("settings") != settings_key(campaign):
+    if status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
+        return None
+    problem = directory.problem(expected_id=case.case_id)
+    if problem is None and status.get("status") == "success":
+        missing = [name for name in (directory.FIELDS, directory.MODEL) if not directory.exists(name)]
+        problem = f"{missing[0]} is missing" if missing else None
+    if problem is not None:
+        log.warning("case %s: %s; it will be run again", directory.path, problem)
         return None
     return status
+
+
+def ensemble(campaign: Campaign) -> Ensemble:
+    """The cases of a campaign that finished successfully, as the analyses read them."""
+    members = []
+    for case in campaign.cases:
+        status = finished_status(campaign, case)
+        if status is not None and status["status"] == "success":
+            members.append(Member(case.scene, case.values, case.packing, campaign.directory(case)))
+    return Ensemble(campaign.name, tuple(members), campaign.conversion, campaign.model)
 
 
 @dataclass
@@ -87,34 +99,35 @@ def process_case(
     model) is recorded with its reason, so that the other cases go on.
     ``group`` (the world ranks running it) is recorded with the outcome.
     """
-    directory = case_directory(campaign, case)
+    directory = campaign.directory(case)
     timings: dict[str, float] = {}
     started = time.perf_counter()
     version = ""
     try:
         t = time.perf_counter()
-        deck = directory / DECK_FILE
-        if not deck.exists() or deck.read_text() != render_deck(case.scene):  # new case, or a newer deck generator
-            write_case(case.scene, directory, overwrite=True)
+        deck = directory / directory.DECK
+        stale = not deck.exists() or deck.read_text() != render_deck(case.scene)  # new case, or a newer generator
+        if stale or directory.problem(expected_id=case.case_id):  # or a scene.json changed by hand
+            write_case(case.scene, directory.path, overwrite=True)
         timings["deck_s"] = time.perf_counter() - t
-        result = run_case(directory, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
+        result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
         version = result.liggghts_version
         timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
         if not result.ok:
             return _record(campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version),
                            started, group)  # fmt: skip
         t = time.perf_counter()
-        fields = convert_case(directory, campaign.conversion)
-        write_fields(fields, directory / FIELDS_FILE)
+        fields = convert_case(directory.path, campaign.conversion)
+        write_fields(fields, directory / directory.FIELDS)
         timings["convert_s"] = time.perf_counter() - t
         t = time.perf_counter()
         model = model_on_dem(fields, case.scene, campaign.model)
-        with atomic_output(directory / MODEL_FILE) as tmp:
+        with atomic_output(directory / directory.MODEL) as tmp:
             model.to_netcdf(tmp, format="NETCDF4")
         timings["model_s"] = time.perf_counter() - t
         outcome = Outcome(case.case_id, "success", "", timings, version)
     except Exception as err:  # a broken case must not end the campaign: record why it failed
-        log.exception("%s: failed", directory)
+        log.exception("%s: failed", directory.path)
         outcome = Outcome(case.case_id, "failure", f"{type(err).__name__}: {err}", timings, version)
     return _record(campaign, case, outcome, started, group)
 
@@ -125,10 +138,9 @@ def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, gr
     outcome.finished = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     outcome.host = socket.gethostname()
     outcome.ranks = list(group)
-    directory = case_directory(campaign, case)
-    directory.mkdir(parents=True, exist_ok=True)
-    status = outcome.to_dict() | {"settings": settings_key(campaign), "values": case.values, "packing": case.packing}
-    with atomic_output(directory / STATUS_FILE) as tmp:
-        tmp.write_text(json.dumps(status, indent=2, default=str) + "\n")
+    directory = campaign.directory(case)
+    directory.path.mkdir(parents=True, exist_ok=True)
+    status = outcome.to_dict() | {"settings": campaign.settings_key(), "values": case.values, "packing": case.packing}
+    directory.write_json(directory.STATUS, status)
     return outcome
 

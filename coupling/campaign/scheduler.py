@@ -15,24 +15,21 @@ cases one after the other.
 
 from __future__ import annotations
 
-import json
 import logging
-import os
 import time
 import uuid
 from dataclasses import dataclass, field
-from importlib.metadata import version
 from pathlib import Path
 
 from mpi4py import MPI
 
 from coupling.campaign.config import Campaign
-from coupling.dem.runner import LOG_FILE, latest_simulated_time
-from coupling.campaign.process import Outcome, case_directory, finished_status, process_case
+from coupling.campaign.ledger import append_ledger, ledger_entry, ledger_path, recover_ledger
+from coupling.campaign.process import Outcome, finished_status, process_case
+from coupling.dem.liggghts_log import latest_simulated_time
 
 log = logging.getLogger(__name__)
 
-LEDGER_FILE = "ledger.jsonl"
 _REQUEST, _ASSIGN, _STOP = 1, 2, 3
 _SLEEP = 0.2  # s between polls of a waiting rank
 
@@ -120,7 +117,7 @@ class Dispatcher:
         case = self.campaign.cases[index]
         self.outcomes[index] = outcome
         self.cost_done += case.estimated_cost()
-        append_ledger(self.campaign.output / LEDGER_FILE, ledger_entry(self.campaign, case, outcome, self.run_id))
+        append_ledger(ledger_path(self.campaign), ledger_entry(self.campaign, case, outcome, self.run_id))
         level = logging.INFO if outcome.status == "success" else logging.WARNING
         log.log(level, "case %s %s: %s%s in %.1f s", case.case_id, case.values, outcome.status,
                 f" ({outcome.reason})" if outcome.reason else "", outcome.timings.get("total_s", 0.0))  # fmt: skip
@@ -135,7 +132,8 @@ class Dispatcher:
         parts = []
         for leader, index in sorted(self.running.items()):
             case = cases[index]
-            simulated = latest_simulated_time(case_directory(self.campaign, case) / LOG_FILE)
+            directory = self.campaign.directory(case)
+            simulated = latest_simulated_time(directory / directory.LOG)
             end = case.scene.numerics.duration
             left += case.estimated_cost() * max(0.0, 1.0 - simulated / end)
             parts.append(f"{case.case_id[:8]} on rank {leader}: {simulated:.2f}/{end:g} s")
@@ -146,48 +144,6 @@ class Dispatcher:
                  self.campaign.name, len(self.outcomes), len(self.outcomes) + len(self.running) + len(self.queue),
                  failed, len(self.running), len(self.queue), self.skipped, eta,
                  "; " + ", ".join(parts) if parts else "")  # fmt: skip
-
-
-def ledger_entry(campaign: Campaign, case, outcome: Outcome, run_id: str, **extra) -> dict:
-    """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome."""
-    return {
-        "time": outcome.finished, "run_id": run_id, "token": outcome.token, "campaign": campaign.name,
-        "case_id": case.case_id, "packing": case.packing, "values": case.values, "host": outcome.host,
-        "ranks": outcome.ranks, "ranks_per_case": campaign.settings.ranks_per_case,
-        "wallimpact_version": version("wallimpact"), "liggghts_version": outcome.liggghts_version,
-        "status": outcome.status, "reason": outcome.reason, "timings": outcome.timings, **extra,
-    }  # fmt: skip
-
-
-def recover_ledger(campaign: Campaign, run_id: str) -> int:
-    """Append the runs that finished but were not yet in the ledger (a kill between the two); return how many.
-
-    A case's ``status.json`` is written before its ledger line, by another
-    rank; a campaign killed in between would otherwise lose that line.
-    """
-    path = campaign.output / LEDGER_FILE
-    known = set()
-    if path.exists():
-        for line in path.read_text().splitlines():
-            known.add(json.loads(line).get("token"))
-    count = 0
-    for case in campaign.cases:
-        status = finished_status(campaign, case)
-        if status is not None and status.get("token") and status["token"] not in known:
-            entry = ledger_entry(campaign, case, Outcome.from_status(status), run_id, recovered=True)
-            append_ledger(path, entry)
-            count += 1
-    return count
-
-
-def append_ledger(path: Path, entry: dict) -> None:
-    """Append one JSON line to the ledger in a single write (no partial line on a kill)."""
-    line = (json.dumps(entry, sort_keys=True, default=str) + "\n").encode()
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line)
-    finally:
-        os.close(fd)
 
 
 def remove_stale_temporaries(directory: Path) -> int:

@@ -14,28 +14,19 @@ refuses anything else, so no text from a scene file can reach the deck.
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
 
-from liggghts_inputs import TEMPLATES
-
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.decktext import DeckText, integer, number, word
-from coupling.atomic import atomic_output
 from coupling.dem.mesh import Rectangle, stl_text
 from coupling.dem.scene import CLUMPS, DUMP_FIELDS, Scene
+from liggghts_inputs import TEMPLATES
+from shockmodel.constants import GRAVITY
 
-
-DECK_FILE = "in.liggghts"
-SCENE_FILE = "scene.json"
-RECORD_FILE = "deck.json"
-FORCE_FILE = "wall_force.txt"
-DUMP_FILE = "post/particles.bin"
-GRAVITY = 9.81  # m s-2
 #: Young's modulus (Pa) below which LIGGGHTS needs ``soft_particles yes`` in SI units.
 SOFT_LIMIT = 5e6
 
@@ -117,7 +108,7 @@ class MeshSpec:
 
     @property
     def file(self) -> str:
-        return f"meshes/{self.name}.stl"
+        return CaseDirectory.mesh(self.name)
 
 
 def meshes(scene: Scene) -> list[MeshSpec]:
@@ -251,11 +242,11 @@ def fragments(scene: Scene) -> list[Fragment]:
     out.append(Fragment("output_force.j2", {
         "force_steps": integer(_steps(o.force_interval, dt)),
         "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
-        "force_file": DeckText(FORCE_FILE),
+        "force_file": DeckText(CaseDirectory.FORCE),
     }))  # fmt: skip
     if o.dump_interval > 0:
         out.append(Fragment("output_dump.j2", {
-            "dump_steps": integer(_steps(o.dump_interval, dt)), "dump_file": DeckText(DUMP_FILE),
+            "dump_steps": integer(_steps(o.dump_interval, dt)), "dump_file": DeckText(CaseDirectory.DUMP),
             "dump_columns": [DeckText(col) for col in dump_columns(scene)],
         }))  # fmt: skip
     run_steps = _steps(n.duration, dt)
@@ -296,16 +287,13 @@ def deck_record(scene: Scene) -> dict:
     o = scene.outputs
     return {
         "case_id": scene.case_id(),
-        "deck": DECK_FILE,
         "timestep": dt,
         "rayleigh_time": scene.rayleigh_time(),
         "run_steps": _steps(scene.numerics.duration, dt),
         "settle_steps": _steps(scene.release.settle_time, dt) if scene.release.settle_time > 0 else 0,
         "counts_particles": scene.particles.shape == "sphere",
-        "force_file": FORCE_FILE,
         "force_steps": _steps(o.force_interval, dt),
         "force_columns": [f"{name}_f{axis}" for name in force_sources(scene) for axis in "xyz"],
-        "dump_file": DUMP_FILE if o.dump_interval > 0 else None,
         "dump_steps": _steps(o.dump_interval, dt) if o.dump_interval > 0 else None,
         "dump_columns": dump_columns(scene) if o.dump_interval > 0 else [],
         "meshes": [m.file for m in meshes(scene)],
@@ -323,7 +311,9 @@ def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) 
     directory : str or Path
         The case directory; created if needed.
     overwrite : bool
-        Replace the generated files of an existing case (its results are kept).
+        Replace the deck of an existing case; its results (the files of
+        :data:`CaseDirectory.PRODUCTS`, and only those) are removed, since they
+        belong to the old deck.
 
     Returns
     -------
@@ -333,26 +323,24 @@ def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) 
     Raises
     ------
     FileExistsError
-        The directory already holds a deck and ``overwrite`` is false.
+        The directory already holds a case and ``overwrite`` is false, or it
+        holds a file of that name that this package did not write.
     """
-    directory = Path(directory)
-    if (directory / DECK_FILE).exists() and not overwrite:
-        raise FileExistsError(f"{directory} already holds a case (pass overwrite to replace its deck)")
+    case = CaseDirectory(directory)
+    if case.is_case():
+        if not overwrite:
+            raise FileExistsError(f"{directory} already holds a case (pass overwrite to replace its deck)")
+    else:
+        foreign = [name for name in (case.RECORD, case.SCENE, case.DECK) if case.exists(name)]
+        if foreign:
+            raise FileExistsError(f"{directory} holds a {foreign[0]} but no case record: refusing to overwrite it")
     deck = render_deck(scene)  # render first: nothing is written if the scene cannot be rendered
-    (directory / "meshes").mkdir(parents=True, exist_ok=True)
-    post = directory / Path(DUMP_FILE).parent
-    if post.exists() and overwrite:
-        shutil.rmtree(post)
-    post.mkdir(exist_ok=True)
+    if overwrite:
+        case.clear_products()
     for mesh in meshes(scene):
-        with atomic_output(directory / mesh.file) as tmp:
-            tmp.write_text(stl_text(mesh.name, list(mesh.rectangles), max_tile=scene.geometry.width))
-    outputs = {
-        SCENE_FILE: json.dumps(scene.to_dict(), indent=2, sort_keys=True) + "\n",
-        RECORD_FILE: json.dumps(deck_record(scene), indent=2, sort_keys=True) + "\n",
-        DECK_FILE: deck,
-    }
-    for name, text in outputs.items():
-        with atomic_output(directory / name) as tmp:
-            tmp.write_text(text)
-    return directory
+        case.write_text(mesh.file, stl_text(mesh.name, list(mesh.rectangles), max_tile=scene.geometry.width))
+    (case / CaseDirectory.DUMP).parent.mkdir(parents=True, exist_ok=True)
+    case.write_json(case.RECORD, deck_record(scene))  # first: from now on the folder is a case
+    case.write_json(case.SCENE, scene.to_dict())
+    case.write_text(case.DECK, deck)
+    return case.path

@@ -12,14 +12,11 @@ units, defaults and meaning).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from coupling.records import ConfigError, from_mapping, param, to_mapping
+from coupling.records import ConfigError, canonical_hash, from_mapping, load_toml, param, to_mapping
 
 #: Largest volume fraction at which insert/pack reliably places the released
 #: particles at random without overlaps.
@@ -183,6 +180,17 @@ class Scene:
         step = (p.d_max - p.d_min) / n
         return [(p.d_min + (i + 0.5) * step, 1.0 / n) for i in range(n)]
 
+    def mean_particle_volume(self) -> float:
+        """Mean volume of a released particle (or clump's bounding sphere), m3, over the equal-mass size classes."""
+        return math.pi / 6.0 / sum(f / d**3 for d, f in self.diameters())
+
+    def released_count(self) -> float:
+        """Number of released particles: ``release.particles``, or the released mass over the mean particle mass."""
+        r = self.release
+        if r.particles is not None:
+            return float(r.particles)
+        return r.mass / (self.particles.density * self.mean_particle_volume())
+
     def rayleigh_time(self) -> float:
         """Rayleigh time of the smallest particle, s (as LIGGGHTS' check/timestep/gran computes it)."""
         m = self.materials.particle
@@ -202,8 +210,7 @@ class Scene:
 
     def case_id(self) -> str:
         """Hash of the canonical, typed scene (``0.1`` and ``0.10`` are the same case)."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return canonical_hash(self.to_dict())
 
     def replace(self, **changes: dict) -> Scene:
         """A copy with some sections' fields changed: ``scene.replace(geometry={"slope_deg": 35})``."""
@@ -235,8 +242,7 @@ def _check_consistency(scene: Scene) -> None:
     if r.mass is not None:
         solid = r.mass / p.density
     else:
-        mean_volume = sum(f / d**3 for d, f in scene.diameters()) ** -1 * math.pi / 6  # mass-weighted classes
-        solid = r.particles * mean_volume
+        solid = r.particles * scene.mean_particle_volume()
     if solid > INSERT_PACKING_MAX * volume:
         limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
         what = "release.mass" if r.mass is not None else "release.particles"
@@ -303,11 +309,7 @@ def load_scene(path: str | Path) -> Scene:
     ConfigError
         Invalid TOML or an invalid value, in one line naming the file and the field.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"{path}: not valid TOML: {err}") from None
+    data = load_toml(path, "scene file")
     try:
         return scene_from_dict(data)
     except ConfigError as err:

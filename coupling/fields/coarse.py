@@ -77,6 +77,11 @@ def uniform_grid(x_low: float, x_high: float, spacing: float) -> Grid:
     return Grid(np.linspace(x_low, x_high, n + 1))
 
 
+def sphere_volume(radius: np.ndarray) -> np.ndarray:
+    """Volume of spheres of the given radii, m3."""
+    return (4.0 / 3.0 * math.pi) * np.asarray(radius) ** 3
+
+
 def support_radius(kernel: str, width: float) -> float:
     """Half-width of the kernel's support, m."""
     return {"heaviside": 0.0, "lucy": width, "gaussian": 3.0 * width}[kernel]
@@ -308,7 +313,7 @@ def depth_averaged_fields(
     mw = w * mass[p]
     mass_pa = np.bincount(c, weights=mw, minlength=n) / area
     momentum_pa = np.bincount(c, weights=mw * vx[p], minlength=n) / area
-    volume_pa = np.bincount(c, weights=w * (4.0 / 3.0 * math.pi) * radius[p] ** 3, minlength=n) / area
+    volume_pa = np.bincount(c, weights=w * sphere_volume(radius[p]), minlength=n) / area
     h = thickness(c, n, z[p], radius[p], mw, rule)
     carried = mass_pa > 0
     u = np.divide(momentum_pa, mass_pa, out=np.full(n, np.nan), where=carried)

@@ -9,16 +9,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-
-def flatten(mapping: dict, prefix: str = "") -> dict[str, object]:
-    """Dotted keys of a nested mapping: ``{"geometry": {"slope_deg": 40}}`` -> ``{"geometry.slope_deg": 40}``."""
-    out: dict[str, object] = {}
-    for key, value in mapping.items():
-        if isinstance(value, dict):
-            out.update(flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
+from coupling.records import flatten_keys
 
 
 def swept_parameters(scenes: list[dict]) -> dict[str, list]:
@@ -26,7 +17,7 @@ def swept_parameters(scenes: list[dict]) -> dict[str, list]:
 
     Returns a mapping of coordinate name to the values, one per scene.
     """
-    flat = [flatten(s) for s in scenes]
+    flat = [flatten_keys(s) for s in scenes]
     keys = sorted({k for f in flat for k in f})
     differing = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat}) > 1]
     leaves = [k.rsplit(".", 1)[-1] for k in differing]

@@ -1,9 +1,11 @@
 """Turn a finished LIGGGHTS case into one netCDF4 file of depth-averaged fields.
 
-:func:`convert_case` reads the case's own records (``scene.json``,
-``deck.json``, ``run.json``), walks the particle dump frame by frame (bounded
-memory), coarse-grains each frame (:mod:`coupling.fields.coarse`), measures the impact
-(:mod:`coupling.fields.deadzone`), reads the wall-force log, and returns an
+:func:`convert_case` reads the case's own records (``scene.json``, checked
+against its deck, ``deck.json``, ``run.json``), walks the particle dump frame by
+frame (bounded memory), coarse-grains each frame (:mod:`coupling.fields.coarse`),
+measures the dead zone and run-up (:mod:`coupling.fields.deadzone`), takes the
+incoming flow upstream of the bore (:mod:`coupling.fields.incoming`), reads the
+wall-force and LIGGGHTS logs, and returns an
 :class:`xarray.Dataset` with dimensions ``time`` (dump frames), ``x`` (cells
 along the chute), ``force_time`` (force samples) and ``thermo_time`` (the
 kinetic energy from the LIGGGHTS log).
@@ -21,21 +23,28 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.fields.coarse import KERNELS, THICKNESS_RULES, depth_averaged_fields, support_radius, uniform_grid
-from coupling.dem.deck import RECORD_FILE, SCENE_FILE
-from coupling.fields.dump import iter_frames
-from coupling.dem.runner import LOG_FILE, RUN_FILE, thermo_series
 from coupling.atomic import atomic_output
-from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, incoming_flow, wall_runup
-from coupling.dem.scene import Scene, scene_from_dict
-from coupling.records import from_mapping, param, to_mapping
+from coupling.dem.casedir import CaseDirectory
+from coupling.dem.liggghts_log import thermo_series
+from coupling.dem.scene import Scene
+from coupling.fields.coarse import (
+    KERNELS,
+    THICKNESS_RULES,
+    depth_averaged_fields,
+    sphere_volume,
+    support_radius,
+    uniform_grid,
+)
+from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, wall_runup
+from coupling.fields.dump import iter_frames
+from coupling.fields.incoming import incoming_flow
 from coupling.fields.variables import attrs_of
+from coupling.records import from_mapping, param, to_mapping
+from shockmodel.constants import GRAVITY
 
 log = logging.getLogger(__name__)
 
-FIELDS_FILE = "fields.nc"
 PROGRESS_INTERVAL = 10.0  # s between progress lines of a long conversion
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
@@ -69,13 +78,13 @@ def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
         raise ValueError(f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
                          f"'radius' to outputs.fields")  # fmt: skip
     r = cols["radius"]
-    mass = cols["mass"] if "mass" in cols else scene.particles.density * (4.0 / 3.0 * math.pi) * r**3
+    mass = cols["mass"] if "mass" in cols else scene.particles.density * sphere_volume(r)
     speed = np.sqrt(cols["vx"] ** 2 + cols.get("vy", 0.0) ** 2 + cols.get("vz", 0.0) ** 2)
     return {"x": cols["x"], "y": cols["y"], "z": cols["z"], "r": r, "m": mass, "vx": cols["vx"], "speed": speed}
 
 
-def _force_series(case_dir: Path, record: dict, dt: float) -> xr.Dataset:
-    data = np.loadtxt(case_dir / record["force_file"], ndmin=2, comments="#")
+def _force_series(case: CaseDirectory, record: dict, dt: float) -> xr.Dataset:
+    data = np.loadtxt(case / case.FORCE, ndmin=2, comments="#")
     t = xr.DataArray(data[:, 0] * dt, dims="force_time", attrs=attrs_of("force_time"))
     names = {"wall_fx": "force_wall", "wall_fy": "force_wall_y", "wall_fz": "force_wall_z",
              "bed_fx": "force_bed_x", "bed_fy": "force_bed_y", "bed_fz": "force_bed_z"}  # fmt: skip
@@ -107,14 +116,14 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     ValueError
         The run did not succeed, or the dump lacks what the conversion needs.
     """
-    case_dir = Path(case_dir)
+    case = CaseDirectory(case_dir)
     settings = settings or Conversion()
-    run = json.loads((case_dir / RUN_FILE).read_text()) if (case_dir / RUN_FILE).exists() else None
+    run = case.read_json(case.RUN, missing_ok=True)
     if run is None or run["status"] != "success":
         raise ValueError(f"{case_dir}: no successful run to convert ({run['status'] if run else 'not run'})")
-    scene = scene_from_dict(json.loads((case_dir / SCENE_FILE).read_text()))
-    record = json.loads((case_dir / RECORD_FILE).read_text())
-    if not record["dump_file"]:
+    scene = case.scene()
+    record = case.record()
+    if not record["dump_steps"]:
         raise ValueError(f"{case_dir}: the scene dumps no particles (outputs.dump_interval = 0)")
     d50 = scene.d50
     g = scene.geometry
@@ -132,7 +141,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     last_line = started
     frames_out: dict[str, list] = {k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity",
                                                    "volume_fraction", "scalars")}  # fmt: skip
-    for frame in iter_frames(case_dir / record["dump_file"], record["dump_columns"]):
+    for frame in iter_frames(case / case.DUMP, record["dump_columns"]):
         p = _particle_arrays(frame, scene)
         f = depth_averaged_fields(p["x"], p["z"], p["r"], p["m"], p["vx"], grid=grid, width_y=g.width,
                                   kernel=settings.kernel, kernel_width=kernel_width,
@@ -142,15 +151,10 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                                     rest_speed=settings.rest_speed, gap=settings.contact_gap * d50)  # fmt: skip
         dz = dead_zone_measures(p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width,
                                 runup=runup)  # fmt: skip
-        x_s = wall - dz["length"]
-        h1, u1, phi1 = incoming_flow(f, grid, x_s - settings.window * d50, x_s)
-        upstream = grid.centres[grid.centres < x_s]
-        section = incoming_flow(f, grid, upstream[-1], x_s) if upstream.size else (0.0, float("nan"), 0.0)
         scalars = {"runup": runup, "dead_zone_length": dz["length"], "dead_zone_area": dz["area"],
                    "dead_zone_mass": dz["mass"], "dead_zone_volume_fraction": dz["volume_fraction"],
-                   "dead_zone_shape_coefficient": dz["shape_coefficient"], "bore_position": x_s,
-                   "h1": h1, "u1": u1, "phi1": phi1, "h1_section": section[0], "u1_section": section[1],
-                   "phi1_section": section[2], "particle_count": float(frame.count),
+                   "dead_zone_shape_coefficient": dz["shape_coefficient"], "bore_position": wall - dz["length"],
+                   "particle_count": float(frame.count),
                    "total_mass": float(p["m"].sum())}  # fmt: skip
         frames_out["time"].append(frame.step * dt)
         for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
@@ -158,12 +162,12 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         frames_out["scalars"].append(scalars)
         if time.perf_counter() - last_line > PROGRESS_INTERVAL:
             last_line = time.perf_counter()
-            log.info("%s: %d frames converted, t = %.3f s of %g s", case_dir, len(frames_out["time"]),
+            log.info("%s: %d frames converted, t = %.3f s of %g s", case.path, len(frames_out["time"]),
                      frame.step * dt, scene.numerics.duration)  # fmt: skip
     if not frames_out["time"]:
         raise ValueError(f"{case_dir}: the dump holds no complete frame")
     elapsed = time.perf_counter() - started
-    log.info("%s: %d frames converted in %.2f s", case_dir, len(frames_out["time"]), elapsed)
+    log.info("%s: %d frames converted in %.2f s", case.path, len(frames_out["time"]), elapsed)
 
     tx = ("time", "x")
     stack = {name: np.array(frames_out[key]) for name, key in (
@@ -181,10 +185,15 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
         "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
     })  # fmt: skip
-    thermo = thermo_series(case_dir / LOG_FILE)
+    ds.attrs.update({"d50_m": d50, "cell_length_m": float(grid.widths[0])})
+    for window, suffix in ((settings.window, ""), (None, "_section")):
+        upstream = incoming_flow(ds, window)
+        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
+    thermo = thermo_series(case / case.LOG)
     energy = xr.DataArray(thermo["kinetic_energy"], dims="thermo_time", attrs=attrs_of("kinetic_energy"),
                           coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))})  # fmt: skip
-    ds = xr.merge([ds, _force_series(case_dir, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override")
+    ds = xr.merge([ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")],
+                  combine_attrs="override")  # fmt: skip
     ds.attrs = {
         "Conventions": "CF-1.8",
         "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",

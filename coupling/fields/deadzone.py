@@ -1,4 +1,4 @@
-"""Impact diagnostics of one frame: dead zone, run-up, bore position, incoming flow.
+"""Impact diagnostics of one frame: dead zone, run-up, bore position.
 
 * **Dead zone**: the particles at rest (speed below ``rest_speed``) connected to
   the wall through contacts with other particles at rest: a particle is in
@@ -12,10 +12,8 @@
   centres lie within one d50 of the wall.
 * **Bore position** ``x_s``: the upslope end of the dead zone, ``L - l_dz``;
   the wall itself before a dead zone exists.
-* **Incoming flow**: thickness, mass-weighted velocity and volume fraction
-  averaged over the cells whose centres lie in ``[x_s - N d50, x_s)``, and the
-  same for the single cell just upstream of ``x_s``.  Without mass in the
-  window: ``h1 = 0``, ``phi1 = 0``, ``u1`` NaN.
+
+The incoming flow upstream of the bore is :mod:`coupling.fields.incoming`.
 """
 
 from __future__ import annotations
@@ -25,7 +23,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from coupling.fields.coarse import Fields, Grid, kernel_weights, thickness
+from coupling.fields.coarse import Grid, kernel_weights, sphere_volume, thickness
 
 
 def dead_zone_members(
@@ -100,7 +98,7 @@ def dead_zone_measures(
     p, c, w = kernel_weights(xm, grid, "heaviside", 0.0)
     area = float(np.sum(thickness(c, grid.size, zm[p], rm[p], w * mass[members][p]) * grid.widths))
     length = float(wall_x - np.min(xm - rm))
-    volume = float(np.sum(4.0 / 3.0 * np.pi * rm**3))
+    volume = float(np.sum(sphere_volume(rm)))
     return {
         "length": length,
         "area": area,
@@ -117,21 +115,3 @@ def wall_runup(x: np.ndarray, z: np.ndarray, r: np.ndarray, mass: np.ndarray, *,
         return 0.0
     group = np.zeros(int(near.sum()), dtype=int)
     return float(thickness(group, 1, z[near], r[near], mass[near])[0])
-
-
-def incoming_flow(fields: Fields, grid: Grid, x_from: float, x_to: float) -> tuple[float, float, float]:
-    """Thickness, mass-weighted velocity and volume fraction over the cells centred in ``[x_from, x_to)``.
-
-    Returns ``(h1, u1, phi1)``: length-weighted thickness, momentum over mass,
-    solid volume over thickness; ``(0, NaN, 0)`` without mass.
-    """
-    inside = (grid.centres >= x_from) & (grid.centres < x_to)
-    dx = grid.widths[inside]
-    mass = float(np.sum(fields.mass[inside] * dx))
-    if not inside.any() or mass <= 0:
-        return 0.0, float("nan"), 0.0
-    h_dx = float(np.sum(fields.thickness[inside] * dx))
-    h1 = h_dx / float(dx.sum())
-    u1 = float(np.sum(fields.momentum[inside] * dx)) / mass
-    phi1 = float(np.sum(fields.volume[inside] * dx)) / h_dx if h_dx > 0 else 0.0
-    return h1, u1, phi1

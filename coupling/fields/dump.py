@@ -4,7 +4,8 @@ Only one frame is held in memory at a time, so a long run of many particles can
 be read with bounded memory.
 
 Binary dumps (file name ending in ``.bin``) have no column names: the columns
-come from the case's record of its deck (``deck.json``, ``dump_columns``).
+come from the case's record of its deck (``dump_columns``, see
+:func:`columns_from_record`).
 Their frame layout (LIGGGHTS 3.8, little-endian) is: int64 step, int64 number
 of atoms, int32 triclinic flag, 6 x int32 boundary flags, 6 x float64 box
 bounds (+ 3 tilt factors when triclinic), int32 values per atom, int32 number
@@ -18,7 +19,6 @@ naming the file and the byte offset.
 
 from __future__ import annotations
 
-import json
 import struct
 import warnings
 from collections.abc import Iterator, Sequence
@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from coupling.dem.casedir import CaseDirectory
 
 _HEAD = struct.Struct("<qqi6i6d")
 _TILT = struct.Struct("<3d")
@@ -70,9 +72,8 @@ class Frame:
 
 
 def columns_from_record(case_dir: str | Path) -> list[str]:
-    """Dump columns recorded by the deck of a case directory (``deck.json``)."""
-    record = json.loads((Path(case_dir) / "deck.json").read_text())
-    return list(record["dump_columns"])
+    """Dump columns recorded by the deck of a case directory (its deck record)."""
+    return list(CaseDirectory(case_dir).record()["dump_columns"])
 
 
 def iter_frames(path: str | Path, columns: Sequence[str] | None = None) -> Iterator[Frame]:

@@ -1,0 +1,67 @@
+"""The campaign's ledger: one JSON line per run of a case, appended, never rewritten.
+
+Each line says when and where a case ran, with which versions, how long each
+stage took, and its outcome.  Rank 0 alone appends, in single writes, so a kill
+never leaves a partial line; :func:`recover_ledger` adds the runs that finished
+between a case's status and its ledger line.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from importlib.metadata import version
+from pathlib import Path
+
+from coupling.campaign.config import Campaign, Case
+from coupling.campaign.process import Outcome, finished_status
+
+#: The ledger's file name in a campaign's output directory.
+LEDGER_FILE = "ledger.jsonl"
+
+
+def ledger_path(campaign: Campaign) -> Path:
+    """The ledger of a campaign."""
+    return campaign.output / LEDGER_FILE
+
+
+def ledger_entry(campaign: Campaign, case: Case, outcome: Outcome, run_id: str, **extra) -> dict:
+    """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome."""
+    return {
+        "time": outcome.finished, "run_id": run_id, "token": outcome.token, "campaign": campaign.name,
+        "case_id": case.case_id, "packing": case.packing, "values": case.values, "host": outcome.host,
+        "ranks": outcome.ranks, "ranks_per_case": campaign.settings.ranks_per_case,
+        "wallimpact_version": version("wallimpact"), "liggghts_version": outcome.liggghts_version,
+        "status": outcome.status, "reason": outcome.reason, "timings": outcome.timings, **extra,
+    }  # fmt: skip
+
+
+def recover_ledger(campaign: Campaign, run_id: str) -> int:
+    """Append the runs that finished but were not yet in the ledger (a kill between the two); return how many.
+
+    A case's ``status.json`` is written before its ledger line, by another
+    rank; a campaign killed in between would otherwise lose that line.
+    """
+    path = ledger_path(campaign)
+    known = set()
+    if path.exists():
+        for line in path.read_text().splitlines():
+            known.add(json.loads(line).get("token"))
+    count = 0
+    for case in campaign.cases:
+        status = finished_status(campaign, case)
+        if status is not None and status.get("token") and status["token"] not in known:
+            entry = ledger_entry(campaign, case, Outcome.from_status(status), run_id, recovered=True)
+            append_ledger(path, entry)
+            count += 1
+    return count
+
+
+def append_ledger(path: Path, entry: dict) -> None:
+    """Append one JSON line to the ledger in a single write (no partial line on a kill)."""
+    line = (json.dumps(entry, sort_keys=True, default=str) + "\n").encode()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line)
+    finally:
+        os.close(fd)

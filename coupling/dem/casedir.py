@@ -1,0 +1,176 @@
+"""The case directory: one handle that owns a case's folder, names its files and checks itself.
+
+Modelled on signac's ``Job``.  Every per-case file name is defined here and
+nowhere else; the deck writer, the LIGGGHTS runner, the conversion, the
+campaign and the study all reach a case's files through a
+:class:`CaseDirectory`.
+
+A case directory holds, in the order they are made:
+
+=====================  ==========================================================
+``scene.json``         the resolved scene (every default filled in)
+``deck.json``          what readers need to know about the deck (steps, columns)
+``in.liggghts``        the deck, runnable with plain ``liggghts -in in.liggghts``
+``meshes/*.stl``       the chute's meshes
+``wall_force.txt``     the wall force logged by LIGGGHTS
+``post/particles.bin`` the particle dump
+``log.liggghts``       LIGGGHTS' log; ``screen.txt`` its screen output
+``run.json``           the run's outcome (:class:`coupling.dem.runner.RunResult`)
+``fields.nc``          the depth-averaged fields (:mod:`coupling.fields`)
+``model.nc``           the shock model fed with them (:mod:`coupling.analysis`)
+``status.json``        a campaign's record that the case is finished
+=====================  ==========================================================
+
+**Identity.**  A case is identified by :func:`coupling.records.canonical_hash`
+of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`); ``deck.json``
+records it when the deck is written.  :meth:`CaseDirectory.problem` says
+whether ``scene.json`` still hashes to that identity (and to the directory's
+name, for a campaign's case), so a hand-edited scene is reported and never
+trusted.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from coupling.atomic import atomic_output
+from coupling.dem.scene import Scene, scene_from_dict
+from coupling.records import ConfigError
+
+
+class CaseDirectory:
+    """A handle on one case's folder.
+
+    Parameters
+    ----------
+    path : str or Path
+        The folder (it need not exist yet).
+    """
+
+    SCENE = "scene.json"
+    RECORD = "deck.json"
+    DECK = "in.liggghts"
+    MESHES = "meshes"
+    FORCE = "wall_force.txt"
+    DUMP = "post/particles.bin"
+    LOG = "log.liggghts"
+    SCREEN = "screen.txt"
+    RUN = "run.json"
+    FIELDS = "fields.nc"
+    MODEL = "model.nc"
+    STATUS = "status.json"
+    #: The files a LIGGGHTS run and what follows it produce (removed before a new run, and only these).
+    PRODUCTS = (FORCE, DUMP, LOG, SCREEN, RUN, FIELDS, MODEL, STATUS)
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    def __repr__(self) -> str:
+        return f"CaseDirectory({str(self.path)!r})"
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    @property
+    def name(self) -> str:
+        """The folder's name (a campaign names it by the case id)."""
+        return self.path.name
+
+    @classmethod
+    def mesh(cls, name: str) -> str:
+        """Relative path of the STL file of mesh ``name``, as the deck names it."""
+        return f"{cls.MESHES}/{name}.stl"
+
+    def exists(self, name: str) -> bool:
+        """Whether the case's file ``name`` (one of the class's file names) exists."""
+        return (self.path / name).exists()
+
+    def is_case(self) -> bool:
+        """Whether the folder holds a deck record written by :func:`coupling.dem.deck.write_case`."""
+        record = self.read_json(self.RECORD, missing_ok=True)
+        return isinstance(record, dict) and "case_id" in record
+
+    def read_json(self, name: str, *, missing_ok: bool = False) -> Any:
+        """The parsed JSON file ``name`` of the case.
+
+        Raises
+        ------
+        FileNotFoundError
+            The file is missing (unless ``missing_ok``: then None).
+        ValueError
+            The file is not valid JSON; the message names it.
+        """
+        path = self.path / name
+        try:
+            text = path.read_text()
+        except FileNotFoundError:
+            if missing_ok:
+                return None
+            raise FileNotFoundError(f"{path}: missing (is {self.path} a case directory?)") from None
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}: not valid JSON ({err})") from None
+
+    def write_json(self, name: str, data: Any) -> Path:
+        """Write ``data`` as the JSON file ``name``, atomically (temporary name, then rename)."""
+        path = self.path / name
+        with atomic_output(path) as tmp:
+            tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+        return path
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write the text file ``name``, atomically."""
+        path = self.path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_output(path) as tmp:
+            tmp.write_text(text)
+        return path
+
+    def record(self) -> dict:
+        """The deck record (``deck.json``)."""
+        return self.read_json(self.RECORD)
+
+    def scene(self) -> Scene:
+        """The case's scene, after checking that ``scene.json`` still hashes to the deck's case id.
+
+        Raises
+        ------
+        ValueError
+            ``scene.json`` is invalid or was changed after the deck was written.
+        """
+        problem = self.problem()
+        if problem:
+            raise ValueError(f"{self.path}: {problem}")
+        return scene_from_dict(self.read_json(self.SCENE))
+
+    def problem(self, expected_id: str | None = None) -> str | None:
+        """What is wrong with the case's identity, or None.
+
+        ``scene.json`` must be a valid scene that hashes to the case id in
+        ``deck.json`` and, when given, to ``expected_id`` (a campaign's case
+        directory is named by it).
+        """
+        try:
+            data = self.read_json(self.SCENE)
+            record = self.record()
+            actual = scene_from_dict(data).case_id()
+        except (FileNotFoundError, ValueError) as err:  # ConfigError is a ValueError
+            return str(err) if not isinstance(err, ConfigError) else f"{self.SCENE} is not a valid scene: {err}"
+        if record.get("case_id") != actual:
+            return f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck"
+        if expected_id is not None and actual != expected_id:
+            return f"{self.SCENE} hashes to {actual}, not to its directory's case id {expected_id}"
+        return None
+
+    def clear_products(self) -> list[str]:
+        """Remove the files of :data:`PRODUCTS` (and nothing else); return the names removed."""
+        removed = []
+        for name in self.PRODUCTS:
+            path = self.path / name
+            if path.is_file() or path.is_symlink():
+                path.unlink()
+                removed.append(name)
+        return removed

@@ -1,0 +1,94 @@
+"""The incoming-flow rule on hand-made profiles with exact answers."""
+
+import numpy as np
+import pytest
+import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from coupling.fields.incoming import incoming_flow
+
+D50, DX = 0.02, 0.01  # m
+
+
+def profile(h, u, phi, rho_p=2500.0, bore=None):
+    """Fields of one or more frames on a uniform grid: thickness, velocity and volume fraction per cell."""
+    h, u, phi = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (h, u, phi))
+    x = (np.arange(h.shape[1]) + 0.5) * DX
+    mass = rho_p * phi * h
+    frames = xr.Dataset(
+        {
+            "thickness": (("time", "x"), h),
+            "mass_per_area": (("time", "x"), mass),
+            "momentum_per_area": (("time", "x"), mass * u),
+            "solid_volume_per_area": (("time", "x"), phi * h),
+            "bore_position": ("time", np.full(h.shape[0], x[-1] + DX / 2 if bore is None else bore)),
+        },
+        coords={"time": np.arange(h.shape[0]) * 0.1, "x": x},
+        attrs={"d50_m": D50, "cell_length_m": DX},
+    )
+    return frames
+
+
+def first_frame(frames, window):
+    return incoming_flow(frames, window).isel(time=0)
+
+
+def test_a_uniform_layer_is_its_own_incoming_flow():
+    frames = profile(np.full(40, 0.05), np.full(40, 2.0), np.full(40, 0.5))
+    for window in (1.0, 5.0, 15.0, None):
+        flow = first_frame(frames, window)
+        assert float(flow.h1) == pytest.approx(0.05, rel=1e-14)
+        assert float(flow.u1) == pytest.approx(2.0, rel=1e-14)
+        assert float(flow.phi1) == pytest.approx(0.5, rel=1e-14)
+
+
+def test_the_window_takes_the_cells_upstream_of_the_bore_only():
+    # 40 cells of 1 cm; the bore at x = 0.30 m; downstream of it a dense, resting deposit
+    x = (np.arange(40) + 0.5) * DX
+    h = np.where(x < 0.30, 0.04, 0.20)
+    u = np.where(x < 0.30, np.where(x < 0.20, 3.0, 1.0), 0.0)
+    phi = np.where(x < 0.30, 0.5, 0.6)
+    frames = profile(h, u, phi, bore=0.30)
+    five = first_frame(frames, 5.0)  # 5 d50 = 0.10 m: the ten cells in [0.20, 0.30), all at u = 1
+    assert float(five.u1) == pytest.approx(1.0, rel=1e-14) and float(five.h1) == pytest.approx(0.04, rel=1e-14)
+    ten = first_frame(frames, 10.0)  # 0.20 m: ten cells at 3 m/s, ten at 1 m/s, equal mass
+    assert float(ten.u1) == pytest.approx(2.0, rel=1e-14)
+    section = first_frame(frames, None)  # the single cell [0.29, 0.30)
+    assert float(section.u1) == pytest.approx(1.0, rel=1e-14) and float(section.phi1) == pytest.approx(0.5)
+
+
+def test_mass_weighting_of_the_velocity_and_volume_fraction():
+    # two cells of the window: thin and fast, thick and slow
+    frames = profile([0.01, 0.03], [4.0, 1.0], [0.4, 0.6])
+    flow = first_frame(frames, 1.0)  # 1 d50 = 2 cells
+    m1, m2 = 0.4 * 0.01, 0.6 * 0.03
+    assert float(flow.h1) == pytest.approx(0.02, rel=1e-14)
+    assert float(flow.u1) == pytest.approx((m1 * 4.0 + m2 * 1.0) / (m1 + m2), rel=1e-14)
+    assert float(flow.phi1) == pytest.approx((0.4 * 0.01 + 0.6 * 0.03) / 0.04, rel=1e-14)
+
+
+def test_no_mass_in_the_window_gives_zero_thickness_and_no_velocity_without_warnings():
+    frames = profile(np.zeros((2, 10)), np.full((2, 10), np.nan), np.zeros((2, 10)))
+    frames["bore_position"][:] = [0.1, 0.0]  # the second frame: the bore at the upper end, no cell upstream
+    for window in (15.0, None):
+        flow = incoming_flow(frames, window)
+        np.testing.assert_array_equal(flow.h1, [0.0, 0.0])
+        np.testing.assert_array_equal(flow.phi1, [0.0, 0.0])
+        assert bool(np.isnan(flow.u1).all())
+    assert flow.h1.attrs["units"] == "m" and "long_name" in flow.u1.attrs
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(0.0, 0.5), min_size=8, max_size=30),
+    st.floats(0.5, 20.0),
+    st.floats(-5.0, 5.0),
+)
+def test_a_window_that_holds_mass_keeps_it_and_grows_monotonically(heights, window, speed):
+    h = np.array(heights)
+    frames = profile(h, np.full(h.size, speed), np.full(h.size, 0.55))
+    narrow, wide = first_frame(frames, window), first_frame(frames, 2 * window)
+    assert float(narrow.h1) >= 0 and float(narrow.phi1) in (0.0, pytest.approx(0.55))
+    if float(narrow.h1) > 0:  # a wider window reaches further upstream: it sees flow whenever the narrow one does
+        assert float(wide.h1) > 0 and float(narrow.u1) == pytest.approx(speed, abs=1e-12)
