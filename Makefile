@@ -6,7 +6,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := liggghts openmpi-bin
 MPIRUN_FLAGS := $(shell [ "$$(id -u)" = 0 ] && echo --allow-run-as-root)
 
-.PHONY: setup demo model study test bench clean
+.PHONY: setup demo model study test test-fast lint bench clean
 
 $(STAMPS)/debian:
 	@mkdir -p $(STAMPS)
@@ -18,7 +18,7 @@ $(STAMPS)/debian:
 
 $(STAMPS)/python: pyproject.toml
 	@mkdir -p $(STAMPS)
-	$(PYTHON) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PYTHON) -m pip install --quiet --disable-pip-version-check -e '.[test,lint]'
 	@touch $@
 
 setup: $(STAMPS)/debian $(STAMPS)/python
@@ -29,8 +29,18 @@ demo: setup
 model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
+# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 2 min).
 test: setup
 	$(PYTHON) -m pytest
+
+# The edit-test loop: everything that needs neither LIGGGHTS nor MPI (seconds).
+test-fast: $(STAMPS)/python
+	$(PYTHON) -m pytest -m "not slow"
+
+lint: $(STAMPS)/python
+	$(PYTHON) -m ruff check .
+	$(PYTHON) -m ruff format --check .
+	$(PYTHON) -m mypy
 
 bench: setup
 	$(PYTHON) benchmarks/bench_bore.py

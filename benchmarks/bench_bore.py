@@ -77,8 +77,10 @@ def main() -> None:
     base_sol = solve_with_roots(subset["h1"], subset["u1"], subset["phi1"], subset["slope"])
     base = args.baseline / (time.perf_counter() - start)
 
-    print(f"vectorised solve_bore : {ours / 1e6:8.2f} M solutions/s (median of {args.repeat}, "
-          f"range {rates.min() / 1e6:.2f}-{rates.max() / 1e6:.2f}) over {args.n:,} inputs")
+    print(
+        f"vectorised solve_bore : {ours / 1e6:8.2f} M solutions/s (median of {args.repeat}, "
+        f"range {rates.min() / 1e6:.2f}-{rates.max() / 1e6:.2f}) over {args.n:,} inputs"
+    )
     print(f"numpy.roots per point : {base / 1e3:8.2f} k solutions/s over {args.baseline:,} inputs")
     print(f"ratio                 : {ours / base:8.0f} x")
     print(f"worst relative jump residual, solve_bore : {worst_residual(flows, sol):.2e}")

@@ -29,8 +29,10 @@ SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_s
 def campaign_file(directory: Path, cases: int, duration: float) -> Path:
     seeds = ", ".join(str(i + 1) for i in range(cases))
     path = directory / "bench.toml"
-    path.write_text(f'[campaign]\nbase_scene = "{SCENE}"\noutput = "out"\n\n[sweep]\n"numerics.seed" = [{seeds}]\n'
-                    f'"numerics.duration" = [{duration}]\n')  # fmt: skip
+    path.write_text(
+        f'[campaign]\nbase_scene = "{SCENE}"\noutput = "out"\n\n[sweep]\n"numerics.seed" = [{seeds}]\n'
+        f'"numerics.duration" = [{duration}]\n'
+    )
     return path
 
 
@@ -66,8 +68,10 @@ def main() -> None:
             own = t["total_s"] - t["dem_wall_s"]  # deck, conversion, model, records
             shares.append(own / t["dem_wall_s"])
             dem.append(t["dem_wall_s"])
-        print(f"{label}: LIGGGHTS {statistics.median(dem):.1f} s per case (median); package overhead "
-              f"{100 * statistics.median(shares):.1f} % of it (range {100 * min(shares):.1f}-{100 * max(shares):.1f} %)")
+        print(
+            f"{label}: LIGGGHTS {statistics.median(dem):.1f} s per case (median); package overhead "
+            f"{100 * statistics.median(shares):.1f} % of it (range {100 * min(shares):.1f}-{100 * max(shares):.1f} %)"
+        )
 
 
 if __name__ == "__main__":

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.fields.convert import convert_case
 from coupling.dem.deck import write_case
-from coupling.fields.dump import iter_frames
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
+from coupling.fields.convert import convert_case
+from coupling.fields.dump import iter_frames
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_small.toml"
 
@@ -66,8 +66,10 @@ def main() -> None:
     print(f"DEM run: {run['wall_time']:.2f} s wall, {run['cpu_time']:.2f} s CPU on {run['ranks']} rank(s)")
     print(f"read bytes with numpy : {np.median(t_bytes):7.3f} s  ({size_mb / np.median(t_bytes):8.0f} MB/s)")
     print(f"read frames           : {np.median(t_read):7.3f} s  ({size_mb / np.median(t_read):8.0f} MB/s)")
-    print(f"convert to fields     : {conv:7.3f} s  ({size_mb / conv:8.1f} MB/s, "
-          f"{particle_frames / conv / 1e6:.2f} M particle-frames/s; range {t_convert.min():.3f}-{t_convert.max():.3f} s)")
+    print(
+        f"convert to fields     : {conv:7.3f} s  ({size_mb / conv:8.1f} MB/s, "
+        f"{particle_frames / conv / 1e6:.2f} M particle-frames/s; range {t_convert.min():.3f}-{t_convert.max():.3f} s)"
+    )
     print(f"conversion / read bytes : {conv / np.median(t_bytes):8.1f} x")
     print(f"conversion / DEM wall   : {100 * conv / run['wall_time']:8.1f} %")
     print(f"conversion / DEM CPU    : {100 * conv / run['cpu_time']:8.1f} %")

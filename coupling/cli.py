@@ -28,8 +28,12 @@ def _simulate(args: argparse.Namespace) -> None:
     from coupling.dem.runner import run_case
 
     log = logging.getLogger("wallimpact")
-    result = run_case(args.case, ranks=args.ranks, timeout=args.timeout,
-                      progress=lambda t: log.info("%s: simulated %.3f s", args.case, t))  # fmt: skip
+    result = run_case(
+        args.case,
+        ranks=args.ranks,
+        timeout=args.timeout,
+        progress=lambda t: log.info("%s: simulated %.3f s", args.case, t),
+    )
     if not result.ok:
         raise RuntimeError(f"{args.case}: {result.status}: {result.reason}")
 
@@ -38,8 +42,11 @@ def _convert(args: argparse.Namespace) -> None:
     from coupling.dem.casedir import CaseDirectory
     from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
 
-    given = {k: v for k, v in (("kernel", args.kernel), ("width", args.width), ("spacing", args.spacing),
-                               ("window", args.window)) if v is not None}  # fmt: skip
+    given = {
+        k: v
+        for k, v in (("kernel", args.kernel), ("width", args.width), ("spacing", args.spacing), ("window", args.window))
+        if v is not None
+    }
     settings = conversion_from_dict(given)
     for case in args.cases:
         path = write_fields(convert_case(case, settings), CaseDirectory(case) / CaseDirectory.FIELDS)
@@ -47,8 +54,6 @@ def _convert(args: argparse.Namespace) -> None:
 
 
 def _run(args: argparse.Namespace) -> None:
-    from mpi4py import MPI
-
     from coupling.campaign.assemble import write_campaign
     from coupling.campaign.config import load_campaign
     from coupling.campaign.ledger import ledger_path
@@ -56,12 +61,11 @@ def _run(args: argparse.Namespace) -> None:
 
     campaign = load_campaign(args.campaign, output=args.output)
     outcomes = run_campaign(campaign, retry_failed=args.retry_failed, progress_interval=args.progress)
-    if MPI.COMM_WORLD.Get_rank() == 0:
+    if outcomes is not None:  # world rank 0
         write_campaign(campaign)
         failed = [o for o in outcomes.values() if o.status != "success"]
         if failed:
-            logging.getLogger("wallimpact").warning("%d case(s) failed; see %s", len(failed),
-                                                    ledger_path(campaign))  # fmt: skip
+            logging.getLogger("wallimpact").warning("%d case(s) failed; see %s", len(failed), ledger_path(campaign))
 
 
 def _study(args: argparse.Namespace) -> None:

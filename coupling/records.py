@@ -57,8 +57,15 @@ def param(
     choices : tuple, optional
         The allowed values of a name (or of each item of a list).
     """
-    meta = {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
-            "high_open": high_open, "choices": choices}  # fmt: skip
+    meta = {
+        "unit": unit,
+        "doc": doc,
+        "low": low,
+        "high": high,
+        "low_open": low_open,
+        "high_open": high_open,
+        "choices": choices,
+    }
     if isinstance(default, list):
         frozen = tuple(default)
         return dataclasses.field(default=frozen, metadata=meta)
@@ -157,8 +164,8 @@ def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
     values = {}
     for name, field in fields.items():
         dotted = f"{prefix}{name}"
-        kind = hints[name]
-        if dataclasses.is_dataclass(kind):
+        kind: Any = hints[name]
+        if isinstance(kind, type) and dataclasses.is_dataclass(kind):
             values[name] = from_mapping(kind, data.get(name, {}), f"{dotted}.")
         elif name in data:
             values[name] = _check_leaf(dotted, data[name], kind, field.metadata)
@@ -171,7 +178,7 @@ def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
 
 def to_mapping(record: Any) -> dict[str, Any]:
     """The canonical mapping of a record: every field, defaults included, tuples as lists."""
-    out = {}
+    out: dict[str, Any] = {}
     for field in dataclasses.fields(record):
         value = getattr(record, field.name)
         if dataclasses.is_dataclass(value):
@@ -188,8 +195,8 @@ def describe(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:
     rows = []
     hints = typing.get_type_hints(cls)
     for field in dataclasses.fields(cls):
-        kind = hints[field.name]
-        if dataclasses.is_dataclass(kind):
+        kind: Any = hints[field.name]
+        if isinstance(kind, type) and dataclasses.is_dataclass(kind):
             rows += describe(kind, f"{prefix}{field.name}.")
             continue
         meta = field.metadata

@@ -8,8 +8,8 @@ compared with; :mod:`.variables` declares every output once and
 :mod:`.constants` holds the one ``g``.
 """
 
-from shockmodel.constants import GRAVITY
 from shockmodel.bore import PHI_MAX, BoreSolution, jump_residuals, solve_bore
+from shockmodel.constants import GRAVITY
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
 from shockmodel.history import wall_force_history
 

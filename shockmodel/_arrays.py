@@ -107,13 +107,13 @@ def apply_elementwise(
     """
     names = list(inputs)
     if is_xarray(inputs):
-        arrays = [v if isinstance(v, xr.DataArray) else xr.DataArray(v) for v in inputs.values()]
+        given = [v if isinstance(v, xr.DataArray) else xr.DataArray(v) for v in inputs.values()]
         try:
-            arrays = xr.broadcast(*xr.align(*arrays, join="exact"))
+            aligned = xr.broadcast(*xr.align(*given, join="exact"))
         except ValueError as err:
             raise ValueError(f"inputs {', '.join(names)} have mismatched dimensions: {err}") from None
-        result = func(*(a.data for a in arrays))
-        template = arrays[0]
+        result = func(*(a.data for a in aligned))
+        template = aligned[0]
         return tuple(
             xr.DataArray(r, dims=template.dims, coords=template.coords, name=n, attrs=attrs_of(n))
             for r, n in zip(result, outputs)

@@ -69,6 +69,7 @@ gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,9 +125,12 @@ class BoreSolution:
             Variables ``h2``, ``vn``, ``force_jump`` and ``froude``.
         """
         fields = {"h2": self.h2, "vn": self.vn, "force_jump": self.force, "froude": self.froude}
-        if not all(isinstance(v, xr.DataArray) for v in fields.values()):
-            raise TypeError("to_dataset needs a solution computed from xarray.DataArray inputs")
-        return xr.Dataset({k: v.rename(k) for k, v in fields.items()})
+        arrays = {}
+        for name, value in fields.items():
+            if not isinstance(value, xr.DataArray):
+                raise TypeError("to_dataset needs a solution computed from xarray.DataArray inputs")
+            arrays[name] = value.rename(name)
+        return xr.Dataset(arrays)
 
 
 def compression(delta: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -211,8 +215,10 @@ def _no_bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos):
     return h2, vn, force, froude
 
 
-def _solve_block(h1, u1, phi1, phi2, slope_deg, rho_p, width, g, h2, vn, force, froude):
-    """Fill the output blocks ``h2, vn, force, froude`` from one block of inputs."""
+def _solve_block(inputs, g, outputs):
+    """Fill the output blocks ``h2, vn, force, froude`` from one block of inputs ``h1 .. width``."""
+    h1, u1, phi1, phi2, slope_deg, rho_p, width = inputs
+    h2, vn, force, froude = outputs
     g_h1_cos = g * np.cos(np.deg2rad(slope_deg))
     g_h1_cos *= h1
     bore = (h1 > 0.0) & (u1 > 0.0) & (phi1 > 0.0)
@@ -233,7 +239,7 @@ def _solve_block(h1, u1, phi1, phi2, slope_deg, rho_p, width, g, h2, vn, force, 
     _bore_values(*picked, *outs)
     rest = ~bore
     values = _no_bore_values(*(a[rest] for a in inputs[:-1]))
-    for out, bore_part, rest_part in zip((h2, vn, force, froude), outs + [froude[bore]], values):
+    for out, bore_part, rest_part in zip((h2, vn, force, froude), [*outs, froude[bore]], values):
         out[bore] = bore_part
         out[rest] = rest_part
 
@@ -254,7 +260,7 @@ def _solve_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, g):
         block = [a if isinstance(a, float) else a[start:stop] for a in flat]
         for i in range(3):  # the incoming flow is always handled as arrays
             block[i] = np.broadcast_to(block[i], (stop - start,))
-        _solve_block(*block, g, *(o[start:stop] for o in outputs))
+        _solve_block(block, g, [o[start:stop] for o in outputs])
     return tuple(o.reshape(shape) for o in outputs)
 
 
@@ -352,7 +358,7 @@ def solve_bore(
     check_flow_parameters(slope_deg, rho_p, width, g)
     inputs = {"h1": h1, "u1": u1, "phi1": phi1, "phi2": phi2, "slope_deg": slope_deg, "rho_p": rho_p, "width": width}
     h2, vn, force, froude = apply_elementwise(
-        lambda *a: _solve_kernel(*a, float(g)), inputs, ("h2", "vn", "force_jump", "froude")
+        functools.partial(_solve_kernel, g=float(g)), inputs, ("h2", "vn", "force_jump", "froude")
     )
     return BoreSolution(h2=h2, vn=vn, force=force, froude=froude)
 
@@ -387,8 +393,8 @@ def jump_residuals(
     mom_flux = flux_in * u1
     p_in = 0.5 * phi1 * c * h1 * h1
     p_out = 0.5 * phi2 * c * h2 * h2
-    mass_scale = abs(flux_in) + abs(flux_out)
-    mom_scale = abs(mom_flux) + p_in + p_out
-    mass = abs(flux_in - flux_out) / np.where(mass_scale > 0, mass_scale, 1.0)
-    momentum = abs(mom_flux + p_in - p_out) / np.where(mom_scale > 0, mom_scale, 1.0)
+    mass_scale = np.abs(flux_in) + np.abs(flux_out)
+    mom_scale = np.abs(mom_flux) + p_in + p_out
+    mass = np.abs(flux_in - flux_out) / np.where(mass_scale > 0, mass_scale, 1.0)
+    momentum = np.abs(mom_flux + p_in - p_out) / np.where(mom_scale > 0, mom_scale, 1.0)
     return mass, momentum

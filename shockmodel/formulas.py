@@ -7,6 +7,8 @@ The bulk density of the flow is ``rho_p * phi``.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from shockmodel._arrays import Array, apply_elementwise, check_range
@@ -59,7 +61,7 @@ def hydrostatic_force(
     _check_layer(h, rho_bulk, width, "k_hydrostatic", k)
     check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
     inputs = {"h": h, "rho_bulk": rho_bulk, "slope_deg": slope_deg, "width": width, "k": k}
-    return apply_elementwise(lambda *a: _hydrostatic(*a, g), inputs, ("force_hydrostatic",))[0]
+    return apply_elementwise(functools.partial(_hydrostatic, g=g), inputs, ("force_hydrostatic",))[0]
 
 
 def hydrodynamic_force(h: Array, u: Array, rho_bulk: Array, *, width: Array, c_d: Array = 1.0) -> Array:

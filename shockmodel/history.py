@@ -32,9 +32,9 @@ import xarray as xr
 
 from shockmodel._arrays import Array, check_range
 from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
+from shockmodel.constants import GRAVITY
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
 from shockmodel.variables import attrs_of
-from shockmodel.constants import GRAVITY
 
 INCOMING = ("h1", "u1", "phi1")
 
@@ -42,7 +42,9 @@ INCOMING = ("h1", "u1", "phi1")
 def _check_incoming_dataset(incoming: xr.Dataset) -> None:
     """Validate the structure of the incoming-flow Dataset (one-line errors)."""
     if not isinstance(incoming, xr.Dataset):
-        raise ValueError(f"incoming must be an xarray.Dataset with {', '.join(INCOMING)}; got {type(incoming).__name__}")
+        raise ValueError(
+            f"incoming must be an xarray.Dataset with {', '.join(INCOMING)}; got {type(incoming).__name__}"
+        )
     missing = [v for v in INCOMING if v not in incoming]
     if missing:
         raise ValueError(f"incoming lacks the variable(s) {', '.join(missing)}")
@@ -151,15 +153,24 @@ def wall_force_history(
     check_range("c_hydrodynamic", c_hydrodynamic, 0.0, None)
     check_flow_parameters(slope_deg, rho_p, width, g)
     values = {
-        "phi_dz": phi_dz, "mu_dz": mu_dz, "c_dz": c_dz, "h_plus": h_plus, "m_tot": m_tot,
-        "slope_deg": slope_deg, "rho_p": rho_p, "width": width,
-        "k_hydrostatic": k_hydrostatic, "c_hydrodynamic": c_hydrodynamic,
-    }  # fmt: skip
+        "phi_dz": phi_dz,
+        "mu_dz": mu_dz,
+        "c_dz": c_dz,
+        "h_plus": h_plus,
+        "m_tot": m_tot,
+        "slope_deg": slope_deg,
+        "rho_p": rho_p,
+        "width": width,
+        "k_hydrostatic": k_hydrostatic,
+        "c_hydrodynamic": c_hydrodynamic,
+    }
     p = {name: _as_parameter(name, value) for name, value in values.items()}
     h1, u1, phi1 = (incoming[v] for v in INCOMING)
 
-    bore = solve_bore(h1, u1, phi1, phi2=p["phi_dz"], slope_deg=p["slope_deg"], rho_p=p["rho_p"], width=p["width"], g=g)
-    shock_distance = abs(bore.vn).cumulative_integrate("time")
+    bore = solve_bore(
+        h1, u1, phi1, phi2=p["phi_dz"], slope_deg=p["slope_deg"], rho_p=p["rho_p"], width=p["width"], g=g
+    ).to_dataset()
+    shock_distance = np.abs(bore.vn).cumulative_integrate("time")
     highest = _running_max(bore.h2, "time")
     runup = xr.where(highest > 0, highest + p["h_plus"], 0.0)
     weight_per_length = g * p["rho_p"] * p["phi_dz"] * p["c_dz"] * runup * p["width"]
@@ -168,16 +179,25 @@ def wall_force_history(
     weight = xr.where(capped, full_weight, weight_per_length * shock_distance)
     length = xr.where(capped, full_weight / weight_per_length.where(capped), shock_distance)
     alpha = np.deg2rad(p["slope_deg"])
-    wall = np.maximum(bore.force + weight * (np.sin(alpha) - p["mu_dz"] * np.cos(alpha)), 0.0)
+    wall = np.maximum(bore.force_jump + weight * (np.sin(alpha) - p["mu_dz"] * np.cos(alpha)), 0.0)
     rho_bulk = p["rho_p"] * phi1
     kw = {"width": p["width"]}
     fields = {
-        "h1": h1, "u1": u1, "phi1": phi1, "froude": bore.froude, "h2": bore.h2, "vn": bore.vn,
-        "force_jump": bore.force, "shock_distance": shock_distance, "dead_zone_length": length,
-        "runup": runup, "dead_zone_weight": weight, "force_wall": wall,
+        "h1": h1,
+        "u1": u1,
+        "phi1": phi1,
+        "froude": bore.froude,
+        "h2": bore.h2,
+        "vn": bore.vn,
+        "force_jump": bore.force_jump,
+        "shock_distance": shock_distance,
+        "dead_zone_length": length,
+        "runup": runup,
+        "dead_zone_weight": weight,
+        "force_wall": wall,
         "force_hydrostatic": hydrostatic_force(h1, rho_bulk, slope_deg=p["slope_deg"], k=p["k_hydrostatic"], g=g, **kw),
         "force_hydrodynamic": hydrodynamic_force(h1, u1, rho_bulk, c_d=p["c_hydrodynamic"], **kw),
-    }  # fmt: skip
+    }
     out = xr.Dataset({name: field.assign_attrs(attrs_of(name)) for name, field in fields.items()})
     out = out.assign_coords({name: value for name, value in p.items() if name not in out.dims})
     out.coords["g"] = xr.DataArray(float(g), attrs=attrs_of("g"))

@@ -21,8 +21,8 @@ import xarray as xr
 
 from shockmodel._arrays import Array, check_range
 from shockmodel.bore import PHI_MAX
-from shockmodel.variables import attrs_of
 from shockmodel.constants import GRAVITY
+from shockmodel.variables import attrs_of
 
 
 def incoming_surge(
@@ -72,23 +72,30 @@ def incoming_surge(
     time = np.asarray(time, dtype=float)
     if time.ndim != 1 or time.size < 2 or not np.all(np.diff(time) > 0) or time[0] < 0:
         raise ValueError("time must be a 1-D, strictly increasing array of at least 2 samples from 0 s")
-    for name, value, low in (("m_tot", m_tot, 0.0), ("rho_p", rho_p, 0.0), ("width", width, 0.0),
-                             ("travel", travel, 0.0), ("rise_time", rise_time, 0.0)):  # fmt: skip
+    for name, value, low in (
+        ("m_tot", m_tot, 0.0),
+        ("rho_p", rho_p, 0.0),
+        ("width", width, 0.0),
+        ("travel", travel, 0.0),
+        ("rise_time", rise_time, 0.0),
+    ):
         check_range(name, value, low, None)
     check_range("phi1", phi1, 0.0, PHI_MAX)
     check_range("mu_bed", mu_bed, 0.0, None, low_open=False)
     check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
     alpha = np.deg2rad(xr.DataArray(slope_deg) if not isinstance(slope_deg, xr.DataArray) else slope_deg)
     drive = np.maximum(np.sin(alpha) - mu_bed * np.cos(alpha), 0.0)
-    u0 = np.sqrt(2.0 * g * travel * drive)
+    u0 = xr.DataArray(np.sqrt(2.0 * g * travel * drive))
     t = xr.DataArray(time, dims="time", coords={"time": time})
     moving = u0 > 0
     h_peak = m_tot / (np.e * rho_p * phi1 * width * rise_time * u0.where(moving))
     h1 = (h_peak * (t / rise_time) * np.exp(1.0 - t / rise_time)).fillna(0.0)
     u1 = (u0.where(moving) + 0.0 * t).where(h1 > 0)
     phi = xr.where(h1 > 0, phi1, 0.0)
-    out = xr.Dataset({"h1": h1.transpose("time", ...), "u1": u1.transpose("time", ...), "phi1": phi.transpose("time", ...)})
-    for name in out.data_vars:
-        out[name].attrs = attrs_of(name)
+    out = xr.Dataset(
+        {"h1": h1.transpose("time", ...), "u1": u1.transpose("time", ...), "phi1": phi.transpose("time", ...)}
+    )
+    for variable in out.data_vars:
+        out[variable].attrs = attrs_of(str(variable))
     out["time"].attrs = {"units": "s", "long_name": "time since the front reached the wall"}
     return out

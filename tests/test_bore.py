@@ -182,20 +182,20 @@ def test_bad_input_names_the_parameter(kwargs, name):
 
 
 def test_numpy_inputs_that_do_not_broadcast_are_refused():
-    with pytest.raises(ValueError, match="do not broadcast"):
+    with pytest.raises(ValueError, match=r"do not broadcast"):
         solve(np.ones(3) * 0.1, np.ones(4), 0.5)
 
 
 def test_dataarrays_with_conflicting_coordinates_are_refused():
     h1 = xr.DataArray([0.1, 0.2], dims="case", coords={"case": [0, 1]})
     u1 = xr.DataArray([1.0, 2.0, 3.0], dims="case", coords={"case": [0, 1, 2]})
-    with pytest.raises(ValueError, match="mismatched dimensions"):
+    with pytest.raises(ValueError, match=r"mismatched dimensions"):
         solve(h1, u1, 0.5)
 
 
 def test_mixing_numpy_arrays_and_dataarrays_is_refused():
     h1 = xr.DataArray([0.1, 0.2], dims="case")
-    with pytest.raises(ValueError, match="u1 must be xarray.DataArray"):
+    with pytest.raises(ValueError, match=r"u1 must be xarray.DataArray"):
         solve(h1, np.array([1.0, 2.0]), 0.5)
 
 
@@ -214,9 +214,15 @@ def test_sweep_over_three_named_dimensions_equals_a_loop_over_scalars():
             for i_p in range(3):
                 for i_w in range(2):
                     one = solve_bore(
-                        float(h1[it]), float(u1[it]), float(phi1[it]), phi2=float(phi2[i_p]),
-                        slope_deg=float(slope[i_s]), rho_p=RHO, width=float(width[i_w]), g=G,
-                    )  # fmt: skip
+                        float(h1[it]),
+                        float(u1[it]),
+                        float(phi1[it]),
+                        phi2=float(phi2[i_p]),
+                        slope_deg=float(slope[i_s]),
+                        rho_p=RHO,
+                        width=float(width[i_w]),
+                        g=G,
+                    )
                     at = {"time": it, "slope": i_s, "phi_dz": i_p, "width": i_w}
                     for name in ("h2", "vn", "force", "froude"):
                         assert float(getattr(sol, name)[at]) == float(getattr(one, name))

@@ -13,12 +13,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import ROOT
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
 from coupling.dem.deck import write_case
+from coupling.dem.liggghts_log import latest_simulated_time
 from coupling.dem.runner import child_environment
 from coupling.records import ConfigError
+
+from conftest import ROOT
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 WALLIMPACT = [sys.executable, "-m", "coupling.cli"]
@@ -68,8 +70,10 @@ def test_ranks_per_case_larger_than_the_job_fails_before_any_case(tmp_path, caps
 
 
 def test_sweeps_combine_as_products_and_zips_and_packings_vary_the_seed(tmp_path):
-    sweep = ('"geometry.slope_deg" = [30.0, 40.0, 50.0]\n[[sweep.together]]\n'
-             '"release.mass" = [1.0, 2.0]\n"release.length" = [0.2, 0.25]')  # fmt: skip
+    sweep = (
+        '"geometry.slope_deg" = [30.0, 40.0, 50.0]\n[[sweep.together]]\n'
+        '"release.mass" = [1.0, 2.0]\n"release.length" = [0.2, 0.25]'
+    )
     campaign = load_campaign(write_campaign(tmp_path, sweep, "packings = 2"))
     assert len(campaign.cases) == 3 * 2 * 2
     pairs = {(c.values["release.mass"], c.values["release.length"]) for c in campaign.cases}
@@ -89,12 +93,15 @@ def faulty(tmp_path_factory):
     return path, done
 
 
+@pytest.mark.slow
 def test_a_failing_case_is_recorded_and_the_others_finish(faulty):
     path, done = faulty
     assert done.returncode == 0, done.stderr[-3000:]
     out = path.parent / "out"
-    statuses = {json.loads(p.read_text())["values"]["numerics.duration"]: json.loads(p.read_text())
-                for p in out.glob("cases/*/status.json")}  # fmt: skip
+    statuses = {
+        json.loads(p.read_text())["values"]["numerics.duration"]: json.loads(p.read_text())
+        for p in out.glob("cases/*/status.json")
+    }
     assert statuses[60.0]["status"] == "timeout" and "timeout" in statuses[60.0]["reason"]
     assert statuses[0.3]["status"] == statuses[0.4]["status"] == "success"
     ledger = [json.loads(line) for line in (out / "ledger.jsonl").read_text().splitlines()]
@@ -109,15 +116,18 @@ def test_a_failing_case_is_recorded_and_the_others_finish(faulty):
     assert re.search(r"on rank \d: \d+\.\d\d/60 s", log)  # a running case against its end time
 
 
+@pytest.mark.slow
 def test_rerunning_skips_finished_cases(faulty):
     path, _ = faulty
-    ledger = path.parent / "out" / "ledger.jsonl"
+    out = path.parent / "out"
+    ledger = out / "ledger.jsonl"
     before = ledger.read_text()
-    start = time.monotonic()
+    files = {p: p.stat().st_mtime_ns for p in out.glob("cases/*/*") if p.is_file()}
     done = mpirun(2, "run", str(path))
     assert done.returncode == 0, done.stderr[-3000:]
     assert ledger.read_text() == before
-    assert time.monotonic() - start < 30
+    assert re.search(r": 3 cases, 0 to run", done.stderr + done.stdout)
+    assert {p: p.stat().st_mtime_ns for p in out.glob("cases/*/*") if p.is_file()} == files  # no case touched
 
 
 def every_file_is_whole(out: Path):
@@ -130,17 +140,26 @@ def every_file_is_whole(out: Path):
             ds.load()
 
 
+@pytest.mark.slow
 def test_a_killed_campaign_resumes_and_finishes(tmp_path):
     path = write_campaign(tmp_path, '"numerics.seed" = [1, 2, 3, 4, 5, 6]')
     cmd = ["mpirun", "-np", "2", *WALLIMPACT, "run", str(path)]
-    proc = subprocess.Popen(cmd, env=child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, env=child_environment(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     out = tmp_path / "out"
-    deadline = time.monotonic() + 120
-    while not list(out.glob("cases/*/status.json")) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(0.7)  # into the middle of the next cases
-    os.killpg(proc.pid, signal.SIGKILL)
+
+    def running():  # cases without a status whose LIGGGHTS has printed progress after the release
+        return [
+            d
+            for d in out.glob("cases/*")
+            if not (d / "status.json").exists() and latest_simulated_time(d / "log.liggghts") > 0
+        ]
+
+    deadline = time.monotonic() + 120  # a limit on waiting, not a measured time
+    while not (list(out.glob("cases/*/status.json")) and running()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # one case finished, another in the middle of its run
     proc.wait()
     finished = len(list(out.glob("cases/*/status.json")))
     assert 1 <= finished < 6
@@ -156,6 +175,7 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
     assert {e["case_id"] for e in ledger} == {c.case_id for c in load_campaign(path).cases}
 
 
+@pytest.mark.slow
 def test_packings_land_along_a_packing_dimension(tmp_path):
     path = write_campaign(tmp_path, '"geometry.slope_deg" = [35.0, 45.0]', "packings = 3")
     done = mpirun(2, "run", str(path))

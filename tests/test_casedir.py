@@ -6,12 +6,13 @@ import time
 
 import pytest
 
-from conftest import ROOT
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import Outcome, _record, ensemble, finished_status
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.scene import load_scene
+
+from conftest import ROOT
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 
@@ -31,7 +32,7 @@ def test_a_written_case_checks_itself_and_a_hand_edited_scene_is_refused(tmp_pat
     assert "not to its directory's case id" in case.problem(expected_id="0" * 16)
     edit_scene(case, geometry={"slope_deg": 10.0})
     assert "not to the case id" in case.problem()
-    with pytest.raises(ValueError, match="scene.json hashes to"):
+    with pytest.raises(ValueError, match=r"scene.json hashes to"):
         case.scene()
     (case / case.SCENE).write_text("{not json")
     assert "not valid JSON" in case.problem()
@@ -55,7 +56,7 @@ def test_every_per_case_file_is_named_once_and_products_are_all_that_is_cleared(
 def test_a_folder_that_is_not_a_case_is_never_overwritten(tmp_path):
     (tmp_path / "scene.json").write_text('{"mine": true}')
     for overwrite in (False, True):
-        with pytest.raises(FileExistsError, match="no case record"):
+        with pytest.raises(FileExistsError, match=r"no case record"):
             write_case(load_scene(TINY), tmp_path, overwrite=overwrite)
     assert (tmp_path / "scene.json").read_text() == '{"mine": true}'
     assert not (tmp_path / "in.liggghts").exists()

@@ -31,9 +31,18 @@ def cumulative_thickness(centres, r):
 
 def fields(x, z, r, m, vx, kernel="heaviside", width=0.05, spacing=0.05, rule="cumulative"):
     grid = uniform_grid(0.0, L, width if kernel == "heaviside" else spacing)
-    return grid, depth_averaged_fields(np.asarray(x, float), np.asarray(z, float), np.asarray(r, float),
-                                       np.asarray(m, float), np.asarray(vx, float), grid=grid, width_y=W,
-                                       kernel=kernel, kernel_width=width, rule=rule)  # fmt: skip
+    return grid, depth_averaged_fields(
+        np.asarray(x, float),
+        np.asarray(z, float),
+        np.asarray(r, float),
+        np.asarray(m, float),
+        np.asarray(vx, float),
+        grid=grid,
+        width_y=W,
+        kernel=kernel,
+        kernel_width=width,
+        rule=rule,
+    )
 
 
 def lucy_pdf(s, c):
@@ -50,14 +59,16 @@ def gauss_pdf(s, w):
 @pytest.mark.parametrize("x0", [0.5, 0.013, 0.9987])
 def test_cell_weights_are_the_kernel_integrated_over_each_cell(kernel, width, x0):
     grid = uniform_grid(0.0, L, 0.02)
-    p, c, w = kernel_weights(np.array([x0]), grid, kernel, width)
+    _p, c, w = kernel_weights(np.array([x0]), grid, kernel, width)
     got = np.bincount(c, weights=w, minlength=grid.size)
     pdf = {"lucy": lucy_pdf, "gaussian": gauss_pdf}[kernel]
     expected = []
     for a, b in zip(grid.edges[:-1], grid.edges[1:]):
         # the particle and its mirror images at both ends
-        total = sum(quad(pdf, a - centre, b - centre, args=(width,), epsabs=1e-14, epsrel=1e-13)[0]
-                    for centre in (x0, -x0, 2 * L - x0))  # fmt: skip
+        total = sum(
+            quad(pdf, a - centre, b - centre, args=(width,), epsabs=1e-14, epsrel=1e-13)[0]
+            for centre in (x0, -x0, 2 * L - x0)
+        )
         expected.append(total)
     np.testing.assert_allclose(got, expected, atol=1e-12)
     assert got.sum() == pytest.approx(1.0, abs=1e-14)
@@ -85,7 +96,7 @@ def lattice(layers, r=0.005, speed=lambda z: 2.0 + 0 * z):
     xs = np.arange(r, L, d)
     ys = np.arange(r, W, d)
     zs = r + d * np.arange(layers)
-    X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+    X, _Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     x, z = X.ravel(), Z.ravel()
     return x, z, np.full(x.size, r), np.full(x.size, 1e-3), speed(z), zs, r
 
@@ -93,7 +104,7 @@ def lattice(layers, r=0.005, speed=lambda z: 2.0 + 0 * z):
 @pytest.mark.parametrize("layers", [1, 3, 8])
 def test_uniform_lattice_layer(layers):
     x, z, r, m, vx, zs, radius = lattice(layers)
-    grid, f = fields(x, z, r, m, vx, width=0.05)
+    _grid, f = fields(x, z, r, m, vx, width=0.05)
     per_cell = (0.05 / (2 * radius)) * (W / (2 * radius)) * layers
     np.testing.assert_allclose(f.mass, per_cell * 1e-3 / (0.05 * W), rtol=1e-12)
     np.testing.assert_allclose(f.velocity, 2.0, rtol=1e-14)
@@ -145,11 +156,12 @@ def test_conservation_for_random_sets(n, kernel_width, seed):
 
 
 def test_empty_chute_single_column_and_rest_give_finite_values():
-    grid, f = fields([], [], [], [], [])
+    _grid, f = fields([], [], [], [], [])
     assert np.all(f.mass == 0) and np.all(f.thickness == 0) and np.all(np.isnan(f.velocity))
     column_z = 0.005 + 0.01 * np.arange(10)
-    grid, f = fields(np.full(10, 0.3), column_z, np.full(10, 0.005), np.full(10, 1e-3), np.zeros(10), kernel="lucy",
-                     width=0.03)  # fmt: skip
+    _grid, f = fields(
+        np.full(10, 0.3), column_z, np.full(10, 0.005), np.full(10, 1e-3), np.zeros(10), kernel="lucy", width=0.03
+    )
     assert np.all(np.isfinite(f.thickness)) and np.all(f.thickness >= 0)
     carried = f.mass > 0
     np.testing.assert_array_equal(f.velocity[carried], 0.0)  # all at rest: zero, not NaN

@@ -8,17 +8,18 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import PILE
 from coupling.cli import main
 from coupling.dem.casedir import CaseDirectory
-from coupling.fields.variables import OPTIONAL, VARIABLES
-from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
-from coupling.fields.combine import open_cases
 from coupling.dem.deck import write_case
-from coupling.fields.dump import TruncatedDumpWarning, columns_from_record, iter_frames
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
+from coupling.fields.combine import open_cases
+from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
+from coupling.fields.dump import TruncatedDumpWarning, columns_from_record, iter_frames
+from coupling.fields.variables import OPTIONAL, VARIABLES
 from coupling.records import ConfigError
+
+from conftest import PILE
 
 
 @pytest.fixture(scope="module")
@@ -31,6 +32,7 @@ def converted(impact, tmp_path_factory):
     return scene, case, result, xr.open_dataset(out).load()
 
 
+@pytest.mark.slow
 def test_fields_conserve_the_mass_and_momentum_of_every_frame(converted):
     scene, case, result, ds = converted
     area = float(ds.attrs["cell_length_m"]) * scene.geometry.width
@@ -45,6 +47,7 @@ def test_fields_conserve_the_mass_and_momentum_of_every_frame(converted):
         assert abs(momentum - np.sum(m * c["vx"])) <= 1e-12 * np.sum(np.abs(m * c["vx"])) + 1e-15
 
 
+@pytest.mark.slow
 def test_the_fields_file_holds_exactly_what_is_declared_with_its_dims_and_units(converted):
     _, _, _, ds = converted
     produced, declared = set(ds.variables), set(VARIABLES)
@@ -56,6 +59,7 @@ def test_the_fields_file_holds_exactly_what_is_declared_with_its_dims_and_units(
         assert ds[name].attrs["long_name"] == VARIABLES[name].long_name, name
 
 
+@pytest.mark.slow
 def test_fields_are_finite_or_masked_by_rule(converted):
     _, _, _, ds = converted
     assert np.all(np.isfinite(ds.thickness)) and float(ds.thickness.min()) >= 0
@@ -66,6 +70,7 @@ def test_fields_are_finite_or_masked_by_rule(converted):
     assert bool((np.isnan(ds.u1) == (ds.h1 == 0)).all())
 
 
+@pytest.mark.slow
 def test_impact_diagnostics_describe_a_dead_zone_growing_at_the_wall(converted):
     scene, _, result, ds = converted
     wall = scene.geometry.chute_length
@@ -81,6 +86,7 @@ def test_impact_diagnostics_describe_a_dead_zone_growing_at_the_wall(converted):
     assert bool(moving.any())  # the incoming flow was measured while it came
 
 
+@pytest.mark.slow
 def test_file_records_units_scene_kernel_and_version(converted):
     scene, _, result, ds = converted
     for name, var in ds.variables.items():
@@ -92,6 +98,7 @@ def test_file_records_units_scene_kernel_and_version(converted):
     assert ds.force_wall.sizes["force_time"] > ds.sizes["time"]
 
 
+@pytest.mark.slow
 def test_kinetic_energy_from_the_log_rises_and_decays(converted):
     _, _, _, ds = converted
     energy = ds.kinetic_energy
@@ -100,6 +107,7 @@ def test_kinetic_energy_from_the_log_rises_and_decays(converted):
     assert float(energy.max()) > 100 * float(energy[-1])  # the surge stops at the wall
 
 
+@pytest.mark.slow
 def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
     _, _, _, ds = converted
     again = tmp_path / "again.nc"
@@ -108,6 +116,7 @@ def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
         xr.testing.assert_identical(back.load(), ds)
 
 
+@pytest.mark.slow
 def test_a_truncated_dump_converts_without_its_last_frame(converted, tmp_path):
     _, case, _, ds = converted
     copy = tmp_path / "case"
@@ -121,20 +130,22 @@ def test_a_truncated_dump_converts_without_its_last_frame(converted, tmp_path):
 
 
 def test_settings_are_validated_and_a_failed_run_is_not_converted(tmp_path):
-    with pytest.raises(ConfigError, match="conversion.kernel must be one of"):
+    with pytest.raises(ConfigError, match=r"conversion.kernel must be one of"):
         conversion_from_dict({"kernel": "box"})
-    with pytest.raises(ConfigError, match="unknown key conversion.widht"):
+    with pytest.raises(ConfigError, match=r"unknown key conversion.widht"):
         conversion_from_dict({"widht": 2})
     write_case(load_scene(PILE), tmp_path)
-    with pytest.raises(ValueError, match="no successful run"):
+    with pytest.raises(ValueError, match=r"no successful run"):
         convert_case(tmp_path)
 
 
+@pytest.mark.slow
 def test_cases_open_along_case_with_the_swept_parameters(tmp_path):
     paths = []
     for slope in (25.0, 35.0):
-        scene = load_scene(PILE).replace(geometry={"slope_deg": slope}, numerics={"duration": 0.2},
-                                         outputs={"dump_interval": 0.05})  # fmt: skip
+        scene = load_scene(PILE).replace(
+            geometry={"slope_deg": slope}, numerics={"duration": 0.2}, outputs={"dump_interval": 0.05}
+        )
         case = write_case(scene, tmp_path / f"s{slope:g}")
         assert run_case(case).ok
         paths.append(write_fields(convert_case(case), case / CaseDirectory.FIELDS))

@@ -35,12 +35,28 @@ def key(line):
 
 def diff(effect):
     base, other = Counter(commands(render_deck(make()))), Counter(commands(render_deck(effect)))
-    return sorted(key(line) for line in (other - base).elements()), sorted(key(line) for line in (base - other).elements())
+    return sorted(key(line) for line in (other - base).elements()), sorted(
+        key(line) for line in (base - other).elements()
+    )
 
 
-OPTIONAL_MARKS = ["soft_particles", "rolling_friction", "coefficientRollingFriction", "cohesion", "multisphere", "side_left",
-                  "side_right", "gate", "dump ", "lattice", "create_atoms", "velocity ", "label", "jump",
-                  "mesh/surface/stress file meshes/bed"]  # fmt: skip
+OPTIONAL_MARKS = [
+    "soft_particles",
+    "rolling_friction",
+    "coefficientRollingFriction",
+    "cohesion",
+    "multisphere",
+    "side_left",
+    "side_right",
+    "gate",
+    "dump ",
+    "lattice",
+    "create_atoms",
+    "velocity ",
+    "label",
+    "jump",
+    "mesh/surface/stress file meshes/bed",
+]
 
 
 def test_minimal_scene_renders_no_optional_fragment():
@@ -48,9 +64,18 @@ def test_minimal_scene_renders_no_optional_fragment():
     for mark in OPTIONAL_MARKS:
         assert mark not in deck, mark
     assert deck_record(make())["fragments"] == [
-        "base.j2", "materials.j2", "contact_model.j2", "meshes.j2", "walls.j2", "particles_sphere.j2",
-        "release.j2", "monitor.j2", "output_force.j2", "run_time.j2", "end.j2",
-    ]  # fmt: skip
+        "base.j2",
+        "materials.j2",
+        "contact_model.j2",
+        "meshes.j2",
+        "walls.j2",
+        "particles_sphere.j2",
+        "release.j2",
+        "monitor.j2",
+        "output_force.j2",
+        "run_time.j2",
+        "end.j2",
+    ]
     assert "boundary        f p fm" in deck
 
 
@@ -62,32 +87,68 @@ def rolling(**c):
     ("sections", "added", "removed"),
     [
         ({"contacts": rolling()}, ["fix m_rolling", "fix walls", "pair_style gran"], ["fix walls", "pair_style gran"]),
-        ({"contacts": {"particle_wall": {"cohesion": 50.0}}},
-         ["fix m_cohesion", "fix walls", "pair_style gran"], ["fix walls", "pair_style gran"]),
-        ({"geometry": {"lateral": "walls"}},
-         ["boundary f", "fix side_left", "fix side_right", "fix walls"], ["boundary f", "fix walls"]),
-        ({"release": {"mass": 5.0, "settle_time": 0.2}},
-         ["fix gate", "fix walls", "run {settle}", "unfix gate", "unfix walls"], []),
+        (
+            {"contacts": {"particle_wall": {"cohesion": 50.0}}},
+            ["fix m_cohesion", "fix walls", "pair_style gran"],
+            ["fix walls", "pair_style gran"],
+        ),
+        (
+            {"geometry": {"lateral": "walls"}},
+            ["boundary f", "fix side_left", "fix side_right", "fix walls"],
+            ["boundary f", "fix walls"],
+        ),
+        (
+            {"release": {"mass": 5.0, "settle_time": 0.2}},
+            ["fix gate", "fix walls", "run {settle}", "unfix gate", "unfix walls"],
+            [],
+        ),
         ({"outputs": {"dump_interval": 0.01}}, ["dump particles"], []),
-        ({"materials": {"wall": {"youngs_modulus": 1e6}}},
-         ["fix m_young", "soft_particles yes"], ["fix m_young"]),
+        ({"materials": {"wall": {"youngs_modulus": 1e6}}}, ["fix m_young", "soft_particles yes"], ["fix m_young"]),
         ({"outputs": {"bed_force": True}}, ["fix bed", "fix force_log"], ["fix bed", "fix force_log"]),
         ({"release": {"mass": 5.0, "settle_time": 0.0, "velocity": 2.0}}, ["velocity flow"], []),
-        ({"bed": {"kind": "rough"}},
-         ["create_atoms 2", "group bed_grains", "lattice custom", "neigh_modify exclude", "region bed_layer",
-          "region domain", "region release_box", "set type", "set type"],
-         ["region domain", "region release_box"]),
-        ({"numerics": {"end": "arrest"}},
-         ["if \"${{kinetic_energy}}", "jump SELF", "label arrested", "label chunk_loop", "next chunk", "run {check}",
-          "variable arrest_energy", "variable chunk", "variable final_step", "variable kinetic_energy"],
-         ["run {duration}"]),
+        (
+            {"bed": {"kind": "rough"}},
+            [
+                "create_atoms 2",
+                "group bed_grains",
+                "lattice custom",
+                "neigh_modify exclude",
+                "region bed_layer",
+                "region domain",
+                "region release_box",
+                "set type",
+                "set type",
+            ],
+            ["region domain", "region release_box"],
+        ),
+        (
+            {"numerics": {"end": "arrest"}},
+            [
+                'if "${{kinetic_energy}}',
+                "jump SELF",
+                "label arrested",
+                "label chunk_loop",
+                "next chunk",
+                "run {check}",
+                "variable arrest_energy",
+                "variable chunk",
+                "variable final_step",
+                "variable kinetic_energy",
+            ],
+            ["run {duration}"],
+        ),
     ],
 )
 def test_each_effect_adds_exactly_its_commands(sections, added, removed):
     scene = make(**sections)
-    steps = {name: round(value / scene.timestep()) for name, value in
-             (("settle", scene.release.settle_time), ("check", scene.numerics.arrest_check),
-              ("duration", scene.numerics.duration))}  # fmt: skip
+    steps = {
+        name: round(value / scene.timestep())
+        for name, value in (
+            ("settle", scene.release.settle_time),
+            ("check", scene.numerics.arrest_check),
+            ("duration", scene.numerics.duration),
+        )
+    }
     added = [a.format(**steps) for a in added]
     removed = [r.format(**steps) for r in removed]
     got_added, got_removed = diff(scene)
@@ -124,8 +185,13 @@ def test_rendering_is_deterministic(tmp_path):
     digests = []
     for name in ("a", "b"):
         write_case(s, tmp_path / name)
-        digests.append({p.relative_to(tmp_path / name): hashlib.sha256(p.read_bytes()).hexdigest()
-                        for p in sorted((tmp_path / name).rglob("*")) if p.is_file()})  # fmt: skip
+        digests.append(
+            {
+                p.relative_to(tmp_path / name): hashlib.sha256(p.read_bytes()).hexdigest()
+                for p in sorted((tmp_path / name).rglob("*"))
+                if p.is_file()
+            }
+        )
     assert digests[0] == digests[1]
     assert len(digests[0]) == 3 + len(meshes(s))
 

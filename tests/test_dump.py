@@ -69,7 +69,7 @@ def test_a_last_frame_cut_short_is_dropped_with_a_warning(tmp_path, kind, cut):
     writer = binary_frame if kind == "bin" else text_frame
     whole = [writer(step, frame_table(step, 6)) for step in (0, 10, 20)]
     path = tmp_path / f"dump.{kind}"
-    path.write_bytes(b"".join(whole)[: -cut])
+    path.write_bytes(b"".join(whole)[:-cut])
     offset = len(whole[0]) + len(whole[1])
     with pytest.warns(TruncatedDumpWarning, match=rf"frame 2 at byte {offset} is cut short"):
         frames = list(iter_frames(path, COLUMNS))
@@ -78,7 +78,7 @@ def test_a_last_frame_cut_short_is_dropped_with_a_warning(tmp_path, kind, cut):
 
 def corrupt_binary(data, offset):
     """Overwrite the atom count of the frame at ``offset`` with a negative number."""
-    return data[: offset + 8] + struct.pack("<q", -5) + data[offset + 16:]
+    return data[: offset + 8] + struct.pack("<q", -5) + data[offset + 16 :]
 
 
 @pytest.mark.parametrize("kind", ["bin", "txt"])
@@ -102,7 +102,7 @@ def test_a_corrupt_frame_in_the_middle_is_an_error_naming_file_and_offset(tmp_pa
 def test_a_chunk_that_does_not_fit_the_frame_is_corrupt(tmp_path):
     good = binary_frame(0, frame_table(0, 4), chunks=1)
     head = struct.calcsize("<qqi6i6d") + struct.calcsize("<ii")
-    bad = good[:head] + struct.pack("<i", 7) + good[head + 4:]
+    bad = good[:head] + struct.pack("<i", 7) + good[head + 4 :]
     (tmp_path / "d.bin").write_bytes(bad + binary_frame(1, frame_table(1, 4)))
     with pytest.raises(CorruptDumpError, match="chunk of 7 values"):
         list(iter_frames(tmp_path / "d.bin", COLUMNS))

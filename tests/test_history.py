@@ -5,21 +5,30 @@ import pytest
 import xarray as xr
 
 from shockmodel import hydrodynamic_force, hydrostatic_force, wall_force_history
-from shockmodel.variables import PARAMETERS, VARIABLES
 from shockmodel.constants import GRAVITY as G
+from shockmodel.variables import PARAMETERS, VARIABLES
 
 PARAMS = {
-    "phi_dz": 0.6, "mu_dz": 0.45, "c_dz": 0.5, "h_plus": 0.03, "m_tot": 60.0,
-    "slope_deg": 40.0, "rho_p": 2500.0, "width": 0.2,
-}  # fmt: skip
+    "phi_dz": 0.6,
+    "mu_dz": 0.45,
+    "c_dz": 0.5,
+    "h_plus": 0.03,
+    "m_tot": 60.0,
+    "slope_deg": 40.0,
+    "rho_p": 2500.0,
+    "width": 0.2,
+}
 
 
 def incoming(h1, u1, phi1, time):
     return xr.Dataset(
-        {"h1": ("time", np.asarray(h1, float)), "u1": ("time", np.asarray(u1, float)),
-         "phi1": ("time", np.asarray(phi1, float))},
+        {
+            "h1": ("time", np.asarray(h1, float)),
+            "u1": ("time", np.asarray(u1, float)),
+            "phi1": ("time", np.asarray(phi1, float)),
+        },
         coords={"time": np.asarray(time, float)},
-    )  # fmt: skip
+    )
 
 
 def surge(n=400, duration=2.0):
@@ -174,21 +183,21 @@ def test_bad_parameters_are_named(change, message):
 
 def test_parameters_misaligned_with_the_cases_are_refused():
     cases = xr.concat([surge(n=50), surge(n=50)], dim="case")
-    with pytest.raises(ValueError, match="mismatched dimensions"):
+    with pytest.raises(ValueError, match=r"mismatched dimensions"):
         wall_force_history(cases, **dict(PARAMS, slope_deg=xr.DataArray([30.0, 40.0, 50.0], dims="case")))
 
 
 def test_bad_incoming_flows_are_named():
     good = surge(n=10)
-    with pytest.raises(ValueError, match="incoming lacks the variable"):
+    with pytest.raises(ValueError, match=r"incoming lacks the variable"):
         wall_force_history(good.drop_vars("u1"), **PARAMS)
-    with pytest.raises(ValueError, match="strictly increasing"):
+    with pytest.raises(ValueError, match=r"strictly increasing"):
         wall_force_history(good.assign_coords(time=good.time[::-1].values), **PARAMS)
-    with pytest.raises(ValueError, match="u1 finite wherever"):
+    with pytest.raises(ValueError, match=r"u1 finite wherever"):
         wall_force_history(good.assign(u1=good.u1 * np.nan), **PARAMS)
-    with pytest.raises(ValueError, match="'time' dimension"):
+    with pytest.raises(ValueError, match=r"'time' dimension"):
         wall_force_history(good.rename({"time": "t"}), **PARAMS)
-    with pytest.raises(ValueError, match="phi1 must lie in"):
+    with pytest.raises(ValueError, match=r"phi1 must lie in"):
         wall_force_history(good.assign(phi1=good.phi1 + 0.3), **PARAMS)
-    with pytest.raises(ValueError, match="must be an xarray.Dataset"):
+    with pytest.raises(ValueError, match=r"must be an xarray.Dataset"):
         wall_force_history(good.h1, **PARAMS)

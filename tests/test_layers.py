@@ -68,8 +68,9 @@ def test_coupling_imports_point_down_the_flow_only(path):
             )
 
 
-@pytest.mark.parametrize("path", package_files("shockmodel") + package_files("liggghts_inputs"),
-                         ids=lambda p: str(p.relative_to(ROOT)))  # fmt: skip
+@pytest.mark.parametrize(
+    "path", package_files("shockmodel") + package_files("liggghts_inputs"), ids=lambda p: str(p.relative_to(ROOT))
+)
 def test_shockmodel_and_the_templates_import_nothing_of_coupling(path):
     for line, name in imports(path):
         assert name.split(".")[0] != "coupling", f"{path.relative_to(ROOT)}:{line}: imports {name}"

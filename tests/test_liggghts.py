@@ -2,6 +2,8 @@
 
 import json
 import math
+import re
+import signal
 import subprocess
 from pathlib import Path
 
@@ -12,9 +14,11 @@ from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import child_environment, run_case
 from coupling.dem.scene import load_scene
+from shockmodel.constants import GRAVITY as G
 
 from conftest import IMPACT, PILE
-from shockmodel.constants import GRAVITY as G
+
+pytestmark = pytest.mark.slow  # real LIGGGHTS runs
 
 
 def forces(case, scene):
@@ -88,7 +92,9 @@ def test_bed_friction_unloads_the_wall_and_the_balance_closes(piles):
 def test_real_impact_has_a_rise_a_peak_and_a_residual(impact):
     scene, case, result = impact
     check_mass_and_count(scene, result)
-    assert result.ranks == 2 and result.cpu_time > result.wall_time  # both ranks worked
+    assert result.ranks == 2 and "1 by 2 by 1 MPI processor grid" in (case / "log.liggghts").read_text()
+    stages = re.findall(r"Loop time of \S+ on (\d+) procs", (case / "log.liggghts").read_text())
+    assert stages and set(stages) == {"2"}  # every run stage ran on both ranks
     t, f = forces(case, scene)
     force = f["wall_fx"]
     assert t[-1] == pytest.approx(scene.numerics.duration, abs=2 * scene.outputs.force_interval)
@@ -107,8 +113,14 @@ def test_real_impact_has_a_rise_a_peak_and_a_residual(impact):
 def test_case_runs_with_plain_liggghts_without_the_package(impact, tmp_path):
     scene = load_scene(PILE).replace(numerics={"duration": 0.05}, outputs={"bed_force": False})
     write_case(scene, tmp_path)
-    done = subprocess.run(["liggghts", "-in", "in.liggghts", "-log", "log.plain"], cwd=tmp_path,
-                          env=child_environment(), capture_output=True, text=True, timeout=120)  # fmt: skip
+    done = subprocess.run(
+        ["liggghts", "-in", "in.liggghts", "-log", "log.plain"],
+        cwd=tmp_path,
+        env=child_environment(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stdout[-2000:]
     assert "wallimpact: end of deck" in done.stdout
     assert (tmp_path / "wall_force.txt").exists()
@@ -128,15 +140,18 @@ def test_a_failing_deck_is_reported_with_its_reason_and_log_tail(tmp_path):
 
 def test_a_run_past_its_timeout_is_killed_and_reported(tmp_path):
     write_case(load_scene(IMPACT), tmp_path)
+    scene = load_scene(IMPACT)
     result = run_case(tmp_path, timeout=1.0, poll_interval=0.1)
-    assert result.status == "timeout"
-    assert result.wall_time < 10.0
+    assert result.status == "timeout" and "timeout of 1 s" in result.reason
+    assert result.returncode == -signal.SIGKILL  # killed, not ended by itself
+    assert (result.simulated_time or 0.0) < scene.numerics.duration  # it did not get to the end
 
 
 def test_particles_that_leave_the_domain_fail_the_run(tmp_path):
     # a low wall: the surge overtops it and leaves the domain through its downstream end
-    scene = load_scene(IMPACT).replace(geometry={"wall_height": 0.4}, release={"mass": 10.0, "height": 0.3},
-                                       numerics={"duration": 1.2})  # fmt: skip
+    scene = load_scene(IMPACT).replace(
+        geometry={"wall_height": 0.4}, release={"mass": 10.0, "height": 0.3}, numerics={"duration": 1.2}
+    )
     result = run_case(write_case(scene, tmp_path))
     assert result.status == "failure"
     assert "left the domain" in result.reason
@@ -170,8 +185,9 @@ def test_every_optional_effect_runs_in_liggghts(tmp_path, changes):
 
 def test_a_run_ends_at_arrest(tmp_path):
     # a pile released at rest against the wall settles at once: the arrest criterion ends the run early
-    scene = load_scene(PILE).replace(numerics={"end": "arrest", "duration": 5.0, "arrest_speed": 0.05,
-                                               "arrest_check": 0.05})  # fmt: skip
+    scene = load_scene(PILE).replace(
+        numerics={"end": "arrest", "duration": 5.0, "arrest_speed": 0.05, "arrest_check": 0.05}
+    )
     result = run_case(write_case(scene, tmp_path))
     assert result.ok, result.reason
     assert result.arrested_step is not None
@@ -194,7 +210,6 @@ def _liggghts_in(directory):
 
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_a_killed_runner_leaves_no_liggghts_behind(tmp_path, ranks):
-    import signal
     import sys
     import time
 

@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from conftest import ROOT
-from coupling.dem.deck import write_case
-from coupling.fields.dump import columns_from_record, iter_frames
-from coupling.dem.runner import run_case
 from coupling.analysis.measures import align_on_contact, force_measures, over_packings, resolved, running_mean
+from coupling.dem.deck import write_case
+from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
+from coupling.fields.dump import columns_from_record, iter_frames
+
+from conftest import ROOT
 
 DT = 0.01
 
@@ -72,6 +73,7 @@ def test_alignment_on_first_contact():
     np.testing.assert_allclose(aligned.isel(packing=0)[valid], aligned.isel(packing=1)[valid], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_different_seeds_give_different_packings(tmp_path):
     base = load_scene(ROOT / "tests" / "scenes" / "tiny_impact.toml").replace(numerics={"duration": 0.05})
     first = {}

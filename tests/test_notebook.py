@@ -3,9 +3,12 @@
 import os
 
 import nbformat
+import pytest
 from nbclient import NotebookClient
 
 from conftest import ROOT
+
+pytestmark = pytest.mark.slow  # real LIGGGHTS runs
 
 
 def test_notebook_reproduces_the_figures_from_the_smoke_campaign(smoke, tmp_path, monkeypatch):

@@ -8,11 +8,15 @@ import json
 import math
 
 import numpy as np
+import pytest
 import xarray as xr
 
-from conftest import SMOKE
 from coupling.campaign.config import load_campaign
 from shockmodel.constants import GRAVITY
+
+from conftest import SMOKE
+
+pytestmark = pytest.mark.slow  # real LIGGGHTS runs
 
 
 def test_every_case_succeeded_on_its_own_rank(smoke):

@@ -7,12 +7,15 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from coupling.analysis.study import cheapest_within, combined_check, ladder_rows, slope_rows
+from coupling.analysis.study_report import write_study
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 from coupling.dem.runner import child_environment
-from coupling.analysis.study import cheapest_within, combined_check, ladder_rows, slope_rows
-from coupling.analysis.study_report import write_study
+
+from conftest import ROOT
+
+pytestmark = pytest.mark.slow  # real LIGGGHTS runs
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 
@@ -20,8 +23,13 @@ TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 def campaign(tmp_path, name, body):
     path = tmp_path / f"{name}.toml"
     path.write_text(f'[campaign]\nbase_scene = "{TINY}"\noutput = "{name}"\npackings = 2\n{body}')
-    done = subprocess.run(["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(path)],
-                          env=child_environment(), capture_output=True, text=True, timeout=600)  # fmt: skip
+    done = subprocess.run(
+        ["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(path)],
+        env=child_environment(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     return ensemble(load_campaign(path))
 
@@ -29,8 +37,12 @@ def campaign(tmp_path, name, body):
 @pytest.fixture(scope="module")
 def campaigns(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("study")
-    ladder = campaign(tmp, "ladder", '[sweep]\none_at_a_time = true\n"numerics.timestep_fraction" = [0.1, 0.2]\n'
-                                     '[[sweep.together]]\n"geometry.width" = [0.1, 0.15]\n"release.mass" = [2.0, 3.0]\n')
+    ladder = campaign(
+        tmp,
+        "ladder",
+        '[sweep]\none_at_a_time = true\n"numerics.timestep_fraction" = [0.1, 0.2]\n'
+        '[[sweep.together]]\n"geometry.width" = [0.1, 0.15]\n"release.mass" = [2.0, 3.0]\n',
+    )
     slopes = campaign(tmp, "slopes", '[sweep]\n"geometry.slope_deg" = [35.0, 45.0]\n[model]\nmu_dz = "residual"\n')
     return tmp, ladder, slopes
 
@@ -72,6 +84,11 @@ def test_the_report_is_written(campaigns):
         assert heading in text
     claims = json.loads((tmp / "report" / "slopes.json").read_text())["claims"]
     assert len(claims) == 5 and all(isinstance(c["holds"], bool) for c in claims)
-    for name in ("fig4_force_histories", "fig5_peak_residual", "fig6_runup_bore", "window_sensitivity",
-                 "ladder_error_cost"):  # fmt: skip
+    for name in (
+        "fig4_force_histories",
+        "fig5_peak_residual",
+        "fig6_runup_bore",
+        "window_sensitivity",
+        "ladder_error_cost",
+    ):
         assert (tmp / "report" / f"{name}.png").stat().st_size > 10_000

@@ -1,1 +1,4 @@
-"""The shock model against the DEM fields: model on a case, force measures, the study and its report, figures, model sweeps."""
+"""The shock model against the DEM fields.
+
+Model on a case, force measures, the study and its report, figures, model sweeps.
+"""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import numpy as np
@@ -18,7 +19,7 @@ from matplotlib.figure import Figure
 from coupling.atomic import atomic_output
 
 
-def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **subplots) -> tuple[Figure, object]:
+def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **subplots: Any) -> tuple[Figure, Any]:
     """A figure with constrained layout and its axes (``Figure.subplots`` with ``subplots`` options)."""
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.subplots(rows, cols, **subplots)
@@ -125,8 +126,10 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     n = ds.sizes["case"]
     packings = ds.sizes.get("packing", 1)
     swept = json.loads(ds.attrs.get("swept", "[]"))
-    title = (f"campaign {ds.attrs.get('campaign', '?')}: {n} setting(s)"
-             f"{' sweeping ' + ', '.join(swept) if swept else ''}, {packings} packing(s) each")  # fmt: skip
+    title = (
+        f"campaign {ds.attrs.get('campaign', '?')}: {n} setting(s)"
+        f"{' sweeping ' + ', '.join(swept) if swept else ''}, {packings} packing(s) each"
+    )
     cols = min(n, 4)
     rows = -(-n // cols)
     fig, axes = new_figure((4.2 * cols, 3.2 * rows + 0.4), rows, cols, squeeze=False, sharey=True)
@@ -147,11 +150,23 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
 
     fig, ax = new_figure((6, 4.4))
     x = np.arange(n)
-    for name, marker, colour, label in (("dem_peak", "o", "0.3", "DEM peak"), ("model_peak", "x", "C3", "model peak"),
-                                        ("dem_residual", "s", "0.3", "DEM residual"),
-                                        ("model_residual", "+", "C3", "model residual")):  # fmt: skip
-        ax.errorbar(x, ds[f"{name}_mean"], yerr=ds[f"{name}_std"].fillna(0.0), fmt=marker, color=colour,
-                    mfc="none", ms=8, capsize=3, label=label)  # fmt: skip
+    for name, marker, colour, label in (
+        ("dem_peak", "o", "0.3", "DEM peak"),
+        ("model_peak", "x", "C3", "model peak"),
+        ("dem_residual", "s", "0.3", "DEM residual"),
+        ("model_residual", "+", "C3", "model residual"),
+    ):
+        ax.errorbar(
+            x,
+            ds[f"{name}_mean"],
+            yerr=ds[f"{name}_std"].fillna(0.0),
+            fmt=marker,
+            color=colour,
+            mfc="none",
+            ms=8,
+            capsize=3,
+            label=label,
+        )
     ax.set_xticks(x, [case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
     ax.set_ylabel("force (N, mean and sd over packings)")
     ax.set_title(f"{title}\nmodel: {model_label(ds).removeprefix('shock model ')}", fontsize="small")

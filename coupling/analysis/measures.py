@@ -23,7 +23,6 @@ import numpy as np
 import xarray as xr
 from scipy import stats
 
-
 #: The measures :func:`force_measures` returns, in order.
 MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual", "contact_time", "settle_time")
 #: Share of the record, at its end, over which the residual force is averaged.
@@ -49,9 +48,7 @@ def residual_force(force: xr.DataArray, dim: str = "force_time", share: float = 
     return force.where(late).mean(dim)
 
 
-def first_contact(
-    force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD
-) -> xr.DataArray:
+def first_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD) -> xr.DataArray:
     """Time of the first sample whose force exceeds ``threshold`` (N), s; NaN if none does."""
     above = force > threshold
     t = force[dim].broadcast_like(force)
@@ -61,7 +58,7 @@ def first_contact(
 def running_mean(force: xr.DataArray, dim: str, window: float) -> xr.DataArray:
     """Centred running mean over ``window`` seconds (an odd number of samples, at least 1)."""
     dt = float(force[dim].diff(dim).median())
-    samples = max(1, int(round(window / dt)) // 2 * 2 + 1)
+    samples = max(1, round(window / dt) // 2 * 2 + 1)
     return force.rolling({dim: samples}, center=True, min_periods=samples).mean()
 
 
@@ -106,19 +103,27 @@ def force_measures(
     contact = first_contact(force, dim, contact_threshold)
     outside = np.abs(force - residual) > settle_tolerance * np.abs(residual)
     settle = t.broadcast_like(force).where(outside).max(dim)
-    out = xr.Dataset({
-        "peak": force.max(dim).assign_attrs(units="N", long_name="peak wall force"),
-        "peak_running_mean": running_mean(force, dim, running_window).max(dim).assign_attrs(
-            units="N", long_name=f"peak of the {running_window:g} s running mean of the wall force"),
-        "surge_mean": _window_mean(force, dim, contact, surge_window).assign_attrs(
-            units="N", long_name=f"mean wall force over {surge_window:g} s from the first contact"),
-        "impulse": force.fillna(0.0).integrate(dim).assign_attrs(units="N s", long_name="impulse on the wall"),
-        "residual": residual.assign_attrs(units="N", long_name=f"residual wall force (mean over the last "
-                                          f"{100 * residual_share:g} % of the record)"),
-        "contact_time": contact.assign_attrs(units="s", long_name="time of the first wall contact"),
-        "settle_time": settle.assign_attrs(units="s", long_name=f"time after which the force stays within "
-                                           f"{100 * settle_tolerance:g} % of the residual"),
-    })  # fmt: skip
+    out = xr.Dataset(
+        {
+            "peak": force.max(dim).assign_attrs(units="N", long_name="peak wall force"),
+            "peak_running_mean": running_mean(force, dim, running_window)
+            .max(dim)
+            .assign_attrs(units="N", long_name=f"peak of the {running_window:g} s running mean of the wall force"),
+            "surge_mean": _window_mean(force, dim, contact, surge_window).assign_attrs(
+                units="N", long_name=f"mean wall force over {surge_window:g} s from the first contact"
+            ),
+            "impulse": force.fillna(0.0).integrate(dim).assign_attrs(units="N s", long_name="impulse on the wall"),
+            "residual": residual.assign_attrs(
+                units="N",
+                long_name=f"residual wall force (mean over the last {100 * residual_share:g} % of the record)",
+            ),
+            "contact_time": contact.assign_attrs(units="s", long_name="time of the first wall contact"),
+            "settle_time": settle.assign_attrs(
+                units="s",
+                long_name=f"time after which the force stays within {100 * settle_tolerance:g} % of the residual",
+            ),
+        }
+    )
     return out
 
 
@@ -176,5 +181,6 @@ def align_on_contact(
             return np.full_like(series, np.nan)
         return np.interp(t, t - t0, series, left=np.nan, right=np.nan)
 
-    return xr.apply_ufunc(shift, force, contact, input_core_dims=[[dim], []], output_core_dims=[[dim]],
-                          vectorize=True).transpose(*force.dims)  # fmt: skip
+    return xr.apply_ufunc(
+        shift, force, contact, input_core_dims=[[dim], []], output_core_dims=[[dim]], vectorize=True
+    ).transpose(*force.dims)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -38,25 +39,37 @@ from shockmodel.constants import GRAVITY
 class ModelSettings:
     """Where the shock model's parameters come from ("measured": from the DEM fields of the same case)."""
 
-    phi_dz: str = param("measured", unit="", doc="dead-zone volume fraction: measured from the final deposit",
-                        choices=("measured",))  # fmt: skip
-    c_dz: str = param("measured", unit="", doc="shape coefficient: measured from the final dead zone",
-                      choices=("measured",))  # fmt: skip
-    h_plus: str = param("measured", unit="", doc="run-up excess: final DEM run-up minus the model's highest bore",
-                        choices=("measured", "zero"))  # fmt: skip
-    mu_dz: str = param("bed", unit="", doc="dead-zone friction: the scene's particle-bed friction, or fitted to the "
-                       "DEM residual force", choices=("bed", "residual"))  # fmt: skip
-    k_hydrostatic: float = param(1.0, unit="1", doc="hydrostatic design coefficient", low=0.0, high=100.0,
-                                 low_open=True)  # fmt: skip
-    c_hydrodynamic: float = param(1.0, unit="1", doc="hydrodynamic design coefficient", low=0.0, high=100.0,
-                                  low_open=True)  # fmt: skip
+    phi_dz: str = param(
+        "measured", unit="", doc="dead-zone volume fraction: measured from the final deposit", choices=("measured",)
+    )
+    c_dz: str = param(
+        "measured", unit="", doc="shape coefficient: measured from the final dead zone", choices=("measured",)
+    )
+    h_plus: str = param(
+        "measured",
+        unit="",
+        doc="run-up excess: final DEM run-up minus the model's highest bore",
+        choices=("measured", "zero"),
+    )
+    mu_dz: str = param(
+        "bed",
+        unit="",
+        doc="dead-zone friction: the scene's particle-bed friction, or fitted to the DEM residual force",
+        choices=("bed", "residual"),
+    )
+    k_hydrostatic: float = param(
+        1.0, unit="1", doc="hydrostatic design coefficient", low=0.0, high=100.0, low_open=True
+    )
+    c_hydrodynamic: float = param(
+        1.0, unit="1", doc="hydrodynamic design coefficient", low=0.0, high=100.0, low_open=True
+    )
 
     def to_dict(self) -> dict:
         """The canonical mapping of the settings."""
         return to_mapping(self)
 
 
-def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> dict[str, float | str]:
+def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> dict[str, Any]:
     """Model parameters measured from a case's DEM fields (``h_plus`` excluded: it needs the model).
 
     Returns
@@ -65,7 +78,7 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
         ``phi_dz, c_dz, mu_dz, m_tot`` and ``notes`` (how each was obtained).
     """
     final = fields.isel(time=-1)
-    notes = {}
+    notes: dict[str, str] = {}
     phi_dz = float(final.dead_zone_volume_fraction)
     if not 0 < phi_dz <= PHI_MAX:
         phi_dz = float(min(max(fields.volume_fraction.max(), 0.05), PHI_MAX))
@@ -126,10 +139,16 @@ def model_on_dem(
     capped = int((incoming.phi1 > p["phi_dz"]).sum())
     incoming["phi1"] = incoming.phi1.clip(max=p["phi_dz"])
     common = {
-        "phi_dz": p["phi_dz"], "mu_dz": p["mu_dz"], "c_dz": p["c_dz"], "m_tot": p["m_tot"],
-        "slope_deg": scene.geometry.slope_deg, "rho_p": scene.particles.density, "width": scene.geometry.width,
-        "k_hydrostatic": settings.k_hydrostatic, "c_hydrodynamic": settings.c_hydrodynamic,
-    }  # fmt: skip
+        "phi_dz": p["phi_dz"],
+        "mu_dz": p["mu_dz"],
+        "c_dz": p["c_dz"],
+        "m_tot": p["m_tot"],
+        "slope_deg": scene.geometry.slope_deg,
+        "rho_p": scene.particles.density,
+        "width": scene.geometry.width,
+        "k_hydrostatic": settings.k_hydrostatic,
+        "c_hydrodynamic": settings.c_hydrodynamic,
+    }
     h_plus = 0.0
     if settings.h_plus == "measured":
         first = wall_force_history(incoming, h_plus=0.0, **common)
@@ -140,11 +159,13 @@ def model_on_dem(
     model = wall_force_history(incoming, h_plus=h_plus, **common)
     dem = fields.force_wall.interp(force_time=fields.time.values, kwargs={"fill_value": 0.0})
     model["dem_force_wall"] = (("time",), dem.values, {"units": "N", "long_name": "DEM wall force at the frame times"})
-    model.attrs.update({
-        "model_parameters": json.dumps({k: v for k, v in p.items() if k != "notes"} | {"h_plus": h_plus}),
-        "model_parameter_sources": json.dumps(p["notes"]),
-        "phi1_capped_samples": capped,
-        "model_start_s": contact,
-        "case_id": fields.attrs["case_id"],
-    })  # fmt: skip
+    model.attrs.update(
+        {
+            "model_parameters": json.dumps({k: v for k, v in p.items() if k != "notes"} | {"h_plus": h_plus}),
+            "model_parameter_sources": json.dumps(p["notes"]),
+            "phi1_capped_samples": capped,
+            "model_start_s": contact,
+            "case_id": fields.attrs["case_id"],
+        }
+    )
     return model

@@ -112,8 +112,12 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
     surge, model = dict(config["surge"]), config["model"]
     time = np.linspace(0.0, surge.pop("duration"), surge.pop("samples"))
     slopes = config["sweep"]["slope_deg"]
-    slope = xr.DataArray(slopes, dims="slope_deg", coords={"slope_deg": slopes},
-                         attrs={"units": "degree", "long_name": "chute inclination"})  # fmt: skip
+    slope = xr.DataArray(
+        slopes,
+        dims="slope_deg",
+        coords={"slope_deg": slopes},
+        attrs={"units": "degree", "long_name": "chute inclination"},
+    )
     incoming = incoming_surge(time, slope_deg=slope, **surge)
     ds = wall_force_history(
         incoming, slope_deg=slope, m_tot=surge["m_tot"], rho_p=surge["rho_p"], width=surge["width"], **model

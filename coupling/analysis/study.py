@@ -28,9 +28,9 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.ensemble import Ensemble, Member
-from coupling.analysis.measures import PEAK_WINDOW, first_contact, force_measures, resolved
+from coupling.analysis.measures import force_measures, resolved
 from coupling.analysis.model_on_dem import model_on_dem
-from coupling.fields.convert import Conversion, convert_case
+from coupling.fields.convert import convert_case
 from coupling.fields.incoming import incoming_flow
 
 #: Which end of each ladder knob is the finest (most accurate) rung.
@@ -95,10 +95,15 @@ def collect(ensemble: Ensemble) -> dict[str, Sample]:
             timings.append(member.timings())
         measures = xr.concat([force_measures(f) for f in forces], "packing")
         model_measures = xr.concat([force_measures(m, dim="time") for m in models], "packing")
-        out[key] = Sample(dict(members[0].values), forces, measures, model_measures,
-                          statistics.median(t["dem_cpu_s"] for t in timings),
-                          statistics.median(t["dem_wall_s"] for t in timings),
-                          statistics.median(t["convert_s"] for t in timings))  # fmt: skip
+        out[key] = Sample(
+            dict(members[0].values),
+            forces,
+            measures,
+            model_measures,
+            statistics.median(t["dem_cpu_s"] for t in timings),
+            statistics.median(t["dem_wall_s"] for t in timings),
+            statistics.median(t["convert_s"] for t in timings),
+        )
     return out
 
 
@@ -125,15 +130,21 @@ def _lookup(scene, dotted: str):
 
 
 def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
-    row = {"knob": knob, "value": value, "packings": int(rung.measures.sizes["packing"]),
-           "dem_wall_s": rung.dem_wall, "core_s": rung.dem_cpu + rung.convert}  # fmt: skip
+    row = {
+        "knob": knob,
+        "value": value,
+        "packings": int(rung.measures.sizes["packing"]),
+        "dem_wall_s": rung.dem_wall,
+        "core_s": rung.dem_cpu + rung.convert,
+    }
     for measure in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual"):
         a, b = rung.measures[measure], finest.measures[measure]
         row[f"{measure}_error"] = float(a.mean() / b.mean() - 1.0)
         row[f"{measure}_spread"] = float(a.std(ddof=1) / a.mean()) if a.size > 1 else float("nan")
         row[f"{measure}_finest_spread"] = float(b.std(ddof=1) / b.mean()) if b.size > 1 else float("nan")
-        row[f"{measure}_resolved"] = bool(resolved(float(a.mean()), float(a.std(ddof=1)), a.size,
-                                                   float(b.mean()), float(b.std(ddof=1)), b.size))  # fmt: skip
+        row[f"{measure}_resolved"] = bool(
+            resolved(float(a.mean()), float(a.std(ddof=1)), a.size, float(b.mean()), float(b.std(ddof=1)), b.size)
+        )
     for measure in ("peak_running_mean", "residual"):
         a, b = rung.model_measures[measure], finest.model_measures[measure]
         row[f"model_{measure}_error"] = float(a.mean() / b.mean() - 1.0)
@@ -148,8 +159,10 @@ def combined_check(ensemble: Ensemble) -> list[dict]:
     samples = list(collect(ensemble).values())
     finest = min(samples, key=lambda s: s.values.get("numerics.timestep_fraction", math.inf))
     label = ", ".join
-    return [_compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
-            for s in samples]  # fmt: skip
+    return [
+        _compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
+        for s in samples
+    ]
 
 
 def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict]:
@@ -157,8 +170,13 @@ def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict
     ``tolerance`` of the finest rung's; the peak is that of the :data:`PEAK_WINDOW` running mean."""
     out = {}
     for knob in FINEST:
-        ok = [r for r in rows if r["knob"] == knob and abs(r["peak_running_mean_error"]) <= tolerance
-              and abs(r["model_peak_running_mean_error"]) <= tolerance]  # fmt: skip
+        ok = [
+            r
+            for r in rows
+            if r["knob"] == knob
+            and abs(r["peak_running_mean_error"]) <= tolerance
+            and abs(r["model_peak_running_mean_error"]) <= tolerance
+        ]
         if ok:
             out[knob] = min(ok, key=lambda r: r["core_s"])
     return out
@@ -174,7 +192,9 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
     results = {}
     for width in widths:
         settings = dataclasses.replace(ensemble.conversion, width=width)
-        peaks, residuals, times = [], [], []
+        peaks: list[float] = []
+        residuals: list[float] = []
+        times: list[float] = []
         for member in base:
             fields = convert_case(member.directory.path, settings)
             model = model_on_dem(fields, member.scene, ensemble.model)
@@ -185,11 +205,18 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
         results[width] = (np.array(peaks), np.array(residuals), statistics.median(times))
     finest = results[min(widths)]
     rows = []
-    for width, (peaks, residuals, seconds) in results.items():
-        rows.append({"knob": "conversion.width (d50)", "value": width, "packings": len(peaks), "core_s": seconds,
-                     "model_peak_error": float(peaks.mean() / finest[0].mean() - 1),
-                     "model_peak_spread": float(peaks.std(ddof=1) / peaks.mean()) if len(peaks) > 1 else math.nan,
-                     "model_residual_error": float(residuals.mean() / finest[1].mean() - 1)})  # fmt: skip
+    for width, (peak, residual, seconds) in results.items():
+        rows.append(
+            {
+                "knob": "conversion.width (d50)",
+                "value": width,
+                "packings": len(peak),
+                "core_s": seconds,
+                "model_peak_error": float(peak.mean() / finest[0].mean() - 1),
+                "model_peak_spread": float(peak.std(ddof=1) / peak.mean()) if len(peak) > 1 else math.nan,
+                "model_residual_error": float(residual.mean() / finest[1].mean() - 1),
+            }
+        )
     return rows
 
 
@@ -201,15 +228,15 @@ def slope_rows(ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) 
     by_slope: dict[float, list[Member]] = {}
     for member in ensemble.members:
         by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
-    rows, series = [], {}
+    rows: list[dict] = []
+    series: dict[float, dict] = {}
     for slope, cases in sorted(by_slope.items()):
         fields = [c.fields() for c in cases]
         dem = [f.force_wall for f in fields]
         dem_m = xr.concat([force_measures(f) for f in dem], "packing")
         series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
         for window in windows:
-            models = [model_on_dem(f, c.scene, ensemble.model, incoming_flow(f, window))
-                      for f, c in zip(fields, cases)]  # fmt: skip
+            models = [model_on_dem(f, c.scene, ensemble.model, incoming_flow(f, window)) for f, c in zip(fields, cases)]
             series[slope]["models"][window] = models
             mod_m = xr.concat([force_measures(m.force_wall, dim="time") for m in models], "packing")
             l2 = [l2_error(m.force_wall.rename(time="force_time"), d) for m, d in zip(models, dem)]
@@ -248,8 +275,9 @@ def write_table(rows: list[dict], columns: list[tuple[str, str, str]], path: Pat
         cells = []
         for key, _, fmt in columns:
             value = row.get(key, "")
-            cells.append(format(value, fmt) if isinstance(value, int | float) and not isinstance(value, bool)
-                         else str(value))  # fmt: skip
+            cells.append(
+                format(value, fmt) if isinstance(value, int | float) and not isinstance(value, bool) else str(value)
+            )
         lines.append("| " + " | ".join(cells) + " |")
     text = "\n".join(lines) + "\n"
     path.write_text(text)

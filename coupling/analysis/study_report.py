@@ -69,7 +69,7 @@ def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
         ax.set_title(f"{slope:g} degrees")
         ax.set_xlabel("time since release (s)")
         ax.set_ylabel(ylabel)
-    for ax in list(axes.flat)[len(slopes):]:
+    for ax in list(axes.flat)[len(slopes) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize="x-small")
     return save(fig, path)
@@ -97,11 +97,22 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
     main = [r for r in rows if r["window_d50"] == 15.0]
     x = [r["slope_deg"] for r in main]
     fig, ax = new_figure((6.5, 4.2))
-    for key, colour, marker, label in (("dem_peak", "0.3", "o", "DEM peak"), ("model_peak", "C3", "x", "model peak"),
-                                       ("dem_residual", "0.3", "s", "DEM residual"),
-                                       ("model_residual", "C3", "+", "model residual")):  # fmt: skip
-        ax.errorbar(x, [r[key] for r in main], yerr=[r[f"{key}_sd"] for r in main], fmt=marker + "-",
-                    color=colour, mfc="none", capsize=3, label=label)  # fmt: skip
+    for key, colour, marker, label in (
+        ("dem_peak", "0.3", "o", "DEM peak"),
+        ("model_peak", "C3", "x", "model peak"),
+        ("dem_residual", "0.3", "s", "DEM residual"),
+        ("model_residual", "C3", "+", "model residual"),
+    ):
+        ax.errorbar(
+            x,
+            [r[key] for r in main],
+            yerr=[r[f"{key}_sd"] for r in main],
+            fmt=marker + "-",
+            color=colour,
+            mfc="none",
+            capsize=3,
+            label=label,
+        )
     hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
     hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
     ax.plot(slopes, hs, "--", color="C2", label="hydrostatic (k = 1), peak")
@@ -117,8 +128,10 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
         mine = {r["window_d50"]: r for r in rows if r["slope_deg"] == slope}
         ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=colour, label=f"{slope:g} deg")
         ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=colour)
-    ax.set(xlabel="averaging window upstream of the bore (d50); x at 2: single section",
-           ylabel="normalised L2 error of F(t), model vs DEM")  # fmt: skip
+    ax.set(
+        xlabel="averaging window upstream of the bore (d50); x at 2: single section",
+        ylabel="normalised L2 error of F(t), model vs DEM",
+    )
     ax.legend(fontsize="x-small", ncol=2)
     paths.append(save(fig, directory / "window_sensitivity.png"))
     return paths
@@ -130,10 +143,14 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     slopes = np.array([r["slope_deg"] for r in main])
     l2 = np.array([r["history_l2"] for r in main])
     trend = float(np.corrcoef(slopes, l2)[0, 1]) if len(main) > 2 else math.nan
-    out = [{"claim": "agreement improves with slope (best at the steepest)",
+    out = [
+        {
+            "claim": "agreement improves with slope (best at the steepest)",
             "measure": f"correlation of the L2 error with slope: {trend:+.2f}; L2 error {l2[0]:.2f} at "
-                       f"{slopes[0]:g} deg, {l2[-1]:.2f} at {slopes[-1]:g} deg",
-            "holds": bool(trend < -0.5)}]  # fmt: skip
+            f"{slopes[0]:g} deg, {l2[-1]:.2f} at {slopes[-1]:g} deg",
+            "holds": bool(trend < -0.5),
+        }
+    ]
     rise, runup = [], []
     for slope in slopes:
         s = series[slope]
@@ -141,31 +158,49 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
             smooth = running_mean(dem, "force_time", PEAK_WINDOW)  # the rise, not the first collisions' spikes
             t0 = float(first_contact(dem))
             t_peak = float(smooth.idxmax("force_time"))
-            rise.append(rise_rates(model.time, model.force_wall, t0, t_peak)
-                        / rise_rates(smooth.force_time, smooth, t0, t_peak))  # fmt: skip
+            rise.append(
+                rise_rates(model.time, model.force_wall, t0, t_peak) / rise_rates(smooth.force_time, smooth, t0, t_peak)
+            )
             rate_model = rise_rates(model.time, model.h2, t0, t_peak)
             rate_dem = rise_rates(h_dz.time, h_dz, t0, t_peak)
             runup.append((float(model.h2.max()) < float(h_dz.max()), rate_model / rate_dem))
-    rise = np.array(rise)
-    out.append({"claim": "the early rise of F(t) is captured at every slope",
-                "measure": f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's "
-                           f"{PEAK_WINDOW:g} s running mean): median {np.nanmedian(rise):.2f}, "
-                           f"range {np.nanmin(rise):.2f}-{np.nanmax(rise):.2f}",
-                "holds": bool(np.nanmin(rise) > 0.7 and np.nanmax(rise) < 1.3)})  # fmt: skip
+    rises = np.array(rise)
+    out.append(
+        {
+            "claim": "the early rise of F(t) is captured at every slope",
+            "measure": f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's "
+            f"{PEAK_WINDOW:g} s running mean): median {np.nanmedian(rises):.2f}, "
+            f"range {np.nanmin(rises):.2f}-{np.nanmax(rises):.2f}",
+            "holds": bool(np.nanmin(rises) > 0.7 and np.nanmax(rises) < 1.3),
+        }
+    )
     under = np.mean([u for u, _ in runup])
     ratio = np.array([r for _, r in runup])
-    out.append({"claim": "h2 underestimates the run-up h_dz",
-                "measure": f"max h2 < max h_dz in {100 * under:.0f} % of the runs", "holds": bool(under == 1.0)})
-    out.append({"claim": "dh2/dt and dh_dz/dt are alike during the rise",
-                "measure": f"ratio of the rise rates: median {np.nanmedian(ratio):.2f}, "
-                           f"range {np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f}",
-                "holds": bool(0.7 < np.nanmedian(ratio) < 1.3)})  # fmt: skip
+    out.append(
+        {
+            "claim": "h2 underestimates the run-up h_dz",
+            "measure": f"max h2 < max h_dz in {100 * under:.0f} % of the runs",
+            "holds": bool(under == 1.0),
+        }
+    )
+    out.append(
+        {
+            "claim": "dh2/dt and dh_dz/dt are alike during the rise",
+            "measure": f"ratio of the rise rates: median {np.nanmedian(ratio):.2f}, "
+            f"range {np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f}",
+            "holds": bool(0.7 < np.nanmedian(ratio) < 1.3),
+        }
+    )
     section = {r["slope_deg"]: r["history_l2"] for r in rows if r["window_d50"] == "section"}
     worse = [section[r["slope_deg"]] > r["history_l2"] for r in main]
-    out.append({"claim": "a single section just upstream of the bore does not work; the 15 d50 average does",
-                "measure": f"single-section L2 error above the 15 d50 one at {sum(worse)} of {len(worse)} slopes "
-                           f"(median {np.median(list(section.values())):.2f} against {np.median(l2):.2f})",
-                "holds": bool(all(worse))})  # fmt: skip
+    out.append(
+        {
+            "claim": "a single section just upstream of the bore does not work; the 15 d50 average does",
+            "measure": f"single-section L2 error above the 15 d50 one at {sum(worse)} of {len(worse)} slopes "
+            f"(median {np.median(list(section.values())):.2f} against {np.median(l2):.2f})",
+            "holds": bool(all(worse)),
+        }
+    )
     return out
 
 
@@ -181,69 +216,147 @@ def write_study(
         ladder_figure(rows, kernel, directory / "ladder_error_cost.png")
         choice = cheapest_within(rows)
         parts.append("## Accuracy against cost (ladder, forces per unit width)\n")
-        parts.append(write_table(rows, [
-            ("knob", "knob", ""), ("value", "value", "g"), ("packings", "packings", "d"),
-            ("core_s", "core-s", ".1f"), ("dem_wall_s", "wall s", ".1f"),
-            ("peak_error", "peak error", "+.3f"), ("peak_spread", "peak sd", ".3f"),
-            ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
-            ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
-            ("peak_running_mean_resolved", "resolved", ""),
-            ("model_peak_running_mean_error", "model peak error", "+.3f"),
-            ("surge_mean_error", "surge-mean error", "+.3f"),
-            ("impulse_error", "impulse error", "+.3f"), ("residual_error", "residual error", "+.3f"),
-            ("residual_spread", "residual sd", ".3f"), ("history_l2", "history L2", ".3f"),
-            ("history_l2_packing_noise", "L2 between packings", ".3f")], directory / "ladder.md"))  # fmt: skip
+        parts.append(
+            write_table(
+                rows,
+                [
+                    ("knob", "knob", ""),
+                    ("value", "value", "g"),
+                    ("packings", "packings", "d"),
+                    ("core_s", "core-s", ".1f"),
+                    ("dem_wall_s", "wall s", ".1f"),
+                    ("peak_error", "peak error", "+.3f"),
+                    ("peak_spread", "peak sd", ".3f"),
+                    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+                    ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
+                    ("peak_running_mean_resolved", "resolved", ""),
+                    ("model_peak_running_mean_error", "model peak error", "+.3f"),
+                    ("surge_mean_error", "surge-mean error", "+.3f"),
+                    ("impulse_error", "impulse error", "+.3f"),
+                    ("residual_error", "residual error", "+.3f"),
+                    ("residual_spread", "residual sd", ".3f"),
+                    ("history_l2", "history L2", ".3f"),
+                    ("history_l2_packing_noise", "L2 between packings", ".3f"),
+                ],
+                directory / "ladder.md",
+            )
+        )
         parts.append("\nCoarse-graining width (conversion only; errors of the model fed with each):\n\n")
-        parts.append(write_table(kernel, [("value", "width (d50)", "g"), ("core_s", "conversion s", ".2f"),
-                                          ("model_peak_error", "model peak error", "+.3f"),
-                                          ("model_peak_spread", "model peak sd", ".3f"),
-                                          ("model_residual_error", "model residual error", "+.3f")],
-                                 directory / "kernel.md"))  # fmt: skip
-        parts.append(f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
-                     "model fed by it) is within 5 % of its finest rung's: "
-                     + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
-                     + "\n\n![ladder](ladder_error_cost.png)\n")  # fmt: skip
+        parts.append(
+            write_table(
+                kernel,
+                [
+                    ("value", "width (d50)", "g"),
+                    ("core_s", "conversion s", ".2f"),
+                    ("model_peak_error", "model peak error", "+.3f"),
+                    ("model_peak_spread", "model peak sd", ".3f"),
+                    ("model_residual_error", "model residual error", "+.3f"),
+                ],
+                directory / "kernel.md",
+            )
+        )
+        parts.append(
+            f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
+            "model fed by it) is within 5 % of its finest rung's: "
+            + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
+            + "\n\n![ladder](ladder_error_cost.png)\n"
+        )
         (directory / "ladder.json").write_text(json.dumps({"rows": rows, "kernel": kernel}, indent=1, default=str))
     if check is not None:
         rows = combined_check(check)
-        parts.append("\nThe combined cheap setting against all the finest rungs at once (40 degrees, forces per unit "
-                     "width):\n\n")
-        parts.append(write_table(rows, [
-            ("value", "setting", ""), ("packings", "packings", "d"), ("core_s", "core-s", ".0f"),
-            ("peak_error", "peak error", "+.3f"), ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
-            ("peak_running_mean_spread", "sd", ".3f"), ("model_peak_running_mean_error", "model peak error", "+.3f"),
-            ("surge_mean_error", "surge-mean error", "+.3f"), ("impulse_error", "impulse error", "+.3f"),
-            ("residual_error", "residual error", "+.3f"), ("history_l2", "history L2", ".3f"),
-            ("history_l2_packing_noise", "L2 between packings", ".3f")], directory / "combined.md"))  # fmt: skip
+        parts.append(
+            "\nThe combined cheap setting against all the finest rungs at once (40 degrees, forces per unit width):\n\n"
+        )
+        parts.append(
+            write_table(
+                rows,
+                [
+                    ("value", "setting", ""),
+                    ("packings", "packings", "d"),
+                    ("core_s", "core-s", ".0f"),
+                    ("peak_error", "peak error", "+.3f"),
+                    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+                    ("peak_running_mean_spread", "sd", ".3f"),
+                    ("model_peak_running_mean_error", "model peak error", "+.3f"),
+                    ("surge_mean_error", "surge-mean error", "+.3f"),
+                    ("impulse_error", "impulse error", "+.3f"),
+                    ("residual_error", "residual error", "+.3f"),
+                    ("history_l2", "history L2", ".3f"),
+                    ("history_l2_packing_noise", "L2 between packings", ".3f"),
+                ],
+                directory / "combined.md",
+            )
+        )
     if slopes is not None:
         rows, series = slope_rows(slopes)
         figures = slope_figures(series, rows, directory)
         parts.append("\n## Model against DEM across slopes (means over packings, sd in brackets)\n")
         main = [r for r in rows if r["window_d50"] == 15.0]
-        parts.append(write_table(main, [
-            ("slope_deg", "slope", "g"), ("packings", "packings", "d"), ("dem_peak", "DEM peak N", ".0f"),
-            ("dem_peak_sd", "sd", ".0f"), ("model_peak", "model peak N", ".0f"), ("peak_error", "peak error", "+.2f"),
-            ("dem_residual", "DEM residual N", ".0f"), ("model_residual", "model residual N", ".0f"),
-            ("residual_error", "residual error", "+.2f"), ("history_l2", "history L2", ".2f"),
-            ("history_l2_sd", "sd", ".2f"), ("dem_runup_max", "DEM max run-up m", ".3f"),
-            ("model_h2_max", "model max h2 m", ".3f")], directory / "slopes.md"))  # fmt: skip
-        parts.append("\nModel parameters measured on each packing's DEM (mean, sd over packings); mu_dz is a fit to "
-                     "the DEM residual force:\n\n")
-        parts.append(write_table(main, [("slope_deg", "slope", "g"), ("phi_dz", "phi_dz", ".3f"), ("phi_dz_sd", "sd", ".3f"),
-                                        ("c_dz", "c_dz", ".3f"), ("c_dz_sd", "sd", ".3f"), ("h_plus", "h_plus m", ".3f"),
-                                        ("h_plus_sd", "sd", ".3f"), ("mu_dz", "mu_dz (fit)", ".3f"),
-                                        ("mu_dz_sd", "sd", ".3f")], directory / "parameters.md"))  # fmt: skip
+        parts.append(
+            write_table(
+                main,
+                [
+                    ("slope_deg", "slope", "g"),
+                    ("packings", "packings", "d"),
+                    ("dem_peak", "DEM peak N", ".0f"),
+                    ("dem_peak_sd", "sd", ".0f"),
+                    ("model_peak", "model peak N", ".0f"),
+                    ("peak_error", "peak error", "+.2f"),
+                    ("dem_residual", "DEM residual N", ".0f"),
+                    ("model_residual", "model residual N", ".0f"),
+                    ("residual_error", "residual error", "+.2f"),
+                    ("history_l2", "history L2", ".2f"),
+                    ("history_l2_sd", "sd", ".2f"),
+                    ("dem_runup_max", "DEM max run-up m", ".3f"),
+                    ("model_h2_max", "model max h2 m", ".3f"),
+                ],
+                directory / "slopes.md",
+            )
+        )
+        parts.append(
+            "\nModel parameters measured on each packing's DEM (mean, sd over packings); mu_dz is a fit to "
+            "the DEM residual force:\n\n"
+        )
+        parts.append(
+            write_table(
+                main,
+                [
+                    ("slope_deg", "slope", "g"),
+                    ("phi_dz", "phi_dz", ".3f"),
+                    ("phi_dz_sd", "sd", ".3f"),
+                    ("c_dz", "c_dz", ".3f"),
+                    ("c_dz_sd", "sd", ".3f"),
+                    ("h_plus", "h_plus m", ".3f"),
+                    ("h_plus_sd", "sd", ".3f"),
+                    ("mu_dz", "mu_dz (fit)", ".3f"),
+                    ("mu_dz_sd", "sd", ".3f"),
+                ],
+                directory / "parameters.md",
+            )
+        )
         parts.append("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
         pivot = []
         for slope in sorted({r["slope_deg"] for r in rows}):
-            pivot.append({"slope": slope} | {str(r["window_d50"]): r["history_l2"] for r in rows if r["slope_deg"] == slope})
+            pivot.append(
+                {"slope": slope} | {str(r["window_d50"]): r["history_l2"] for r in rows if r["slope_deg"] == slope}
+            )
         keys = [k for k in pivot[0] if k != "slope"]
-        parts.append(write_table(pivot, [("slope", "slope", "g")] + [(k, k if k == "section" else f"{k} d50", ".2f")
-                                                                      for k in keys], directory / "windows.md"))  # fmt: skip
+        parts.append(
+            write_table(
+                pivot,
+                [("slope", "slope", "g")] + [(k, k if k == "section" else f"{k} d50", ".2f") for k in keys],
+                directory / "windows.md",
+            )
+        )
         checked = claims(rows, series)
         parts.append("\n## The seed's claims\n\n")
-        parts.append(write_table(checked, [("claim", "claim", ""), ("measure", "measured here", ""),
-                                           ("holds", "holds", "")], directory / "claims.md"))  # fmt: skip
+        parts.append(
+            write_table(
+                checked,
+                [("claim", "claim", ""), ("measure", "measured here", ""), ("holds", "holds", "")],
+                directory / "claims.md",
+            )
+        )
         parts.append("\n" + "\n".join(f"![{p.stem}]({p.name})" for p in figures) + "\n")
         (directory / "slopes.json").write_text(json.dumps({"rows": rows, "claims": checked}, indent=1, default=str))
     report = directory / "study.md"

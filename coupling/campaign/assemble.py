@@ -11,7 +11,7 @@ import xarray as xr
 
 from coupling.analysis.measures import MEASURES, force_measures, over_packings
 from coupling.atomic import atomic_output
-from coupling.campaign.config import Campaign
+from coupling.campaign.config import Campaign, Case
 from coupling.campaign.process import finished_status
 from coupling.fields.combine import open_cases
 
@@ -20,11 +20,17 @@ log = logging.getLogger(__name__)
 CAMPAIGN_FILE = "campaign.nc"
 #: Model variables carried into the campaign Dataset, with their names there.
 MODEL_VARIABLES = {
-    "force_wall": "model_force_wall", "force_jump": "model_force_jump", "h2": "model_h2", "vn": "model_vn",
-    "runup": "model_runup", "dead_zone_weight": "model_dead_zone_weight", "shock_distance": "model_shock_distance",
-    "force_hydrostatic": "force_hydrostatic", "force_hydrodynamic": "force_hydrodynamic",
+    "force_wall": "model_force_wall",
+    "force_jump": "model_force_jump",
+    "h2": "model_h2",
+    "vn": "model_vn",
+    "runup": "model_runup",
+    "dead_zone_weight": "model_dead_zone_weight",
+    "shock_distance": "model_shock_distance",
+    "force_hydrostatic": "force_hydrostatic",
+    "force_hydrodynamic": "force_hydrodynamic",
     "dem_force_wall": "dem_force_wall_at_frames",
-}  # fmt: skip
+}
 #: The model's parameters recorded per case, with their units.
 MODEL_PARAMETERS = {"phi_dz": "1", "c_dz": "1", "mu_dz": "1", "h_plus": "m"}
 
@@ -44,7 +50,8 @@ def assemble(campaign: Campaign) -> xr.Dataset:
         coordinates, and in the attributes the campaign name, the conversion and
         model settings and the cases that failed (JSON).
     """
-    done, failed = [], []
+    done: list[tuple[Case, dict]] = []
+    failed: list[tuple[Case, dict]] = []
     for case in campaign.cases:
         status = finished_status(campaign, case)
         if status is None:
@@ -64,21 +71,33 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     model = xr.concat(models, dim="case", join="outer").assign_coords(case=fields.case)
     ds = xr.merge([fields, model], compat="override", join="outer", combine_attrs="drop_conflicts")
     for name, units in MODEL_PARAMETERS.items():
-        ds[f"model_{name}"] = ("case", np.array([p[name] for p in parameters]),
-                               {"units": units, "long_name": f"model parameter {name}"})  # fmt: skip
+        ds[f"model_{name}"] = (
+            "case",
+            np.array([p[name] for p in parameters]),
+            {"units": units, "long_name": f"model parameter {name}"},
+        )
     ds.coords["packing"] = ("case", np.array([c.packing for c, _ in done]))
     ds = ds.assign(_case_measures(ds).data_vars)
-    swept = [n for n in fields.coords if n not in ("case", "case_id", "time", "x", "force_time", "seed")]
+    swept = [str(n) for n in fields.coords if n not in ("case", "case_id", "time", "x", "force_time", "seed")]
     ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], swept)
     ds = ds.assign(_packing_statistics(ds).data_vars)
     ds["count"].attrs = {"units": "1", "long_name": "packings of the case that finished"}
-    ds.attrs.update({"title": f"campaign {campaign.name}: granular impact on a rigid wall, DEM and shock model",
-                     "campaign": campaign.name, "swept": json.dumps(list(campaign.axes)),
-                     "swept_coordinates": json.dumps(swept),
-                     "conversion": json.dumps(campaign.conversion.to_dict(), sort_keys=True),
-                     "model_settings": json.dumps(campaign.model.to_dict(), sort_keys=True),
-                     "failed_cases": json.dumps([{"case_id": c.case_id, "values": c.values, "status": s["status"],
-                                                  "reason": s["reason"]} for c, s in failed])})  # fmt: skip
+    ds.attrs.update(
+        {
+            "title": f"campaign {campaign.name}: granular impact on a rigid wall, DEM and shock model",
+            "campaign": campaign.name,
+            "swept": json.dumps(list(campaign.axes)),
+            "swept_coordinates": json.dumps(swept),
+            "conversion": json.dumps(campaign.conversion.to_dict(), sort_keys=True),
+            "model_settings": json.dumps(campaign.model.to_dict(), sort_keys=True),
+            "failed_cases": json.dumps(
+                [
+                    {"case_id": c.case_id, "values": c.values, "status": s["status"], "reason": s["reason"]}
+                    for c, s in failed
+                ]
+            ),
+        }
+    )
     return ds
 
 
@@ -107,22 +126,37 @@ def _case_measures(ds: xr.Dataset) -> xr.Dataset:
         one = ds.isel(case=i)
         dem = force_measures(one.force_wall.dropna("force_time"), dim="force_time")
         model = force_measures(one.model_force_wall.dropna("time"), dim="time")
-        out.append(xr.merge([dem.rename({v: f"dem_{v}" for v in dem.data_vars}),
-                             model.rename({v: f"model_{v}" for v in model.data_vars})]))  # fmt: skip
+        out.append(
+            xr.merge(
+                [
+                    dem.rename({v: f"dem_{v}" for v in dem.data_vars}),
+                    model.rename({v: f"model_{v}" for v in model.data_vars}),
+                ]
+            )
+        )
     measures = xr.concat(out, dim="case").assign_coords(case=ds.case)
     for name, variable in measures.data_vars.items():
-        source = "DEM" if name.startswith("dem_") else "shock model"
+        source = "DEM" if str(name).startswith("dem_") else "shock model"
         variable.attrs["long_name"] = f"{source}: {variable.attrs['long_name']}"
     return measures
 
 
 def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
     """Mean, spread and 95 % interval over the packings of every force measure, run-up and history."""
-    measures = [n for n in ds.data_vars if n.startswith(("dem_", "model_")) and ds[n].dims == ("case", "packing")
-                and n.removeprefix("dem_").removeprefix("model_") in MEASURES]  # fmt: skip
+    measures = [
+        n
+        for n in map(str, ds.data_vars)
+        if n.startswith(("dem_", "model_"))
+        and ds[n].dims == ("case", "packing")
+        and n.removeprefix("dem_").removeprefix("model_") in MEASURES
+    ]
     out = [over_packings(ds[measures])]
-    heights = xr.Dataset({"runup_max": ds.runup.max("time").assign_attrs(units="m", long_name="largest DEM run-up"),
-                          "model_h2_max": ds.model_h2.max("time").assign_attrs(units="m", long_name="largest bore")})
+    heights = xr.Dataset(
+        {
+            "runup_max": ds.runup.max("time").assign_attrs(units="m", long_name="largest DEM run-up"),
+            "model_h2_max": ds.model_h2.max("time").assign_attrs(units="m", long_name="largest bore"),
+        }
+    )
     out.append(over_packings(heights).drop_vars("count"))
     series = over_packings(ds[["force_wall", "model_force_wall", "runup", "model_h2"]])
     out.append(series.drop_vars("count"))

@@ -44,8 +44,9 @@ class CampaignSettings:
     output: str = param(unit="", doc="results directory, relative to the campaign file")
     ranks_per_case: int = param(1, unit="1", doc="MPI ranks of each LIGGGHTS run", low=1, high=4096)
     timeout: float = param(3600.0, unit="s", doc="wall time after which a case's run is killed", low=1.0, high=1e7)
-    packings: int = param(1, unit="1", doc="independent random packings of every case (numerics.seed = 1..N)",
-                          low=1, high=1000)  # fmt: skip
+    packings: int = param(
+        1, unit="1", doc="independent random packings of every case (numerics.seed = 1..N)", low=1, high=1000
+    )
 
 
 @dataclass(frozen=True)
@@ -93,13 +94,13 @@ class Campaign:
 
 def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:
     """Product axes, each a list of points; a point is a tuple of (dotted key, value)."""
-    axes = []
+    axes: list[list[tuple[tuple[str, object], ...]]] = []
     for key, values in sweep.items():
         if key in ("together", "one_at_a_time"):
             continue
         if not isinstance(values, list) or not values:
             raise ConfigError(f"{path}: sweep.{key} must be a non-empty list of values")
-        axes.append([((key, v),) for v in values])
+        axes.append([((str(key), v),) for v in values])
     together = sweep.get("together", [])
     if not isinstance(together, list):
         raise ConfigError(f"{path}: sweep.together must be an array of tables ([[sweep.together]])")
@@ -110,7 +111,7 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
         if any(n <= 0 for n in lengths.values()) or len(set(lengths.values())) != 1:
             raise ConfigError(f"{path}: sweep.together[{i}] needs non-empty lists of one length; got {lengths}")
         n = next(iter(lengths.values()))
-        axes.append([tuple((k, group[k][j]) for k in group) for j in range(n)])
+        axes.append([tuple((str(k), group[k][j]) for k in group) for j in range(n)])
     return axes
 
 
@@ -172,7 +173,9 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         if ladder:  # the base case, and each axis varied alone
             points = [()] + [part for axis in axes for part in axis]
         else:
-            points = [tuple(kv for part in combo for kv in part) for combo in itertools.product(*axes)] if axes else [()]
+            points = (
+                [tuple(kv for part in combo for kv in part) for combo in itertools.product(*axes)] if axes else [()]
+            )
         cases, seen = [], set()
         for point in points:
             for packing in range(1, settings.packings + 1):

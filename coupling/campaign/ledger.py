@@ -28,12 +28,23 @@ def ledger_path(campaign: Campaign) -> Path:
 def ledger_entry(campaign: Campaign, case: Case, outcome: Outcome, run_id: str, **extra) -> dict:
     """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome."""
     return {
-        "time": outcome.finished, "run_id": run_id, "token": outcome.token, "campaign": campaign.name,
-        "case_id": case.case_id, "packing": case.packing, "values": case.values, "host": outcome.host,
-        "ranks": outcome.ranks, "ranks_per_case": campaign.settings.ranks_per_case,
-        "wallimpact_version": version("wallimpact"), "liggghts_version": outcome.liggghts_version,
-        "status": outcome.status, "reason": outcome.reason, "timings": outcome.timings, **extra,
-    }  # fmt: skip
+        "time": outcome.finished,
+        "run_id": run_id,
+        "token": outcome.token,
+        "campaign": campaign.name,
+        "case_id": case.case_id,
+        "packing": case.packing,
+        "values": case.values,
+        "host": outcome.host,
+        "ranks": outcome.ranks,
+        "ranks_per_case": campaign.settings.ranks_per_case,
+        "wallimpact_version": version("wallimpact"),
+        "liggghts_version": outcome.liggghts_version,
+        "status": outcome.status,
+        "reason": outcome.reason,
+        "timings": outcome.timings,
+        **extra,
+    }
 
 
 def recover_ledger(campaign: Campaign, run_id: str) -> int:

@@ -114,8 +114,9 @@ def process_case(
         version = result.liggghts_version
         timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
         if not result.ok:
-            return _record(campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version),
-                           started, group)  # fmt: skip
+            return _record(
+                campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version), started, group
+            )
         t = time.perf_counter()
         fields = convert_case(directory.path, campaign.conversion)
         write_fields(fields, directory / directory.FIELDS)
@@ -135,7 +136,7 @@ def process_case(
 def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, group: list[int]) -> Outcome:
     outcome.timings["total_s"] = time.perf_counter() - started
     outcome.token = uuid.uuid4().hex
-    outcome.finished = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    outcome.finished = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     outcome.host = socket.gethostname()
     outcome.ranks = list(group)
     directory = campaign.directory(case)
@@ -143,4 +144,3 @@ def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, gr
     status = outcome.to_dict() | {"settings": campaign.settings_key(), "values": case.values, "packing": case.packing}
     directory.write_json(directory.STATUS, status)
     return outcome
-

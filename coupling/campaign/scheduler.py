@@ -20,6 +20,7 @@ import time
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mpi4py import MPI
 
@@ -34,7 +35,7 @@ _REQUEST, _ASSIGN, _STOP = 1, 2, 3
 _SLEEP = 0.2  # s between polls of a waiting rank
 
 
-def _receive(comm: MPI.Comm, source: int, tag: int) -> object:
+def _receive(comm: MPI.Comm, source: int, tag: int) -> Any:
     """Receive a message without spinning on the CPU (Open MPI's blocking receive busy-polls)."""
     request = comm.irecv(source=source, tag=tag)
     while True:
@@ -65,8 +66,10 @@ def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
     try:
         largest = comm.allreduce(node.Get_size(), op=MPI.MAX)
         if ranks_per_case > largest:
-            raise ValueError(f"campaign.ranks_per_case = {ranks_per_case} is larger than the job's ranks on one "
-                             f"node ({largest}): start more ranks or lower it")  # fmt: skip
+            raise ValueError(
+                f"campaign.ranks_per_case = {ranks_per_case} is larger than the job's ranks on one "
+                f"node ({largest}): start more ranks or lower it"
+            )
         local = node.Get_rank()
         members = node.allgather(comm.Get_rank())
         usable = node.Get_size() - node.Get_size() % ranks_per_case
@@ -119,8 +122,15 @@ class Dispatcher:
         self.cost_done += case.estimated_cost()
         append_ledger(ledger_path(self.campaign), ledger_entry(self.campaign, case, outcome, self.run_id))
         level = logging.INFO if outcome.status == "success" else logging.WARNING
-        log.log(level, "case %s %s: %s%s in %.1f s", case.case_id, case.values, outcome.status,
-                f" ({outcome.reason})" if outcome.reason else "", outcome.timings.get("total_s", 0.0))  # fmt: skip
+        log.log(
+            level,
+            "case %s %s: %s%s in %.1f s",
+            case.case_id,
+            case.values,
+            outcome.status,
+            f" ({outcome.reason})" if outcome.reason else "",
+            outcome.timings.get("total_s", 0.0),
+        )
 
     def report(self, force: bool = False) -> None:
         now = time.monotonic()
@@ -140,10 +150,18 @@ class Dispatcher:
         rate = self.cost_done / (now - self.started)
         eta = f"{left / rate:.0f} s" if rate > 0 else "unknown"
         failed = sum(o.status != "success" for o in self.outcomes.values())
-        log.info("%s: %d/%d done (%d failed), %d running, %d queued, %d finished before; time left %s%s",
-                 self.campaign.name, len(self.outcomes), len(self.outcomes) + len(self.running) + len(self.queue),
-                 failed, len(self.running), len(self.queue), self.skipped, eta,
-                 "; " + ", ".join(parts) if parts else "")  # fmt: skip
+        log.info(
+            "%s: %d/%d done (%d failed), %d running, %d queued, %d finished before; time left %s%s",
+            self.campaign.name,
+            len(self.outcomes),
+            len(self.outcomes) + len(self.running) + len(self.queue),
+            failed,
+            len(self.running),
+            len(self.queue),
+            self.skipped,
+            eta,
+            "; " + ", ".join(parts) if parts else "",
+        )
 
 
 def remove_stale_temporaries(directory: Path) -> int:
@@ -209,8 +227,14 @@ def run_campaign(
         recovered = recover_ledger(campaign, dispatcher.run_id)
         if recovered:
             log.info("%s: %d finished run(s) added to the ledger after an interruption", campaign.name, recovered)
-        log.info("%s: %d cases, %d to run on %d group(s) of %d rank(s)", campaign.name, len(campaign.cases),
-                 len(queue), others + 1, rpc)  # fmt: skip
+        log.info(
+            "%s: %d cases, %d to run on %d group(s) of %d rank(s)",
+            campaign.name,
+            len(campaign.cases),
+            len(queue),
+            others + 1,
+            rpc,
+        )
 
         def tick(_simulated: float) -> None:
             dispatcher.serve()
@@ -230,13 +254,13 @@ def run_campaign(
         return dispatcher.outcomes
     comm.allreduce(int(leader), op=MPI.SUM)
     if leader:
-        outcome = None
+        last: Outcome | None = None
         while True:
-            comm.send({"outcome": outcome.to_dict() if outcome else None}, dest=0, tag=_REQUEST)
-            index = _receive(comm, 0, _ASSIGN)
-            if index is None:
+            comm.send({"outcome": last.to_dict() if last else None}, dest=0, tag=_REQUEST)
+            assigned = _receive(comm, 0, _ASSIGN)
+            if assigned is None:  # no more work
                 break
-            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group)
+            last = process_case(campaign, campaign.cases[assigned], ranks=rpc, group=group)
         _release(comm, group)
     elif group:
         _receive(comm, group[0], _STOP)

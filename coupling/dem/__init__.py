@@ -1,1 +1,1 @@
-"""The DEM side: typed scenes, decks composed from fragments, STL meshes, LIGGGHTS runs and their logs, the case directory."""
+"""The DEM side: typed scenes, decks from fragments, STL meshes, LIGGGHTS runs and logs, the case directory."""

@@ -116,20 +116,31 @@ def meshes(scene: Scene) -> list[MeshSpec]:
     g, r = scene.geometry, scene.release
     length, width, height = g.chute_length, g.width, g.wall_height
     out = [
-        MeshSpec("bed", "mesh/surface/stress" if scene.outputs.bed_force else "mesh/surface", 2,
-                 (Rectangle((0.0, 0.0, 0.0), (length, 0.0, 0.0), (0.0, width, 0.0)),)),
-        MeshSpec("wall", "mesh/surface/stress", 3, (Rectangle((length, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),)),
+        MeshSpec(
+            "bed",
+            "mesh/surface/stress" if scene.outputs.bed_force else "mesh/surface",
+            2,
+            (Rectangle((0.0, 0.0, 0.0), (length, 0.0, 0.0), (0.0, width, 0.0)),),
+        ),
+        MeshSpec(
+            "wall", "mesh/surface/stress", 3, (Rectangle((length, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),)
+        ),
         MeshSpec("back", "mesh/surface", 3, (Rectangle((0.0, 0.0, 0.0), (0.0, width, 0.0), (0.0, 0.0, height)),)),
-    ]  # fmt: skip
+    ]
     if g.lateral == "walls":
         out += [
-            MeshSpec("side_left", "mesh/surface", 3, (Rectangle((0.0, 0.0, 0.0), (0.0, 0.0, height), (length, 0.0, 0.0)),)),
-            MeshSpec("side_right", "mesh/surface", 3,
-                     (Rectangle((0.0, width, 0.0), (length, 0.0, 0.0), (0.0, 0.0, height)),)),
-        ]  # fmt: skip
+            MeshSpec(
+                "side_left", "mesh/surface", 3, (Rectangle((0.0, 0.0, 0.0), (0.0, 0.0, height), (length, 0.0, 0.0)),)
+            ),
+            MeshSpec(
+                "side_right", "mesh/surface", 3, (Rectangle((0.0, width, 0.0), (length, 0.0, 0.0), (0.0, 0.0, height)),)
+            ),
+        ]
     if r.settle_time > 0:
         x_gate = r.start + r.length
-        out.append(MeshSpec("gate", "mesh/surface", 3, (Rectangle((x_gate, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),)))
+        out.append(
+            MeshSpec("gate", "mesh/surface", 3, (Rectangle((x_gate, 0.0, 0.0), (0.0, 0.0, height), (0.0, width, 0.0)),))
+        )
     return out
 
 
@@ -142,14 +153,24 @@ def _clump_classes(scene: Scene, class_seeds: list[int]) -> list[dict]:
     out = []
     for i, ((d, fraction), seed) in enumerate(zip(scene.diameters(), class_seeds)):
         scaled = [[number(c * d) for c in s] for s in spheres]
-        out.append({"id": DeckText(f"template{i + 1}"), "seed": integer(seed), "fraction": number(fraction), "spheres": scaled, "n_spheres": integer(len(scaled)),
-                    "body_type": integer(i + 1)})
+        out.append(
+            {
+                "id": DeckText(f"template{i + 1}"),
+                "seed": integer(seed),
+                "fraction": number(fraction),
+                "spheres": scaled,
+                "n_spheres": integer(len(scaled)),
+                "body_type": integer(i + 1),
+            }
+        )
     return out
 
 
 def _walls(model: DeckText, names: list[str]) -> Fragment:
     """The one wall/gran fix over the given meshes."""
-    return Fragment("walls.j2", {"contact_model": model, "n_meshes": integer(len(names)), "wall_meshes": [word(n) for n in names]})
+    return Fragment(
+        "walls.j2", {"contact_model": model, "n_meshes": integer(len(names)), "wall_meshes": [word(n) for n in names]}
+    )
 
 
 def fragments(scene: Scene) -> list[Fragment]:
@@ -167,28 +188,53 @@ def fragments(scene: Scene) -> list[Fragment]:
     margin = p.d_max
     contacts = (c.particle_particle, c.particle_bed, c.particle_wall)
 
-    domain = {"x0": number(-margin), "x1": number(g.chute_length + margin), "y0": number(0.0),
-              "y1": number(g.width), "z0": number(-(grain if rough else margin)), "z1": number(g.wall_height)}  # fmt: skip
+    domain = {
+        "x0": number(-margin),
+        "x1": number(g.chute_length + margin),
+        "y0": number(0.0),
+        "y1": number(g.width),
+        "z0": number(-(grain if rough else margin)),
+        "z1": number(g.wall_height),
+    }
     out = [
-        Fragment("base.j2", {
-            "atom_style": word("sphere" if clumps else "granular"),
-            "atom_sort": DeckText(" sort 0 0" if clumps else ""),
-            "y_boundary": word("p" if g.lateral == "periodic" else "f"),
-            "processors": [word("*") if k == 0 else integer(k) for k in n.processors],
-            "domain": domain, "skin": number(n.skin * p.d_max), "timestep": number(dt),
-            "gravity": number(GRAVITY), "gravity_x": number(math.sin(alpha)), "gravity_z": number(-math.cos(alpha)),
-        }),
-    ]  # fmt: skip
-    if min(m.youngs_modulus for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)) < SOFT_LIMIT:
+        Fragment(
+            "base.j2",
+            {
+                "atom_style": word("sphere" if clumps else "granular"),
+                "atom_sort": DeckText(" sort 0 0" if clumps else ""),
+                "y_boundary": word("p" if g.lateral == "periodic" else "f"),
+                "processors": [word("*") if k == 0 else integer(k) for k in n.processors],
+                "domain": domain,
+                "skin": number(n.skin * p.d_max),
+                "timestep": number(dt),
+                "gravity": number(GRAVITY),
+                "gravity_x": number(math.sin(alpha)),
+                "gravity_z": number(-math.cos(alpha)),
+            },
+        ),
+    ]
+    if (
+        min(m.youngs_modulus for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall))
+        < SOFT_LIMIT
+    ):
         out.append(Fragment("soft_particles.j2", {}))
     out += [
-        Fragment("materials.j2", {
-            "youngs": [number(m.youngs_modulus) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],
-            "poisson": [number(m.poisson_ratio) for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)],
-            "restitution": _pair_matrix(*(k.restitution for k in contacts)),
-            "friction": _pair_matrix(*(k.friction for k in contacts)),
-        }),
-    ]  # fmt: skip
+        Fragment(
+            "materials.j2",
+            {
+                "youngs": [
+                    number(m.youngs_modulus)
+                    for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)
+                ],
+                "poisson": [
+                    number(m.poisson_ratio)
+                    for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)
+                ],
+                "restitution": _pair_matrix(*(k.restitution for k in contacts)),
+                "friction": _pair_matrix(*(k.friction for k in contacts)),
+            },
+        ),
+    ]
     if any(k.rolling_friction > 0 for k in contacts):
         out.append(Fragment("contact_rolling.j2", {"rolling": _pair_matrix(*(k.rolling_friction for k in contacts))}))
     if any(k.cohesion > 0 for k in contacts):
@@ -197,67 +243,150 @@ def fragments(scene: Scene) -> list[Fragment]:
     if rough:
         nx = max(1, round(g.chute_length / grain))
         ny = max(1, round(g.width / grain))
-        out.append(Fragment("bed_rough.j2", {"rough": {
-            "dx": number(g.chute_length / nx), "dy": number(g.width / ny), "dz": number(grain),
-            "length": number(g.chute_length), "width": number(g.width),
-            "z_low": number(-0.25 * grain), "z_high": number(0.25 * grain),
-            "diameter": number(grain), "density": number(p.density),
-        }}))  # fmt: skip
-    out.append(Fragment("meshes.j2", {"meshes": [
-        {"id": word(m.name), "style": word(m.style), "file": DeckText(m.file), "type": integer(m.material_type)}
-        for m in mesh_list
-    ]}))  # fmt: skip
+        out.append(
+            Fragment(
+                "bed_rough.j2",
+                {
+                    "rough": {
+                        "dx": number(g.chute_length / nx),
+                        "dy": number(g.width / ny),
+                        "dz": number(grain),
+                        "length": number(g.chute_length),
+                        "width": number(g.width),
+                        "z_low": number(-0.25 * grain),
+                        "z_high": number(0.25 * grain),
+                        "diameter": number(grain),
+                        "density": number(p.density),
+                    }
+                },
+            )
+        )
+    out.append(
+        Fragment(
+            "meshes.j2",
+            {
+                "meshes": [
+                    {
+                        "id": word(m.name),
+                        "style": word(m.style),
+                        "file": DeckText(m.file),
+                        "type": integer(m.material_type),
+                    }
+                    for m in mesh_list
+                ]
+            },
+        )
+    )
     out.append(_walls(model, [m.name for m in mesh_list]))
     classes = scene.diameters()
     if clumps:
-        out.append(Fragment("particles_clump.j2", {
-            "classes": _clump_classes(scene, seed_list[: len(classes)]),
-            "density": number(p.density), "distribution_seed": integer(seed_list[-2]), "n_classes": integer(len(classes)),
-        }))  # fmt: skip
+        out.append(
+            Fragment(
+                "particles_clump.j2",
+                {
+                    "classes": _clump_classes(scene, seed_list[: len(classes)]),
+                    "density": number(p.density),
+                    "distribution_seed": integer(seed_list[-2]),
+                    "n_classes": integer(len(classes)),
+                },
+            )
+        )
     else:
-        out.append(Fragment("particles_sphere.j2", {
-            "classes": [{"id": DeckText(f"template{i + 1}"), "seed": integer(s), "radius": number(d / 2),
-                         "fraction": number(f)} for i, ((d, f), s) in enumerate(zip(classes, seed_list))],
-            "density": number(p.density), "distribution_seed": integer(seed_list[-2]), "n_classes": integer(len(classes)),
-        }))  # fmt: skip
+        out.append(
+            Fragment(
+                "particles_sphere.j2",
+                {
+                    "classes": [
+                        {
+                            "id": DeckText(f"template{i + 1}"),
+                            "seed": integer(s),
+                            "radius": number(d / 2),
+                            "fraction": number(f),
+                        }
+                        for i, ((d, f), s) in enumerate(zip(classes, seed_list))
+                    ],
+                    "density": number(p.density),
+                    "distribution_seed": integer(seed_list[-2]),
+                    "n_classes": integer(len(classes)),
+                },
+            )
+        )
     z_floor = 0.25 * grain + 0.5 * p.d_max if rough else 0.0
-    out.append(Fragment("release.j2", {
-        "box": {"x0": number(r.start), "x1": number(r.start + r.length), "y0": number(0.0), "y1": number(g.width),
-                "z0": number(z_floor), "z1": number(z_floor + r.height)},
-        "insert_seed": integer(seed_list[-1]),
-        "amount_keyword": DeckText("mass_in_region" if r.mass is not None else "particles_in_region"),
-        "amount": number(r.mass) if r.mass is not None else integer(r.particles),
-        "integrator": word("multisphere" if clumps else "nve/sphere"),
-    }))  # fmt: skip
+    if r.mass is not None:
+        amount_keyword, amount = "mass_in_region", number(r.mass)
+    else:  # validated: exactly one of mass and particles
+        amount_keyword, amount = "particles_in_region", integer(int(scene.released_count()))
+    out.append(
+        Fragment(
+            "release.j2",
+            {
+                "box": {
+                    "x0": number(r.start),
+                    "x1": number(r.start + r.length),
+                    "y0": number(0.0),
+                    "y1": number(g.width),
+                    "z0": number(z_floor),
+                    "z1": number(z_floor + r.height),
+                },
+                "insert_seed": integer(seed_list[-1]),
+                "amount_keyword": DeckText(amount_keyword),
+                "amount": amount,
+                "integrator": word("multisphere" if clumps else "nve/sphere"),
+            },
+        )
+    )
     if r.settle_time > 0:
         out.append(Fragment("settle.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
         out.append(_walls(model, [m.name for m in mesh_list if m.name != "gate"]))
     if r.velocity != 0:
         out.append(Fragment("release_velocity.j2", {"release_velocity": number(r.velocity)}))
-    out.append(Fragment("monitor.j2", {
-        "clumps": clumps, "released_mass": number(r.mass) if clumps else DeckText(""),
-        "thermo_steps": integer(_steps(o.thermo_interval, dt)),
-        "timestep_fraction_warn": number(min(1.0, 1.01 * n.timestep_fraction)),
-    }))  # fmt: skip
-    out.append(Fragment("output_force.j2", {
-        "force_steps": integer(_steps(o.force_interval, dt)),
-        "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
-        "force_file": DeckText(CaseDirectory.FORCE),
-    }))  # fmt: skip
+    out.append(
+        Fragment(
+            "monitor.j2",
+            {
+                "clumps": clumps,
+                "released_mass": number(r.mass) if clumps and r.mass is not None else DeckText(""),
+                "thermo_steps": integer(_steps(o.thermo_interval, dt)),
+                "timestep_fraction_warn": number(min(1.0, 1.01 * n.timestep_fraction)),
+            },
+        )
+    )
+    out.append(
+        Fragment(
+            "output_force.j2",
+            {
+                "force_steps": integer(_steps(o.force_interval, dt)),
+                "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
+                "force_file": DeckText(CaseDirectory.FORCE),
+            },
+        )
+    )
     if o.dump_interval > 0:
-        out.append(Fragment("output_dump.j2", {
-            "dump_steps": integer(_steps(o.dump_interval, dt)), "dump_file": DeckText(CaseDirectory.DUMP),
-            "dump_columns": [DeckText(col) for col in dump_columns(scene)],
-        }))  # fmt: skip
+        out.append(
+            Fragment(
+                "output_dump.j2",
+                {
+                    "dump_steps": integer(_steps(o.dump_interval, dt)),
+                    "dump_file": DeckText(CaseDirectory.DUMP),
+                    "dump_columns": [DeckText(col) for col in dump_columns(scene)],
+                },
+            )
+        )
     run_steps = _steps(n.duration, dt)
     if n.end == "time":
         out.append(Fragment("run_time.j2", {"run_steps": integer(run_steps)}))
     else:
         chunk = _steps(n.arrest_check, dt)
-        out.append(Fragment("run_arrest.j2", {
-            "arrest_speed": number(n.arrest_speed), "arrest_chunk_steps": integer(chunk),
-            "arrest_chunks": integer(math.ceil(run_steps / chunk)),
-        }))  # fmt: skip
+        out.append(
+            Fragment(
+                "run_arrest.j2",
+                {
+                    "arrest_speed": number(n.arrest_speed),
+                    "arrest_chunk_steps": integer(chunk),
+                    "arrest_chunks": integer(math.ceil(run_steps / chunk)),
+                },
+            )
+        )
     out.append(Fragment("end.j2", {}))
     return out
 

@@ -21,7 +21,7 @@ def number(value: float) -> DeckText:
 
     Raises ``ValueError`` for NaN, infinities and non-numbers.
     """
-    if isinstance(value, bool) or not isinstance(value, int | float) and not hasattr(value, "__float__"):
+    if isinstance(value, bool) or (not isinstance(value, int | float) and not hasattr(value, "__float__")):
         raise ValueError(f"not a number: {value!r}")
     value = float(value)
     if not math.isfinite(value):
@@ -40,12 +40,29 @@ def integer(value: int) -> DeckText:
 #: Words that may appear in a deck as values (style names, fix ids, file names).
 WORDS = frozenset(
     {
-        "p", "f", "granular", "sphere", "nve/sphere", "multisphere",
-        "bed", "wall", "back", "side_left", "side_right", "gate",
-        "mesh/surface", "mesh/surface/stress",
-        "hertz", "history", "epsd2", "sjkr", "yes", "no", "*",
+        "p",
+        "f",
+        "granular",
+        "sphere",
+        "nve/sphere",
+        "multisphere",
+        "bed",
+        "wall",
+        "back",
+        "side_left",
+        "side_right",
+        "gate",
+        "mesh/surface",
+        "mesh/surface/stress",
+        "hertz",
+        "history",
+        "epsd2",
+        "sjkr",
+        "yes",
+        "no",
+        "*",
     }
-)  # fmt: skip
+)
 
 
 def word(value: str) -> DeckText:

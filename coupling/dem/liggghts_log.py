@@ -21,8 +21,6 @@ _END = re.compile(r"^wallimpact: end of deck at step", re.MULTILINE)
 _ARRESTED = re.compile(r"^wallimpact: arrested at step (\d+)", re.MULTILINE)
 
 
-
-
 def liggghts_version(text: str) -> str:
     """The version LIGGGHTS printed at start-up ("" if none)."""
     found = _VERSION.search(text)
@@ -46,8 +44,11 @@ def thermo_series(log_path: str | Path) -> dict[str, list[float]]:
     text = Path(log_path).read_text(errors="replace")
     start = text.find(RELEASE_MARK)
     rows = _THERMO_ROW.findall(text[start:] if start >= 0 else "")
-    return {"time": [float(r[1]) for r in rows], "count": [float(r[2]) for r in rows],
-            "kinetic_energy": [float(r[3]) for r in rows]}  # fmt: skip
+    return {
+        "time": [float(r[1]) for r in rows],
+        "count": [float(r[2]) for r in rows],
+        "kinetic_energy": [float(r[3]) for r in rows],
+    }
 
 
 def diagnose(
@@ -85,7 +86,11 @@ def diagnose(
     if errors:
         return "failure", errors[-1].strip(), facts
     if returncode != 0:
-        how = f"killed by signal {-returncode}" if returncode is not None and returncode < 0 else f"exit code {returncode}"
+        how = (
+            f"killed by signal {-returncode}"
+            if returncode is not None and returncode < 0
+            else f"exit code {returncode}"
+        )
         return "failure", f"LIGGGHTS ended with {how}", facts
     lost = "released" in facts and "final_particles" in facts and facts["final_particles"] < facts["released"]
     if lost or _LOST.search(text):

@@ -33,6 +33,7 @@ _PR_SET_PDEATHSIG = 1
 #: Environment variables of an enclosing MPI job, removed from the child's environment.
 MPI_ENV_PREFIXES = ("OMPI_", "PMIX_", "OPAL_", "PRTE_", "HYDRA_", "PMI_", "MPI_LOCALNRANKS", "MPI_LOCALRANKID")
 
+
 @dataclass
 class RunResult:
     """Outcome of one LIGGGHTS run of a case directory.
@@ -108,7 +109,15 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
     """The command line that runs ``in.liggghts`` in the case directory on ``ranks`` ranks."""
     if ranks < 1:
         raise ValueError(f"ranks must be >= 1; got {ranks}")
-    core = ["stdbuf", "-oL", liggghts, "-in", CaseDirectory.DECK, "-log", CaseDirectory.LOG]  # stdbuf: keep the last error message
+    core = [
+        "stdbuf",
+        "-oL",
+        liggghts,
+        "-in",
+        CaseDirectory.DECK,
+        "-log",
+        CaseDirectory.LOG,
+    ]  # stdbuf: keep the last error message
     return core if ranks == 1 else [mpirun, "-np", str(ranks), *core]
 
 
@@ -163,12 +172,20 @@ def run_case(
     timed_out = False
     with open(case / case.SCREEN, "wb") as screen:
         try:
-            proc = subprocess.Popen(cmd, cwd=case.path, stdin=subprocess.DEVNULL, stdout=screen,
-                                    stderr=subprocess.STDOUT, env=child_environment(), start_new_session=True,
-                                    preexec_fn=_die_with_parent)  # fmt: skip
+            proc = subprocess.Popen(
+                cmd,
+                cwd=case.path,
+                stdin=subprocess.DEVNULL,
+                stdout=screen,
+                stderr=subprocess.STDOUT,
+                env=child_environment(),
+                start_new_session=True,
+                preexec_fn=_die_with_parent,
+            )
         except FileNotFoundError as err:
-            return _finish(case, RunResult("failure", f"cannot start LIGGGHTS: {err}", 0.0, 0.0, ranks, "", None,
-                                           command=cmd))  # fmt: skip
+            return _finish(
+                case, RunResult("failure", f"cannot start LIGGGHTS: {err}", 0.0, 0.0, ranks, "", None, command=cmd)
+            )
         while True:
             pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
             if pid:
@@ -187,16 +204,31 @@ def run_case(
     text = _read(case / case.LOG) + "\n" + screen_text
     state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
     result = RunResult(
-        status=state, reason=reason, wall_time=wall, cpu_time=usage.ru_utime + usage.ru_stime, ranks=ranks,
-        liggghts_version=liggghts_version(text), returncode=proc.returncode,
-        log_tail=_tail(screen_text or text), command=cmd, **facts,
-    )  # fmt: skip
+        status=state,
+        reason=reason,
+        wall_time=wall,
+        cpu_time=usage.ru_utime + usage.ru_stime,
+        ranks=ranks,
+        liggghts_version=liggghts_version(text),
+        returncode=proc.returncode,
+        log_tail=_tail(screen_text or text),
+        command=cmd,
+        **facts,
+    )
     return _finish(case, result)
 
 
 def _finish(case: CaseDirectory, result: RunResult) -> RunResult:
     case.write_json(case.RUN, asdict(result))
     level = logging.INFO if result.ok else logging.WARNING
-    log.log(level, "%s: %s%s in %.1f s wall, %.1f s CPU on %d rank(s)", case.path, result.status,
-            f" ({result.reason})" if result.reason else "", result.wall_time, result.cpu_time, result.ranks)  # fmt: skip
+    log.log(
+        level,
+        "%s: %s%s in %.1f s wall, %.1f s CPU on %d rank(s)",
+        case.path,
+        result.status,
+        f" ({result.reason})" if result.reason else "",
+        result.wall_time,
+        result.cpu_time,
+        result.ranks,
+    )
     return result

@@ -51,40 +51,57 @@ DUMP_FIELDS: dict[str, tuple[str, ...]] = {
 @dataclass(frozen=True)
 class Geometry:
     slope_deg: float = param(40.0, unit="degree", doc="chute inclination", low=0.0, high=89.0, low_open=True)
-    chute_length: float = param(2.0, unit="m", doc="bed length from the chute's upper end to the wall",
-                                low=0.0, high=1000.0, low_open=True)  # fmt: skip
-    width: float = param(0.1, unit="m", doc="chute width (the period of a periodic slab)",
-                         low=0.0, high=100.0, low_open=True)  # fmt: skip
-    lateral: str = param("periodic", unit="", doc="lateral boundaries: periodic slab or side walls",
-                         choices=("periodic", "walls"))  # fmt: skip
-    wall_height: float = param(0.6, unit="m", doc="height of the wall normal to the bed (the domain grows above it as needed)",
-                               low=0.0, high=1000.0, low_open=True)  # fmt: skip
+    chute_length: float = param(
+        2.0, unit="m", doc="bed length from the chute's upper end to the wall", low=0.0, high=1000.0, low_open=True
+    )
+    width: float = param(
+        0.1, unit="m", doc="chute width (the period of a periodic slab)", low=0.0, high=100.0, low_open=True
+    )
+    lateral: str = param(
+        "periodic", unit="", doc="lateral boundaries: periodic slab or side walls", choices=("periodic", "walls")
+    )
+    wall_height: float = param(
+        0.6,
+        unit="m",
+        doc="height of the wall normal to the bed (the domain grows above it as needed)",
+        low=0.0,
+        high=1000.0,
+        low_open=True,
+    )
 
 
 @dataclass(frozen=True)
 class Release:
-    mass: float | None = param(None, unit="kg", doc="released mass (give this or particles)",
-                               low=0.0, high=1e7, low_open=True)  # fmt: skip
-    particles: int | None = param(None, unit="1", doc="released particle count (give this or mass)",
-                                  low=1, high=10_000_000)  # fmt: skip
-    start: float = param(0.0, unit="m", doc="distance of the release box's upper end from the chute's upper end",
-                         low=0.0, high=1000.0)  # fmt: skip
+    mass: float | None = param(
+        None, unit="kg", doc="released mass (give this or particles)", low=0.0, high=1e7, low_open=True
+    )
+    particles: int | None = param(
+        None, unit="1", doc="released particle count (give this or mass)", low=1, high=10_000_000
+    )
+    start: float = param(
+        0.0, unit="m", doc="distance of the release box's upper end from the chute's upper end", low=0.0, high=1000.0
+    )
     length: float = param(0.5, unit="m", doc="release box length along the chute", low=0.0, high=1000.0, low_open=True)
-    height: float = param(0.3, unit="m", doc="release box height normal to the bed", low=0.0, high=1000.0, low_open=True)
+    height: float = param(
+        0.3, unit="m", doc="release box height normal to the bed", low=0.0, high=1000.0, low_open=True
+    )
     velocity: float = param(0.0, unit="m s-1", doc="velocity along the chute given at release", low=-100.0, high=100.0)
-    settle_time: float = param(0.3, unit="s", doc="time the mass settles behind a gate before release (0: no gate)",
-                               low=0.0, high=100.0)  # fmt: skip
+    settle_time: float = param(
+        0.3, unit="s", doc="time the mass settles behind a gate before release (0: no gate)", low=0.0, high=100.0
+    )
 
 
 @dataclass(frozen=True)
 class Particles:
     d_min: float = param(0.0125, unit="m", doc="smallest diameter", low=0.0, high=10.0, low_open=True)
     d_max: float = param(0.025, unit="m", doc="largest diameter", low=0.0, high=10.0, low_open=True)
-    classes: int = param(4, unit="1", doc="size classes discretising [d_min, d_max] (equal mass fractions)",
-                         low=1, high=50)  # fmt: skip
+    classes: int = param(
+        4, unit="1", doc="size classes discretising [d_min, d_max] (equal mass fractions)", low=1, high=50
+    )
     density: float = param(2500.0, unit="kg m-3", doc="particle density", low=1.0, high=30000.0)
-    shape: str = param("sphere", unit="", doc="sphere, or a clump of spheres (LIGGGHTS multisphere)",
-                       choices=("sphere", *CLUMPS))  # fmt: skip
+    shape: str = param(
+        "sphere", unit="", doc="sphere, or a clump of spheres (LIGGGHTS multisphere)", choices=("sphere", *CLUMPS)
+    )
 
 
 @dataclass(frozen=True)
@@ -104,8 +121,9 @@ class Materials:
 class Contact:
     restitution: float = param(0.5, unit="1", doc="coefficient of restitution", low=0.01, high=1.0)
     friction: float = param(0.5, unit="1", doc="Coulomb friction coefficient", low=0.0, high=10.0)
-    rolling_friction: float = param(0.0, unit="1", doc="rolling-resistance coefficient (epsd2 model; 0: off)",
-                                    low=0.0, high=10.0)  # fmt: skip
+    rolling_friction: float = param(
+        0.0, unit="1", doc="rolling-resistance coefficient (epsd2 model; 0: off)", low=0.0, high=10.0
+    )
     cohesion: float = param(0.0, unit="J m-3", doc="cohesion energy density (sjkr model; 0: off)", low=0.0, high=1e9)
 
 
@@ -118,41 +136,74 @@ class Contacts:
 
 @dataclass(frozen=True)
 class Bed:
-    kind: str = param("smooth", unit="", doc="smooth frictional plane, or rough: a layer of fixed grains",
-                      choices=("smooth", "rough"))  # fmt: skip
-    grain_diameter: float | None = param(None, unit="m", doc="diameter of the fixed grains of a rough bed "
-                                         "(default: the mean of d_min and d_max)", low=0.0, high=10.0,
-                                         low_open=True)  # fmt: skip
+    kind: str = param(
+        "smooth", unit="", doc="smooth frictional plane, or rough: a layer of fixed grains", choices=("smooth", "rough")
+    )
+    grain_diameter: float | None = param(
+        None,
+        unit="m",
+        doc="diameter of the fixed grains of a rough bed (default: the mean of d_min and d_max)",
+        low=0.0,
+        high=10.0,
+        low_open=True,
+    )
 
 
 @dataclass(frozen=True)
 class Numerics:
-    timestep_fraction: float = param(0.1, unit="1", doc="time step as a fraction of the Rayleigh time of the "
-                                     "smallest particle", low=0.0, high=0.5, low_open=True)  # fmt: skip
+    timestep_fraction: float = param(
+        0.1,
+        unit="1",
+        doc="time step as a fraction of the Rayleigh time of the smallest particle",
+        low=0.0,
+        high=0.5,
+        low_open=True,
+    )
     skin: float = param(0.5, unit="1", doc="neighbour skin in units of d_max", low=0.01, high=5.0)
-    processors: tuple[int, ...] = param([1, 0, 1], unit="1", doc="processor grid along x, y, z (0: chosen by "
-                                        "LIGGGHTS)", low=0, high=4096)  # fmt: skip
-    end: str = param("time", unit="", doc="stop after duration, or at arrest (kinetic energy below threshold)",
-                     choices=("time", "arrest"))  # fmt: skip
-    duration: float = param(2.0, unit="s", doc="simulated time after release (the upper limit with end = arrest)",
-                            low=0.0, high=1e4, low_open=True)  # fmt: skip
-    arrest_speed: float = param(0.01, unit="m s-1", doc="arrest when the rms particle speed falls below this",
-                                low=0.0, high=100.0, low_open=True)  # fmt: skip
-    arrest_check: float = param(0.05, unit="s", doc="interval between arrest checks", low=0.0, high=100.0,
-                                low_open=True)  # fmt: skip
+    processors: tuple[int, ...] = param(
+        [1, 0, 1], unit="1", doc="processor grid along x, y, z (0: chosen by LIGGGHTS)", low=0, high=4096
+    )
+    end: str = param(
+        "time",
+        unit="",
+        doc="stop after duration, or at arrest (kinetic energy below threshold)",
+        choices=("time", "arrest"),
+    )
+    duration: float = param(
+        2.0,
+        unit="s",
+        doc="simulated time after release (the upper limit with end = arrest)",
+        low=0.0,
+        high=1e4,
+        low_open=True,
+    )
+    arrest_speed: float = param(
+        0.01,
+        unit="m s-1",
+        doc="arrest when the rms particle speed falls below this",
+        low=0.0,
+        high=100.0,
+        low_open=True,
+    )
+    arrest_check: float = param(
+        0.05, unit="s", doc="interval between arrest checks", low=0.0, high=100.0, low_open=True
+    )
     seed: int = param(1, unit="1", doc="random seed of the packing (insertion)", low=1, high=2**31 - 1000)
 
 
 @dataclass(frozen=True)
 class Outputs:
-    fields: tuple[str, ...] = param(["id", "position", "velocity", "radius"], unit="",
-                                    doc="per-particle fields dumped", choices=tuple(DUMP_FIELDS))  # fmt: skip
+    fields: tuple[str, ...] = param(
+        ["id", "position", "velocity", "radius"], unit="", doc="per-particle fields dumped", choices=tuple(DUMP_FIELDS)
+    )
     dump_interval: float = param(0.01, unit="s", doc="time between particle dumps (0: no dump)", low=0.0, high=1e4)
-    force_interval: float = param(0.001, unit="s", doc="wall-force averaging and sampling interval",
-                                  low=0.0, high=100.0, low_open=True)  # fmt: skip
+    force_interval: float = param(
+        0.001, unit="s", doc="wall-force averaging and sampling interval", low=0.0, high=100.0, low_open=True
+    )
     bed_force: bool = param(False, unit="", doc="also record the total force on the bed")
-    thermo_interval: float = param(0.01, unit="s", doc="time between progress lines in the log",
-                                   low=0.0, high=100.0, low_open=True)  # fmt: skip
+    thermo_interval: float = param(
+        0.01, unit="s", doc="time between progress lines in the log", low=0.0, high=100.0, low_open=True
+    )
 
 
 @dataclass(frozen=True)
@@ -189,6 +240,7 @@ class Scene:
         r = self.release
         if r.particles is not None:
             return float(r.particles)
+        assert r.mass is not None  # validated: exactly one of the two is given
         return r.mass / (self.particles.density * self.mean_particle_volume())
 
     def rayleigh_time(self) -> float:
@@ -242,7 +294,7 @@ def _check_consistency(scene: Scene) -> None:
     if r.mass is not None:
         solid = r.mass / p.density
     else:
-        solid = r.particles * scene.mean_particle_volume()
+        solid = scene.released_count() * scene.mean_particle_volume()
     if solid > INSERT_PACKING_MAX * volume:
         limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
         what = "release.mass" if r.mass is not None else "release.particles"
@@ -259,8 +311,11 @@ def _check_consistency(scene: Scene) -> None:
     if o.dump_interval > n.duration:
         raise ConfigError(f"outputs.dump_interval must not exceed numerics.duration ({n.duration:g} s)")
     dt = scene.timestep()
-    for name, value in (("outputs.force_interval", o.force_interval), ("outputs.thermo_interval", o.thermo_interval),
-                        ("numerics.arrest_check", n.arrest_check)):  # fmt: skip
+    for name, value in (
+        ("outputs.force_interval", o.force_interval),
+        ("outputs.thermo_interval", o.thermo_interval),
+        ("numerics.arrest_check", n.arrest_check),
+    ):
         if value < dt:
             raise ConfigError(f"{name} must be at least one time step ({dt:.3g} s); got {value:g}")
     if n.duration / dt > 1e9:

@@ -1,1 +1,4 @@
-"""From a finished LIGGGHTS case to depth-averaged fields: dump readers, coarse-graining, dead zone, incoming flow, the fields file."""
+"""From a finished LIGGGHTS case to depth-averaged fields.
+
+Dump readers, coarse-graining, dead zone, incoming flow, the fields file and many of them along ``case``.
+"""

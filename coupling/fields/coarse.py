@@ -131,7 +131,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     if not 0 < reach <= 0.5 * (hi - lo):
         raise ValueError(f"kernel support {reach:g} m must be positive and at most half the grid length {hi - lo:g} m")
     xc = np.clip(x, lo, hi)
-    span = int(math.ceil(2 * reach / grid.widths.min())) + 2
+    span = math.ceil(2 * reach / grid.widths.min()) + 2
     particles, cells, weights = [], [], []
     near_lo = np.flatnonzero(xc - reach < lo)
     near_hi = np.flatnonzero(xc + reach > hi)
@@ -142,7 +142,9 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
         idx = first[:, None] + np.arange(span)
         valid = (idx >= 0) & (idx < n)
         safe = np.clip(idx, 0, n - 1)
-        w = _cdf(kernel, grid.edges[safe + 1] - centre[:, None], width) - _cdf(kernel, grid.edges[safe] - centre[:, None], width)
+        w = _cdf(kernel, grid.edges[safe + 1] - centre[:, None], width) - _cdf(
+            kernel, grid.edges[safe] - centre[:, None], width
+        )
         keep = valid & (w > 0)
         rows = np.broadcast_to(owner[:, None], idx.shape)
         particles.append(rows[keep])

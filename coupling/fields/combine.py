@@ -53,8 +53,15 @@ def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
             datasets.append(ds.load())
     scenes = [json.loads(ds.attrs["scene"]) for ds in datasets]
     params = swept_parameters(scenes)
-    combined = xr.concat(datasets, dim="case", join="outer", combine_attrs="drop_conflicts",
-                         data_vars="all", coords="minimal", compat="override")  # fmt: skip
+    combined = xr.concat(
+        datasets,
+        dim="case",
+        join="outer",
+        combine_attrs="drop_conflicts",
+        data_vars="all",
+        coords="minimal",
+        compat="override",
+    )
     combined = combined.assign_coords(case=np.arange(len(paths)))
     combined.coords["case_id"] = ("case", [ds.attrs["case_id"] for ds in datasets])
     for name, values in params.items():

@@ -53,13 +53,16 @@ class Conversion:
 
     kernel: str = param("lucy", unit="", doc="coarse-graining kernel along the chute", choices=KERNELS)
     width: float = param(2.0, unit="d50", doc="kernel width (heaviside: the cell length)", low=0.1, high=100.0)
-    spacing: float = param(0.5, unit="d50", doc="cell length of the grid (heaviside: ignored, = width)",
-                           low=0.05, high=100.0)  # fmt: skip
+    spacing: float = param(
+        0.5, unit="d50", doc="cell length of the grid (heaviside: ignored, = width)", low=0.05, high=100.0
+    )
     thickness_rule: str = param("cumulative", unit="", doc="thickness rule", choices=THICKNESS_RULES)
-    window: float = param(15.0, unit="d50", doc="length of the incoming-flow window upstream of the bore",
-                          low=0.5, high=1000.0)  # fmt: skip
-    rest_speed: float = param(0.05, unit="m s-1", doc="particles slower than this are at rest", low=0.0,
-                              high=100.0, low_open=True)  # fmt: skip
+    window: float = param(
+        15.0, unit="d50", doc="length of the incoming-flow window upstream of the bore", low=0.5, high=1000.0
+    )
+    rest_speed: float = param(
+        0.05, unit="m s-1", doc="particles slower than this are at rest", low=0.0, high=100.0, low_open=True
+    )
     contact_gap: float = param(0.05, unit="d50", doc="contact tolerance of the dead-zone search", low=0.0, high=1.0)
 
     def to_dict(self) -> dict:
@@ -75,8 +78,10 @@ def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
     cols = frame.columns
     missing = [c for c in ("x", "y", "z", "radius", "vx") if c not in cols]
     if missing:
-        raise ValueError(f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
-                         f"'radius' to outputs.fields")  # fmt: skip
+        raise ValueError(
+            f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
+            f"'radius' to outputs.fields"
+        )
     r = cols["radius"]
     mass = cols["mass"] if "mass" in cols else scene.particles.density * sphere_volume(r)
     speed = np.sqrt(cols["vx"] ** 2 + cols.get("vy", 0.0) ** 2 + cols.get("vz", 0.0) ** 2)
@@ -86,8 +91,14 @@ def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
 def _force_series(case: CaseDirectory, record: dict, dt: float) -> xr.Dataset:
     data = np.loadtxt(case / case.FORCE, ndmin=2, comments="#")
     t = xr.DataArray(data[:, 0] * dt, dims="force_time", attrs=attrs_of("force_time"))
-    names = {"wall_fx": "force_wall", "wall_fy": "force_wall_y", "wall_fz": "force_wall_z",
-             "bed_fx": "force_bed_x", "bed_fy": "force_bed_y", "bed_fz": "force_bed_z"}  # fmt: skip
+    names = {
+        "wall_fx": "force_wall",
+        "wall_fy": "force_wall_y",
+        "wall_fz": "force_wall_z",
+        "bed_fx": "force_bed_x",
+        "bed_fy": "force_bed_y",
+        "bed_fz": "force_bed_z",
+    }
     out = {}
     for i, column in enumerate(record["force_columns"]):
         name = names[column]
@@ -139,61 +150,109 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
 
     started = time.perf_counter()
     last_line = started
-    frames_out: dict[str, list] = {k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity",
-                                                   "volume_fraction", "scalars")}  # fmt: skip
+    frames_out: dict[str, list] = {
+        k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity", "volume_fraction", "scalars")
+    }
     for frame in iter_frames(case / case.DUMP, record["dump_columns"]):
         p = _particle_arrays(frame, scene)
-        f = depth_averaged_fields(p["x"], p["z"], p["r"], p["m"], p["vx"], grid=grid, width_y=g.width,
-                                  kernel=settings.kernel, kernel_width=kernel_width,
-                                  rule=settings.thickness_rule)  # fmt: skip
+        f = depth_averaged_fields(
+            p["x"],
+            p["z"],
+            p["r"],
+            p["m"],
+            p["vx"],
+            grid=grid,
+            width_y=g.width,
+            kernel=settings.kernel,
+            kernel_width=kernel_width,
+            rule=settings.thickness_rule,
+        )
         runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50)
-        members = dead_zone_members(p["x"], p["y"], p["z"], p["r"], p["speed"], wall_x=wall, width_y=periodic,
-                                    rest_speed=settings.rest_speed, gap=settings.contact_gap * d50)  # fmt: skip
-        dz = dead_zone_measures(p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width,
-                                runup=runup)  # fmt: skip
-        scalars = {"runup": runup, "dead_zone_length": dz["length"], "dead_zone_area": dz["area"],
-                   "dead_zone_mass": dz["mass"], "dead_zone_volume_fraction": dz["volume_fraction"],
-                   "dead_zone_shape_coefficient": dz["shape_coefficient"], "bore_position": wall - dz["length"],
-                   "particle_count": float(frame.count),
-                   "total_mass": float(p["m"].sum())}  # fmt: skip
+        members = dead_zone_members(
+            p["x"],
+            p["y"],
+            p["z"],
+            p["r"],
+            p["speed"],
+            wall_x=wall,
+            width_y=periodic,
+            rest_speed=settings.rest_speed,
+            gap=settings.contact_gap * d50,
+        )
+        dz = dead_zone_measures(
+            p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width, runup=runup
+        )
+        scalars = {
+            "runup": runup,
+            "dead_zone_length": dz["length"],
+            "dead_zone_area": dz["area"],
+            "dead_zone_mass": dz["mass"],
+            "dead_zone_volume_fraction": dz["volume_fraction"],
+            "dead_zone_shape_coefficient": dz["shape_coefficient"],
+            "bore_position": wall - dz["length"],
+            "particle_count": float(frame.count),
+            "total_mass": float(p["m"].sum()),
+        }
         frames_out["time"].append(frame.step * dt)
         for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
             frames_out[name].append(getattr(f, name))
         frames_out["scalars"].append(scalars)
         if time.perf_counter() - last_line > PROGRESS_INTERVAL:
             last_line = time.perf_counter()
-            log.info("%s: %d frames converted, t = %.3f s of %g s", case.path, len(frames_out["time"]),
-                     frame.step * dt, scene.numerics.duration)  # fmt: skip
+            log.info(
+                "%s: %d frames converted, t = %.3f s of %g s",
+                case.path,
+                len(frames_out["time"]),
+                frame.step * dt,
+                scene.numerics.duration,
+            )
     if not frames_out["time"]:
         raise ValueError(f"{case_dir}: the dump holds no complete frame")
     elapsed = time.perf_counter() - started
     log.info("%s: %d frames converted in %.2f s", case.path, len(frames_out["time"]), elapsed)
 
     tx = ("time", "x")
-    stack = {name: np.array(frames_out[key]) for name, key in (
-        ("mass_per_area", "mass"), ("momentum_per_area", "momentum"), ("solid_volume_per_area", "volume"),
-        ("thickness", "thickness"), ("velocity", "velocity"), ("volume_fraction", "volume_fraction"))}  # fmt: skip
+    stack = {
+        name: np.array(frames_out[key])
+        for name, key in (
+            ("mass_per_area", "mass"),
+            ("momentum_per_area", "momentum"),
+            ("solid_volume_per_area", "volume"),
+            ("thickness", "thickness"),
+            ("velocity", "velocity"),
+            ("volume_fraction", "volume_fraction"),
+        )
+    }
     h = stack["thickness"]
-    stack["froude"] = np.divide(stack["velocity"], np.sqrt(GRAVITY * cos_a * h), out=np.full(h.shape, np.nan),
-                                where=h > 0)  # fmt: skip
+    stack["froude"] = np.divide(
+        stack["velocity"], np.sqrt(GRAVITY * cos_a * h), out=np.full(h.shape, np.nan), where=h > 0
+    )
     data = {name: xr.DataArray(values, dims=tx, attrs=attrs_of(name)) for name, values in stack.items()}
     for name in frames_out["scalars"][0]:
         values = np.array([s[name] for s in frames_out["scalars"]])
         data[name] = xr.DataArray(values, dims="time", attrs=attrs_of(name))
     data["particle_count"] = data["particle_count"].astype(np.int64).assign_attrs(attrs_of("particle_count"))
-    ds = xr.Dataset(data, coords={
-        "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
-        "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
-    })  # fmt: skip
+    ds = xr.Dataset(
+        data,
+        coords={
+            "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
+            "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
+        },
+    )
     ds.attrs.update({"d50_m": d50, "cell_length_m": float(grid.widths[0])})
     for window, suffix in ((settings.window, ""), (None, "_section")):
         upstream = incoming_flow(ds, window)
         ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
     thermo = thermo_series(case / case.LOG)
-    energy = xr.DataArray(thermo["kinetic_energy"], dims="thermo_time", attrs=attrs_of("kinetic_energy"),
-                          coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))})  # fmt: skip
-    ds = xr.merge([ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")],
-                  combine_attrs="override")  # fmt: skip
+    energy = xr.DataArray(
+        thermo["kinetic_energy"],
+        dims="thermo_time",
+        attrs=attrs_of("kinetic_energy"),
+        coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))},
+    )
+    ds = xr.merge(
+        [ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override"
+    )
     ds.attrs = {
         "Conventions": "CF-1.8",
         "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",

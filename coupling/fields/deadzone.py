@@ -27,9 +27,17 @@ from coupling.fields.coarse import Grid, kernel_weights, sphere_volume, thicknes
 
 
 def dead_zone_members(
-    x: np.ndarray, y: np.ndarray, z: np.ndarray, r: np.ndarray, speed: np.ndarray, *,
-    wall_x: float, width_y: float | None, rest_speed: float, gap: float,
-) -> np.ndarray:  # fmt: skip
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    r: np.ndarray,
+    speed: np.ndarray,
+    *,
+    wall_x: float,
+    width_y: float | None,
+    rest_speed: float,
+    gap: float,
+) -> np.ndarray:
     """Boolean mask of the particles in the dead zone.
 
     Parameters
@@ -84,9 +92,17 @@ def dead_zone_members(
 
 
 def dead_zone_measures(
-    x: np.ndarray, z: np.ndarray, r: np.ndarray, mass: np.ndarray, members: np.ndarray, *,
-    grid: Grid, wall_x: float, width_y: float, runup: float,
-) -> dict[str, float]:  # fmt: skip
+    x: np.ndarray,
+    z: np.ndarray,
+    r: np.ndarray,
+    mass: np.ndarray,
+    members: np.ndarray,
+    *,
+    grid: Grid,
+    wall_x: float,
+    width_y: float,
+    runup: float,
+) -> dict[str, float]:
     """Length, side-view area, mass, volume fraction and shape coefficient of the dead zone.
 
     Values are 0 (length, area, mass) and NaN (volume fraction, shape

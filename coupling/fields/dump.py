@@ -128,8 +128,10 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
             step, natoms, triclinic, *rest = _HEAD.unpack(head)
             box = np.array(rest[6:12], dtype=float).reshape(3, 2)
             if triclinic not in (0, 1) or not 0 <= natoms <= MAX_ATOMS or step < 0:
-                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: implausible header "
-                                       f"(step {step}, atoms {natoms}, triclinic {triclinic})")  # fmt: skip
+                raise CorruptDumpError(
+                    f"{path}: frame {index} at byte {offset}: implausible header "
+                    f"(step {step}, atoms {natoms}, triclinic {triclinic})"
+                )
             if triclinic and len(f.read(_TILT.size)) < _TILT.size:
                 _truncated(path, index, offset, "incomplete header")
                 return
@@ -139,11 +141,13 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                 return
             per_atom, nchunk = _SIZES.unpack(sizes)
             if per_atom != len(columns) or nchunk < 0 or nchunk > max(natoms, 1) * 4096:
-                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {per_atom} values per atom and "
-                                       f"{nchunk} chunks, expected {len(columns)} columns {columns}")  # fmt: skip
+                raise CorruptDumpError(
+                    f"{path}: frame {index} at byte {offset}: {per_atom} values per atom and "
+                    f"{nchunk} chunks, expected {len(columns)} columns {columns}"
+                )
             expected = natoms * per_atom
             values = np.empty(expected, dtype="<f8")  # chunks are read straight into one buffer
-            view = memoryview(values).cast("B")
+            view = values.data.cast("B")
             got = 0
             for _ in range(nchunk):
                 raw = f.read(_COUNT.size)
@@ -152,15 +156,18 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                     return
                 (n,) = _COUNT.unpack(raw)
                 if n < 0 or got + n > expected or n % per_atom:
-                    raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: chunk of {n} values does "
-                                           f"not fit {natoms} atoms x {per_atom} columns")  # fmt: skip
+                    raise CorruptDumpError(
+                        f"{path}: frame {index} at byte {offset}: chunk of {n} values does "
+                        f"not fit {natoms} atoms x {per_atom} columns"
+                    )
                 if f.readinto(view[8 * got : 8 * (got + n)]) < 8 * n:
                     _truncated(path, index, offset, "incomplete data")
                     return
                 got += n
             if got != expected:
-                raise CorruptDumpError(f"{path}: frame {index} at byte {offset}: {got} values for "
-                                       f"{natoms} atoms x {per_atom} columns")  # fmt: skip
+                raise CorruptDumpError(
+                    f"{path}: frame {index} at byte {offset}: {got} values for {natoms} atoms x {per_atom} columns"
+                )
             table = values.reshape(natoms, per_atom)
             yield Frame(int(step), box, {name: table[:, i].copy() for i, name in enumerate(columns)}, offset)
             index += 1
@@ -221,4 +228,3 @@ def _text_frame(f, first: bytes, offset: int) -> Frame:
         raise ValueError(f"{values.size} values for {natoms} atoms x {len(names)} columns")
     table = values.reshape(natoms, len(names))
     return Frame(step, box, {name: table[:, i].copy() for i, name in enumerate(names)}, offset)
-

@@ -53,8 +53,10 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None) -> xr.Dataset:
     u1 = ((fields.momentum_per_area * dx).where(inside).sum("x") / mass.where(carried)).where(carried)
     phi1 = ((fields.solid_volume_per_area * dx).where(inside).sum("x") / h_dx.where(h_dx > 0)).where(carried, 0.0)
     suffix = "" if window_d50 is not None else "_section"
-    return xr.Dataset({
-        "h1": h1.assign_attrs(attrs_of(f"h1{suffix}")),
-        "u1": u1.assign_attrs(attrs_of(f"u1{suffix}")),
-        "phi1": phi1.fillna(0.0).assign_attrs(attrs_of(f"phi1{suffix}")),
-    })  # fmt: skip
+    return xr.Dataset(
+        {
+            "h1": h1.assign_attrs(attrs_of(f"h1{suffix}")),
+            "u1": u1.assign_attrs(attrs_of(f"u1{suffix}")),
+            "phi1": phi1.fillna(0.0).assign_attrs(attrs_of(f"phi1{suffix}")),
+        }
+    )
