@@ -13,7 +13,6 @@ Usage: ``python benchmarks/bench_campaign.py [--cases 4] [--duration 1.0]``
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import subprocess
 import sys
@@ -21,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.runner import child_environment
 
 SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_small.toml"
@@ -63,8 +63,8 @@ def main() -> None:
     print(f"speed-up {t1 / t2:.2f}, parallel efficiency T1 / (2 T2) = {100 * t1 / (2 * t2):.0f} %")
     for label, out in (("1 rank", tmp / "one"), ("2 ranks", tmp / "two")):
         shares, dem = [], []
-        for status in (out / "cases").glob("*/status.json"):
-            t = json.loads(status.read_text())["timings"]
+        for directory in map(CaseDirectory, (out / "cases").iterdir()):
+            t = directory.read_json(directory.STATUS)["timings"]
             own = t["total_s"] - t["dem_wall_s"]  # deck, conversion, model, records
             shares.append(own / t["dem_wall_s"])
             dem.append(t["dem_wall_s"])

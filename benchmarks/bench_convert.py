@@ -12,13 +12,13 @@ Usage: ``python benchmarks/bench_convert.py [--case DIR] [--ranks 2] [--repeat 3
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
@@ -51,9 +51,10 @@ def main() -> None:
         result = run_case(case, ranks=args.ranks)
         if not result.ok:
             raise SystemExit(f"DEM run failed: {result.reason}")
-    run = json.loads((case / "run.json").read_text())
-    record = json.loads((case / "deck.json").read_text())
-    dump = case / record["dump_file"]
+    directory = CaseDirectory(case)
+    run = directory.read_json(directory.RUN)
+    record = directory.record()
+    dump = directory / directory.DUMP
     size_mb = dump.stat().st_size / 1e6
 
     _, t_bytes = timed(lambda: np.fromfile(dump, dtype=np.uint8).sum(), args.repeat)
