@@ -18,6 +18,19 @@ PILE = ROOT / "tests" / "scenes" / "pile.toml"
 SMOKE = ROOT / "campaigns" / "smoke.toml"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def no_liggghts_output_outside_temporary_directories():
+    """LIGGGHTS writes its logs only in temporary directories, never in the checkout or the working directory."""
+    places = {ROOT, Path.cwd()}
+
+    def stray():
+        return {p for place in places for p in place.glob("log.*")} | {p for p in places if (p / "screen.txt").exists()}
+
+    before = stray()
+    yield
+    assert stray() == before, f"LIGGGHTS output left outside temporary directories: {sorted(stray() - before)}"
+
+
 @pytest.fixture(scope="session")
 def impact(tmp_path_factory):
     """The shipped small impact scene, written by ``wallimpact deck`` and run on 2 ranks."""

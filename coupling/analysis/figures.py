@@ -8,6 +8,7 @@ this module leaves a notebook's backend alone.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +39,28 @@ def colours(name: str, values: np.ndarray) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     span = max(float(np.ptp(values)), 1e-9) if values.size else 1.0
     return matplotlib.colormaps[name]((values - values.min()) / span)
+
+
+#: How the peak and residual forces of the DEM and of the model are drawn: (measure, marker, colour, label).
+MEASURE_STYLES = (
+    ("dem_peak", "o", "0.3", "DEM peak"),
+    ("model_peak", "x", "C3", "model peak"),
+    ("dem_residual", "s", "0.3", "DEM residual"),
+    ("model_residual", "+", "C3", "model residual"),
+)
+
+
+def measure_errorbars(ax, x, mean: Callable[[str], Any], sd: Callable[[str], Any], line: str = "", **style) -> None:
+    """Peak and residual forces of DEM and model against ``x``, with error bars of their spread over packings.
+
+    ``mean(name)`` and ``sd(name)`` give the values of a measure of
+    :data:`MEASURE_STYLES`; ``line`` is appended to each marker (``"-"``
+    joins the points).
+    """
+    for name, marker, colour, label in MEASURE_STYLES:
+        ax.errorbar(
+            x, mean(name), yerr=sd(name), fmt=marker + line, color=colour, mfc="none", capsize=3, label=label, **style
+        )
 
 
 def band(ax, t, mean, std, colour, width, label):
@@ -101,12 +124,55 @@ def model_label(ds: xr.Dataset) -> str:
     return f"shock model ({window}, mu_dz: {source})"
 
 
-def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
-    """Wall force against time, DEM against the shock model, one panel per setting; and peaks per setting.
+def campaign_title(ds: xr.Dataset) -> str:
+    """The campaign, what it sweeps and how many packings each setting has."""
+    swept = json.loads(ds.attrs.get("swept", "[]"))
+    return (
+        f"campaign {ds.attrs.get('campaign', '?')}: {ds.sizes['case']} setting(s)"
+        f"{' sweeping ' + ', '.join(swept) if swept else ''}, {ds.sizes.get('packing', 1)} packing(s) each"
+    )
 
-    With several packings a setting shows the mean and a band of one standard
-    deviation over the packings, for the DEM and for the model fed with each
-    packing's own incoming flow.  The figure's title names the campaign, what
+
+def campaign_forces_figure(ds: xr.Dataset) -> Figure:
+    """Wall force against time, DEM against the shock model, one panel per setting (mean and sd band)."""
+    n = ds.sizes["case"]
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = new_figure((4.2 * cols, 3.2 * rows + 0.4), rows, cols, squeeze=False, sharey=True)
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.set_visible(False)
+            continue
+        one = ds.isel(case=i)
+        band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
+        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, model_label(ds))
+        ax.set_title(case_label(ds, i), fontsize="medium")
+        ax.set_xlabel("time since release (s)")
+        if i % cols == 0:
+            ax.set_ylabel("wall force (N)")
+    axes.flat[0].legend(fontsize="small")
+    fig.suptitle(campaign_title(ds), fontsize="medium")
+    return fig
+
+
+def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
+    """Peak and residual force of DEM and model per setting, with their spread over packings."""
+    fig, ax = new_figure((6, 4.4))
+    x = np.arange(ds.sizes["case"])
+    measure_errorbars(ax, x, lambda m: ds[f"{m}_mean"], lambda m: ds[f"{m}_std"].fillna(0.0), ms=8)
+    ax.set_xticks(x, [case_label(ds, i) for i in range(len(x))], rotation=20, ha="right", fontsize="small")
+    ax.set_ylabel("force (N, mean and sd over packings)")
+    ax.set_title(f"{campaign_title(ds)}\nmodel: {model_label(ds).removeprefix('shock model ')}", fontsize="small")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
+    """Write ``campaign_forces.png`` and ``campaign_peaks.png`` of a campaign Dataset.
+
+    With several packings a setting shows the mean and a band (or bar) of one
+    standard deviation over the packings, for the DEM and for the model fed
+    with each packing's own incoming flow.  The title names the campaign, what
     it sweeps and its packings; each panel names its setting; the legend names
     the model's settings.
 
@@ -123,53 +189,7 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
         The figure files.
     """
     directory = Path(directory)
-    n = ds.sizes["case"]
-    packings = ds.sizes.get("packing", 1)
-    swept = json.loads(ds.attrs.get("swept", "[]"))
-    title = (
-        f"campaign {ds.attrs.get('campaign', '?')}: {n} setting(s)"
-        f"{' sweeping ' + ', '.join(swept) if swept else ''}, {packings} packing(s) each"
-    )
-    cols = min(n, 4)
-    rows = -(-n // cols)
-    fig, axes = new_figure((4.2 * cols, 3.2 * rows + 0.4), rows, cols, squeeze=False, sharey=True)
-    for i, ax in enumerate(axes.flat):
-        if i >= n:
-            ax.set_visible(False)
-            continue
-        one = ds.isel(case=i)
-        band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
-        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, model_label(ds))
-        ax.set_title(case_label(ds, i), fontsize="medium")
-        ax.set_xlabel("time since release (s)")
-        if i % cols == 0:
-            ax.set_ylabel("wall force (N)")
-    axes.flat[0].legend(fontsize="small")
-    fig.suptitle(title, fontsize="medium")
-    forces = save(fig, directory / "campaign_forces.png")
-
-    fig, ax = new_figure((6, 4.4))
-    x = np.arange(n)
-    for name, marker, colour, label in (
-        ("dem_peak", "o", "0.3", "DEM peak"),
-        ("model_peak", "x", "C3", "model peak"),
-        ("dem_residual", "s", "0.3", "DEM residual"),
-        ("model_residual", "+", "C3", "model residual"),
-    ):
-        ax.errorbar(
-            x,
-            ds[f"{name}_mean"],
-            yerr=ds[f"{name}_std"].fillna(0.0),
-            fmt=marker,
-            color=colour,
-            mfc="none",
-            ms=8,
-            capsize=3,
-            label=label,
-        )
-    ax.set_xticks(x, [case_label(ds, i) for i in range(n)], rotation=20, ha="right", fontsize="small")
-    ax.set_ylabel("force (N, mean and sd over packings)")
-    ax.set_title(f"{title}\nmodel: {model_label(ds).removeprefix('shock model ')}", fontsize="small")
-    ax.legend(fontsize="small")
-    peaks = save(fig, directory / "campaign_peaks.png")
-    return [forces, peaks]
+    return [
+        save(campaign_forces_figure(ds), directory / "campaign_forces.png"),
+        save(campaign_peaks_figure(ds), directory / "campaign_peaks.png"),
+    ]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
-from coupling.analysis.figures import band, colours, new_figure, save
+from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save
 from coupling.analysis.measures import PEAK_WINDOW, first_contact, running_mean
 from coupling.analysis.study import (
     cheapest_within,
@@ -97,22 +97,7 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
     main = [r for r in rows if r["window_d50"] == 15.0]
     x = [r["slope_deg"] for r in main]
     fig, ax = new_figure((6.5, 4.2))
-    for key, colour, marker, label in (
-        ("dem_peak", "0.3", "o", "DEM peak"),
-        ("model_peak", "C3", "x", "model peak"),
-        ("dem_residual", "0.3", "s", "DEM residual"),
-        ("model_residual", "C3", "+", "model residual"),
-    ):
-        ax.errorbar(
-            x,
-            [r[key] for r in main],
-            yerr=[r[f"{key}_sd"] for r in main],
-            fmt=marker + "-",
-            color=colour,
-            mfc="none",
-            capsize=3,
-            label=label,
-        )
+    measure_errorbars(ax, x, lambda m: [r[m] for r in main], lambda m: [r[f"{m}_sd"] for r in main], line="-")
     hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
     hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
     ax.plot(slopes, hs, "--", color="C2", label="hydrostatic (k = 1), peak")

@@ -1,0 +1,87 @@
+"""Figures say what they show: campaign, sweep, packings, each setting, and the model's settings."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import xarray as xr
+
+from coupling.analysis.figures import campaign_forces_figure, campaign_peaks_figure, case_label, plot_campaign
+
+
+def campaign_dataset(swept: dict[str, list[float]], packings: int, mu_dz: str = "bed") -> xr.Dataset:
+    """A minimal campaign Dataset as :func:`coupling.campaign.assemble.assemble` lays it out."""
+    n = len(next(iter(swept.values()))) if swept else 1
+    t = np.linspace(0.0, 1.0, 21)
+    scene = {"geometry": {"slope_deg": 40.0, "width": 0.2}}
+    force = np.broadcast_to(np.sin(np.pi * t), (n, packings, t.size))
+    ds = xr.Dataset(
+        {
+            "force_wall_mean": (("case", "force_time"), force[:, 0]),
+            "force_wall_std": (("case", "force_time"), 0.1 * force[:, 0]),
+            "model_force_wall_mean": (("case", "time"), 0.8 * force[:, 0]),
+            "model_force_wall_std": (("case", "time"), 0.1 * force[:, 0]),
+            "scene": (("case", "packing"), np.full((n, packings), json.dumps(scene))),
+            "count": ("case", np.full(n, packings)),
+            "case_id": (("case", "packing"), [[f"{i}{p:015d}" for p in range(packings)] for i in range(n)]),
+        },
+        coords={"case": np.arange(n), "packing": np.arange(1, packings + 1), "force_time": t, "time": t}
+        | {name: ("case", values) for name, values in swept.items()},
+        attrs={
+            "campaign": "test",
+            "swept": json.dumps([f"geometry.{k}" for k in swept]),
+            "swept_coordinates": json.dumps(list(swept)),
+            "conversion": json.dumps({"window": 15.0}),
+            "model_settings": json.dumps({"mu_dz": mu_dz}),
+        },
+    )
+    for name in ("dem_peak", "model_peak", "dem_residual", "model_residual"):
+        ds[f"{name}_mean"] = ("case", np.ones(n))
+        ds[f"{name}_std"] = ("case", np.full(n, 0.1))
+    return ds
+
+
+def texts(fig):
+    return (
+        [fig.get_suptitle()]
+        + [ax.get_title() for ax in fig.axes]
+        + [t.get_text() for t in fig.legends]
+        + [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    )
+
+
+def test_five_packings_at_one_slope_are_named_by_their_setting_not_their_case_ids():
+    ds = campaign_dataset({}, packings=5)
+    assert case_label(ds, 0) == "slope 40°, width 0.2 m (5 packings)"
+    shown = " ".join(texts(campaign_forces_figure(ds)))
+    assert "5 packing(s) each" in shown and "slope 40°, width 0.2 m (5 packings)" in shown
+    assert not any(case_id in shown for case_id in ds.case_id.values.ravel())
+    assert "shock model (15 d50 window, mu_dz: bed friction)" in shown
+
+
+def test_a_sweep_names_its_axis_in_the_title_and_each_value_in_its_panel():
+    ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1, mu_dz="residual")
+    fig = campaign_forces_figure(ds)
+    assert "sweeping geometry.slope_deg, 1 packing(s) each" in fig.get_suptitle()
+    assert [ax.get_title() for ax in fig.axes] == ["slope_deg = 35", "slope_deg = 45"]
+    peaks = campaign_peaks_figure(ds)
+    assert [t.get_text() for t in peaks.axes[0].get_xticklabels()] == ["slope_deg = 35", "slope_deg = 45"]
+    assert "mu_dz: fit to DEM residual" in peaks.axes[0].get_title()
+
+
+def test_figures_are_written_without_pyplot_or_a_backend_choice(tmp_path):
+    paths = plot_campaign(campaign_dataset({"slope_deg": [35.0]}, packings=2), tmp_path)
+    assert [p.name for p in paths] == ["campaign_forces.png", "campaign_peaks.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
+
+
+def test_importing_the_library_leaves_a_notebooks_backend_alone():
+    code = (
+        "import sys, matplotlib; matplotlib.use('svg')\n"
+        "import coupling.analysis.figures, coupling.analysis.study_report, coupling.campaign.assemble\n"
+        "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
+        "assert 'matplotlib.pyplot' not in sys.modules\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
