@@ -1,11 +1,36 @@
-"""File operations that never leave a half-written file behind."""
+"""File operations that never leave a half-written file behind.
+
+A file is written under a temporary name beside it (:func:`temporary_path`)
+and renamed onto its final name when complete.  The temporary name has a
+shape of its own (``.<name>.<host>.<pid>.tmp<suffix>``), so that the leftovers of
+a killed writer can be recognised (:func:`is_temporary`) and nothing else is
+ever taken for one.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 from collections.abc import Iterator
 from pathlib import Path
+
+_TEMPORARY = re.compile(r"^\.(?P<stem>.+)\.(?P<host>[^/]+)\.(?P<pid>\d+)\.tmp(?P<suffix>\.[^./]+)?$")
+
+
+def temporary_path(path: str | Path) -> Path:
+    """The temporary name of ``path`` for this process and host (its suffix kept, for writers that need it)."""
+    path = Path(path)
+    return path.with_name(f".{path.stem}.{os.uname().nodename}.{os.getpid()}.tmp{path.suffix}")
+
+
+def is_temporary(path: str | Path) -> bool:
+    """Whether ``path`` has the shape of a :func:`temporary_path` (of any host and process).
+
+    >>> is_temporary(temporary_path("fields.nc")), is_temporary(".draft.tmp"), is_temporary(".env.tmpl")
+    (True, False, False)
+    """
+    return _TEMPORARY.match(Path(path).name) is not None
 
 
 @contextlib.contextmanager
@@ -28,7 +53,7 @@ def atomic_output(path: str | Path) -> Iterator[Path]:
         the format by extension keep working.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.{os.uname().nodename}.{os.getpid()}.tmp{path.suffix}")
+    tmp = temporary_path(path)
     try:
         yield tmp
         os.replace(tmp, path)

@@ -53,19 +53,41 @@ def _convert(args: argparse.Namespace) -> None:
         logging.getLogger("wallimpact").info("wrote %s", path)
 
 
-def _run(args: argparse.Namespace) -> None:
+def _run(args: argparse.Namespace) -> int:
+    from mpi4py import MPI
+
     from coupling.campaign.assemble import write_campaign
     from coupling.campaign.config import load_campaign
     from coupling.campaign.ledger import ledger_path
-    from coupling.campaign.scheduler import run_campaign
+    from coupling.campaign.scheduler import SharedError, run_campaign
 
-    campaign = load_campaign(args.campaign, output=args.output)
-    outcomes = run_campaign(campaign, retry_failed=args.retry_failed, progress_interval=args.progress)
-    if outcomes is not None:  # world rank 0
-        write_campaign(campaign)
-        failed = [o for o in outcomes.values() if o.status != "success"]
-        if failed:
-            logging.getLogger("wallimpact").warning("%d case(s) failed; see %s", len(failed), ledger_path(campaign))
+    comm = MPI.COMM_WORLD
+    try:
+        campaign = load_campaign(args.campaign, output=args.output)
+    except ValueError as err:  # every rank reads the same files and fails alike
+        raise SharedError(str(err), speaker=comm.Get_rank() == 0) from None
+    try:
+        outcomes = run_campaign(
+            campaign, retry_failed=args.retry_failed, progress_interval=args.progress, wait=args.wait
+        )
+    except SharedError:
+        raise
+    except BaseException as err:  # on one rank only: end the whole job, so that no other rank waits for it
+        if comm.Get_size() > 1:
+            print(f"wallimpact run: error on rank {comm.Get_rank()}: {type(err).__name__}: {err}", file=sys.stderr)
+            sys.stderr.flush()
+            comm.Abort(2)
+        raise
+    if outcomes is None:  # not world rank 0: rank 0 reports
+        return 0
+    write_campaign(campaign)
+    failed = [o for o in outcomes.values() if o.status != "success"]
+    if failed:
+        logging.getLogger("wallimpact").error(
+            "%d of %d case(s) run now failed; see %s", len(failed), len(outcomes), ledger_path(campaign)
+        )
+        return 1
+    return 0
 
 
 def _study(args: argparse.Namespace) -> None:
@@ -120,6 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("-o", "--output", help="results directory (default: campaign.output)")
     run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
+    run.add_argument("--wait", action="store_true", help="wait for another run of the same output to end")
     run.set_defaults(func=_run)
     study = sub.add_parser("study", help="analyse finished ladder and slope campaigns: figures, tables, study.md")
     study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")
@@ -139,11 +162,20 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="%(name)s: %(message)s")
     try:
-        args.func(args)
-    except (ValueError, FileNotFoundError, FileExistsError, RuntimeError) as err:
-        print(f"wallimpact {args.command}: error: {err}", file=sys.stderr)
+        return args.func(args) or 0
+    except (ValueError, OSError, RuntimeError) as err:
+        if getattr(err, "speaker", True):  # an error every MPI rank raises alike is reported once
+            print(f"wallimpact {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
-    return 0
+
+
+def _one_line(err: BaseException) -> str:
+    """The message of an error on one line (an OSError names its file)."""
+    if isinstance(err, OSError) and err.filename is not None and str(err.filename) not in str(err.strerror):
+        text = f"{err.filename}: {err.strerror or err}"
+    else:
+        text = str(err)
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":

@@ -96,7 +96,8 @@ def faulty(tmp_path_factory):
 @pytest.mark.slow
 def test_a_failing_case_is_recorded_and_the_others_finish(faulty):
     path, done = faulty
-    assert done.returncode == 0, done.stderr[-3000:]
+    assert done.returncode == 1, done.stderr[-3000:]  # the others finished; the job says that one failed
+    assert "1 of 3 case(s) run now failed" in done.stderr
     out = path.parent / "out"
     statuses = {
         json.loads(p.read_text())["values"]["numerics.duration"]: json.loads(p.read_text())

@@ -54,10 +54,7 @@ def recover_ledger(campaign: Campaign, run_id: str) -> int:
     rank; a campaign killed in between would otherwise lose that line.
     """
     path = ledger_path(campaign)
-    known = set()
-    if path.exists():
-        for line in path.read_text().splitlines():
-            known.add(json.loads(line).get("token"))
+    known = {entry.get("token") for entry in read_ledger(path)}
     count = 0
     for case in campaign.cases:
         status = finished_status(campaign, case)
@@ -66,6 +63,32 @@ def recover_ledger(campaign: Campaign, run_id: str) -> int:
             append_ledger(path, entry)
             count += 1
     return count
+
+
+def read_ledger(path: Path) -> list[dict]:
+    """The entries of a ledger (none if it does not exist yet).
+
+    Raises
+    ------
+    ValueError
+        A line is not a JSON object; the message names the file and the line.
+    """
+    if not path.exists():
+        return []
+    entries = []
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        for number, line in enumerate(handle, start=1):
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError as err:
+                entry = err
+            if not isinstance(entry, dict):
+                raise ValueError(
+                    f"{path}: line {number} is not a ledger entry (a JSON object): the ledger is append-only and "
+                    f"was changed by hand; move it aside to start a new one"
+                )
+            entries.append(entry)
+    return entries
 
 
 def append_ledger(path: Path, entry: dict) -> None:

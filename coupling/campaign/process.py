@@ -41,7 +41,7 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
     directory = campaign.directory(case)
     try:
         status = directory.read_json(directory.STATUS, missing_ok=True)
-    except ValueError:
+    except (ValueError, OSError):  # damaged, or the case's folder is not a folder: not finished
         status = None
     if not isinstance(status, dict):
         return None
@@ -140,7 +140,14 @@ def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, gr
     outcome.host = socket.gethostname()
     outcome.ranks = list(group)
     directory = campaign.directory(case)
-    directory.path.mkdir(parents=True, exist_ok=True)
     status = outcome.to_dict() | {"settings": campaign.settings_key(), "values": case.values, "packing": case.packing}
-    directory.write_json(directory.STATUS, status)
+    try:
+        directory.path.mkdir(parents=True, exist_ok=True)
+        directory.write_json(directory.STATUS, status)
+    except OSError as err:  # the case is recorded as failed in the ledger; the campaign goes on
+        log.error("%s: cannot record the case's status: %s", directory.path, err)
+        outcome.status = "failure"
+        outcome.reason = f"cannot record the status in {directory.path}: {err}" + (
+            f" (after: {outcome.reason})" if outcome.reason else ""
+        )
     return outcome

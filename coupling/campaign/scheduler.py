@@ -15,23 +15,33 @@ cases one after the other.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 import uuid
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from mpi4py import MPI
 
 from coupling.campaign.config import Campaign
 from coupling.campaign.ledger import append_ledger, ledger_entry, ledger_path, recover_ledger
+from coupling.campaign.output import claim, locked, remove_stale_temporaries
 from coupling.campaign.process import Outcome, finished_status, process_case
 from coupling.dem.liggghts_log import latest_simulated_time
 
 log = logging.getLogger(__name__)
 
-_REQUEST, _ASSIGN, _STOP = 1, 2, 3
+
+class SharedError(ValueError):
+    """An error that every rank of the job raises alike; only its ``speaker`` (rank 0) reports it."""
+
+    def __init__(self, message: str, *, speaker: bool) -> None:
+        super().__init__(message)
+        self.speaker = speaker
+
+
+_REQUEST, _ASSIGN, _STOP, _SETUP = 1, 2, 3, 4
 _SLEEP = 0.2  # s between polls of a waiting rank
 
 
@@ -164,20 +174,6 @@ class Dispatcher:
         )
 
 
-def remove_stale_temporaries(directory: Path) -> int:
-    """Remove temporary files (of :func:`coupling.atomic.atomic_output`) left by a killed run.
-
-    Called by rank 0 before any case starts: no writer of this campaign is
-    active then (two campaigns must not share an output directory).
-    """
-    count = 0
-    for path in directory.rglob(".*.tmp*"):
-        if path.is_file():
-            path.unlink(missing_ok=True)
-            count += 1
-    return count
-
-
 def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], int]:
     """Indices of the cases still to run (longest first), and how many are finished already."""
     todo, skipped = [], 0
@@ -191,7 +187,12 @@ def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], in
 
 
 def run_campaign(
-    campaign: Campaign, *, comm: MPI.Comm | None = None, retry_failed: bool = False, progress_interval: float = 10.0
+    campaign: Campaign,
+    *,
+    comm: MPI.Comm | None = None,
+    retry_failed: bool = False,
+    progress_interval: float = 10.0,
+    wait: bool = False,
 ) -> dict[int, Outcome] | None:
     """Run every unfinished case of a campaign on the ranks of ``comm``.
 
@@ -205,53 +206,89 @@ def run_campaign(
         Run again the cases recorded as failed.
     progress_interval : float
         Seconds between progress lines on rank 0.
+    wait : bool
+        Wait for another run that holds the output's lock instead of refusing.
 
     Returns
     -------
     dict or None
         On world rank 0, the outcome of every case run now, by case index;
         None on the other ranks.
+
+    Raises
+    ------
+    SharedError
+        On every rank alike, when the set-up on rank 0 fails (the output is
+        not a campaign's, another run holds its lock, the ledger is damaged):
+        no rank is left waiting.
     """
     comm = comm or MPI.COMM_WORLD
     rank = comm.Get_rank()
-    leader, group = groups(comm, campaign.settings.ranks_per_case)
+    try:
+        leader, group = groups(comm, campaign.settings.ranks_per_case)
+    except ValueError as err:  # raised on every rank alike
+        raise SharedError(str(err), speaker=rank == 0) from None
+    with contextlib.ExitStack() as held:
+        failure = None
+        if rank == 0:  # set-up on rank 0 alone; its failure is shared, so that no rank waits for it
+            try:
+                claim(campaign)
+                held.enter_context(locked(campaign, wait=wait))
+                removed = remove_stale_temporaries(campaign)
+                if removed:
+                    log.info("%s: removed %d temporary file(s) left by an interrupted run", campaign.name, removed)
+                queue, skipped = pending_cases(campaign, retry_failed)
+                dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)
+                recovered = recover_ledger(campaign, dispatcher.run_id)
+                if recovered:
+                    log.info(
+                        "%s: %d finished run(s) added to the ledger after an interruption", campaign.name, recovered
+                    )
+            except (ValueError, OSError) as err:
+                failure = str(err)
+        failure = _share(comm, failure)
+        if failure is not None:
+            raise SharedError(failure, speaker=rank == 0)
+        if rank == 0:
+            return _dispatch(campaign, comm, dispatcher, leader, group)
+    _work(campaign, comm, leader, group)
+    return None
+
+
+def _dispatch(campaign: Campaign, comm: MPI.Comm, dispatcher: Dispatcher, leader: bool, group: list[int]) -> dict:
+    """World rank 0: hand out the cases, run its own share, and gather every outcome."""
     rpc = campaign.settings.ranks_per_case
-    if rank == 0:
-        campaign.output.mkdir(parents=True, exist_ok=True)
-        removed = remove_stale_temporaries(campaign.output)
-        if removed:
-            log.info("%s: removed %d temporary file(s) left by an interrupted run", campaign.name, removed)
-        queue, skipped = pending_cases(campaign, retry_failed)
-        others = comm.allreduce(int(leader), op=MPI.SUM) - 1
-        dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)
-        recovered = recover_ledger(campaign, dispatcher.run_id)
-        if recovered:
-            log.info("%s: %d finished run(s) added to the ledger after an interruption", campaign.name, recovered)
-        log.info(
-            "%s: %d cases, %d to run on %d group(s) of %d rank(s)",
-            campaign.name,
-            len(campaign.cases),
-            len(queue),
-            others + 1,
-            rpc,
-        )
+    others = comm.allreduce(int(leader), op=MPI.SUM) - 1
+    log.info(
+        "%s: %d cases, %d to run on %d group(s) of %d rank(s)",
+        campaign.name,
+        len(campaign.cases),
+        len(dispatcher.queue),
+        others + 1,
+        rpc,
+    )
 
-        def tick(_simulated: float) -> None:
-            dispatcher.serve()
+    def tick(_simulated: float) -> None:
+        dispatcher.serve()
 
-        while (index := dispatcher.next_case()) is not None:
-            dispatcher.running[0] = index
-            outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group, progress=tick)
-            dispatcher.running.pop(0)
-            dispatcher.finish(index, outcome)
-            dispatcher.serve()
-        while dispatcher.stopped < others:
-            dispatcher.serve()
-            time.sleep(_SLEEP)
-        dispatcher.report(force=True)
-        _release(comm, group)
-        _barrier(comm)
-        return dispatcher.outcomes
+    while (index := dispatcher.next_case()) is not None:
+        dispatcher.running[0] = index
+        outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group, progress=tick)
+        dispatcher.running.pop(0)
+        dispatcher.finish(index, outcome)
+        dispatcher.serve()
+    while dispatcher.stopped < others:
+        dispatcher.serve()
+        time.sleep(_SLEEP)
+    dispatcher.report(force=True)
+    _release(comm, group)
+    _barrier(comm)
+    return dispatcher.outcomes
+
+
+def _work(campaign: Campaign, comm: MPI.Comm, leader: bool, group: list[int]) -> None:
+    """Every other rank: a leader asks rank 0 for cases until there are none; the rest of its group sleeps."""
+    rpc = campaign.settings.ranks_per_case
     comm.allreduce(int(leader), op=MPI.SUM)
     if leader:
         last: Outcome | None = None
@@ -265,7 +302,15 @@ def run_campaign(
     elif group:
         _receive(comm, group[0], _STOP)
     _barrier(comm)
-    return None
+
+
+def _share(comm: MPI.Comm, value: Any) -> Any:
+    """Rank 0's ``value`` on every rank, received without spinning on the CPU."""
+    if comm.Get_rank() == 0:
+        for other in range(1, comm.Get_size()):
+            comm.send(value, dest=other, tag=_SETUP)
+        return value
+    return _receive(comm, 0, _SETUP)
 
 
 def _release(comm: MPI.Comm, group: list[int]) -> None:

@@ -157,7 +157,7 @@ class CaseDirectory:
             data = self.read_json(self.SCENE)
             record = self.record()
             actual = scene_from_dict(data).case_id()
-        except (FileNotFoundError, ValueError) as err:  # ConfigError is a ValueError
+        except (OSError, ValueError) as err:  # ConfigError is a ValueError
             return str(err) if not isinstance(err, ConfigError) else f"{self.SCENE} is not a valid scene: {err}"
         if record.get("case_id") != actual:
             return f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck"
