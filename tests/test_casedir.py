@@ -2,7 +2,11 @@
 
 import json
 import logging
+import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -10,7 +14,9 @@ from coupling.campaign.config import load_campaign
 from coupling.campaign.process import Outcome, _record, ensemble, finished_status
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
+from coupling.dem.runner import TERM_GRACE, child_environment, run_case
 from coupling.dem.scene import load_scene
+from coupling.fields.convert import convert_case
 
 from conftest import ROOT
 
@@ -71,9 +77,12 @@ def finished(tmp_path):
     (case,) = campaign.cases
     directory = campaign.directory(case)
     write_case(case.scene, directory.path)
-    for name in (directory.FIELDS, directory.MODEL):
-        (directory / name).write_bytes(b"stand-in")
-    _record(campaign, case, Outcome(case.case_id, "success", "", {}, "Version test"), time.perf_counter(), [0])
+    results = (directory.RUN, directory.FIELDS, directory.MODEL)
+    for name in results:
+        (directory / name).write_bytes(b"stand-in " + name.encode())
+    outputs = {name: directory.fingerprint(name) for name in results}
+    outcome = Outcome(case.case_id, "success", "", {}, "Version test", outputs=outputs)
+    _record(campaign, case, outcome, time.perf_counter(), [0])
     assert finished_status(campaign, case)["status"] == "success"
     assert [m.directory.path for m in ensemble(campaign).members] == [directory.path]
     return campaign, case, directory
@@ -97,6 +106,25 @@ def test_a_success_without_its_results_is_not_finished(finished, lost, caplog):
     assert f"{lost} is missing" in caplog.text
 
 
+@pytest.mark.parametrize("damage", ["truncate", "same-size edit"])
+def test_a_result_file_that_changed_after_it_was_written_is_not_finished(finished, damage, caplog):
+    campaign, case, directory = finished
+    path = directory / directory.FIELDS
+    data = path.read_bytes()
+    path.write_bytes(data[:-3] if damage == "truncate" else data[:-1] + b"X")
+    with caplog.at_level(logging.WARNING):
+        assert finished_status(campaign, case) is None
+    assert "fields.nc is not the file that was written" in caplog.text
+
+
+def test_a_deck_not_written_for_the_scene_is_reported(finished):
+    campaign, case, directory = finished
+    deck = directory / directory.DECK
+    deck.write_text("# wallimpact case 0000000000000000: another\n" + deck.read_text().split("\n", 1)[1])
+    assert "in.liggghts was not written for case" in directory.problem()
+    assert finished_status(campaign, case) is None
+
+
 def test_a_status_from_other_settings_or_garbage_is_not_finished(finished):
     campaign, case, directory = finished
     status = directory.read_json(directory.STATUS)
@@ -104,3 +132,58 @@ def test_a_status_from_other_settings_or_garbage_is_not_finished(finished):
     assert finished_status(campaign, case) is None
     (directory / directory.STATUS).write_text("garbage")
     assert finished_status(campaign, case) is None
+
+
+def processes_running(marker: str) -> list[int]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and marker in (proc / "cmdline").read_bytes().decode(errors="replace"):
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
+def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
+    fake = tmp_path / "stubborn_liggghts"  # a stand-in for LIGGGHTS that ignores SIGTERM
+    fake.write_text("#!/bin/sh\ntrap '' TERM\necho started > started.txt\nwhile true; do sleep 0.1; done\n")
+    fake.chmod(0o755)
+    case = write_case(load_scene(TINY), tmp_path / "case")
+    code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, liggghts={str(fake)!r})"
+    runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
+    deadline = time.monotonic() + 60  # a limit on waiting, not a measured time
+    while not (case / "started.txt").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert processes_running(fake.name), "the stand-in did not start"
+    runner.send_signal(signal.SIGTERM)
+    assert runner.wait(timeout=TERM_GRACE + 60) == -signal.SIGTERM  # it stopped as asked, after its child
+    assert processes_running(fake.name) == []  # SIGKILL after the grace period
+    run = json.loads((case / "run.json").read_text())
+    assert run["status"] == "failure" and run["reason"] == "interrupted by SIGTERM"
+
+
+@pytest.mark.parametrize("timeout", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_bad_timeout_is_refused_before_anything_is_removed(tmp_path, timeout):
+    case = write_case(load_scene(TINY), tmp_path)
+    (tmp_path / "run.json").write_text('{"status": "success"}')
+    with pytest.raises(ValueError, match="timeout must be a positive number of seconds"):
+        run_case(case, timeout=timeout)
+    assert (tmp_path / "run.json").read_text() == '{"status": "success"}'
+
+
+def test_ranks_the_scene_cannot_use_are_refused_before_anything_is_removed(tmp_path):
+    case = write_case(load_scene(TINY).replace(numerics={"processors": [1, 2, 1]}), tmp_path)
+    with pytest.raises(ValueError, match=r"numerics.processors = \[1, 2, 1\] needs 2 rank\(s\); got 1"):
+        run_case(case, ranks=1)
+    assert not (tmp_path / "screen.txt").exists()
+
+
+def test_a_hand_edited_scene_is_refused_by_the_runner_and_the_conversion(tmp_path):
+    case = CaseDirectory(write_case(load_scene(TINY), tmp_path))
+    edit_scene(case, geometry={"slope_deg": 10.0})
+    with pytest.raises(ValueError, match=r"scene\.json hashes to"):
+        run_case(case.path)
+    case.write_json(case.RUN, {"status": "success", "wall_time": 1.0, "cpu_time": 1.0, "liggghts_version": "x"})
+    with pytest.raises(ValueError, match=r"scene\.json hashes to"):
+        convert_case(case.path)

@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +38,11 @@ from coupling.dem.casedir import CaseDirectory
 from coupling.dem.scene import Scene, load_scene, scene_from_dict
 from coupling.fields.convert import Conversion, conversion_from_dict
 from coupling.records import ConfigError, canonical_hash, flatten_keys, from_mapping, load_toml, param
+
+log = logging.getLogger(__name__)
+
+#: Most cases one campaign may hold (a sweep is checked against it before it is expanded).
+MAX_CASES = 100_000
 
 
 @dataclass(frozen=True)
@@ -170,6 +177,10 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         ladder = sweep.get("one_at_a_time", False)
         if not isinstance(ladder, bool):
             raise ConfigError("sweep.one_at_a_time must be true or false")
+        count = (1 + sum(map(len, axes)) if ladder else math.prod(map(len, axes))) * settings.packings
+        if count > MAX_CASES:
+            raise ConfigError(f"the sweep makes {count:,} cases; at most {MAX_CASES:,} are allowed in one campaign")
+        log.info("%s: expanding and validating %d case(s)", path.name, count)
         if ladder:  # the base case, and each axis varied alone
             points = [()] + [part for axis in axes for part in axis]
         else:
@@ -184,6 +195,11 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
                     data["numerics"] = {**data["numerics"], "seed": packing}
                 try:
                     scene = scene_from_dict(data)
+                    conversion.check_scene(scene)
+                    try:
+                        scene.check_ranks(settings.ranks_per_case)
+                    except ValueError as err:
+                        raise ConfigError(f"campaign.ranks_per_case = {settings.ranks_per_case}: {err}") from None
                 except ConfigError as err:
                     where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
                     raise ConfigError(f"{path}: case {where}: {err}") from None
@@ -199,8 +215,6 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         raise ConfigError(f"{path}: the sweep makes identical cases (a value repeated?)")
     if settings.packings > 1 and "numerics.seed" in {k for c in cases for k in c.values}:
         raise ConfigError(f"{path}: sweep over numerics.seed together with campaign.packings")
-    if cases[0].scene.particles.shape != "sphere" and settings.ranks_per_case > 1:
-        raise ConfigError(f"{path}: campaign.ranks_per_case must be 1 for clumps")
     names = sorted({k for c in cases for k in c.values})
     ordered = sorted(cases, key=lambda c: -c.estimated_cost())
     return Campaign(path.stem, path.resolve(), settings, conversion, model, tuple(ordered), tuple(names))

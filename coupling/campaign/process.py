@@ -4,7 +4,9 @@ A case lives in ``<output>/cases/<case_id>/`` (a
 :class:`~coupling.dem.casedir.CaseDirectory`).  Its ``status.json`` is written
 last (atomically); a case is *finished* when its status was recorded with the
 current conversion and model settings, its ``scene.json`` still hashes to its
-directory's name, and, on success, its fields and model files are there.
+directory's name and agrees with its deck, and, on success, every result file
+its status lists (``run.json``, ``fields.nc``, ``model.nc``) is there with the
+size and SHA-256 recorded when it was written.
 Anything else (a kill at any moment, a hand-edited scene, a deleted result) is
 reported and the case is run again; every file is written under a temporary
 name and renamed, so none is ever half-written.
@@ -49,8 +51,9 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
         return None
     problem = directory.problem(expected_id=case.case_id)
     if problem is None and status.get("status") == "success":
-        missing = [name for name in (directory.FIELDS, directory.MODEL) if not directory.exists(name)]
-        problem = f"{missing[0]} is missing" if missing else None
+        outputs = status.get("outputs") or {}
+        required = {directory.RUN, directory.FIELDS, directory.MODEL}
+        problem = directory.changed(outputs) if required <= set(outputs) else "its status lists no result files"
     if problem is not None:
         log.warning("case %s: %s; it will be run again", directory.path, problem)
         return None
@@ -80,6 +83,7 @@ class Outcome:
     finished: str = ""
     host: str = ""
     ranks: list = field(default_factory=list)
+    outputs: dict = field(default_factory=dict)  # size and checksum of each result file, by name
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -126,7 +130,8 @@ def process_case(
         with atomic_output(directory / directory.MODEL) as tmp:
             model.to_netcdf(tmp, format="NETCDF4")
         timings["model_s"] = time.perf_counter() - t
-        outcome = Outcome(case.case_id, "success", "", timings, version)
+        outputs = {name: directory.fingerprint(name) for name in (directory.RUN, directory.FIELDS, directory.MODEL)}
+        outcome = Outcome(case.case_id, "success", "", timings, version, outputs=outputs)
     except Exception as err:  # a broken case must not end the campaign: record why it failed
         log.exception("%s: failed", directory.path)
         outcome = Outcome(case.case_id, "failure", f"{type(err).__name__}: {err}", timings, version)

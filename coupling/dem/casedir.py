@@ -31,6 +31,7 @@ trusted.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -130,8 +131,58 @@ class CaseDirectory:
         return path
 
     def record(self) -> dict:
-        """The deck record (``deck.json``)."""
-        return self.read_json(self.RECORD)
+        """The deck record (``deck.json``).
+
+        Raises
+        ------
+        ValueError
+            It is not a JSON object with a case id.
+        """
+        record = self.read_json(self.RECORD)
+        if not isinstance(record, dict) or "case_id" not in record:
+            raise ValueError(f"{self.path / self.RECORD}: not a deck record (a JSON object with a case_id)")
+        return record
+
+    def run_record(self) -> dict:
+        """The outcome of the last LIGGGHTS run (``run.json``).
+
+        Raises
+        ------
+        FileNotFoundError
+            The case has not been run.
+        ValueError
+            It is not a run record (a JSON object with ``status``, ``wall_time``,
+            ``cpu_time`` and ``liggghts_version``).
+        """
+        if not self.exists(self.RUN):
+            raise FileNotFoundError(f"{self.path}: not run yet (no {self.RUN}; wallimpact simulate)")
+        run = self.read_json(self.RUN)
+        missing = [
+            k
+            for k in ("status", "wall_time", "cpu_time", "liggghts_version")
+            if not isinstance(run, dict) or k not in run
+        ]
+        if missing:
+            raise ValueError(f"{self.path / self.RUN}: not a run record (no {missing[0]})")
+        return run
+
+    def fingerprint(self, name: str) -> dict[str, Any]:
+        """Size and SHA-256 of the case's file ``name``, to tell later whether it is still the file written."""
+        digest = hashlib.sha256()
+        with open(self.path / name, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+        return {"bytes": (self.path / name).stat().st_size, "sha256": digest.hexdigest()}
+
+    def changed(self, fingerprints: dict[str, dict[str, Any]]) -> str | None:
+        """The first of the fingerprinted files that is missing or differs, said in words; None if all match."""
+        for name, expected in fingerprints.items():
+            path = self.path / name
+            if not path.is_file():
+                return f"{name} is missing"
+            if path.stat().st_size != expected.get("bytes") or self.fingerprint(name) != expected:
+                return f"{name} is not the file that was written (size or checksum differ)"
+        return None
 
     def scene(self) -> Scene:
         """The case's scene, after checking that ``scene.json`` still hashes to the deck's case id.
@@ -157,10 +208,14 @@ class CaseDirectory:
             data = self.read_json(self.SCENE)
             record = self.record()
             actual = scene_from_dict(data).case_id()
+            with open(self.path / self.DECK, errors="replace") as deck:
+                header = deck.readline()
         except (OSError, ValueError) as err:  # ConfigError is a ValueError
             return str(err) if not isinstance(err, ConfigError) else f"{self.SCENE} is not a valid scene: {err}"
         if record.get("case_id") != actual:
             return f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck"
+        if f"case {actual}:" not in header:
+            return f"{self.DECK} was not written for case {actual} (its first line: {header.strip()[:60]!r})"
         if expected_id is not None and actual != expected_id:
             return f"{self.SCENE} hashes to {actual}, not to its directory's case id {expected_id}"
         return None

@@ -180,7 +180,7 @@ def fragments(scene: Scene) -> list[Fragment]:
     dt = scene.timestep()
     alpha = math.radians(g.slope_deg)
     rough = scene.bed.kind == "rough"
-    grain = scene.bed.grain_diameter or scene.d50
+    nx, ny, grain = scene.bed_grid()
     clumps = p.shape != "sphere"
     mesh_list = meshes(scene)
     model = _contact_model(scene)
@@ -241,8 +241,6 @@ def fragments(scene: Scene) -> list[Fragment]:
         out.append(Fragment("contact_cohesion.j2", {"cohesion": _pair_matrix(*(k.cohesion for k in contacts))}))
     out.append(Fragment("contact_model.j2", {"contact_model": model}))
     if rough:
-        nx = max(1, round(g.chute_length / grain))
-        ny = max(1, round(g.width / grain))
         out.append(
             Fragment(
                 "bed_rough.j2",

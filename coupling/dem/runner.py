@@ -13,14 +13,18 @@ others.  The cost is a process start per case (a fraction of a second).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import logging
+import math
 import os
+import resource
 import signal
 import subprocess
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -30,6 +34,8 @@ from coupling.dem.liggghts_log import diagnose, latest_simulated_time, liggghts_
 log = logging.getLogger(__name__)
 
 _PR_SET_PDEATHSIG = 1
+#: Seconds a LIGGGHTS run has to end after SIGTERM before it is killed.
+TERM_GRACE = 5.0
 #: Environment variables of an enclosing MPI job, removed from the child's environment.
 MPI_ENV_PREFIXES = ("OMPI_", "PMIX_", "OPAL_", "PRTE_", "HYDRA_", "PMI_", "MPI_LOCALNRANKS", "MPI_LOCALRANKID")
 
@@ -165,12 +171,16 @@ def run_case(
     case = CaseDirectory(case_dir)
     if not case.exists(case.DECK) or not case.is_case():
         raise FileNotFoundError(f"{case_dir} holds no deck and deck record: write the case first (wallimpact deck)")
+    if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
+        raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
     record = case.record()
+    case.scene().check_ranks(ranks)  # and the scene is still the one the deck was written from
     cmd = command(ranks, liggghts=liggghts, mpirun=mpirun)
     case.clear_products()  # the outputs of an earlier run (named files only)
     start = time.monotonic()
     timed_out = False
-    with open(case / case.SCREEN, "wb") as screen:
+    interrupted = 0
+    with open(case / case.SCREEN, "wb") as screen, _signals_caught() as received:
         try:
             proc = subprocess.Popen(
                 cmd,
@@ -195,6 +205,10 @@ def run_case(
                 os.killpg(proc.pid, signal.SIGKILL)
                 pid, status, usage = os.wait4(proc.pid, 0)
                 break
+            if received:  # the runner was asked to stop: end LIGGGHTS first
+                interrupted = received[0]
+                status, usage = _end(proc.pid, TERM_GRACE)
+                break
             if progress is not None:
                 progress(latest_simulated_time(case / case.LOG))
             time.sleep(poll_interval)
@@ -203,6 +217,8 @@ def run_case(
     screen_text = _read(case / case.SCREEN)
     text = _read(case / case.LOG) + "\n" + screen_text
     state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
+    if interrupted:
+        state, reason = "failure", f"interrupted by {signal.Signals(interrupted).name}"
     result = RunResult(
         status=state,
         reason=reason,
@@ -215,7 +231,44 @@ def run_case(
         command=cmd,
         **facts,
     )
-    return _finish(case, result)
+    _finish(case, result)
+    if interrupted:
+        signal.raise_signal(interrupted)  # now that LIGGGHTS has ended: stop as asked
+    return result
+
+
+@contextlib.contextmanager
+def _signals_caught() -> Iterator[list[int]]:
+    """Record SIGTERM and SIGINT instead of acting on them while a child runs (in the main thread only).
+
+    The runner then ends its LIGGGHTS child (:func:`_end`) before it stops, so
+    that no run goes on writing into a case directory.
+    """
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+    caught = (signal.SIGTERM, signal.SIGINT)
+    previous = {sig: signal.signal(sig, lambda number, _frame: received.append(number)) for sig in caught}
+    try:
+        yield received
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _end(pid: int, grace: float) -> tuple[int, resource.struct_rusage]:
+    """End a child's process group: SIGTERM, then SIGKILL if it has not ended after ``grace`` seconds."""
+    os.killpg(pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline:
+        done, status, usage = os.wait4(pid, os.WNOHANG)
+        if done:
+            return status, usage
+        time.sleep(0.05)
+    os.killpg(pid, signal.SIGKILL)
+    _, status, usage = os.wait4(pid, 0)
+    return status, usage
 
 
 def _finish(case: CaseDirectory, result: RunResult) -> RunResult:

@@ -21,6 +21,10 @@ from coupling.records import ConfigError, canonical_hash, from_mapping, load_tom
 #: Largest volume fraction at which insert/pack reliably places the released
 #: particles at random without overlaps.
 INSERT_PACKING_MAX = 0.3
+#: Most released particles (clumps count once) and most fixed grains of a rough bed a scene may ask for:
+#: beyond them a run does not fit a machine of this project's size, and LIGGGHTS would only fail late.
+MAX_PARTICLES = 10_000_000
+MAX_BED_GRAINS = 10_000_000
 
 #: Shapes of clumps of spheres (relative sphere centres and radii, in units of
 #: the clump's bounding diameter).  "sphere" is a single sphere.
@@ -243,6 +247,30 @@ class Scene:
         assert r.mass is not None  # validated: exactly one of the two is given
         return r.mass / (self.particles.density * self.mean_particle_volume())
 
+    def bed_grid(self) -> tuple[int, int, float]:
+        """Grains along and across the chute and their diameter (m) of a rough bed."""
+        grain = self.bed.grain_diameter or self.d50
+        g = self.geometry
+        return max(1, round(g.chute_length / grain)), max(1, round(g.width / grain)), grain
+
+    def check_ranks(self, ranks: int) -> None:
+        """Refuse, in one line, a number of MPI ranks that the scene's processor grid or particles cannot use.
+
+        Raises
+        ------
+        ValueError
+            ``numerics.processors`` fixes a grid of another size, or the
+            particles are clumps (one rank only).
+        """
+        fixed = math.prod(k for k in self.numerics.processors if k > 0)
+        free = any(k == 0 for k in self.numerics.processors)
+        if self.particles.shape != "sphere" and ranks != 1:
+            raise ValueError(f"clumps (particles.shape = {self.particles.shape!r}) run on 1 rank only; got {ranks}")
+        if (ranks % fixed != 0) if free else (ranks != fixed):
+            grid = list(self.numerics.processors)
+            need = f"a multiple of {fixed}" if free else f"{fixed}"
+            raise ValueError(f"numerics.processors = {grid} needs {need} rank(s); got {ranks}")
+
     def rayleigh_time(self) -> float:
         """Rayleigh time of the smallest particle, s (as LIGGGHTS' check/timestep/gran computes it)."""
         m = self.materials.particle
@@ -320,6 +348,15 @@ def _check_consistency(scene: Scene) -> None:
             raise ConfigError(f"{name} must be at least one time step ({dt:.3g} s); got {value:g}")
     if n.duration / dt > 1e9:
         raise ConfigError(f"numerics.duration needs {n.duration / dt:.3g} steps; at most 1e9 are allowed")
+    if scene.released_count() > MAX_PARTICLES:
+        raise ConfigError(
+            f"release: {scene.released_count():.3g} particles are asked for; at most {MAX_PARTICLES:.0e} are allowed"
+        )
+    if scene.bed.kind == "rough" and math.prod(scene.bed_grid()[:2]) > MAX_BED_GRAINS:
+        nx, ny, _ = scene.bed_grid()
+        raise ConfigError(
+            f"bed.grain_diameter makes a rough bed of {nx * ny:.3g} grains; at most {MAX_BED_GRAINS:.0e} are allowed"
+        )
     if o.dump_interval and "position" not in o.fields:
         raise ConfigError("outputs.fields must include 'position' when particles are dumped")
 

@@ -39,7 +39,7 @@ from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, wall
 from coupling.fields.dump import iter_frames
 from coupling.fields.incoming import incoming_flow
 from coupling.fields.variables import attrs_of
-from coupling.records import from_mapping, param, to_mapping
+from coupling.records import ConfigError, from_mapping, param, to_mapping
 from shockmodel.constants import GRAVITY
 
 log = logging.getLogger(__name__)
@@ -66,7 +66,24 @@ class Conversion:
     contact_gap: float = param(0.05, unit="d50", doc="contact tolerance of the dead-zone search", low=0.0, high=1.0)
 
     def to_dict(self) -> dict:
+        """The canonical mapping of the settings."""
         return to_mapping(self)
+
+    def check_scene(self, scene: Scene) -> None:
+        """Refuse, in one line, settings that cannot convert this scene (before anything runs).
+
+        Raises
+        ------
+        ConfigError
+            The kernel reaches beyond half the chute.
+        """
+        half = 0.5 * scene.geometry.chute_length
+        if support_radius(self.kernel, self.width * scene.d50) > half:
+            widest = half / support_radius(self.kernel, scene.d50)
+            raise ConfigError(
+                f"conversion.width = {self.width:g} d50 makes the {self.kernel} kernel reach beyond half the chute "
+                f"({half:g} m); at most {widest:.3g} d50 for this scene"
+            )
 
 
 def conversion_from_dict(data: dict | None) -> Conversion:
@@ -133,6 +150,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     if run is None or run["status"] != "success":
         raise ValueError(f"{case_dir}: no successful run to convert ({run['status'] if run else 'not run'})")
     scene = case.scene()
+    settings.check_scene(scene)
     record = case.record()
     if not record["dump_steps"]:
         raise ValueError(f"{case_dir}: the scene dumps no particles (outputs.dump_interval = 0)")
@@ -145,8 +163,6 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     periodic = g.width if g.lateral == "periodic" else None
     dt = record["timestep"]
     cos_a = math.cos(math.radians(g.slope_deg))
-    if support_radius(settings.kernel, kernel_width) > 0.5 * wall:
-        raise ValueError(f"conversion.width: the kernel reaches beyond half the chute ({0.5 * wall:g} m)")
 
     started = time.perf_counter()
     last_line = started
