@@ -95,6 +95,8 @@ def _study(args: argparse.Namespace) -> None:
     from coupling.campaign.config import load_campaign
     from coupling.campaign.process import ensemble
 
+    if not (args.ladder or args.slopes or args.check):
+        raise ValueError("give at least one finished campaign to analyse: --ladder, --slopes or --check")
     ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
     slopes = ensemble(load_campaign(args.slopes, output=args.slopes_output)) if args.slopes else None
     check = ensemble(load_campaign(args.check)) if args.check else None

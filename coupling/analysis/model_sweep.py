@@ -40,7 +40,7 @@ class Surge:
     mu_bed: float = param(unit="1", doc="Coulomb friction on the bed")
     rise_time: float = param(unit="s", doc="arrival to peak thickness")
     duration: float = param(unit="s", doc="simulated time after the arrival", low=0.0, low_open=True)
-    samples: int = param(unit="1", doc="time samples", low=2)
+    samples: int = param(unit="1", doc="time samples", low=2, high=1_000_000)
 
 
 @dataclass(frozen=True)

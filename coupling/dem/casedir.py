@@ -105,7 +105,9 @@ class CaseDirectory:
         """
         path = self.path / name
         try:
-            text = path.read_text()
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"{path}: not a UTF-8 text file") from None
         except FileNotFoundError:
             if missing_ok:
                 return None

@@ -454,9 +454,13 @@ def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) 
         holds a file of that name that this package did not write.
     """
     case = CaseDirectory(directory)
+    if case.path.exists() and not case.path.is_dir():
+        raise FileExistsError(f"{directory} is a file, not a case directory")
     if case.is_case():
         if not overwrite:
-            raise FileExistsError(f"{directory} already holds a case (pass overwrite to replace its deck)")
+            raise FileExistsError(
+                f"{directory} already holds a case: replace its deck with overwrite=True (wallimpact deck --force)"
+            )
     else:
         foreign = [name for name in (case.RECORD, case.SCENE, case.DECK) if case.exists(name)]
         if foreign:

@@ -17,6 +17,7 @@ import json
 import logging
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,13 +92,19 @@ def conversion_from_dict(data: dict | None) -> Conversion:
     return from_mapping(Conversion, data or {}, "conversion.")
 
 
-def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
+def _particle_arrays(frame, scene: Scene, where: str) -> dict[str, np.ndarray]:
     cols = frame.columns
     missing = [c for c in ("x", "y", "z", "radius", "vx") if c not in cols]
     if missing:
         raise ValueError(
             f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
             f"'radius' to outputs.fields"
+        )
+    broken = ~np.all([np.isfinite(values) for values in cols.values()], axis=0) if cols else np.zeros(0, bool)
+    if broken.any():
+        raise ValueError(
+            f"{where} (step {frame.step}): {int(broken.sum())} particle(s) with non-finite values "
+            f"(position, velocity or radius): the run diverged"
         )
     r = cols["radius"]
     mass = cols["mass"] if "mass" in cols else scene.particles.density * sphere_volume(r)
@@ -106,7 +113,18 @@ def _particle_arrays(frame, scene: Scene) -> dict[str, np.ndarray]:
 
 
 def _force_series(case: CaseDirectory, record: dict, dt: float) -> xr.Dataset:
-    data = np.loadtxt(case / case.FORCE, ndmin=2, comments="#")
+    try:
+        with warnings.catch_warnings():  # an empty log is refused below, with its name
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data", UserWarning)
+            data = np.loadtxt(case / case.FORCE, ndmin=2, comments="#")
+    except ValueError as err:
+        raise ValueError(f"{case / case.FORCE}: not a force log of numbers ({err})") from None
+    if data.shape[0] < 2 or data.shape[1] != 1 + len(record["force_columns"]):
+        raise ValueError(
+            f"{case / case.FORCE}: {data.shape[0]} force sample(s) of {data.shape[1] if data.size else 0} columns; "
+            f"expected at least 2 samples of {1 + len(record['force_columns'])} columns (step, then "
+            f"{', '.join(record['force_columns'])})"
+        )
     t = xr.DataArray(data[:, 0] * dt, dims="force_time", attrs=attrs_of("force_time"))
     names = {
         "wall_fx": "force_wall",
@@ -146,9 +164,13 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     """
     case = CaseDirectory(case_dir)
     settings = settings or Conversion()
-    run = case.read_json(case.RUN, missing_ok=True)
-    if run is None or run["status"] != "success":
-        raise ValueError(f"{case_dir}: no successful run to convert ({run['status'] if run else 'not run'})")
+    if not case.path.is_dir():
+        raise FileNotFoundError(f"{case_dir}: no such case directory")
+    if not case.is_case():
+        raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
+    run = case.run_record()
+    if run["status"] != "success":
+        raise ValueError(f"{case_dir}: no successful run to convert (the last run: {run['status']})")
     scene = case.scene()
     settings.check_scene(scene)
     record = case.record()
@@ -169,8 +191,13 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     frames_out: dict[str, list] = {
         k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity", "volume_fraction", "scalars")
     }
-    for frame in iter_frames(case / case.DUMP, record["dump_columns"]):
-        p = _particle_arrays(frame, scene)
+    for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"])):
+        where = f"{case / case.DUMP}: frame {index}"
+        if frames_out["time"] and frame.step * dt <= frames_out["time"][-1]:
+            raise ValueError(
+                f"{where} (step {frame.step}) does not follow the frame before it: frames repeated or out of order"
+            )
+        p = _particle_arrays(frame, scene, where)
         f = depth_averaged_fields(
             p["x"],
             p["z"],

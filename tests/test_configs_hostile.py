@@ -1,0 +1,124 @@
+"""Hostile and careless configs: one line naming the file or field and the allowed range, before anything runs."""
+
+import re
+
+import pytest
+
+from coupling.cli import main
+
+from conftest import ROOT
+
+TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
+MODEL = ROOT / "campaigns" / "model_slopes.toml"
+
+
+def one_line_error(capsys, argv) -> str:
+    assert main(["-q", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def scene_file(tmp_path, extra: str) -> str:
+    path = tmp_path / "scene.toml"
+    path.write_text(TINY.read_text() + "\n" + extra)
+    return str(path)
+
+
+def campaign_file(tmp_path, sweep: str, campaign: str = "", extra: str = "", base=TINY) -> str:
+    path = tmp_path / "c.toml"
+    path.write_text(f'[campaign]\nbase_scene = "{base}"\noutput = "out"\n{campaign}\n[sweep]\n{sweep}\n{extra}')
+    return str(path)
+
+
+def test_a_scene_path_that_is_a_folder_or_not_text(tmp_path, capsys):
+    assert "cannot read the scene file" in one_line_error(capsys, ["deck", str(tmp_path), "-o", str(tmp_path / "c")])
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00[geometry]")
+    line = one_line_error(capsys, ["deck", str(binary), "-o", str(tmp_path / "c")])
+    assert "binary.toml" in line
+    assert not (tmp_path / "c").exists()
+
+
+BIG = """
+[geometry]
+chute_length = 1000.0
+width = 100.0
+wall_height = 10.0
+[release]
+mass = 1e7
+length = 900.0
+height = 5.0
+"""
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (BIG, r"release: 1\.\d+e\+09 particles are asked for; at most 1e\+07 are allowed"),
+        (
+            TINY.read_text() + '[bed]\nkind = "rough"\ngrain_diameter = 1e-6\n',
+            r"rough bed of 8e\+10 grains; at most 1e\+07",
+        ),
+    ],
+    ids=["too many particles", "too many bed grains"],
+)
+def test_scenes_beyond_the_machine_are_refused_with_the_number(tmp_path, capsys, text, message):
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    assert re.search(message, one_line_error(capsys, ["deck", str(path), "-o", str(tmp_path / "c")]))
+    assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize(
+    ("sweep", "campaign", "extra", "message"),
+    [
+        ('"geometry.slope_deg" = [30.0]', "", "[conversion]\nwidth = 60.0\n", r"conversion.width = 60 d50 .* at most"),
+        ('"geometry.slope_deg" = [30.0]', "", "", r"numerics.processors = \[1, 2, 1\] needs 2 rank"),
+        (
+            '"particles.shape" = ["sphere", "dimer"]',
+            "ranks_per_case = 2",
+            "",
+            r"case particles.shape = 'dimer': .*(clumps|\[1, 1, 1\])",
+        ),
+    ],
+    ids=["kernel wider than the chute", "processors against ranks", "clumps on the second case"],
+)
+def test_campaign_rules_are_checked_for_every_case_at_load(tmp_path, capsys, sweep, campaign, extra, message):
+    base = tmp_path / "base.toml"
+    processors = "[1, 2, 1]" if "processors" in message else "[1, 0, 1]"
+    base.write_text(TINY.read_text().replace("[numerics]\n", f"[numerics]\nprocessors = {processors}\n"))
+    path = campaign_file(tmp_path, sweep, campaign, extra, base=base)
+    assert re.search(message, one_line_error(capsys, ["run", path]))
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_huge_sweep_is_refused_before_it_is_expanded(tmp_path, capsys, monkeypatch):
+    import coupling.campaign.config as config
+
+    built = []
+    monkeypatch.setattr(config, "scene_from_dict", lambda data: built.append(data))
+    values = ", ".join(f"{30 + i * 0.01:.2f}" for i in range(1000))
+    masses = ", ".join(f"{1 + i * 0.001:.3f}" for i in range(1000))
+    path = campaign_file(tmp_path, f'"geometry.slope_deg" = [{values}]\n"release.mass" = [{masses}]')
+    assert "the sweep makes 1,000,000 cases; at most 100,000" in one_line_error(capsys, ["run", path])
+    assert built == []  # not one case was built
+
+
+def test_campaign_and_base_scene_paths_that_are_folders(tmp_path, capsys):
+    assert "cannot read the campaign file" in one_line_error(capsys, ["run", str(tmp_path)])
+    path = campaign_file(tmp_path, '"geometry.slope_deg" = [30.0]', base=tmp_path)
+    assert "cannot read the scene file" in one_line_error(capsys, ["run", path])
+
+
+def test_a_model_config_asking_for_1e11_samples(tmp_path, capsys):
+    path = tmp_path / "model.toml"
+    path.write_text(re.sub(r"samples = \d+", "samples = 100000000000", MODEL.read_text()))
+    line = one_line_error(capsys, ["model", str(path), "-o", str(tmp_path / "out")])
+    assert "surge.samples must lie in [2, 1e+06]" in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_study_of_nothing_is_an_error(tmp_path, capsys):
+    assert "give at least one finished campaign" in one_line_error(capsys, ["study", "-o", str(tmp_path / "s")])
+    assert not (tmp_path / "s").exists()
