@@ -46,6 +46,11 @@ def test_a_file_or_a_foreign_folder_is_refused_and_left_alone(tmp_path):
     assert not (user / MARKER).exists()
 
 
+def test_the_root_folder_is_refused(tmp_path):
+    with pytest.raises(OutputError, match="campaign.output / is not empty and is not a campaign output"):
+        claim(campaign_at(tmp_path, "/"))
+
+
 def test_an_output_made_before_the_marker_is_adopted(tmp_path):
     campaign = campaign_at(tmp_path)
     (campaign.output / "cases").mkdir(parents=True)

@@ -168,6 +168,8 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise FileNotFoundError(f"{case_dir}: no such case directory")
     if not case.is_case():
         raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
+    if not case.exists(case.RUN):
+        raise ValueError(f"{case_dir}: no successful run to convert (not run yet: wallimpact simulate)")
     run = case.run_record()
     if run["status"] != "success":
         raise ValueError(f"{case_dir}: no successful run to convert (the last run: {run['status']})")
