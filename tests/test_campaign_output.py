@@ -47,7 +47,7 @@ def test_a_file_or_a_foreign_folder_is_refused_and_left_alone(tmp_path):
 
 
 def test_the_root_folder_is_refused(tmp_path):
-    with pytest.raises(OutputError, match="campaign.output / is not empty and is not a campaign output"):
+    with pytest.raises(OutputError, match=r"campaign\.output / is not empty and is not a campaign output"):
         claim(campaign_at(tmp_path, "/"))
 
 

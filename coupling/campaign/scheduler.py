@@ -19,8 +19,9 @@ import contextlib
 import logging
 import time
 import uuid
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from mpi4py import MPI
 
@@ -61,11 +62,43 @@ def _barrier(comm: MPI.Comm) -> None:
         time.sleep(_SLEEP)
 
 
-def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
-    """This rank's role: ``(is a leader, world ranks of its group)``.
+def plan_groups(nodes: Sequence[Sequence[int]], ranks_per_case: int) -> dict[int, tuple[bool, list[int]]]:
+    """Every rank's role, from the world ranks on each node: ``{rank: (is a leader, world ranks of its group)}``.
 
-    Groups are formed inside each node (the child ``mpirun`` runs on the
-    leader's node); ranks left over on a node sit out.
+    Groups of ``ranks_per_case`` consecutive ranks are formed inside each node
+    (a case's child ``mpirun`` runs on its leader's node); ranks left over on a
+    node sit out (an empty group).
+
+    Raises
+    ------
+    ValueError
+        No node has ``ranks_per_case`` ranks.
+
+    Examples
+    --------
+    >>> plan = plan_groups([[0, 1, 2], [3, 4, 5]], 2)
+    >>> plan[0], plan[1], plan[2], plan[3]
+    ((True, [0, 1]), (False, [0, 1]), (False, []), (True, [3, 4]))
+    """
+    largest = max((len(node) for node in nodes), default=0)
+    if ranks_per_case > largest:
+        raise ValueError(
+            f"campaign.ranks_per_case = {ranks_per_case} is larger than the job's ranks on one "
+            f"node ({largest}): start more ranks or lower it"
+        )
+    plan: dict[int, tuple[bool, list[int]]] = {}
+    for node in nodes:
+        members = sorted(node)
+        usable = len(members) - len(members) % ranks_per_case
+        for local, rank in enumerate(members):
+            first = local - local % ranks_per_case
+            group = members[first : first + ranks_per_case] if local < usable else []
+            plan[rank] = (bool(group) and local == first, group)
+    return plan
+
+
+def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
+    """This rank's role in the job: ``(is a leader, world ranks of its group)`` (see :func:`plan_groups`).
 
     Raises
     ------
@@ -74,20 +107,39 @@ def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
     """
     node = comm.Split_type(MPI.COMM_TYPE_SHARED, key=comm.Get_rank())
     try:
-        largest = comm.allreduce(node.Get_size(), op=MPI.MAX)
-        if ranks_per_case > largest:
-            raise ValueError(
-                f"campaign.ranks_per_case = {ranks_per_case} is larger than the job's ranks on one "
-                f"node ({largest}): start more ranks or lower it"
-            )
-        local = node.Get_rank()
         members = node.allgather(comm.Get_rank())
-        usable = node.Get_size() - node.Get_size() % ranks_per_case
-        first = local - local % ranks_per_case
-        group = members[first : first + ranks_per_case] if local < usable else []
-        return bool(group) and local == first, group
     finally:
         node.Free()
+    nodes = {tuple(sorted(m)) for m in comm.allgather(members)}
+    return plan_groups(sorted(nodes), ranks_per_case)[comm.Get_rank()]
+
+
+class Channel(Protocol):
+    """How world rank 0 hears the other leaders' requests and answers them (MPI, or a fake in the tests)."""
+
+    def requests(self) -> Iterator[tuple[int, dict]]:
+        """The pending requests ``(leader rank, message)``, each message ``{"outcome": dict or None}``."""
+        ...
+
+    def assign(self, leader: int, index: int | None) -> None:
+        """Give ``leader`` the case ``index`` (None: no more work)."""
+        ...
+
+
+@dataclass
+class MPIChannel:
+    """:class:`Channel` over an MPI communicator: requests are probed without blocking."""
+
+    comm: MPI.Comm
+
+    def requests(self) -> Iterator[tuple[int, dict]]:
+        status = MPI.Status()
+        while self.comm.iprobe(source=MPI.ANY_SOURCE, tag=_REQUEST, status=status):
+            source = status.Get_source()
+            yield source, self.comm.recv(source=source, tag=_REQUEST)
+
+    def assign(self, leader: int, index: int | None) -> None:
+        self.comm.send(index, dest=leader, tag=_ASSIGN)
 
 
 @dataclass
@@ -95,7 +147,7 @@ class Dispatcher:
     """World rank 0: the queue, the ledger, the progress line."""
 
     campaign: Campaign
-    comm: MPI.Comm
+    channel: Channel
     queue: list[int]
     skipped: int
     run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
@@ -112,14 +164,11 @@ class Dispatcher:
 
     def serve(self) -> None:
         """Answer every pending request of the other leaders."""
-        status = MPI.Status()
-        while self.comm.iprobe(source=MPI.ANY_SOURCE, tag=_REQUEST, status=status):
-            source = status.Get_source()
-            message = self.comm.recv(source=source, tag=_REQUEST)
+        for source, message in self.channel.requests():
             if message["outcome"] is not None:
                 self.finish(self.running.pop(source), Outcome(**message["outcome"]))
             index = self.next_case()
-            self.comm.send(index, dest=source, tag=_ASSIGN)
+            self.channel.assign(source, index)
             if index is None:
                 self.stopped += 1
             else:
@@ -238,7 +287,7 @@ def run_campaign(
                 if removed:
                     log.info("%s: removed %d temporary file(s) left by an interrupted run", campaign.name, removed)
                 queue, skipped = pending_cases(campaign, retry_failed)
-                dispatcher = Dispatcher(campaign, comm, queue, skipped, interval=progress_interval)
+                dispatcher = Dispatcher(campaign, MPIChannel(comm), queue, skipped, interval=progress_interval)
                 recovered = recover_ledger(campaign, dispatcher.run_id)
                 if recovered:
                     log.info(

@@ -21,6 +21,7 @@ import math
 import os
 import resource
 import signal
+import socket
 import subprocess
 import threading
 import time
@@ -112,7 +113,13 @@ def _die_with_parent() -> None:
 
 
 def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -> list[str]:
-    """The command line that runs ``in.liggghts`` in the case directory on ``ranks`` ranks."""
+    """The command line that runs ``in.liggghts`` in the case directory on ``ranks`` ranks.
+
+    Several ranks run under ``mpirun`` pinned to this host (``--host <this host>:<ranks>``):
+    under a batch scheduler the child job would otherwise take the whole
+    allocation's node list and place its ranks on other nodes, on cores that
+    other cases are using.
+    """
     if ranks < 1:
         raise ValueError(f"ranks must be >= 1; got {ranks}")
     core = [
@@ -124,7 +131,7 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
         "-log",
         CaseDirectory.LOG,
     ]  # stdbuf: keep the last error message
-    return core if ranks == 1 else [mpirun, "-np", str(ranks), *core]
+    return core if ranks == 1 else [mpirun, "-np", str(ranks), "--host", f"{socket.gethostname()}:{ranks}", *core]
 
 
 def _read(path: Path) -> str:
