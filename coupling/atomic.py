@@ -2,9 +2,9 @@
 
 A file is written under a temporary name beside it (:func:`temporary_path`)
 and renamed onto its final name when complete.  The temporary name has a
-shape of its own (``.<name>.<host>.<pid>.tmp<suffix>``), so that the leftovers of
-a killed writer can be recognised (:func:`is_temporary`) and nothing else is
-ever taken for one.
+shape of its own (``.<name>.wallimpact-tmp.<host>.<pid><suffix>``), so that the
+leftovers of a killed writer can be recognised (:func:`is_temporary`) and no
+file of a user's is ever taken for one.
 """
 
 from __future__ import annotations
@@ -15,19 +15,19 @@ import re
 from collections.abc import Iterator
 from pathlib import Path
 
-_TEMPORARY = re.compile(r"^\.(?P<stem>.+)\.(?P<host>[^/]+)\.(?P<pid>\d+)\.tmp(?P<suffix>\.[^./]+)?$")
+_TEMPORARY = re.compile(r"^\.(?P<stem>.+)\.wallimpact-tmp\.(?P<host>[^/]+)\.(?P<pid>\d+)(?P<suffix>\.[^./]+)?$")
 
 
 def temporary_path(path: str | Path) -> Path:
     """The temporary name of ``path`` for this process and host (its suffix kept, for writers that need it)."""
     path = Path(path)
-    return path.with_name(f".{path.stem}.{os.uname().nodename}.{os.getpid()}.tmp{path.suffix}")
+    return path.with_name(f".{path.stem}.wallimpact-tmp.{os.uname().nodename}.{os.getpid()}{path.suffix}")
 
 
 def is_temporary(path: str | Path) -> bool:
     """Whether ``path`` has the shape of a :func:`temporary_path` (of any host and process).
 
-    >>> is_temporary(temporary_path("fields.nc")), is_temporary(".draft.tmp"), is_temporary(".env.tmpl")
+    >>> is_temporary(temporary_path("fields.nc")), is_temporary(".draft.tmp"), is_temporary(".thesis.v2.2024.tmp")
     (True, False, False)
     """
     return _TEMPORARY.match(Path(path).name) is not None

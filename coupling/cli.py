@@ -56,38 +56,45 @@ def _convert(args: argparse.Namespace) -> None:
 def _run(args: argparse.Namespace) -> int:
     from mpi4py import MPI
 
-    from coupling.campaign.assemble import write_campaign
     from coupling.campaign.config import load_campaign
-    from coupling.campaign.ledger import ledger_path
-    from coupling.campaign.scheduler import SharedError, run_campaign
+    from coupling.campaign.scheduler import SharedError, abort_job, run_campaign
 
     comm = MPI.COMM_WORLD
     try:
         campaign = load_campaign(args.campaign, output=args.output)
     except ValueError as err:  # every rank reads the same files and fails alike
         raise SharedError(str(err), speaker=comm.Get_rank() == 0) from None
+    failed: list[int] = []
     try:
-        outcomes = run_campaign(
-            campaign, retry_failed=args.retry_failed, progress_interval=args.progress, wait=args.wait
+        run_campaign(
+            campaign,
+            retry_failed=args.retry_failed,
+            progress_interval=args.progress,
+            wait=args.wait,
+            after=lambda outcomes: failed.extend(_report(campaign, outcomes)),
         )
-    except SharedError:
+    except (SharedError, SystemExit):
         raise
     except BaseException as err:  # on one rank only: end the whole job, so that no other rank waits for it
-        if comm.Get_size() > 1:
-            print(f"wallimpact run: error on rank {comm.Get_rank()}: {type(err).__name__}: {err}", file=sys.stderr)
-            sys.stderr.flush()
-            comm.Abort(2)
-        raise
-    if outcomes is None:  # not world rank 0: rank 0 reports
-        return 0
-    write_campaign(campaign)
-    failed = [o for o in outcomes.values() if o.status != "success"]
+        abort_job(comm, err)
+    return 1 if failed else 0
+
+
+def _report(campaign, outcomes: dict) -> list[int]:
+    """On rank 0, under the output's lock: say how many cases failed, write the campaign file and figures."""
+    from coupling.campaign.assemble import NothingToAssemble, write_campaign
+    from coupling.campaign.ledger import ledger_path
+
+    log = logging.getLogger("wallimpact")
+    failed = [index for index, outcome in outcomes.items() if outcome.status != "success"]
     if failed:
-        logging.getLogger("wallimpact").error(
-            "%d of %d case(s) run now failed; see %s", len(failed), len(outcomes), ledger_path(campaign)
-        )
-        return 1
-    return 0
+        log.error("%d of %d case(s) run now failed; see %s", len(failed), len(outcomes), ledger_path(campaign))
+    try:
+        write_campaign(campaign)
+    except NothingToAssemble as err:
+        log.error("%s", err)
+        failed = failed or [-1]
+    return failed
 
 
 def _study(args: argparse.Namespace) -> None:

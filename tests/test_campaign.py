@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from coupling.atomic import is_temporary
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
 from coupling.dem.deck import write_case
@@ -168,7 +169,7 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
     done = mpirun(2, "run", str(path))
     assert done.returncode == 0, done.stderr[-3000:]
     every_file_is_whole(out)
-    assert not list(out.rglob(".*.tmp*"))
+    assert not [p for p in out.rglob("*") if is_temporary(p)]
     with xr.open_dataset(out / "campaign.nc") as ds:
         assert ds.sizes["case"] == 6
         assert np.all(ds.dem_peak > 0)

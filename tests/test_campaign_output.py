@@ -1,5 +1,6 @@
 """A campaign's output is owned, locked and cleaned of its own leftovers only (no LIGGGHTS, no MPI)."""
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
@@ -121,3 +122,72 @@ def test_a_damaged_ledger_is_reported_with_its_line_and_kept(tmp_path, capsys):
     assert main(["-q", "run", str(campaign.path)]) == 2
     assert "ledger.jsonl: line 2" in capsys.readouterr().err
     assert ledger.read_text() == '{"token": "a"}\nnot json\n'
+
+
+def test_a_folder_with_only_campaign_looking_files_or_another_campaigns_marker_is_refused(tmp_path):
+    campaign = campaign_at(tmp_path)
+    campaign.output.mkdir()
+    (campaign.output / "campaign.nc").write_text("the user's own file")
+    with pytest.raises(OutputError, match=r"it has no cases/ and ledger\.jsonl"):
+        claim(campaign)
+    assert (campaign.output / "campaign.nc").read_text() == "the user's own file"
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / MARKER).write_text('{"campaign": "slopes"}')
+    with pytest.raises(OutputError, match="belongs to campaign 'slopes', not 'c'"):
+        claim(campaign_at(tmp_path, "other"))
+
+
+def test_a_user_file_shaped_like_an_old_temporary_is_kept(tmp_path):
+    campaign = campaign_at(tmp_path)
+    claim(campaign)
+    keep = campaign.output / ".thesis.v2.2024.tmp"
+    keep.write_text("keep")
+    assert remove_stale_temporaries(campaign) == 0 and keep.read_text() == "keep"
+
+
+def test_a_lock_file_that_is_a_link_is_refused_and_its_target_untouched(tmp_path):
+    campaign = campaign_at(tmp_path)
+    claim(campaign)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (campaign.output / LOCK).symlink_to(victim)
+    with pytest.raises(OutputError, match="cannot be opened as the campaign's lock file"):
+        with locked(campaign):
+            pass
+    assert victim.read_text() == "precious"
+    link_only = tmp_path / "links"
+    link_only.mkdir()
+    (link_only / LOCK).symlink_to(victim)
+    with pytest.raises(OutputError, match="is not empty and is not a campaign output"):
+        claim(campaign_at(tmp_path, "links"))
+
+
+ASSEMBLY_PROBE = textwrap.dedent(
+    """
+    import sys
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.output import OutputError, locked
+    try:
+        with locked(load_campaign(sys.argv[1])):
+            print("free")
+    except OutputError:
+        print("held")
+    """
+)
+
+
+def test_the_campaign_file_is_written_while_the_output_is_still_locked(tmp_path):
+    from coupling.campaign.scheduler import run_campaign
+
+    campaign = campaign_at(tmp_path)
+    seen = []
+
+    def probe(outcomes):
+        done = subprocess.run(
+            [sys.executable, "-c", ASSEMBLY_PROBE, str(campaign.path)], capture_output=True, text=True, timeout=60
+        )
+        seen.append(done.stdout.strip())
+
+    run_campaign(dataclasses.replace(campaign, cases=()), after=probe)  # no case to run: straight to the end
+    assert seen == ["held"]

@@ -54,7 +54,7 @@ def finished(tmp_path):
         [np.arange(1, 11) * record["force_steps"], np.linspace(0, 5, 10), np.zeros(10), np.zeros(10)]
     )
     np.savetxt(case / case.FORCE, force)
-    (case / case.LOG).write_text("")
+    (case / case.LOG).write_text("reset_timestep  0\n 0 0 50 0.5\n 100 0.1 50 0.2\n")  # progress lines
     case.write_json(case.RUN, {"status": "success", "wall_time": 1.0, "cpu_time": 1.0, "liggghts_version": "test"})
     return case, table, steps
 
@@ -98,6 +98,7 @@ def test_repeated_frames_are_refused(finished, capsys):
         (lambda c: (c / c.RUN).write_text("{oops"), "run.json: not valid JSON"),
         (lambda c: (c / c.RUN).unlink(), "not run yet"),
         (lambda c: (c / c.SCENE).write_bytes(b"\xff\xfe"), "scene.json: not a UTF-8 text file"),
+        (lambda c: (c / c.LOG).write_text("garbage\n"), "log.liggghts: no progress lines after the release"),
     ],
     ids=[
         "empty force log",
@@ -107,6 +108,7 @@ def test_repeated_frames_are_refused(finished, capsys):
         "run record not JSON",
         "never run",
         "scene not UTF-8",
+        "log without progress",
     ],
 )
 def test_a_damaged_file_is_named_in_one_line(finished, capsys, damage, message):
@@ -140,3 +142,26 @@ def test_simulate_refuses_a_bad_timeout_in_one_line(finished, capsys):
         assert main(["-q", "simulate", str(case.path), "--timeout", timeout]) == 2
         assert "timeout must be a positive number of seconds" in capsys.readouterr().err
     assert (case / case.RUN).read_text() == before
+
+
+def test_deck_force_into_a_folder_that_is_not_a_case_removes_nothing(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    for name in ("model.nc", "screen.txt", "status.json"):
+        (mine / name).write_text("mine")
+    assert main(["-q", "deck", str(TINY), "-o", str(mine), "--force"]) == 2
+    assert "holds a screen.txt but no case record" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["model.nc", "screen.txt", "status.json"]
+
+
+def test_a_link_inside_a_case_is_never_followed(finished, tmp_path, capsys):
+    case, _, _ = finished
+    victim = tmp_path / "victim"
+    victim.mkdir()
+    (victim / "particles.bin").write_text("precious")
+    (case / case.DUMP).unlink()
+    (case / "post").rmdir()
+    (case / "post").symlink_to(victim)
+    assert main(["-q", "simulate", str(case.path)]) == 2
+    assert "a link inside the case directory" in capsys.readouterr().err
+    assert (victim / "particles.bin").read_text() == "precious"

@@ -13,7 +13,7 @@ import pytest
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import Outcome, _record, ensemble, finished_status
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import write_case
+from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import TERM_GRACE, child_environment, run_case
 from coupling.dem.scene import load_scene
 from coupling.fields.convert import convert_case
@@ -117,12 +117,35 @@ def test_a_result_file_that_changed_after_it_was_written_is_not_finished(finishe
     assert "fields.nc is not the file that was written" in caplog.text
 
 
-def test_a_deck_not_written_for_the_scene_is_reported(finished):
+def edit_record(directory):
+    record = json.loads((directory / directory.RECORD).read_text())
+    record["timestep"] *= 10
+    (directory / directory.RECORD).write_text(json.dumps(record))
+
+
+@pytest.mark.parametrize(
+    ("damage", "message"),
+    [
+        (
+            lambda d: (d / d.DECK).write_text((d / d.DECK).read_text().replace("timestep", "timestep 0.001 #")),
+            "in.liggghts is missing or not what its scene renders",
+        ),
+        (lambda d: (d / d.DECK).write_bytes(b"\xff\xfe"), "in.liggghts is missing or not what its scene renders"),
+        (edit_record, "deck.json is not the record of the deck its scene renders"),
+        (lambda d: (d / "meshes" / "bed.stl").unlink(), "meshes/bed.stl is missing or not what its scene renders"),
+    ],
+    ids=["deck body edited", "deck not UTF-8", "record edited", "mesh deleted"],
+)
+def test_a_deck_record_or_mesh_that_is_not_what_the_scene_renders_is_reported_and_rerun(finished, damage, message):
     campaign, case, directory = finished
-    deck = directory / directory.DECK
-    deck.write_text("# wallimpact case 0000000000000000: another\n" + deck.read_text().split("\n", 1)[1])
-    assert "in.liggghts was not written for case" in directory.problem()
+    assert case_problem(directory.path) is None
+    damage(directory)
+    assert case_problem(directory.path) == message
     assert finished_status(campaign, case) is None
+    with pytest.raises(ValueError, match="write the case again"):
+        run_case(directory.path)
+    with pytest.raises(ValueError, match="write the case again"):
+        convert_case(directory.path)
 
 
 def test_a_status_from_other_settings_or_garbage_is_not_finished(finished):
@@ -187,3 +210,17 @@ def test_a_hand_edited_scene_is_refused_by_the_runner_and_the_conversion(tmp_pat
     case.write_json(case.RUN, {"status": "success", "wall_time": 1.0, "cpu_time": 1.0, "liggghts_version": "x"})
     with pytest.raises(ValueError, match=r"scene\.json hashes to"):
         convert_case(case.path)
+
+
+def test_a_stop_signal_that_ends_liggghts_too_still_stops_the_runner(tmp_path):
+    fake = (
+        tmp_path / "signalling_liggghts"
+    )  # as a scheduler's kill of the whole job: the runner is told, and LIGGGHTS ends
+    fake.write_text("#!/bin/sh\nkill -TERM $PPID\nexit 1\n")
+    fake.chmod(0o755)
+    case = write_case(load_scene(TINY), tmp_path / "case")
+    code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, liggghts={str(fake)!r})"
+    runner = subprocess.run([sys.executable, "-c", code], env=child_environment(), timeout=120)
+    assert runner.returncode == -signal.SIGTERM  # stopped as asked, not "LIGGGHTS failed" and on to the next case
+    run = json.loads((case / "run.json").read_text())
+    assert run["reason"] == "interrupted by SIGTERM"

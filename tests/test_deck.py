@@ -7,6 +7,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from coupling.atomic import is_temporary
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import Fragment, deck_record, meshes, render_deck, write_case
 from coupling.dem.decktext import DeckText, integer, number, word
@@ -251,4 +252,4 @@ def test_write_case_keeps_an_existing_case_unless_told(tmp_path):
     assert (tmp_path / "post" / "notes.txt").read_text() == "the user's own file"  # nothing else is touched
     resolved = json.loads((tmp_path / "scene.json").read_text())
     assert resolved["geometry"]["slope_deg"] == 35.0
-    assert not list(tmp_path.rglob(".*tmp*"))
+    assert not [p for p in tmp_path.rglob("*") if is_temporary(p)]

@@ -71,8 +71,8 @@ def test_a_sweep_names_its_axis_in_the_title_and_each_value_in_its_panel():
 
 
 def test_figures_are_written_without_pyplot_or_a_backend_choice(tmp_path):
-    paths = plot_campaign(campaign_dataset({"slope_deg": [35.0]}, packings=2), tmp_path)
-    assert [p.name for p in paths] == ["campaign_forces.png", "campaign_peaks.png"]
+    paths = plot_campaign(campaign_dataset({"slope_deg": [35.0]}, packings=2), tmp_path / "f.png", tmp_path / "p.png")
+    assert [p.name for p in paths] == ["f.png", "p.png"]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
 
 

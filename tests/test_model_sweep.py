@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 
 from coupling.analysis.model_sweep import load_config
-from coupling.atomic import atomic_output
+from coupling.atomic import atomic_output, is_temporary
 from coupling.cli import main
 from shockmodel.constants import GRAVITY
 
@@ -29,7 +29,7 @@ def test_shipped_config_runs_end_to_end(tmp_path):
         load = config["surge"]["m_tot"] * GRAVITY * (np.sin(alpha) - config["model"]["mu_dz"] * np.cos(alpha))
         assert np.all(ds.force_residual > 0)
         assert np.all(ds.force_residual <= load * (1 + 1e-12))
-    assert not list(tmp_path.glob(".*tmp*"))
+    assert not [p for p in tmp_path.glob("*") if is_temporary(p)]
 
 
 def write(tmp_path, text):

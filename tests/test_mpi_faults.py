@@ -13,6 +13,7 @@ import xarray as xr
 from test_campaign import mpirun, write_campaign
 
 from coupling.campaign.config import load_campaign
+from coupling.campaign.output import claim
 from coupling.dem.runner import child_environment
 
 pytestmark = pytest.mark.slow  # MPI jobs
@@ -33,10 +34,10 @@ def test_an_output_that_is_a_file_ends_every_rank_with_one_line(tmp_path):
 
 
 def test_a_damaged_ledger_ends_every_rank_before_any_case_runs(tmp_path):
-    out = tmp_path / "out"
-    out.mkdir()
+    path = write_campaign(tmp_path, '"geometry.slope_deg" = [30.0]')
+    out = claim(load_campaign(path))  # an existing campaign output
     (out / "ledger.jsonl").write_text("garbage\n")
-    done = mpirun(2, "run", str(write_campaign(tmp_path, '"geometry.slope_deg" = [30.0]')), timeout=HANG)
+    done = mpirun(2, "run", str(path), timeout=HANG)
     assert done.returncode == 2, done.stderr[-2000:]
     (line,) = our_lines(done)
     assert "ledger.jsonl: line 1 is not a ledger entry" in line
@@ -46,8 +47,8 @@ def test_a_damaged_ledger_ends_every_rank_before_any_case_runs(tmp_path):
 def test_a_case_directory_that_cannot_be_written_fails_that_case_only(tmp_path):
     path = write_campaign(tmp_path, '"geometry.slope_deg" = [30.0, 40.0, 50.0]')
     blocked = load_campaign(path).cases[1]
-    cases = tmp_path / "out" / "cases"
-    cases.mkdir(parents=True)
+    cases = claim(load_campaign(path)) / "cases"
+    cases.mkdir()
     (cases / blocked.case_id).write_text("not a directory")  # the case cannot have its folder
     done = mpirun(2, "run", str(path), timeout=600)
     assert done.returncode == 1, done.stderr[-3000:]  # some case failed: non-zero, and says how many
@@ -83,3 +84,28 @@ def test_an_unexpected_error_on_one_rank_aborts_the_whole_job_with_its_message(t
     done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=HANG)
     assert done.returncode != 0
     assert "wallimpact run: error on rank 1: RuntimeError: injected fault on rank 1" in done.stderr
+
+
+LEDGER_FAULT = textwrap.dedent(
+    """
+    import errno, sys
+    import coupling.campaign.scheduler as scheduler
+    from coupling.cli import main
+
+    def full(path, entry):
+        raise OSError(errno.ENOSPC, "No space left on device (injected)", str(path))
+
+    scheduler.append_ledger = full  # rank 0 cannot record the other rank's finished case
+    sys.exit(main(["run", sys.argv[1]]))
+    """
+)
+
+
+def test_an_error_while_rank_0_answers_the_others_ends_the_job_not_its_case(tmp_path):
+    path = write_campaign(tmp_path, '"numerics.duration" = [2.5, 0.2]')  # rank 1 ends first, during rank 0's case
+    cmd = ["mpirun", "-np", "2", sys.executable, "-c", LEDGER_FAULT, str(path)]
+    done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=HANG)
+    assert done.returncode != 0
+    assert "wallimpact run: error on rank 0: OSError" in done.stderr and "injected" in done.stderr
+    statuses = [json.loads(p.read_text()) for p in (tmp_path / "out").glob("cases/*/status.json")]
+    assert all(s["values"]["numerics.duration"] != 2.5 for s in statuses)  # nothing charged to rank 0's case

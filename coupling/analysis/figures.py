@@ -167,8 +167,8 @@ def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
     return fig
 
 
-def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
-    """Write ``campaign_forces.png`` and ``campaign_peaks.png`` of a campaign Dataset.
+def plot_campaign(ds: xr.Dataset, forces: str | Path, peaks: str | Path) -> list[Path]:
+    """Write the two figures of a campaign Dataset: forces against time, and peaks per setting.
 
     With several packings a setting shows the mean and a band (or bar) of one
     standard deviation over the packings, for the DEM and for the model fed
@@ -180,16 +180,12 @@ def plot_campaign(ds: xr.Dataset, directory: str | Path) -> list[Path]:
     ----------
     ds : xarray.Dataset
         A campaign Dataset (:func:`coupling.campaign.assemble.assemble`).
-    directory : str or Path
-        Where the PNG files are written.
+    forces, peaks : str or Path
+        The image files to write (format from the suffix).
 
     Returns
     -------
     list of Path
         The figure files.
     """
-    directory = Path(directory)
-    return [
-        save(campaign_forces_figure(ds), directory / "campaign_forces.png"),
-        save(campaign_peaks_figure(ds), directory / "campaign_peaks.png"),
-    ]
+    return [save(campaign_forces_figure(ds), forces), save(campaign_peaks_figure(ds), peaks)]

@@ -18,6 +18,8 @@ from coupling.fields.combine import open_cases
 log = logging.getLogger(__name__)
 
 CAMPAIGN_FILE = "campaign.nc"
+#: The campaign's figures: wall force against time per setting, and peaks per setting.
+FORCES_FIGURE, PEAKS_FIGURE = "campaign_forces.png", "campaign_peaks.png"
 #: Model variables carried into the campaign Dataset, with their names there.
 MODEL_VARIABLES = {
     "force_wall": "model_force_wall",
@@ -33,6 +35,10 @@ MODEL_VARIABLES = {
 }
 #: The model's parameters recorded per case, with their units.
 MODEL_PARAMETERS = {"phi_dz": "1", "c_dz": "1", "mu_dz": "1", "h_plus": "m"}
+
+
+class NothingToAssemble(ValueError):
+    """No case of the campaign has finished successfully."""
 
 
 def assemble(campaign: Campaign) -> xr.Dataset:
@@ -58,7 +64,7 @@ def assemble(campaign: Campaign) -> xr.Dataset:
             continue
         (done if status["status"] == "success" else failed).append((case, status))
     if not done:
-        raise ValueError(f"{campaign.name}: no case finished successfully")
+        raise NothingToAssemble(f"{campaign.name}: no case has finished successfully, so there is no campaign file")
     directories = [campaign.directory(case) for case, _ in done]
     fields = open_cases([d / d.FIELDS for d in directories])
     models = []
@@ -173,6 +179,6 @@ def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
     path = campaign.output / CAMPAIGN_FILE
     with atomic_output(path) as tmp:
         ds.to_netcdf(tmp, format="NETCDF4")
-    figures = plot_campaign(ds, campaign.output)
+    figures = plot_campaign(ds, campaign.output / FORCES_FIGURE, campaign.output / PEAKS_FIGURE)
     log.info("%s: wrote %s and %d figure(s)", campaign.name, path, len(figures))
     return path, figures

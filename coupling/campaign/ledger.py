@@ -57,6 +57,13 @@ def recover_ledger(campaign: Campaign, run_id: str) -> int:
     known = {entry.get("token") for entry in read_ledger(path)}
     count = 0
     for case in campaign.cases:
+        directory = campaign.directory(case)
+        try:
+            raw = directory.read_json(directory.STATUS, missing_ok=True)
+        except (ValueError, OSError):
+            continue
+        if not isinstance(raw, dict) or raw.get("token") in known:  # known runs are not verified again
+            continue
         status = finished_status(campaign, case)
         if status is not None and status.get("token") and status["token"] not in known:
             entry = ledger_entry(campaign, case, Outcome.from_status(status), run_id, recovered=True)
@@ -82,7 +89,7 @@ def read_ledger(path: Path) -> list[dict]:
                 entry = json.loads(line)
             except json.JSONDecodeError as err:
                 entry = err
-            if not isinstance(entry, dict):
+            if not isinstance(entry, dict) or not isinstance(entry.get("token", ""), str):
                 raise ValueError(
                     f"{path}: line {number} is not a ledger entry (a JSON object): the ledger is append-only and "
                     f"was changed by hand; move it aside to start a new one"

@@ -28,14 +28,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from coupling.atomic import atomic_output, is_temporary
+from coupling.campaign.assemble import CAMPAIGN_FILE, FORCES_FIGURE, PEAKS_FIGURE
 from coupling.campaign.config import Campaign
+from coupling.campaign.ledger import LEDGER_FILE
 
 log = logging.getLogger(__name__)
 
 MARKER = ".wallimpact-campaign"
 LOCK = ".wallimpact-lock"
 #: What a campaign's output directory may hold (besides temporaries of these).
-ENTRIES = frozenset({MARKER, LOCK, "cases", "ledger.jsonl", "campaign.nc", "campaign_forces.png", "campaign_peaks.png"})
+ENTRIES = frozenset({MARKER, LOCK, "cases", LEDGER_FILE, CAMPAIGN_FILE, FORCES_FIGURE, PEAKS_FIGURE})
 #: Folders inside a case directory where the case's files are written.
 CASE_FOLDERS = ("", "meshes", "post")
 
@@ -45,31 +47,63 @@ class OutputError(ValueError):
 
 
 def claim(campaign: Campaign) -> Path:
-    """Create the campaign's output directory, or check that an existing one is a campaign's.
+    """Create the campaign's output directory, or check that an existing one is this campaign's.
+
+    An existing directory is this campaign's when its marker names the
+    campaign; without a marker it is adopted only if it is empty, or holds
+    ``cases/`` and a ledger and nothing but a campaign's own entries (an output
+    made before markers existed).  Links are never followed or adopted.
 
     Raises
     ------
     OutputError
-        The path is a file, or a non-empty directory that is not a campaign output.
+        The path is a file or a link, another campaign's output, or a non-empty
+        directory that is not a campaign output.
     """
     output = campaign.output
+    if output.is_symlink():
+        raise OutputError(f"campaign.output {output} is a link: give the directory itself")
     if output.exists() and not output.is_dir():
         raise OutputError(f"campaign.output {output} is a file, not a directory")
-    if output.is_dir() and not (output / MARKER).is_file():
-        foreign = sorted(p.name for p in output.iterdir() if p.name not in ENTRIES and not is_temporary(p))
-        if foreign:
-            raise OutputError(
-                f"campaign.output {output} is not empty and is not a campaign output (no {MARKER}; it holds "
-                f"{foreign[0]!r}): choose a new or empty directory"
+    marker = output / MARKER
+    if output.is_dir():
+        if marker.is_file() and not marker.is_symlink():
+            owner = _marker_campaign(marker)
+            if owner != campaign.name:
+                raise OutputError(
+                    f"campaign.output {output} belongs to campaign {owner!r}, not {campaign.name!r}: "
+                    f"choose another output"
+                )
+        else:
+            entries = list(output.iterdir())
+            foreign = sorted(
+                p.name for p in entries if p.is_symlink() or (p.name not in ENTRIES and not is_temporary(p))
             )
+            legacy = (output / "cases").is_dir() and (output / LEDGER_FILE).is_file()
+            if foreign or (entries and not legacy):
+                what = f"it holds {foreign[0]!r}" if foreign else f"it has no cases/ and {LEDGER_FILE}"
+                raise OutputError(
+                    f"campaign.output {output} is not empty and is not a campaign output (no {MARKER}; {what}): "
+                    f"choose a new or empty directory"
+                )
     try:
         output.mkdir(parents=True, exist_ok=True)
-        if not (output / MARKER).is_file():
-            with atomic_output(output / MARKER) as tmp:
+        if not marker.is_file():
+            with atomic_output(marker) as tmp:
                 tmp.write_text(json.dumps({"campaign": campaign.name, "created": _now(), "host": socket.gethostname()}))
     except OSError as err:
         raise OutputError(f"campaign.output {output}: cannot be created or written ({err})") from None
     return output
+
+
+def _marker_campaign(marker: Path) -> str:
+    try:
+        owner = json.loads(marker.read_text()).get("campaign")
+    except (OSError, ValueError, AttributeError):
+        owner = None
+    if not isinstance(owner, str):
+        raise OutputError(f"{marker}: not a campaign marker (a JSON object naming the campaign)")
+    return owner
 
 
 @contextlib.contextmanager
@@ -86,14 +120,17 @@ def locked(campaign: Campaign, *, wait: bool = False) -> Iterator[Path]:
     Raises
     ------
     OutputError
-        Another run holds the lock (and ``wait`` is false); the message says which.
+        Another run holds the lock (and ``wait`` is false), or the lock file is a link.
     """
     path = campaign.output / LOCK
-    with open(path, "a+") as handle:
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    except OSError as err:
+        raise OutputError(f"{path}: cannot be opened as the campaign's lock file ({err.strerror})") from None
+    with os.fdopen(fd, "r+") as handle:
         try:
             fcntl.lockf(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            handle.seek(0)
             holder = handle.read().strip() or "another run"
             if not wait:
                 raise OutputError(

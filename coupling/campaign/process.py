@@ -26,7 +26,7 @@ from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.atomic import atomic_output
 from coupling.campaign.config import Campaign, Case
-from coupling.dem.deck import render_deck, write_case
+from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import run_case
 from coupling.fields.convert import convert_case, write_fields
 
@@ -47,9 +47,12 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
         status = None
     if not isinstance(status, dict):
         return None
+    if status.get("status") not in ("success", "failure", "timeout") or not isinstance(status.get("outputs", {}), dict):
+        log.warning("case %s: %s is damaged; it will be run again", directory.path, directory.STATUS)
+        return None
     if status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
         return None
-    problem = directory.problem(expected_id=case.case_id)
+    problem = case_problem(directory.path, expected_id=case.case_id)
     if problem is None and status.get("status") == "success":
         outputs = status.get("outputs") or {}
         required = {directory.RUN, directory.FIELDS, directory.MODEL}
@@ -109,9 +112,7 @@ def process_case(
     version = ""
     try:
         t = time.perf_counter()
-        deck = directory / directory.DECK
-        stale = not deck.exists() or deck.read_text() != render_deck(case.scene)  # new case, or a newer generator
-        if stale or directory.problem(expected_id=case.case_id):  # or a scene.json changed by hand
+        if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
             write_case(case.scene, directory.path, overwrite=True)
         timings["deck_s"] = time.perf_counter() - t
         result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
@@ -133,7 +134,8 @@ def process_case(
         outputs = {name: directory.fingerprint(name) for name in (directory.RUN, directory.FIELDS, directory.MODEL)}
         outcome = Outcome(case.case_id, "success", "", timings, version, outputs=outputs)
     except Exception as err:  # a broken case must not end the campaign: record why it failed
-        log.exception("%s: failed", directory.path)
+        log.error("%s: failed: %s: %s", directory.path, type(err).__name__, err)
+        log.debug("%s: the failure's traceback", directory.path, exc_info=True)
         outcome = Outcome(case.case_id, "failure", f"{type(err).__name__}: {err}", timings, version)
     return _record(campaign, case, outcome, started, group)
 

@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import sys
 import time
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, NoReturn, Protocol
 
 from mpi4py import MPI
 
@@ -32,6 +33,19 @@ from coupling.campaign.process import Outcome, finished_status, process_case
 from coupling.dem.liggghts_log import latest_simulated_time
 
 log = logging.getLogger(__name__)
+
+
+def abort_job(comm: MPI.Comm, err: BaseException) -> NoReturn:
+    """End the whole job after an error on this rank, with its message, so that no other rank waits for it.
+
+    Under ``mpirun`` with several ranks this is ``MPI_Abort``; alone, a
+    :class:`SystemExit` (which no case's error handling catches).
+    """
+    print(f"wallimpact run: error on rank {comm.Get_rank()}: {type(err).__name__}: {err}", file=sys.stderr)
+    sys.stderr.flush()
+    if comm.Get_size() > 1:
+        comm.Abort(2)
+    raise SystemExit(2) from err
 
 
 class SharedError(ValueError):
@@ -242,6 +256,7 @@ def run_campaign(
     retry_failed: bool = False,
     progress_interval: float = 10.0,
     wait: bool = False,
+    after: Callable[[dict[int, Outcome]], object] | None = None,
 ) -> dict[int, Outcome] | None:
     """Run every unfinished case of a campaign on the ranks of ``comm``.
 
@@ -257,6 +272,9 @@ def run_campaign(
         Seconds between progress lines on rank 0.
     wait : bool
         Wait for another run that holds the output's lock instead of refusing.
+    after : callable, optional
+        Called on world rank 0 with the outcomes once every rank is done, while
+        the output is still locked (the campaign file is written there).
 
     Returns
     -------
@@ -299,7 +317,13 @@ def run_campaign(
         if failure is not None:
             raise SharedError(failure, speaker=rank == 0)
         if rank == 0:
-            return _dispatch(campaign, comm, dispatcher, leader, group)
+            outcomes = _dispatch(campaign, comm, dispatcher, leader, group)
+            if after is not None:  # still under the lock; every other rank is done
+                try:
+                    after(outcomes)
+                except (ValueError, OSError) as err:
+                    raise SharedError(str(err), speaker=True) from None
+            return outcomes
     _work(campaign, comm, leader, group)
     return None
 
@@ -317,8 +341,11 @@ def _dispatch(campaign: Campaign, comm: MPI.Comm, dispatcher: Dispatcher, leader
         rpc,
     )
 
-    def tick(_simulated: float) -> None:
-        dispatcher.serve()
+    def tick(_simulated: float) -> None:  # while rank 0's own case runs: answer the others
+        try:
+            dispatcher.serve()
+        except BaseException as err:  # never charged to the running case: the job ends
+            abort_job(comm, err)
 
     while (index := dispatcher.next_case()) is not None:
         dispatcher.running[0] = index

@@ -26,7 +26,8 @@ of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`); ``deck.json``
 records it when the deck is written.  :meth:`CaseDirectory.problem` says
 whether ``scene.json`` still hashes to that identity (and to the directory's
 name, for a campaign's case), so a hand-edited scene is reported and never
-trusted.
+trusted; :func:`coupling.dem.deck.case_problem` adds that the deck, its record
+and its meshes are what that scene renders.
 """
 
 from __future__ import annotations
@@ -117,16 +118,32 @@ class CaseDirectory:
         except json.JSONDecodeError as err:
             raise ValueError(f"{path}: not valid JSON ({err})") from None
 
+    def inside(self, name: str) -> Path:
+        """The path of the case's file ``name``, refusing one that a link leads out of the case directory.
+
+        Raises
+        ------
+        ValueError
+            The file, or a folder on the way to it, is a link.
+        """
+        path = self.path / name
+        step = path
+        while step != self.path and self.path in step.parents:
+            if step.is_symlink():
+                raise ValueError(f"{step}: a link inside the case directory {self.path}: refusing to follow it")
+            step = step.parent
+        return path
+
     def write_json(self, name: str, data: Any) -> Path:
         """Write ``data`` as the JSON file ``name``, atomically (temporary name, then rename)."""
-        path = self.path / name
+        path = self.inside(name)
         with atomic_output(path) as tmp:
             tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
         return path
 
     def write_text(self, name: str, text: str) -> Path:
         """Write the text file ``name``, atomically."""
-        path = self.path / name
+        path = self.inside(name)
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_output(path) as tmp:
             tmp.write_text(text)
@@ -180,6 +197,8 @@ class CaseDirectory:
         """The first of the fingerprinted files that is missing or differs, said in words; None if all match."""
         for name, expected in fingerprints.items():
             path = self.path / name
+            if not isinstance(expected, dict) or set(expected) != {"bytes", "sha256"}:
+                return f"the fingerprint recorded for {name} is damaged"
             if not path.is_file():
                 return f"{name} is missing"
             if path.stat().st_size != expected.get("bytes") or self.fingerprint(name) != expected:
@@ -210,24 +229,20 @@ class CaseDirectory:
             data = self.read_json(self.SCENE)
             record = self.record()
             actual = scene_from_dict(data).case_id()
-            with open(self.path / self.DECK, errors="replace") as deck:
-                header = deck.readline()
         except (OSError, ValueError) as err:  # ConfigError is a ValueError
             return str(err) if not isinstance(err, ConfigError) else f"{self.SCENE} is not a valid scene: {err}"
         if record.get("case_id") != actual:
             return f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck"
-        if f"case {actual}:" not in header:
-            return f"{self.DECK} was not written for case {actual} (its first line: {header.strip()[:60]!r})"
         if expected_id is not None and actual != expected_id:
             return f"{self.SCENE} hashes to {actual}, not to its directory's case id {expected_id}"
         return None
 
     def clear_products(self) -> list[str]:
         """Remove the files of :data:`PRODUCTS` (and nothing else); return the names removed."""
+        paths = [self.inside(name) for name in self.PRODUCTS]  # refused whole, before anything is removed
         removed = []
-        for name in self.PRODUCTS:
-            path = self.path / name
-            if path.is_file() or path.is_symlink():
+        for name, path in zip(self.PRODUCTS, paths):
+            if path.is_file():
                 path.unlink()
                 removed.append(name)
         return removed

@@ -14,6 +14,7 @@ refuses anything else, so no text from a scene file can reach the deck.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -428,6 +429,33 @@ def deck_record(scene: Scene) -> dict:
     }
 
 
+def case_problem(directory: str | Path, expected_id: str | None = None) -> str | None:
+    """What makes a case directory differ from what its scene renders, or None.
+
+    The identity checks of :meth:`CaseDirectory.problem`, then: ``deck.json``,
+    ``in.liggghts`` and every mesh are exactly what ``scene.json`` renders now.
+    A case that fails is to be written again, never run or converted as it is.
+    """
+    case = CaseDirectory(directory)
+    problem = case.problem(expected_id)
+    if problem is not None:
+        return problem
+    scene = case.scene()
+    if case.record() != json.loads(json.dumps(deck_record(scene))):
+        return f"{case.RECORD} is not the record of the deck its scene renders"
+    expected = {case.DECK: render_deck(scene)}
+    expected |= {m.file: stl_text(m.name, list(m.rectangles), max_tile=scene.geometry.width) for m in meshes(scene)}
+    for name, text in expected.items():
+        path = case / name
+        try:
+            same = path.is_file() and path.read_text(errors="replace") == text
+        except OSError:
+            same = False
+        if not same:
+            return f"{name} is missing or not what its scene renders"
+    return None
+
+
 def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) -> Path:
     """Write a complete case directory that runs with plain ``liggghts -in in.liggghts``.
 
@@ -462,15 +490,16 @@ def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) 
                 f"{directory} already holds a case: replace its deck with overwrite=True (wallimpact deck --force)"
             )
     else:
-        foreign = [name for name in (case.RECORD, case.SCENE, case.DECK) if case.exists(name)]
+        names = (case.RECORD, case.SCENE, case.DECK, case.MESHES, *case.PRODUCTS)
+        foreign = [name for name in names if (case / name).exists() or (case / name).is_symlink()]
         if foreign:
             raise FileExistsError(f"{directory} holds a {foreign[0]} but no case record: refusing to overwrite it")
     deck = render_deck(scene)  # render first: nothing is written if the scene cannot be rendered
-    if overwrite:
+    if overwrite and case.is_case():
         case.clear_products()
     for mesh in meshes(scene):
         case.write_text(mesh.file, stl_text(mesh.name, list(mesh.rectangles), max_tile=scene.geometry.width))
-    (case / CaseDirectory.DUMP).parent.mkdir(parents=True, exist_ok=True)
+    case.inside(case.DUMP).parent.mkdir(parents=True, exist_ok=True)
     case.write_json(case.RECORD, deck_record(scene))  # first: from now on the folder is a case
     case.write_json(case.SCENE, scene.to_dict())
     case.write_text(case.DECK, deck)

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from coupling.dem.casedir import CaseDirectory
+from coupling.dem.deck import case_problem
 from coupling.dem.liggghts_log import diagnose, latest_simulated_time, liggghts_version
 
 log = logging.getLogger(__name__)
@@ -180,14 +181,16 @@ def run_case(
         raise FileNotFoundError(f"{case_dir} holds no deck and deck record: write the case first (wallimpact deck)")
     if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
         raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
+    problem = case_problem(case.path)
+    if problem is not None:
+        raise ValueError(f"{case_dir}: {problem}: write the case again (wallimpact deck --force)")
     record = case.record()
-    case.scene().check_ranks(ranks)  # and the scene is still the one the deck was written from
+    case.scene().check_ranks(ranks)
     cmd = command(ranks, liggghts=liggghts, mpirun=mpirun)
     case.clear_products()  # the outputs of an earlier run (named files only)
     start = time.monotonic()
     timed_out = False
-    interrupted = 0
-    with open(case / case.SCREEN, "wb") as screen, _signals_caught() as received:
+    with open(case.inside(case.SCREEN), "wb") as screen, _signals_caught() as received:
         try:
             proc = subprocess.Popen(
                 cmd,
@@ -203,22 +206,26 @@ def run_case(
             return _finish(
                 case, RunResult("failure", f"cannot start LIGGGHTS: {err}", 0.0, 0.0, ranks, "", None, command=cmd)
             )
-        while True:
-            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-            if pid:
-                break
-            if timeout is not None and time.monotonic() - start > timeout:
-                timed_out = True
-                os.killpg(proc.pid, signal.SIGKILL)
-                pid, status, usage = os.wait4(proc.pid, 0)
-                break
-            if received:  # the runner was asked to stop: end LIGGGHTS first
-                interrupted = received[0]
-                status, usage = _end(proc.pid, TERM_GRACE)
-                break
-            if progress is not None:
-                progress(latest_simulated_time(case / case.LOG))
-            time.sleep(poll_interval)
+        try:
+            while True:
+                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+                if pid:
+                    break
+                if timeout is not None and time.monotonic() - start > timeout:
+                    timed_out = True
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    pid, status, usage = os.wait4(proc.pid, 0)
+                    break
+                if received:  # the runner was asked to stop: end LIGGGHTS first
+                    status, usage = _end(proc.pid, TERM_GRACE)
+                    break
+                if progress is not None:
+                    progress(latest_simulated_time(case / case.LOG))
+                time.sleep(poll_interval)
+        except BaseException:  # the caller's progress hook failed: no LIGGGHTS is left running
+            _end(proc.pid, TERM_GRACE)
+            raise
+        interrupted = received[0] if received else 0  # also when the signal reached LIGGGHTS first
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.monotonic() - start
     screen_text = _read(case / case.SCREEN)
@@ -266,14 +273,16 @@ def _signals_caught() -> Iterator[list[int]]:
 
 def _end(pid: int, grace: float) -> tuple[int, resource.struct_rusage]:
     """End a child's process group: SIGTERM, then SIGKILL if it has not ended after ``grace`` seconds."""
-    os.killpg(pid, signal.SIGTERM)
+    with contextlib.suppress(ProcessLookupError):  # the group may have ended already
+        os.killpg(pid, signal.SIGTERM)
     deadline = time.monotonic() + grace
     while time.monotonic() < deadline:
         done, status, usage = os.wait4(pid, os.WNOHANG)
         if done:
             return status, usage
         time.sleep(0.05)
-    os.killpg(pid, signal.SIGKILL)
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(pid, signal.SIGKILL)
     _, status, usage = os.wait4(pid, 0)
     return status, usage
 

@@ -26,6 +26,7 @@ import xarray as xr
 
 from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
+from coupling.dem.deck import case_problem
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
@@ -168,6 +169,9 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise FileNotFoundError(f"{case_dir}: no such case directory")
     if not case.is_case():
         raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
+    problem = case_problem(case.path)
+    if problem is not None:
+        raise ValueError(f"{case_dir}: {problem}: write the case again (wallimpact deck --force) and rerun it")
     if not case.exists(case.RUN):
         raise ValueError(f"{case_dir}: no successful run to convert (not run yet: wallimpact simulate)")
     run = case.run_record()
@@ -289,6 +293,8 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         upstream = incoming_flow(ds, window)
         ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
     thermo = thermo_series(case / case.LOG)
+    if not thermo["time"]:
+        raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
     energy = xr.DataArray(
         thermo["kinetic_energy"],
         dims="thermo_time",
