@@ -1,27 +1,123 @@
 """Input checking and numpy/xarray dispatch shared by the shock-model functions.
 
-Every public function of :mod:`shockmodel` accepts scalars, numpy arrays or
-:class:`xarray.DataArray` objects.  Numpy inputs broadcast by shape (numpy
-rules); DataArray inputs broadcast by dimension name.  Mixing an ``ndarray`` of
-dimension one or more with DataArrays is refused, because there is no name to
-broadcast it by.
+Every public function of :mod:`shockmodel` accepts, for each numeric input,
+real numbers in any form numpy turns into an array (Python and numpy scalars,
+lists, tuples, arrays of any integer or floating dtype) or an
+:class:`xarray.DataArray` of them, and computes in float64 (:func:`as_real`,
+the one dtype rule).  Numpy inputs broadcast by shape (numpy rules); DataArray
+inputs broadcast by dimension name.  Mixing an array of dimension one or more
+with DataArrays is refused, because there is no name to broadcast it by.
 """
 
 from __future__ import annotations
 
+import reprlib
 from collections.abc import Callable, Mapping
 
 import numpy as np
+import numpy.typing as npt
 import xarray as xr
 
 from shockmodel.variables import attrs_of
 
+#: What a numeric input may be: anything numpy makes an array of real numbers from, or a DataArray of them.
+RealLike = npt.ArrayLike | xr.DataArray
+#: A numeric result: a float64 array (or numpy scalar) from numpy inputs, a DataArray from DataArray inputs.
 Array = np.ndarray | xr.DataArray | float
+
+#: numpy dtype kinds of real numbers: signed and unsigned integers, floating point.
+_REAL_KINDS = "iuf"
+
+
+def as_real(name: str, value: RealLike) -> np.ndarray | xr.DataArray:
+    """Apply the dtype rule of every shock-model input: real numbers, converted to float64.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name, used in the message.
+    value : array_like or xarray.DataArray
+        The input.  Integer and floating-point dtypes of any width are accepted;
+        a value beyond the float64 range (from ``numpy.longdouble``) becomes
+        +-inf, which the range checks then refuse.
+
+    Returns
+    -------
+    ndarray or xarray.DataArray
+        ``value`` as float64: a DataArray keeps its dimensions, coordinates and
+        attributes.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``name``, where ``value`` is not made of real numbers:
+        bool, datetime64, timedelta64, complex, str, bytes, None or any other
+        object, or a ragged sequence.
+    """
+    data = value.data if isinstance(value, xr.DataArray) else value
+    try:
+        dtype = np.asarray(data).dtype
+    except ValueError:  # a ragged sequence
+        dtype = np.dtype(object)
+    if dtype.kind not in _REAL_KINDS:
+        given = f"{reprlib.repr(value)} ({type(value).__name__})" if np.isscalar(value) or value is None else None
+        raise ValueError(
+            f"{name} must be a real number or an array of real numbers; got {given or f'values of dtype {dtype}'}"
+        )
+    with np.errstate(over="ignore"):  # longdouble beyond the float64 range: +-inf, refused by the range checks
+        if isinstance(value, xr.DataArray):
+            return value.astype(np.float64, copy=False)
+        return np.asarray(data, dtype=np.float64)
+
+
+def real_inputs(values: Mapping[str, RealLike]) -> dict[str, np.ndarray | xr.DataArray]:
+    """Apply :func:`as_real` to named inputs.
+
+    Parameters
+    ----------
+    values : mapping of str to array_like or xarray.DataArray
+        Inputs by parameter name.
+
+    Returns
+    -------
+    dict
+        The same names, the values as float64 arrays or DataArrays.
+    """
+    return {name: as_real(name, value) for name, value in values.items()}
+
+
+def as_named(name: str, value: RealLike) -> xr.DataArray:
+    """A parameter that broadcasts by dimension name: a real scalar or a DataArray of reals.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name, used in the messages.
+    value : scalar or xarray.DataArray
+        The parameter (the dtype rule of :func:`as_real` applies).
+
+    Returns
+    -------
+    xarray.DataArray
+        ``value`` as a float64 DataArray (0-d for a scalar).
+
+    Raises
+    ------
+    ValueError
+        For a non-real dtype, or an array of one or more dimensions that is not
+        a DataArray (it has no dimension names to broadcast by).
+    """
+    real = as_real(name, value)
+    if isinstance(real, xr.DataArray):
+        return real
+    if real.ndim != 0:
+        raise ValueError(f"{name} must be a scalar or an xarray.DataArray with named dimensions")
+    return xr.DataArray(real)
 
 
 def check_range(
     name: str,
-    value: Array,
+    value: RealLike,
     low: float | None,
     high: float | None,
     *,
@@ -29,14 +125,14 @@ def check_range(
     high_open: bool = False,
     allow_nan: bool = False,
 ) -> None:
-    """Raise ``ValueError`` naming ``name`` unless every value lies in the interval.
+    """Raise ``ValueError`` naming ``name`` unless every value is real and lies in the interval.
 
     Parameters
     ----------
     name : str
         Parameter name, used in the message.
     value : array_like or xarray.DataArray
-        Values to check.
+        Values to check (the dtype rule of :func:`as_real` applies).
     low, high : float or None
         Bounds of the interval; ``None`` for an unbounded side (infinity itself
         is then refused).
@@ -45,7 +141,8 @@ def check_range(
     allow_nan : bool
         Accept NaN entries (they are skipped).
     """
-    data = np.asarray(value.data if isinstance(value, xr.DataArray) else value, dtype=float)
+    real = as_real(name, value)
+    data = np.asarray(real.data if isinstance(real, xr.DataArray) else real)
     # comparisons with NaN are False: "bad" tests catch NaN only where asked to
     bad = np.zeros(data.shape, dtype=bool) if allow_nan else np.isnan(data)
     if low is not None:
@@ -64,11 +161,22 @@ def check_range(
         raise ValueError(f"{name} must lie in {left}{lo}, {hi}{right}; got {float(data[bad].flat[0])!r}")
 
 
-def is_xarray(values: Mapping[str, Array]) -> bool:
+def check_slope_and_gravity(slope_deg: RealLike, g: RealLike) -> None:
+    """Validate the chute inclination, degrees in (0, 90), and the gravitational acceleration, a scalar > 0.
+
+    Raises ``ValueError`` naming the parameter and its allowed range.
+    """
+    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
+    check_range("g", g, 0.0, None)
+    if np.ndim(g) != 0:
+        raise ValueError("g must be a scalar (m s-2)")
+
+
+def is_xarray(values: Mapping[str, RealLike]) -> bool:
     """Tell whether the inputs are to be handled as xarray objects.
 
-    Raises ``ValueError`` when DataArrays are mixed with numpy arrays of one or
-    more dimensions, which cannot be broadcast by name.
+    Raises ``ValueError`` when DataArrays are mixed with arrays of one or more
+    dimensions, which cannot be broadcast by name.
     """
     named = [k for k, v in values.items() if isinstance(v, xr.DataArray)]
     if not named:
@@ -84,7 +192,7 @@ def is_xarray(values: Mapping[str, Array]) -> bool:
 
 def apply_elementwise(
     func: Callable[..., tuple[np.ndarray, ...]],
-    inputs: Mapping[str, Array],
+    inputs: Mapping[str, np.ndarray | xr.DataArray],
     outputs: tuple[str, ...],
 ) -> tuple[Array, ...]:
     """Apply an element-wise numpy kernel to inputs broadcast by shape or by name.
@@ -92,10 +200,10 @@ def apply_elementwise(
     Parameters
     ----------
     func : callable
-        Kernel taking the inputs (as numpy arrays, in the order of ``inputs``)
-        and returning one array per name in ``outputs``.
-    inputs : mapping of str to array_like or xarray.DataArray
-        Named inputs.
+        Kernel taking the inputs (as float64 numpy arrays, in the order of
+        ``inputs``) and returning one array per name in ``outputs``.
+    inputs : mapping of str to ndarray or xarray.DataArray
+        Named inputs, as returned by :func:`real_inputs`.
     outputs : tuple of str
         Names of the outputs, used for the CF attributes of DataArray results.
 
@@ -118,7 +226,7 @@ def apply_elementwise(
             xr.DataArray(r, dims=template.dims, coords=template.coords, name=n, attrs=attrs_of(n))
             for r, n in zip(result, outputs)
         )
-    arrays = [np.asarray(v, dtype=float) for v in inputs.values()]
+    arrays = [np.asarray(v) for v in inputs.values()]
     try:
         np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError:

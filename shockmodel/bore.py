@@ -64,7 +64,8 @@ incoming layer, :math:`\tfrac12\rho_p\phi_1 g h_1^2\cos\alpha\,w`; these are the
 limits of ``h2`` and ``force`` for :math:`u_1 \to 0^+`.  A Froude number below
 1e-150 is treated as a flow at rest; above 1e100 the strong-bore asymptote
 :math:`s = \sqrt{q} - 1/2` is used, exact to rounding there.  Any other NaN input
-gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.
+gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.  Results are float64
+whatever the real dtype of the inputs.
 """
 
 from __future__ import annotations
@@ -75,7 +76,16 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from shockmodel._arrays import Array, apply_elementwise, check_range
+from shockmodel._arrays import (
+    Array,
+    RealLike,
+    apply_elementwise,
+    as_real,
+    check_range,
+    check_slope_and_gravity,
+    is_xarray,
+    real_inputs,
+)
 from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction accepted (a little above random close packing, 0.64,
@@ -245,12 +255,12 @@ def _solve_block(inputs, g, outputs):
 
 
 def _solve_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, g):
-    """Blocked, broadcasting evaluation of the bore on numpy arrays.
+    """Blocked, broadcasting evaluation of the bore on float64 numpy arrays.
 
     Operands of size one stay scalars; the others are broadcast to the full
     shape and walked through in blocks of :data:`_BLOCK` elements.
     """
-    operands = [np.asarray(a, dtype=np.float64) for a in (h1, u1, phi1, phi2, slope_deg, rho_p, width)]
+    operands = (h1, u1, phi1, phi2, slope_deg, rho_p, width)
     shape = np.broadcast_shapes(*(a.shape for a in operands))
     size = int(np.prod(shape))
     flat = [float(a.reshape(-1)[0]) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1) for a in operands]
@@ -264,59 +274,60 @@ def _solve_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, g):
     return tuple(o.reshape(shape) for o in outputs)
 
 
-def check_incoming(h1: Array, u1: Array, phi1: Array, phi2: Array) -> None:
+def check_incoming(h1: RealLike, u1: RealLike, phi1: RealLike, phi2: RealLike) -> None:
     """Validate an incoming flow against the dead-zone volume fraction.
 
-    Raises ``ValueError`` naming the first offending input: ``h1`` must be >= 0,
-    ``phi1`` in [0, phi2]; NaN entries are accepted (see the module docstring).
-    ``u1`` may have any sign.
+    Raises ``ValueError`` naming the first offending input: each must be made
+    of real numbers (:func:`shockmodel._arrays.as_real`), ``h1`` >= 0, ``phi1``
+    in [0, phi2]; NaN entries are accepted (see the module docstring).  ``u1``
+    may have any sign.
     """
     check_range("phi2", phi2, 0.0, PHI_MAX)
     check_range("h1", h1, 0.0, None, low_open=False, allow_nan=True)
     check_range("phi1", phi1, 0.0, PHI_MAX, low_open=False, allow_nan=True)
-    excess = np.asarray(phi1 - phi2)
+    excess = np.asarray(as_real("phi1", phi1) - as_real("phi2", phi2))
     if np.any(excess > 0.0):
         raise ValueError(f"phi1 must lie in [0, phi2] (a bore compacts the flow); got phi1 - phi2 = {excess.max():g}")
-    if np.any(np.abs(np.asarray(u1)) > U_MAX):
+    if np.any(np.abs(np.asarray(as_real("u1", u1))) > U_MAX):
         raise ValueError(f"u1 must lie in [-{U_MAX:g}, {U_MAX:g}] m/s (or be NaN where the section is empty)")
 
 
-def check_flow_parameters(slope_deg: Array, rho_p: Array, width: Array, g: float) -> None:
+def check_flow_parameters(slope_deg: RealLike, rho_p: RealLike, width: RealLike, g: RealLike) -> None:
     """Validate the parameters shared by all shock-model functions.
 
     Raises ``ValueError`` naming the parameter and its allowed range.
     """
-    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
+    check_slope_and_gravity(slope_deg, g)
     check_range("rho_p", rho_p, 0.0, None)
     check_range("width", width, 0.0, None)
-    check_range("g", g, 0.0, None)
-    if np.ndim(g) != 0:
-        raise ValueError("g must be a scalar (m s-2)")
 
 
 def solve_bore(
-    h1: Array,
-    u1: Array,
-    phi1: Array,
+    h1: RealLike,
+    u1: RealLike,
+    phi1: RealLike,
     *,
-    phi2: Array,
-    slope_deg: Array,
-    rho_p: Array,
-    width: Array,
+    phi2: RealLike,
+    slope_deg: RealLike,
+    rho_p: RealLike,
+    width: RealLike,
     g: float = GRAVITY,
 ) -> BoreSolution:
     """Solve the mass and momentum jump conditions of the granular bore.
 
     All inputs broadcast against each other: by shape for numpy inputs, by
     dimension name for :class:`xarray.DataArray` inputs (whose results are
-    DataArrays with ``units`` and ``long_name``).
+    DataArrays with ``units`` and ``long_name``).  Every input may be a
+    scalar, a list, a tuple or an array of any integer or floating dtype; the
+    computation is in float64.
 
     Parameters
     ----------
     h1 : array_like or xarray.DataArray
         Incoming flow thickness normal to the bed, m, >= 0.
     u1 : array_like or xarray.DataArray
-        Incoming depth-averaged velocity along the bed, m/s (downslope positive).
+        Incoming depth-averaged velocity along the bed, m/s (downslope
+        positive), in [-1e100, 1e100].
     phi1 : array_like or xarray.DataArray
         Incoming depth-averaged volume fraction, in [0, phi2].
     phi2 : array_like or xarray.DataArray
@@ -333,13 +344,15 @@ def solve_bore(
     Returns
     -------
     BoreSolution
-        ``h2`` (m), ``vn`` (m/s), ``force`` (F_s, N) and ``froude``.  Inputs
-        without a bore follow the rules of the module docstring.
+        ``h2`` (m), ``vn`` (m/s), ``force`` (F_s, N) and ``froude``, float64.
+        Inputs without a bore follow the rules of the module docstring.
 
     Raises
     ------
     ValueError
-        A parameter outside its range, or inputs that do not broadcast.
+        An input that is not made of real numbers (bool, datetime64, str,
+        None, complex...), a parameter outside its range, or inputs that do not
+        broadcast; one line naming the parameter.
 
     Examples
     --------
@@ -354,9 +367,12 @@ def solve_bore(
     >>> round(float(sol.h2 / h1), 12)
     2.0
     """
-    check_incoming(h1, u1, phi1, phi2)
-    check_flow_parameters(slope_deg, rho_p, width, g)
-    inputs = {"h1": h1, "u1": u1, "phi1": phi1, "phi2": phi2, "slope_deg": slope_deg, "rho_p": rho_p, "width": width}
+    inputs = real_inputs(
+        {"h1": h1, "u1": u1, "phi1": phi1, "phi2": phi2, "slope_deg": slope_deg, "rho_p": rho_p, "width": width}
+    )
+    is_xarray(inputs)  # refuses numpy arrays mixed with DataArrays before any check combines them
+    check_incoming(inputs["h1"], inputs["u1"], inputs["phi1"], inputs["phi2"])
+    check_flow_parameters(inputs["slope_deg"], inputs["rho_p"], inputs["width"], g)
     h2, vn, force, froude = apply_elementwise(
         functools.partial(_solve_kernel, g=float(g)), inputs, ("h2", "vn", "force_jump", "froude")
     )
@@ -364,7 +380,14 @@ def solve_bore(
 
 
 def jump_residuals(
-    h1: Array, u1: Array, phi1: Array, solution: BoreSolution, *, phi2: Array, slope_deg: Array, g: float = GRAVITY
+    h1: RealLike,
+    u1: RealLike,
+    phi1: RealLike,
+    solution: BoreSolution,
+    *,
+    phi2: RealLike,
+    slope_deg: RealLike,
+    g: float = GRAVITY,
 ) -> tuple[Array, Array]:
     """Relative residuals of the mass and momentum jump conditions.
 
@@ -374,8 +397,8 @@ def jump_residuals(
 
     Parameters
     ----------
-    h1, u1, phi1 : array_like
-        The incoming flow given to :func:`solve_bore`.
+    h1, u1, phi1 : array_like or xarray.DataArray
+        The incoming flow given to :func:`solve_bore` (same checks).
     solution : BoreSolution
         Its result.
     phi2, slope_deg, g
@@ -384,10 +407,29 @@ def jump_residuals(
     Returns
     -------
     mass, momentum : ndarray or xarray.DataArray
-        Relative residuals; 0 where the incoming section is empty.
+        Relative residuals, float64; 0 where the incoming section is empty.
+
+    Raises
+    ------
+    ValueError
+        As :func:`solve_bore`.
     """
+    inputs = real_inputs(
+        {
+            "h1": h1,
+            "u1": u1,
+            "phi1": phi1,
+            "solution.h2": solution.h2,
+            "solution.vn": solution.vn,
+            "phi2": phi2,
+            "slope_deg": slope_deg,
+        }
+    )
+    is_xarray(inputs)
+    check_incoming(inputs["h1"], inputs["u1"], inputs["phi1"], inputs["phi2"])
+    check_slope_and_gravity(inputs["slope_deg"], g)
+    h1, u1, phi1, h2, vn, phi2, slope_deg = inputs.values()
     c = g * np.cos(np.deg2rad(slope_deg))
-    h2, vn = solution.h2, solution.vn
     flux_in = phi1 * h1 * (u1 - vn)
     flux_out = -phi2 * h2 * vn
     mom_flux = flux_in * u1

@@ -2,7 +2,8 @@
 
 Guidelines disagree on the coefficients (a hydrostatic ``k`` from 1 to about 5,
 a hydrodynamic ``C_d`` from about 0.5 to 2 or more), so both are parameters.
-The bulk density of the flow is ``rho_p * phi``.
+The bulk density of the flow is ``rho_p * phi``.  Inputs follow the rules of
+:mod:`shockmodel._arrays` (real numbers of any dtype, computed in float64).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import functools
 
 import numpy as np
 
-from shockmodel._arrays import Array, apply_elementwise, check_range
+from shockmodel._arrays import Array, RealLike, apply_elementwise, check_range, check_slope_and_gravity, real_inputs
 from shockmodel.constants import GRAVITY
 
 
@@ -34,7 +35,7 @@ def _hydrodynamic(h, u, rho_bulk, width, c_d):
 
 
 def hydrostatic_force(
-    h: Array, rho_bulk: Array, *, slope_deg: Array, width: Array, k: Array = 1.0, g: float = GRAVITY
+    h: RealLike, rho_bulk: RealLike, *, slope_deg: RealLike, width: RealLike, k: RealLike = 1.0, g: float = GRAVITY
 ) -> Array:
     """Hydrostatic design force ``k/2 rho g cos(slope) h^2 w`` on a wall.
 
@@ -51,20 +52,26 @@ def hydrostatic_force(
     k : array_like or xarray.DataArray
         Earth-pressure coefficient, > 0.
     g : float
-        Gravitational acceleration, m/s2.
+        Gravitational acceleration, m/s2, > 0.
 
     Returns
     -------
     ndarray or xarray.DataArray
-        Force, N.
+        Force, N, float64.
+
+    Raises
+    ------
+    ValueError
+        An input that is not made of real numbers, outside its range, or inputs
+        that do not broadcast; one line naming the parameter.
     """
-    _check_layer(h, rho_bulk, width, "k_hydrostatic", k)
-    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
-    inputs = {"h": h, "rho_bulk": rho_bulk, "slope_deg": slope_deg, "width": width, "k": k}
-    return apply_elementwise(functools.partial(_hydrostatic, g=g), inputs, ("force_hydrostatic",))[0]
+    inputs = real_inputs({"h": h, "rho_bulk": rho_bulk, "slope_deg": slope_deg, "width": width, "k": k})
+    _check_layer(inputs["h"], inputs["rho_bulk"], inputs["width"], "k", inputs["k"])
+    check_slope_and_gravity(inputs["slope_deg"], g)
+    return apply_elementwise(functools.partial(_hydrostatic, g=float(g)), inputs, ("force_hydrostatic",))[0]
 
 
-def hydrodynamic_force(h: Array, u: Array, rho_bulk: Array, *, width: Array, c_d: Array = 1.0) -> Array:
+def hydrodynamic_force(h: RealLike, u: RealLike, rho_bulk: RealLike, *, width: RealLike, c_d: RealLike = 1.0) -> Array:
     """Hydrodynamic design force ``C_d rho u^2 h w`` on a wall.
 
     Parameters
@@ -83,8 +90,14 @@ def hydrodynamic_force(h: Array, u: Array, rho_bulk: Array, *, width: Array, c_d
     Returns
     -------
     ndarray or xarray.DataArray
-        Force, N.
+        Force, N, float64.
+
+    Raises
+    ------
+    ValueError
+        An input that is not made of real numbers, outside its range, or inputs
+        that do not broadcast; one line naming the parameter.
     """
-    _check_layer(h, rho_bulk, width, "c_hydrodynamic", c_d)
-    inputs = {"h": h, "u": u, "rho_bulk": rho_bulk, "width": width, "c_d": c_d}
+    inputs = real_inputs({"h": h, "u": u, "rho_bulk": rho_bulk, "width": width, "c_d": c_d})
+    _check_layer(inputs["h"], inputs["rho_bulk"], inputs["width"], "c_d", inputs["c_d"])
     return apply_elementwise(_hydrodynamic, inputs, ("force_hydrodynamic",))[0]

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from shockmodel._arrays import Array, check_range
+from shockmodel._arrays import RealLike, as_named, as_real, check_range
 from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
 from shockmodel.constants import GRAVITY
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
@@ -39,8 +39,8 @@ from shockmodel.variables import attrs_of
 INCOMING = ("h1", "u1", "phi1")
 
 
-def _check_incoming_dataset(incoming: xr.Dataset) -> None:
-    """Validate the structure of the incoming-flow Dataset (one-line errors)."""
+def _incoming_flow(incoming: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray, xr.DataArray]:
+    """Validate the incoming-flow Dataset (one-line errors); its ``h1, u1, phi1`` as float64, on a float64 time."""
     if not isinstance(incoming, xr.Dataset):
         raise ValueError(
             f"incoming must be an xarray.Dataset with {', '.join(INCOMING)}; got {type(incoming).__name__}"
@@ -53,15 +53,16 @@ def _check_incoming_dataset(incoming: xr.Dataset) -> None:
             raise ValueError(f"incoming {name} must have a 'time' dimension; its dimensions are {incoming[name].dims}")
     if "time" not in incoming.coords:
         raise ValueError("incoming needs a 'time' coordinate in seconds")
-    time = np.asarray(incoming["time"].values)
-    if not np.issubdtype(time.dtype, np.number) or time.size < 2:
-        raise ValueError("incoming time must be numeric (s) with at least 2 samples")
+    time = np.asarray(as_real("incoming time", incoming["time"].values))
+    if time.size < 2:
+        raise ValueError("incoming time must have at least 2 samples (s)")
     if not np.all(np.isfinite(time)) or not np.all(np.diff(time) > 0):
         raise ValueError("incoming time must be finite and strictly increasing")
-    h1, u1, phi1 = (incoming[v] for v in INCOMING)
+    h1, u1, phi1 = (as_named(f"incoming {name}", incoming[name]).assign_coords(time=time) for name in INCOMING)
     carried = (h1 > 0) & (phi1 > 0)
     if bool((carried & ~np.isfinite(u1)).any()) or bool((~np.isfinite(h1) | ~np.isfinite(phi1)).any()):
         raise ValueError("incoming h1 and phi1 must be finite, and u1 finite wherever h1 * phi1 > 0")
+    return h1, u1, phi1
 
 
 def _running_max(values: xr.DataArray, dim: str) -> xr.DataArray:
@@ -71,36 +72,36 @@ def _running_max(values: xr.DataArray, dim: str) -> xr.DataArray:
     ).transpose(*values.dims)
 
 
-def _as_parameter(name: str, value: Array) -> xr.DataArray:
-    """A model parameter as a DataArray without a time dimension, with CF attributes."""
-    if not isinstance(value, xr.DataArray):
-        if np.ndim(value) != 0:
-            raise ValueError(f"{name} must be a scalar or an xarray.DataArray with named dimensions")
-        value = xr.DataArray(float(value))
-    if "time" in value.dims:
+def _as_parameter(name: str, value: RealLike) -> xr.DataArray:
+    """A model parameter as a float64 DataArray without a time dimension, with CF attributes."""
+    named = as_named(name, value)
+    if "time" in named.dims:
         raise ValueError(f"{name} must not vary with time")
-    return value.astype(float).assign_attrs(attrs_of(name))
+    return named.assign_attrs(attrs_of(name))
 
 
 def wall_force_history(
     incoming: xr.Dataset,
     *,
-    phi_dz: Array,
-    mu_dz: Array,
-    c_dz: Array,
-    h_plus: Array,
-    m_tot: Array,
-    slope_deg: Array,
-    rho_p: Array,
-    width: Array,
+    phi_dz: RealLike,
+    mu_dz: RealLike,
+    c_dz: RealLike,
+    h_plus: RealLike,
+    m_tot: RealLike,
+    slope_deg: RealLike,
+    rho_p: RealLike,
+    width: RealLike,
     g: float = GRAVITY,
-    k_hydrostatic: Array = 1.0,
-    c_hydrodynamic: Array = 1.0,
+    k_hydrostatic: RealLike = 1.0,
+    c_hydrodynamic: RealLike = 1.0,
 ) -> xr.Dataset:
     """Evaluate the shock model over the time series of an incoming flow.
 
     The incoming flow and every parameter broadcast by dimension name, so a
-    sweep (cases x time x model parameters) is one call.
+    sweep (cases x time x model parameters) is one call.  The incoming
+    variables, the time coordinate and the parameters may have any integer or
+    floating dtype (a parameter may be a Python or numpy scalar); the model
+    computes in float64.
 
     Parameters
     ----------
@@ -140,18 +141,12 @@ def wall_force_history(
     Raises
     ------
     ValueError
-        A malformed incoming flow, a parameter outside its range, or
-        dimensions that do not align; raised before any computation.
+        A malformed incoming flow, an input that is not made of real numbers
+        (bool, datetime64, str, None, complex...), a parameter outside its
+        range, or dimensions that do not align; one line naming the input,
+        raised before any computation.
     """
-    _check_incoming_dataset(incoming)
-    check_range("phi_dz", phi_dz, 0.0, PHI_MAX)
-    check_range("mu_dz", mu_dz, 0.0, None, low_open=False)
-    check_range("c_dz", c_dz, 0.0, 1.0)
-    check_range("h_plus", h_plus, 0.0, None, low_open=False)
-    check_range("m_tot", m_tot, 0.0, None)
-    check_range("k_hydrostatic", k_hydrostatic, 0.0, None)
-    check_range("c_hydrodynamic", c_hydrodynamic, 0.0, None)
-    check_flow_parameters(slope_deg, rho_p, width, g)
+    h1, u1, phi1 = _incoming_flow(incoming)
     values = {
         "phi_dz": phi_dz,
         "mu_dz": mu_dz,
@@ -165,7 +160,15 @@ def wall_force_history(
         "c_hydrodynamic": c_hydrodynamic,
     }
     p = {name: _as_parameter(name, value) for name, value in values.items()}
-    h1, u1, phi1 = (incoming[v] for v in INCOMING)
+    check_range("phi_dz", p["phi_dz"], 0.0, PHI_MAX)
+    check_range("mu_dz", p["mu_dz"], 0.0, None, low_open=False)
+    check_range("c_dz", p["c_dz"], 0.0, 1.0)
+    check_range("h_plus", p["h_plus"], 0.0, None, low_open=False)
+    check_range("m_tot", p["m_tot"], 0.0, None)
+    check_range("k_hydrostatic", p["k_hydrostatic"], 0.0, None)
+    check_range("c_hydrodynamic", p["c_hydrodynamic"], 0.0, None)
+    check_flow_parameters(p["slope_deg"], p["rho_p"], p["width"], g)
+    g = float(g)
 
     bore = solve_bore(
         h1, u1, phi1, phi2=p["phi_dz"], slope_deg=p["slope_deg"], rho_p=p["rho_p"], width=p["width"], g=g

@@ -19,79 +19,96 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from shockmodel._arrays import Array, check_range
+from shockmodel._arrays import RealLike, as_named, as_real, check_range, check_slope_and_gravity
 from shockmodel.bore import PHI_MAX
 from shockmodel.constants import GRAVITY
 from shockmodel.variables import attrs_of
 
 
 def incoming_surge(
-    time: np.ndarray,
+    time: RealLike,
     *,
-    m_tot: float,
-    slope_deg: Array,
-    rho_p: float,
-    width: float,
-    phi1: float,
-    travel: float,
-    mu_bed: float,
-    rise_time: float,
+    m_tot: RealLike,
+    slope_deg: RealLike,
+    rho_p: RealLike,
+    width: RealLike,
+    phi1: RealLike,
+    travel: RealLike,
+    mu_bed: RealLike,
+    rise_time: RealLike,
     g: float = GRAVITY,
 ) -> xr.Dataset:
     """Incoming flow ``h1, u1, phi1`` of a released mass reaching the wall.
 
+    ``time`` is any 1-D array-like of real numbers; every parameter is a real
+    scalar (of any integer or floating dtype) or an :class:`xarray.DataArray`,
+    and the parameters broadcast by dimension name.  The result is float64.
+
     Parameters
     ----------
-    time : ndarray
-        Sample times from the arrival of the front, s, strictly increasing, >= 0.
-    m_tot : float
+    time : array_like
+        Sample times from the arrival of the front, s, 1-D, strictly increasing, >= 0.
+    m_tot : float or xarray.DataArray
         Released mass, kg, > 0.
     slope_deg : float or xarray.DataArray
         Chute inclination, degrees, in (0, 90).
-    rho_p : float
+    rho_p : float or xarray.DataArray
         Particle density, kg/m3, > 0.
-    width : float
+    width : float or xarray.DataArray
         Chute width, m, > 0.
-    phi1 : float
+    phi1 : float or xarray.DataArray
         Volume fraction of the incoming flow, in (0, 0.74].
-    travel : float
+    travel : float or xarray.DataArray
         Distance slid from the release to the wall, m, > 0.
-    mu_bed : float
+    mu_bed : float or xarray.DataArray
         Coulomb friction coefficient of the flow on the bed, >= 0.
-    rise_time : float
+    rise_time : float or xarray.DataArray
         Time T from the arrival to the peak thickness, s, > 0.
     g : float
-        Gravitational acceleration, m/s2.
+        Gravitational acceleration, m/s2, > 0.
 
     Returns
     -------
     xarray.Dataset
         ``h1`` (m), ``u1`` (m/s) and ``phi1`` against ``time`` (and the
-        dimensions of ``slope_deg``).
+        dimensions of the parameters).
+
+    Raises
+    ------
+    ValueError
+        An input that is not made of real numbers (bool, datetime64, str,
+        None, complex...), a numpy array as a parameter, or a value outside its
+        range; one line naming the input.
     """
-    time = np.asarray(time, dtype=float)
+    time = np.asarray(as_real("time", time))
     if time.ndim != 1 or time.size < 2 or not np.all(np.diff(time) > 0) or time[0] < 0:
         raise ValueError("time must be a 1-D, strictly increasing array of at least 2 samples from 0 s")
-    for name, value, low in (
-        ("m_tot", m_tot, 0.0),
-        ("rho_p", rho_p, 0.0),
-        ("width", width, 0.0),
-        ("travel", travel, 0.0),
-        ("rise_time", rise_time, 0.0),
-    ):
-        check_range(name, value, low, None)
-    check_range("phi1", phi1, 0.0, PHI_MAX)
-    check_range("mu_bed", mu_bed, 0.0, None, low_open=False)
-    check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
-    alpha = np.deg2rad(xr.DataArray(slope_deg) if not isinstance(slope_deg, xr.DataArray) else slope_deg)
-    drive = np.maximum(np.sin(alpha) - mu_bed * np.cos(alpha), 0.0)
-    u0 = xr.DataArray(np.sqrt(2.0 * g * travel * drive))
+    given = {
+        "m_tot": m_tot,
+        "slope_deg": slope_deg,
+        "rho_p": rho_p,
+        "width": width,
+        "phi1": phi1,
+        "travel": travel,
+        "mu_bed": mu_bed,
+        "rise_time": rise_time,
+    }
+    p = {name: as_named(name, value) for name, value in given.items()}
+    for name in ("m_tot", "rho_p", "width", "travel", "rise_time"):
+        check_range(name, p[name], 0.0, None)
+    check_range("phi1", p["phi1"], 0.0, PHI_MAX)
+    check_range("mu_bed", p["mu_bed"], 0.0, None, low_open=False)
+    check_slope_and_gravity(p["slope_deg"], g)
+    g = float(g)
+    alpha = np.deg2rad(p["slope_deg"])
+    drive = np.maximum(np.sin(alpha) - p["mu_bed"] * np.cos(alpha), 0.0)
+    u0 = np.sqrt(2.0 * g * p["travel"] * drive)
     t = xr.DataArray(time, dims="time", coords={"time": time})
     moving = u0 > 0
-    h_peak = m_tot / (np.e * rho_p * phi1 * width * rise_time * u0.where(moving))
-    h1 = (h_peak * (t / rise_time) * np.exp(1.0 - t / rise_time)).fillna(0.0)
+    h_peak = p["m_tot"] / (np.e * p["rho_p"] * p["phi1"] * p["width"] * p["rise_time"] * u0.where(moving))
+    h1 = (h_peak * (t / p["rise_time"]) * np.exp(1.0 - t / p["rise_time"])).fillna(0.0)
     u1 = (u0.where(moving) + 0.0 * t).where(h1 > 0)
-    phi = xr.where(h1 > 0, phi1, 0.0)
+    phi = xr.where(h1 > 0, p["phi1"], 0.0)
     out = xr.Dataset(
         {"h1": h1.transpose("time", ...), "u1": u1.transpose("time", ...), "phi1": phi.transpose("time", ...)}
     )
