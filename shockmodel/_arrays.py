@@ -194,6 +194,7 @@ def apply_elementwise(
     func: Callable[..., tuple[np.ndarray, ...]],
     inputs: Mapping[str, np.ndarray | xr.DataArray],
     outputs: tuple[str, ...],
+    attrs: Callable[[str], dict[str, str]] = attrs_of,
 ) -> tuple[Array, ...]:
     """Apply an element-wise numpy kernel to inputs broadcast by shape or by name.
 
@@ -205,7 +206,10 @@ def apply_elementwise(
     inputs : mapping of str to ndarray or xarray.DataArray
         Named inputs, as returned by :func:`real_inputs`.
     outputs : tuple of str
-        Names of the outputs, used for the CF attributes of DataArray results.
+        Names of the outputs, used for the attributes of DataArray results.
+    attrs : callable
+        CF attributes of an output from its name; by default those declared in
+        :mod:`shockmodel.variables`.
 
     Returns
     -------
@@ -223,7 +227,7 @@ def apply_elementwise(
         result = func(*(a.data for a in aligned))
         template = aligned[0]
         return tuple(
-            xr.DataArray(r, dims=template.dims, coords=template.coords, name=n, attrs=attrs_of(n))
+            xr.DataArray(r, dims=template.dims, coords=template.coords, name=n, attrs=attrs(n))
             for r, n in zip(result, outputs)
         )
     arrays = [np.asarray(v) for v in inputs.values()]

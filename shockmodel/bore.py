@@ -29,25 +29,38 @@ which is the printed Eq. 4 with the sign of :math:`A` corrected
 Well-conditioned unknown
 ------------------------
 The bore speed needs :math:`s = \lambda x - 1`, which vanishes for a weak bore
-(:math:`\lambda \to 1`, :math:`Fr_1 \to 0`), so ``s`` is solved for directly.
-With :math:`\delta = \lambda - 1` (computed as :math:`(\phi_2-\phi_1)/\phi_1`)
-and :math:`q = 2\lambda Fr_1^2` the cubic becomes
+(:math:`\lambda \to 1`, :math:`Fr_1 \to 0`), while :math:`s` itself grows as
+:math:`\sqrt{\lambda}` for a dilute flow (:math:`\phi_1 \to 0`); the unknown is
+therefore :math:`z = \rho s = x/\rho - \rho`, with :math:`\rho = \lambda^{-1/2}
+= \sqrt{\phi_1/\phi_2}`, which is neither.  With :math:`\varepsilon = 1 - \rho^2
+= (\phi_2 - \phi_1)/\phi_2` and :math:`F = Fr_1^2` the cubic becomes
 
 .. math::
 
-    f(s) = s^3 + 2 s^2 - (\delta + q) s - q = 0 .
+    h(z) = z^3 + 2\rho z^2 - (\varepsilon + 2F) z - 2\rho F = 0 ,
 
-:math:`f(0) = -q < 0`, :math:`f(-1) = 1 + \delta > 0`: the cubic has one root
-below -1, one in (-1, 0] and exactly one positive root, the physical one
-(the bore moves upslope, :math:`\lambda x > 1`).  It is found from the
-initial guess :math:`s_0 = w/(1+\sqrt{1+w})`, :math:`w = \delta + q + q/e`,
-:math:`e = (\delta + \sqrt{\delta^2 + 8q})/4` (exact in both the weak-bore and
-the strong-bore limits, within 6 % in between) and four Newton steps, which
-converge monotonically because :math:`f` is convex for :math:`s > -2/3`.  No
-quantity is formed as a difference of nearly equal numbers.
+whose coefficients are at most :math:`1 + 2F` whatever :math:`\lambda`: no
+intermediate overflows for any :math:`\phi_1 > 0`, down to the smallest
+subnormal (:math:`\lambda` itself, up to 1e323, is never formed).
+:math:`h(0) = -2\rho F < 0`, :math:`h(-\rho) = \rho > 0`: the cubic has one
+root below :math:`-\rho`, one in :math:`(-\rho, 0]` and exactly one positive
+root, the physical one (the bore moves upslope, :math:`\lambda x > 1`).  It is
+found from the initial guess :math:`z_0 = W/(\rho + \sqrt{\rho^2 + W})`,
+:math:`W = \varepsilon + 2F + 8\rho^2 F/E`, :math:`E = \varepsilon +
+\sqrt{\varepsilon^2 + 16\rho^2 F}` (exact in both the weak-bore and the
+strong-bore limits, within 6 % in between) and four Newton steps, which
+converge monotonically because :math:`h` is convex for :math:`z > -2\rho/3`.
+No quantity is formed as a difference of nearly equal numbers.  Then
+:math:`h_2 = h_1 \rho (\rho + z)` and :math:`v_n = -u_1 \rho / z`, and the
+Froude number is :math:`u_1 / (\sqrt{g\cos\alpha}\sqrt{h_1})`, exact to
+rounding for any :math:`h_1 > 0`; every product is ordered so that no partial
+product underflows unless the result does.  In the dilute limit
+(:math:`\rho \to 0`) :math:`z \to \sqrt{1 + 2F}`: the bore hardly moves,
+:math:`h_2 \to h_1 \sqrt{(1 + 2Fr_1^2)\phi_1/\phi_2}` and :math:`F_s \to
+\rho_p \phi_1 h_1 w (u_1^2 + \tfrac12 g h_1 \cos\alpha)`.
 
 The force of the jump on the dead zone (Eq. 9) is evaluated as
-:math:`F_s = \rho_p \phi_1 h_1 w\,(u_1^2 (1+s)/s + \tfrac12 g h_1 \cos\alpha)`,
+:math:`F_s = \rho_p \phi_1 h_1 w\,(u_1^2 (\rho + z)/z + \tfrac12 g h_1 \cos\alpha)`,
 which has neither the :math:`0 \cdot \infty` of :math:`u_1^2/(2Fr_1^2)` nor the
 :math:`1/(\lambda x - 1)` cancellation.  By the momentum jump condition it equals
 the hydrostatic thrust of the bore, :math:`\tfrac12\rho_p\phi_2 g h_2^2\cos\alpha\,w`.
@@ -63,9 +76,11 @@ equal hydrostatic thrust) and ``force`` is the hydrostatic thrust of the
 incoming layer, :math:`\tfrac12\rho_p\phi_1 g h_1^2\cos\alpha\,w`; these are the
 limits of ``h2`` and ``force`` for :math:`u_1 \to 0^+`.  A Froude number below
 1e-150 is treated as a flow at rest; above 1e100 the strong-bore asymptote
-:math:`s = \sqrt{q} - 1/2` is used, exact to rounding there.  Any other NaN input
-gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.  Results are float64
-whatever the real dtype of the inputs.
+:math:`z = \sqrt{2} Fr_1 - \rho/2` is used, exact to rounding there.  Any other
+NaN input gives NaN outputs.  ``|u1|`` must not exceed 1e100 m/s.  Results are
+float64 whatever the real dtype of the inputs; a result smaller than the
+smallest float64 (a dilute flow, ``phi1`` 1e-300, that is also very thin, ``h1``
+1e-200) underflows to 0 or a subnormal, as in any float64 arithmetic.
 """
 
 from __future__ import annotations
@@ -143,83 +158,95 @@ class BoreSolution:
         return xr.Dataset(arrays)
 
 
-def compression(delta: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Positive root ``s = lambda x - 1`` of ``s^3 + 2 s^2 - (delta + q) s - q = 0``.
+def compression(rho: np.ndarray, eps: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Positive root ``z`` of ``z^3 + 2 rho z^2 - (eps + 2 f) z - 2 rho f = 0``.
 
     Parameters
     ----------
-    delta : ndarray
-        Density contrast ``phi2/phi1 - 1``, >= 0.
-    q : ndarray
-        ``2 lambda Fr1^2``, > 0.
+    rho : ndarray
+        ``sqrt(phi1/phi2)``, in (0, 1].
+    eps : ndarray
+        ``1 - rho^2 = (phi2 - phi1)/phi2``, in [0, 1).
+    f : ndarray
+        Squared Froude number, > 0.
 
     Returns
     -------
     ndarray
-        The root, > 0, to a few ulps.
+        The root ``z = rho (lambda x - 1)``, > 0, to a few ulps.
     """
-    e = np.sqrt(delta * delta + 8.0 * q)
-    e += delta
-    e *= 0.25
-    w = q / e
-    w += q
-    w += delta
-    s = np.sqrt(1.0 + w)
-    s += 1.0
-    np.divide(w, s, out=s)
-    b = delta + q
-    f = np.empty_like(s)
-    fp = np.empty_like(s)
+    rho2 = rho * rho
+    b = 2.0 * f
+    b += eps
+    e = eps * eps
+    w = np.multiply(rho2, f)
+    e += 16.0 * w
+    np.sqrt(e, out=e)
+    e += eps
+    w *= 8.0
+    w /= e
+    w += b
+    z = np.add(rho2, w, out=rho2)
+    np.sqrt(z, out=z)
+    z += rho
+    np.divide(w, z, out=z)
+    c = rho * f
+    c *= 2.0
+    two_rho = 2.0 * rho
+    four_rho = 2.0 * two_rho
+    h = np.empty_like(z)
+    hp = np.empty_like(z)
     for _ in range(_NEWTON_STEPS):
-        np.add(s, 2.0, out=f)
-        f *= s
-        f -= b
-        f *= s
-        f -= q
-        np.multiply(s, 3.0, out=fp)
-        fp += 4.0
-        fp *= s
-        fp -= b
-        f /= fp
-        s -= f
-    return s
+        np.add(z, two_rho, out=h)
+        h *= z
+        h -= b
+        h *= z
+        h -= c
+        np.multiply(z, 3.0, out=hp)
+        hp += four_rho
+        hp *= z
+        hp -= b
+        h /= hp
+        z -= h
+    return z
 
 
 def _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr, h2, vn, force):
     """Write the bore of flows with ``h1, u1, phi1 > 0`` into ``h2, vn, force``."""
-    delta = phi2 - phi1
-    delta /= phi1
+    rho = np.sqrt(phi1)
+    rho /= np.sqrt(phi2)
+    eps = phi2 - phi1
+    eps /= phi2
     largest = fr.max() if fr.size else 0.0
     bounded = np.minimum(fr, _FR_ASYMPTOTIC) if largest > _FR_ASYMPTOTIC else fr
-    q = bounded * bounded
-    q *= 2.0
-    q *= 1.0 + delta
-    s = compression(delta, q)
-    if largest > _FR_ASYMPTOTIC:  # s = sqrt(q) - 1/2 + O(1/sqrt(q)): exact to rounding there
+    z = compression(rho, eps, bounded * bounded)
+    if largest > _FR_ASYMPTOTIC:  # z = sqrt(2) Fr - rho/2 + O(1/Fr): exact to rounding there
         huge = fr > _FR_ASYMPTOTIC
-        lam = np.broadcast_to(1.0 + delta, fr.shape)[huge]
-        s[huge] = np.sqrt(2.0 * lam) * fr[huge] - 0.5
-    y = 1.0 + s
-    np.multiply(h1, y, out=h2)
-    h2 *= phi1
-    h2 /= phi2
-    np.divide(u1, s, out=vn)
+        z[huge] = np.sqrt(2.0) * fr[huge] - 0.5 * rho[huge]
+    # products ordered so that no partial product is much smaller than the result: none underflows unless it does
+    y = rho + z  # rho (1 + s)
+    np.multiply(rho, y, out=h2)
+    h2 *= h1
+    np.divide(u1, z, out=vn)
+    vn *= rho
     np.negative(vn, out=vn)
-    np.divide(y, s, out=force)
+    np.divide(y, z, out=force)
     force *= u1
     force *= u1
     force += 0.5 * g_h1_cos
-    force *= rho_p * phi1 * h1 * width
+    force *= rho_p * width
+    force *= h1
+    force *= phi1
 
 
-def _no_bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos):
+def _no_bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr):
     """``h2, vn, force, froude`` where no bore forms (see the module docstring)."""
     empty = (h1 == 0.0) | (phi1 == 0.0)
     undefined = (np.isnan(h1) | np.isnan(u1) | np.isnan(phi1)) & ~empty
-    h2 = np.where(empty, 0.0, h1 * np.sqrt(phi1 / phi2))
+    h2 = np.where(empty, 0.0, h1 * (np.sqrt(phi1) / np.sqrt(phi2)))
     vn = np.zeros_like(h2)
-    force = np.where(empty, 0.0, 0.5 * rho_p * phi1 * h1 * g_h1_cos * width)
-    froude = np.divide(u1, np.sqrt(g_h1_cos), out=np.zeros_like(h2), where=~empty)
+    force = np.where(empty, 0.0, g_h1_cos * (0.5 * rho_p * width) * h1 * phi1)
+    froude = np.array(fr)
     for out in (h2, vn, force, froude):
         out[undefined] = np.nan
     return h2, vn, force, froude
@@ -229,17 +256,18 @@ def _solve_block(inputs, g, outputs):
     """Fill the output blocks ``h2, vn, force, froude`` from one block of inputs ``h1 .. width``."""
     h1, u1, phi1, phi2, slope_deg, rho_p, width = inputs
     h2, vn, force, froude = outputs
-    g_h1_cos = g * np.cos(np.deg2rad(slope_deg))
-    g_h1_cos *= h1
-    bore = (h1 > 0.0) & (u1 > 0.0) & (phi1 > 0.0)
+    g_cos = g * np.cos(np.deg2rad(slope_deg))
+    g_h1_cos = g_cos * h1
     fr = froude  # the Froude number is an output, and the bore's input
-    if bore.all():
-        np.sqrt(g_h1_cos, out=fr)
-        np.divide(u1, fr, out=fr)
+    np.sqrt(h1, out=fr)
+    fr *= np.sqrt(g_cos)
+    empty = (h1 == 0.0) | (phi1 == 0.0)
+    if empty.any():  # Fr = 0 there, whatever u1 is
+        np.divide(u1, fr, out=fr, where=~empty)
+        fr[empty] = 0.0
     else:
-        fr[...] = 0.0
-        np.divide(u1, np.sqrt(g_h1_cos), out=fr, where=bore)
-    bore &= fr >= _FR_AT_REST
+        np.divide(u1, fr, out=fr)
+    bore = (fr >= _FR_AT_REST) & (phi1 > 0.0)  # u1 > 0 and h1 > 0, not NaN
     if bore.all():
         _bore_values(h1, u1, phi1, phi2, rho_p, width, g_h1_cos, fr, h2, vn, force)
         return
@@ -248,8 +276,8 @@ def _solve_block(inputs, g, outputs):
     outs = [np.empty_like(picked[0]) for _ in range(3)]
     _bore_values(*picked, *outs)
     rest = ~bore
-    values = _no_bore_values(*(a[rest] for a in inputs[:-1]))
-    for out, bore_part, rest_part in zip((h2, vn, force, froude), [*outs, froude[bore]], values):
+    values = _no_bore_values(*(a[rest] for a in inputs))
+    for out, bore_part, rest_part in zip((h2, vn, force, froude), [*outs, picked[-1]], values):
         out[bore] = bore_part
         out[rest] = rest_part
 
@@ -379,6 +407,48 @@ def solve_bore(
     return BoreSolution(h2=h2, vn=vn, force=force, froude=froude)
 
 
+#: CF attributes of the jump residuals.
+RESIDUALS = {
+    "mass_residual": {"units": "1", "long_name": "relative residual of the mass jump condition"},
+    "momentum_residual": {"units": "1", "long_name": "relative residual of the momentum jump condition"},
+}
+
+
+#: Power of two given to a vanishing term by :func:`_imbalance`, below that of any float64 product.
+_NO_EXPONENT = -(2**20)
+
+
+def _imbalance(*terms: tuple) -> np.ndarray:
+    """``|sum of the terms| / sum of their magnitudes`` (0 where all vanish), each term a tuple of factors.
+
+    Every factor is split into its mantissa and its power of two
+    (:func:`numpy.frexp`) and the terms are summed relative to the largest
+    power, so no product under- or overflows however extreme its factors.
+    """
+    mantissas, exponents = [], []
+    for factors in terms:
+        mantissa, exponent = np.frexp(factors[0])
+        for factor in factors[1:]:
+            m, e = np.frexp(factor)
+            mantissa = mantissa * m
+            exponent = exponent + e
+        mantissas.append(mantissa)
+        exponents.append(np.where(mantissa == 0.0, _NO_EXPONENT, exponent))
+    top = functools.reduce(np.maximum, exponents)
+    scaled = [np.ldexp(m, e - top) for m, e in zip(mantissas, exponents)]
+    scale = sum(np.abs(t) for t in scaled)
+    return np.abs(sum(scaled)) / np.where(scale > 0.0, scale, 1.0)
+
+
+def _residual_kernel(h1, u1, phi1, h2, vn, phi2, slope_deg, g):
+    """Relative residuals of the mass and momentum jump conditions on float64 numpy arrays."""
+    c = g * np.cos(np.deg2rad(slope_deg))
+    inflow = u1 - vn  # no cancellation: u1 > 0 > vn in a bore, vn = 0 without one
+    mass = _imbalance((phi1, h1, inflow), (phi2, h2, vn))
+    momentum = _imbalance((phi1, h1, inflow, u1), (0.5, phi1, c, h1, h1), (-0.5, phi2, c, h2, h2))
+    return mass, momentum
+
+
 def jump_residuals(
     h1: RealLike,
     u1: RealLike,
@@ -393,7 +463,9 @@ def jump_residuals(
 
     Each residual is the difference of the two sides of the conservation law
     divided by the sum of the magnitudes of its terms, so a solution exact to
-    rounding gives a few times 1e-16.
+    rounding gives a few times 1e-16.  The terms are summed with a common
+    power-of-two scale, so no term under- or overflows, however dilute, thin
+    or fast the flow.
 
     Parameters
     ----------
@@ -428,15 +500,7 @@ def jump_residuals(
     is_xarray(inputs)
     check_incoming(inputs["h1"], inputs["u1"], inputs["phi1"], inputs["phi2"])
     check_slope_and_gravity(inputs["slope_deg"], g)
-    h1, u1, phi1, h2, vn, phi2, slope_deg = inputs.values()
-    c = g * np.cos(np.deg2rad(slope_deg))
-    flux_in = phi1 * h1 * (u1 - vn)
-    flux_out = -phi2 * h2 * vn
-    mom_flux = flux_in * u1
-    p_in = 0.5 * phi1 * c * h1 * h1
-    p_out = 0.5 * phi2 * c * h2 * h2
-    mass_scale = np.abs(flux_in) + np.abs(flux_out)
-    mom_scale = np.abs(mom_flux) + p_in + p_out
-    mass = np.abs(flux_in - flux_out) / np.where(mass_scale > 0, mass_scale, 1.0)
-    momentum = np.abs(mom_flux + p_in - p_out) / np.where(mom_scale > 0, mom_scale, 1.0)
+    mass, momentum = apply_elementwise(
+        functools.partial(_residual_kernel, g=float(g)), inputs, tuple(RESIDUALS), RESIDUALS.__getitem__
+    )
     return mass, momentum

@@ -1,18 +1,21 @@
-"""Hostile inputs to every public function of the shock model: dtypes and array-likes.
+"""Hostile inputs to every public function of the shock model: dtypes, array-likes, the extremes of the range.
 
 Each function takes, for every numeric input, real numbers in any form numpy
 makes an array of (or a DataArray of them), computes in float64 with the same
 result as float64 input, and refuses anything else (bool, datetime64,
 timedelta64, str, bytes, None, complex, objects, ragged sequences) with one
-line naming the input.
+line naming the input.  The bore is finite and exact over the documented
+range, down to the smallest subnormal ``phi1``.
 """
 
 import re
-from decimal import Decimal
+from decimal import Decimal, localcontext
 
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from shockmodel import (
     BoreSolution,
@@ -27,6 +30,8 @@ from shockmodel.surge import incoming_surge
 
 PHI2 = 0.6
 RHO, WIDTH, SLOPE = 2500.0, 0.2, 35.0
+TINY = np.finfo(float).tiny  # smallest normal float64
+SUBNORMAL = float(np.nextafter(0.0, 1.0))  # 5e-324
 TIMES = np.linspace(0.0, 1.0, 11)
 
 
@@ -389,3 +394,153 @@ def test_a_datetime_is_no_longer_taken_for_a_thickness():
         ValueError, match=r"^h1 must be a real number .* got np\.datetime64\('2020-01-01'\) \(datetime64\)$"
     ):
         solve_bore(np.datetime64("2020-01-01"), 1.0, 0.5, phi2=PHI2, slope_deg=SLOPE, rho_p=RHO, width=WIDTH)
+
+
+# ---------------------------------------------------------------------------
+# the extremes of the documented range: phi1 down to the smallest subnormal
+
+
+def _solve_tiny(h1, u1, phi1, slope=SLOPE):
+    return solve_bore(h1, u1, phi1, phi2=PHI2, slope_deg=slope, rho_p=RHO, width=WIDTH)
+
+
+def _g_cos(slope=SLOPE):
+    return G * np.cos(np.radians(slope))
+
+
+def _rho(phi1):
+    return np.sqrt(phi1) / np.sqrt(PHI2)
+
+
+def test_the_review_phi1_of_1e_300_gives_a_bore_that_conserves_mass_and_momentum():
+    for u1 in (1e-3, 1.0, 100.0, 1e4):  # 100 m/s gave NaN
+        sol = _solve_tiny(0.1, u1, 1e-300)
+        assert all(np.isfinite(getattr(sol, f)) for f in ("h2", "vn", "force", "froude"))
+        mass, momentum = jump_residuals(0.1, u1, 1e-300, sol, phi2=PHI2, slope_deg=SLOPE)
+        assert mass < 1e-12 and momentum < 1e-12
+
+
+DILUTE_PHI1 = [SUBNORMAL, 1e-320, 1e-310, 3e-309, 1e-300, 1e-250, 1e-200]
+#: (h1, log10 Fr range): Froude numbers up to 1e199 need h1 = 1e-200 (u1 <= 1e100 m/s)
+DILUTE_FLOWS = [(1e-200, (100, 199)), (1e-12, (-8, 99)), (0.1, (-8, 99)), (10.0, (-8, 99))]
+
+
+@pytest.mark.parametrize("phi1", DILUTE_PHI1)
+@pytest.mark.parametrize(("h1", "log_fr"), DILUTE_FLOWS)
+def test_dilute_flow_has_the_exact_dilute_limit(phi1, h1, log_fr):
+    # rho = sqrt(phi1/phi2) <= 1e-100: z = sqrt(1 + 2 Fr^2) (1 + O(rho)), so to rounding
+    # h2 = h1 rho sqrt(1 + 2 Fr^2), vn = -u1 rho / sqrt(1 + 2 Fr^2), F_s = rho_p phi1 h1 w (u1^2 + g' h1 / 2)
+    fr = np.logspace(*log_fr, 200)
+    u1 = fr * np.sqrt(_g_cos() * h1)
+    assert np.all(u1 <= 1e100)
+    sol = _solve_tiny(h1, u1, phi1)
+    root = np.hypot(1.0, np.sqrt(2.0) * fr)  # sqrt(1 + 2 Fr^2) without overflow
+    rho = _rho(phi1)
+    np.testing.assert_allclose(sol.h2, h1 * (rho * root), rtol=4e-15)
+    np.testing.assert_allclose(sol.vn, -(u1 / root) * rho, rtol=4e-15)
+    force = (u1 * u1 + 0.5 * _g_cos() * h1) * (RHO * WIDTH) * h1 * phi1
+    np.testing.assert_allclose(sol.force, force, rtol=4e-15, atol=20 * SUBNORMAL)  # a subnormal force keeps few bits
+    np.testing.assert_allclose(sol.froude, fr, rtol=2e-15)
+    assert np.all(sol.h2 >= TINY) and np.all(-sol.vn >= TINY)
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=SLOPE)
+    assert np.max(mass) < 1e-12 and np.max(momentum) < 1e-12
+
+
+def _exact_bore(phi1, y, h1):
+    """The incoming speed and the bore (h2, vn) of compression y = rho (1 + s) = x / rho > 1, to rounding.
+
+    With z = y - rho the cubic gives the Froude number: 2 Fr^2 (z + rho) = z (z^2 + 2 rho z - eps),
+    eps = (phi2 - phi1) / phi2 as the solver forms it; then h2 = h1 rho y and vn = -u1 rho / z.
+    """
+    rho = _rho(phi1)
+    z = y - rho
+    eps = (PHI2 - phi1) / PHI2
+    u1 = np.sqrt(z * (z * (z + 2 * rho) - eps) / (2 * y)) * np.sqrt(_g_cos() * h1)
+    return u1, h1 * (rho * y), -(u1 / z) * rho
+
+
+def _in_range(u1, h2, vn):
+    """Whether the exact bore lies in the normal float64 range, with u1 <= 1e100 m/s."""
+    return TINY <= h2 and TINY <= -vn and u1 <= 1e100
+
+
+EXACT_CASES = [
+    (phi1, y, h1)
+    for phi1 in [SUBNORMAL, 1e-300, 1e-200, 1e-100, 1e-20, 1e-3, 0.3]
+    for y in [1.5, 3.0, 1e3, 1e8, 1e60]
+    for h1 in [1e-200, 1e-12, 0.1, 10.0]
+    if _in_range(*_exact_bore(phi1, y, h1))
+]
+
+
+@pytest.mark.parametrize(("phi1", "y", "h1"), EXACT_CASES)
+def test_bore_from_the_exact_inverse_at_any_dilution(phi1, y, h1):
+    u1, h2, vn = _exact_bore(phi1, y, h1)
+    sol = _solve_tiny(h1, u1, phi1)
+    assert sol.h2 == pytest.approx(h2, rel=1e-12)
+    assert sol.vn == pytest.approx(vn, rel=1e-12)
+    thrust = (h2 * (0.5 * RHO * PHI2 * _g_cos() * WIDTH)) * h2  # F_s equals the bore's hydrostatic thrust
+    if thrust >= TINY:  # (a subnormal force keeps too few bits to compare)
+        assert sol.force == pytest.approx(thrust, rel=1e-12)
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=SLOPE)
+    assert mass < 1e-12 and momentum < 1e-12
+
+
+@pytest.mark.parametrize("phi1", [SUBNORMAL, 1e-310, 1e-300, 1e-160, 0.3])
+def test_flow_at_rest_compacts_exactly_at_any_dilution(phi1):
+    # no bore: h2 = h1 sqrt(phi1/phi2), against 40-digit decimal arithmetic (exact for a subnormal phi1)
+    h1 = 0.1
+    sol = _solve_tiny(h1, np.array([0.0, -2.0, 1e-200]), phi1)
+    with localcontext() as ctx:
+        ctx.prec = 40
+        exact = float(Decimal(h1) * (Decimal(phi1) / Decimal(PHI2)).sqrt())
+    np.testing.assert_allclose(sol.h2, exact, rtol=1e-15)
+    np.testing.assert_array_equal(sol.vn, 0.0)
+    slow = _solve_tiny(h1, 1e-8 * np.sqrt(_g_cos() * h1), phi1)
+    assert slow.h2 == pytest.approx(exact, rel=1e-12)  # the bore tends to the flow at rest
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    log_phi1=st.floats(np.log10(SUBNORMAL), np.log10(PHI2)),
+    log_h1=st.floats(-12, 1),
+    log_fr=st.floats(-8, 99),
+    slope=st.floats(0.1, 89.9),
+)
+def test_random_dilutions_satisfy_the_jump_conditions(log_phi1, log_h1, log_fr, slope):
+    phi1, h1 = min(max(10.0**log_phi1, SUBNORMAL), PHI2), 10.0**log_h1
+    u1 = min(10.0**log_fr * np.sqrt(_g_cos(slope) * h1), 1e100)
+    sol = _solve_tiny(h1, u1, phi1, slope)
+    assert sol.h2 >= TINY and -sol.vn >= TINY  # the whole bore is in the normal float64 range here
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=slope)
+    assert mass < 1e-12 and momentum < 1e-12
+
+
+def test_never_nan_over_the_whole_documented_range():
+    # phi1 from the smallest subnormal to phi2, h1 from 1e-200 to 10 m, Fr from 1e-149 to 1e250 (u1 <= 1e100 m/s):
+    # finite everywhere; a result below the float64 range underflows (to 0 or a subnormal), never to NaN
+    phi1 = np.concatenate([DILUTE_PHI1, PHI2 * np.logspace(-150, 0, 16)])
+    fr, phi1, h1 = np.meshgrid(np.logspace(-149, 250, 134), phi1, [1e-200, 1e-100, 1e-12, 0.1, 10.0], indexing="ij")
+    u1 = np.minimum(fr * np.sqrt(_g_cos() * h1), 1e100)
+    sol = _solve_tiny(h1, u1, phi1)
+    for field in ("h2", "vn", "force", "froude"):
+        assert np.all(np.isfinite(getattr(sol, field))), field
+    assert np.all(sol.vn <= 0) and np.all(sol.h2 >= 0) and np.all(sol.force >= 0)
+    normal = (sol.h2 >= TINY) & (-sol.vn >= TINY)
+    assert normal.mean() > 0.9
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=SLOPE)
+    assert np.max(np.where(normal, mass, 0.0)) < 1e-12 and np.max(np.where(normal, momentum, 0.0)) < 1e-12
+
+
+def test_residuals_of_a_bore_whose_terms_underflow_are_still_exact():
+    # phi1 h1 u1 is 1e-318 (subnormal) here: the residuals scale the terms by powers of two before summing
+    h1, phi1 = 1e-12, 1e-300
+    u1 = 2.0 * np.sqrt(_g_cos() * h1)
+    sol = _solve_tiny(h1, u1, phi1)
+    assert phi1 * h1 * u1 < TINY
+    mass, momentum = jump_residuals(h1, u1, phi1, sol, phi2=PHI2, slope_deg=SLOPE)
+    assert mass < 1e-15 and momentum < 1e-15
+    wrong = BoreSolution(h2=sol.h2 * (1 + 1e-6), vn=sol.vn, force=sol.force, froude=sol.froude)
+    mass, momentum = jump_residuals(h1, u1, phi1, wrong, phi2=PHI2, slope_deg=SLOPE)
+    # mass: 1e-6 / (2 + 1e-6); momentum: the bore's thrust grows by 2e-6 and is half the scale
+    assert mass == pytest.approx(0.5e-6, rel=1e-5) and momentum == pytest.approx(1e-6, rel=1e-5)
