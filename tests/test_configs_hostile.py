@@ -122,3 +122,10 @@ def test_a_model_config_asking_for_1e11_samples(tmp_path, capsys):
 def test_a_study_of_nothing_is_an_error(tmp_path, capsys):
     assert "give at least one finished campaign" in one_line_error(capsys, ["study", "-o", str(tmp_path / "s")])
     assert not (tmp_path / "s").exists()
+
+
+def test_a_study_of_a_campaign_that_never_ran_is_an_error(tmp_path, capsys):
+    path = campaign_file(tmp_path, '"geometry.slope_deg" = [30.0]')
+    line = one_line_error(capsys, ["study", "--slopes", path, "-o", str(tmp_path / "s")])
+    assert "campaign c: no finished case to analyse" in line
+    assert not (tmp_path / "s").exists()

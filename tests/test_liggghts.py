@@ -126,10 +126,13 @@ def test_case_runs_with_plain_liggghts_without_the_package(impact, tmp_path):
     assert (tmp_path / "wall_force.txt").exists()
 
 
-def test_a_failing_deck_is_reported_with_its_reason_and_log_tail(tmp_path):
+def test_a_failing_deck_is_reported_with_its_reason_and_log_tail(tmp_path, monkeypatch):
+    import coupling.dem.runner as runner
+
     write_case(load_scene(PILE), tmp_path)
     deck = tmp_path / "in.liggghts"
     deck.write_text(deck.read_text().replace("pair_coeff      * *", "pair_coeff      * * nonsense_model"))
+    monkeypatch.setattr(runner, "case_problem", lambda *args, **kwargs: None)  # run the hand-broken deck anyway
     result = run_case(tmp_path)
     assert result.status == "failure"
     assert result.reason.startswith("ERROR")

@@ -193,6 +193,9 @@ def write_study(
     ladder: Ensemble | None, slopes: Ensemble | None, directory: Path, check: Ensemble | None = None
 ) -> Path:
     """Run the analyses, write the figures, the tables and ``study.md``; return the report's path."""
+    for given in (ladder, slopes, check):
+        if given is not None and not given.members:
+            raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
     directory.mkdir(parents=True, exist_ok=True)
     parts = ["# Study: the shock model against the DEM, and what accuracy costs\n"]
     if ladder is not None:
