@@ -46,6 +46,8 @@ bench: setup
 	$(PYTHON) benchmarks/bench_bore.py
 	$(PYTHON) benchmarks/bench_convert.py
 	$(PYTHON) benchmarks/bench_campaign.py
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/width_ladder.toml
+	$(PYTHON) benchmarks/bench_scaling.py --ladder campaigns/width_ladder.toml
 
 # The study (about 40 min on 2 cores): the accuracy ladder, the check of the
 # combined setting, the slope campaign, then the report in results/study.

@@ -51,6 +51,7 @@ def smoke(tmp_path_factory):
         cmd = ["mpirun", "-np", "2", sys.executable, "-m", "coupling.cli", "-q", "run", str(SMOKE), "-o", str(out)]
         done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=1200)
         assert done.returncode == 0, done.stderr[-3000:]
+        assert "Warning:" not in done.stderr, done.stderr[-3000:]
     with xr.open_dataset(out / "campaign.nc") as ds:
         assert ds.sizes["packing"] == 1
         return out, ds.load().squeeze("packing")

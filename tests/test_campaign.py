@@ -34,8 +34,12 @@ def write_campaign(tmp_path, sweep, campaign="", extra="", name="c"):
 
 
 def mpirun(np_, *args, timeout=600, **kwargs):
+    """``mpirun -np N wallimpact ...``; the package's Python code may warn of nothing (as in the suite)."""
     cmd = ["mpirun", "-np", str(np_), *WALLIMPACT, *args]
-    return subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=timeout, **kwargs)
+    done = subprocess.run(cmd, env=child_environment(), capture_output=True, text=True, timeout=timeout, **kwargs)
+    warnings = [line for line in done.stderr.splitlines() if "Warning:" in line]
+    assert not warnings, warnings
+    return done
 
 
 @pytest.mark.parametrize(
@@ -155,7 +159,7 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
         return [
             d
             for d in out.glob("cases/*")
-            if not (d / "status.json").exists() and latest_simulated_time(d / "log.liggghts") > 0
+            if not (d / "status.json").exists() and latest_simulated_time(d / "screen.txt") > 0
         ]
 
     deadline = time.monotonic() + 120  # a limit on waiting, not a measured time

@@ -140,7 +140,7 @@ def _case_measures(ds: xr.Dataset) -> xr.Dataset:
                 ]
             )
         )
-    measures = xr.concat(out, dim="case").assign_coords(case=ds.case)
+    measures = xr.concat(out, dim="case", coords="minimal", compat="override").assign_coords(case=ds.case)
     for name, variable in measures.data_vars.items():
         source = "DEM" if str(name).startswith("dem_") else "shock model"
         variable.attrs["long_name"] = f"{source}: {variable.attrs['long_name']}"

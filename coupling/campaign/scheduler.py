@@ -216,7 +216,7 @@ class Dispatcher:
         for leader, index in sorted(self.running.items()):
             case = cases[index]
             directory = self.campaign.directory(case)
-            simulated = latest_simulated_time(directory / directory.LOG)
+            simulated = latest_simulated_time(directory / directory.SCREEN)  # line-buffered; the log is not
             end = case.scene.numerics.duration
             left += case.estimated_cost() * max(0.0, 1.0 - simulated / end)
             parts.append(f"{case.case_id[:8]} on rank {leader}: {simulated:.2f}/{end:g} s")

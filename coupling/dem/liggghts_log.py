@@ -28,7 +28,11 @@ def liggghts_version(text: str) -> str:
 
 
 def latest_simulated_time(log_path: str | Path) -> float:
-    """Simulated time after release of the last progress line of a LIGGGHTS log, s (0 before any)."""
+    """Simulated time after release of the last progress line of a LIGGGHTS output file, s (0 before any).
+
+    Give the screen output for a run in progress: LIGGGHTS writes its log in
+    blocks, while the runner keeps its screen output line-buffered.
+    """
     path = Path(log_path)
     try:
         with open(path, "rb") as f:

@@ -220,7 +220,7 @@ def run_case(
                     status, usage = _end(proc.pid, TERM_GRACE)
                     break
                 if progress is not None:
-                    progress(latest_simulated_time(case / case.LOG))
+                    progress(latest_simulated_time(case / case.SCREEN))  # line-buffered; the log is not
                 time.sleep(poll_interval)
         except BaseException:  # the caller's progress hook failed: no LIGGGHTS is left running
             _end(proc.pid, TERM_GRACE)
