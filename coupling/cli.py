@@ -60,6 +60,8 @@ def _run(args: argparse.Namespace) -> int:
     from coupling.campaign.scheduler import SharedError, abort_job, run_campaign
 
     comm = MPI.COMM_WORLD
+    if comm.Get_rank() != 0:  # every rank loads the campaign; rank 0 alone reports it
+        logging.getLogger("coupling.campaign.config").setLevel(logging.WARNING)
     try:
         campaign = load_campaign(args.campaign, output=args.output)
     except ValueError as err:  # every rank reads the same files and fails alike

@@ -108,4 +108,4 @@ def test_an_error_while_rank_0_answers_the_others_ends_the_job_not_its_case(tmp_
     assert done.returncode != 0
     assert "wallimpact run: error on rank 0: OSError" in done.stderr and "injected" in done.stderr
     statuses = [json.loads(p.read_text()) for p in (tmp_path / "out").glob("cases/*/status.json")]
-    assert all(s["values"]["numerics.duration"] != 2.5 for s in statuses)  # nothing charged to rank 0's case
+    assert all(s["status"] == "success" for s in statuses), statuses  # the ledger's failure charged to no case
