@@ -18,6 +18,22 @@ PILE = ROOT / "tests" / "scenes" / "pile.toml"
 SMOKE = ROOT / "campaigns" / "smoke.toml"
 
 
+def processes(marker: str, cwd: Path | None = None) -> list[int]:
+    """PIDs of the processes whose command line holds ``marker`` (and, if given, that work in ``cwd``)."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            if marker in (proc / "cmdline").read_bytes().decode(errors="replace") and (
+                cwd is None or (proc / "cwd").resolve() == cwd
+            ):
+                found.append(int(proc.name))
+        except OSError:
+            continue
+    return found
+
+
 @pytest.fixture(scope="session", autouse=True)
 def no_liggghts_output_outside_temporary_directories():
     """LIGGGHTS writes its logs only in temporary directories, never in the checkout or the working directory."""

@@ -6,7 +6,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -18,7 +17,7 @@ from coupling.dem.runner import TERM_GRACE, child_environment, run_case
 from coupling.dem.scene import load_scene
 from coupling.fields.convert import convert_case
 
-from conftest import ROOT
+from conftest import ROOT, processes
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 
@@ -157,17 +156,6 @@ def test_a_status_from_other_settings_or_garbage_is_not_finished(finished):
     assert finished_status(campaign, case) is None
 
 
-def processes_running(marker: str) -> list[int]:
-    found = []
-    for proc in Path("/proc").iterdir():
-        try:
-            if proc.name.isdigit() and marker in (proc / "cmdline").read_bytes().decode(errors="replace"):
-                found.append(int(proc.name))
-        except OSError:
-            continue
-    return found
-
-
 def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
     fake = tmp_path / "stubborn_liggghts"  # a stand-in for LIGGGHTS that ignores SIGTERM
     fake.write_text("#!/bin/sh\ntrap '' TERM\necho started > started.txt\nwhile true; do sleep 0.1; done\n")
@@ -178,10 +166,10 @@ def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
     deadline = time.monotonic() + 60  # a limit on waiting, not a measured time
     while not (case / "started.txt").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert processes_running(fake.name), "the stand-in did not start"
+    assert processes(fake.name), "the stand-in did not start"
     runner.send_signal(signal.SIGTERM)
     assert runner.wait(timeout=TERM_GRACE + 60) == -signal.SIGTERM  # it stopped as asked, after its child
-    assert processes_running(fake.name) == []  # SIGKILL after the grace period
+    assert processes(fake.name) == []  # SIGKILL after the grace period
     run = json.loads((case / "run.json").read_text())
     assert run["status"] == "failure" and run["reason"] == "interrupted by SIGTERM"
 

@@ -5,7 +5,6 @@ import math
 import re
 import signal
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ from coupling.dem.runner import child_environment, run_case
 from coupling.dem.scene import load_scene
 from shockmodel.constants import GRAVITY as G
 
-from conftest import IMPACT, PILE
+from conftest import IMPACT, PILE, processes
 
 pytestmark = pytest.mark.slow  # real LIGGGHTS runs
 
@@ -197,20 +196,6 @@ def test_a_run_ends_at_arrest(tmp_path):
     assert result.simulated_time < 2.0
 
 
-def _liggghts_in(directory):
-    """PIDs of LIGGGHTS processes working in ``directory``."""
-    found = []
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
-            continue
-        try:
-            if "liggghts" in (proc / "cmdline").read_bytes().decode() and (proc / "cwd").resolve() == directory:
-                found.append(int(proc.name))
-        except OSError:
-            continue
-    return found
-
-
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_a_killed_runner_leaves_no_liggghts_behind(tmp_path, ranks):
     import sys
@@ -220,12 +205,12 @@ def test_a_killed_runner_leaves_no_liggghts_behind(tmp_path, ranks):
     code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, ranks={ranks})"
     runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
     deadline = time.monotonic() + 60
-    while not _liggghts_in(case) and time.monotonic() < deadline:
+    while not processes("liggghts", case) and time.monotonic() < deadline:
         time.sleep(0.2)
-    assert _liggghts_in(case), "LIGGGHTS did not start"
+    assert processes("liggghts", case), "LIGGGHTS did not start"
     runner.send_signal(signal.SIGKILL)
     runner.wait()
     deadline = time.monotonic() + 15
-    while _liggghts_in(case) and time.monotonic() < deadline:
+    while processes("liggghts", case) and time.monotonic() < deadline:
         time.sleep(0.2)
-    assert _liggghts_in(case) == []
+    assert processes("liggghts", case) == []

@@ -42,6 +42,13 @@ def test_fields_exist_and_conserve_mass(smoke):
         np.testing.assert_allclose(mass, one.total_mass.dropna("time"), rtol=1e-9)
 
 
+def test_only_swept_parameters_become_case_coordinates(smoke):
+    _, ds = smoke
+    assert json.loads(ds.attrs["swept_coordinates"]) == ["slope_deg"]
+    assert ds.thermo_time.dims == ("thermo_time",) and ds.kinetic_energy.dims == ("case", "thermo_time")
+    assert bool((ds.thermo_time.diff("thermo_time") > 0).all())  # the progress times, not one value per case
+
+
 def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smoke):
     _, ds = smoke
     for i in range(ds.sizes["case"]):

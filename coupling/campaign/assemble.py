@@ -84,7 +84,8 @@ def assemble(campaign: Campaign) -> xr.Dataset:
         )
     ds.coords["packing"] = ("case", np.array([c.packing for c, _ in done]))
     ds = ds.assign(_case_measures(ds).data_vars)
-    swept = [str(n) for n in fields.coords if n not in ("case", "case_id", "time", "x", "force_time", "seed")]
+    # the swept scene parameters: the per-case coordinates that open_cases added (not the time axes)
+    swept = [str(n) for n, c in fields.coords.items() if c.dims == ("case",) and n not in ("case", "case_id", "seed")]
     ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], swept)
     ds = ds.assign(_packing_statistics(ds).data_vars)
     ds["count"].attrs = {"units": "1", "long_name": "packings of the case that finished"}

@@ -162,20 +162,18 @@ class CaseDirectory:
             raise ValueError(f"{self.path / self.RECORD}: not a deck record (a JSON object with a case_id)")
         return record
 
-    def run_record(self) -> dict:
-        """The outcome of the last LIGGGHTS run (``run.json``).
+    def run_record(self) -> dict | None:
+        """The outcome of the last LIGGGHTS run (``run.json``), or None if the case has not been run.
 
         Raises
         ------
-        FileNotFoundError
-            The case has not been run.
         ValueError
             It is not a run record (a JSON object with ``status``, ``wall_time``,
             ``cpu_time`` and ``liggghts_version``).
         """
-        if not self.exists(self.RUN):
-            raise FileNotFoundError(f"{self.path}: not run yet (no {self.RUN}; wallimpact simulate)")
-        run = self.read_json(self.RUN)
+        run = self.read_json(self.RUN, missing_ok=True)
+        if run is None:
+            return None
         missing = [
             k
             for k in ("status", "wall_time", "cpu_time", "liggghts_version")
@@ -205,36 +203,40 @@ class CaseDirectory:
                 return f"{name} is not the file that was written (size or checksum differ)"
         return None
 
-    def scene(self) -> Scene:
-        """The case's scene, after checking that ``scene.json`` still hashes to the deck's case id.
-
-        Raises
-        ------
-        ValueError
-            ``scene.json`` is invalid or was changed after the deck was written.
-        """
-        problem = self.problem()
-        if problem:
-            raise ValueError(f"{self.path}: {problem}")
-        return scene_from_dict(self.read_json(self.SCENE))
-
-    def problem(self, expected_id: str | None = None) -> str | None:
-        """What is wrong with the case's identity, or None.
+    def scene(self, expected_id: str | None = None) -> Scene:
+        """The case's scene, once its identity is checked.
 
         ``scene.json`` must be a valid scene that hashes to the case id in
         ``deck.json`` and, when given, to ``expected_id`` (a campaign's case
         directory is named by it).
+
+        Raises
+        ------
+        ValueError
+            What is wrong, in one line (``scene.json`` invalid, missing, or
+            changed after the deck was written).
         """
         try:
             data = self.read_json(self.SCENE)
             record = self.record()
-            actual = scene_from_dict(data).case_id()
-        except (OSError, ValueError) as err:  # ConfigError is a ValueError
-            return str(err) if not isinstance(err, ConfigError) else f"{self.SCENE} is not a valid scene: {err}"
+            scene = scene_from_dict(data)
+        except ConfigError as err:
+            raise ValueError(f"{self.SCENE} is not a valid scene: {err}") from None
+        except OSError as err:
+            raise ValueError(str(err)) from None
+        actual = scene.case_id()
         if record.get("case_id") != actual:
-            return f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck"
+            raise ValueError(f"{self.SCENE} hashes to {actual}, not to the case id {record.get('case_id')} of its deck")
         if expected_id is not None and actual != expected_id:
-            return f"{self.SCENE} hashes to {actual}, not to its directory's case id {expected_id}"
+            raise ValueError(f"{self.SCENE} hashes to {actual}, not to its directory's case id {expected_id}")
+        return scene
+
+    def problem(self, expected_id: str | None = None) -> str | None:
+        """What is wrong with the case's identity (see :meth:`scene`), or None."""
+        try:
+            self.scene(expected_id)
+        except ValueError as err:
+            return str(err)
         return None
 
     def clear_products(self) -> list[str]:

@@ -429,20 +429,22 @@ def deck_record(scene: Scene) -> dict:
     }
 
 
-def case_problem(directory: str | Path, expected_id: str | None = None) -> str | None:
-    """What makes a case directory differ from what its scene renders, or None.
+def verified_scene(directory: str | Path, expected_id: str | None = None) -> Scene:
+    """The scene of a case directory, once the directory is checked to be exactly what that scene renders.
 
-    The identity checks of :meth:`CaseDirectory.problem`, then: ``deck.json``,
-    ``in.liggghts`` and every mesh are exactly what ``scene.json`` renders now.
-    A case that fails is to be written again, never run or converted as it is.
+    The identity checks of :meth:`CaseDirectory.scene`, then: ``deck.json``,
+    ``in.liggghts`` and every mesh are what ``scene.json`` renders now.  A case
+    that fails is to be written again, never run or converted as it is.
+
+    Raises
+    ------
+    ValueError
+        What differs, in one line.
     """
     case = CaseDirectory(directory)
-    problem = case.problem(expected_id)
-    if problem is not None:
-        return problem
-    scene = case.scene()
+    scene = case.scene(expected_id)
     if case.record() != json.loads(json.dumps(deck_record(scene))):
-        return f"{case.RECORD} is not the record of the deck its scene renders"
+        raise ValueError(f"{case.RECORD} is not the record of the deck its scene renders")
     expected = {case.DECK: render_deck(scene)}
     expected |= {m.file: stl_text(m.name, list(m.rectangles), max_tile=scene.geometry.width) for m in meshes(scene)}
     for name, text in expected.items():
@@ -452,7 +454,16 @@ def case_problem(directory: str | Path, expected_id: str | None = None) -> str |
         except OSError:
             same = False
         if not same:
-            return f"{name} is missing or not what its scene renders"
+            raise ValueError(f"{name} is missing or not what its scene renders")
+    return scene
+
+
+def case_problem(directory: str | Path, expected_id: str | None = None) -> str | None:
+    """What makes a case directory differ from what its scene renders (see :func:`verified_scene`), or None."""
+    try:
+        verified_scene(directory, expected_id)
+    except ValueError as err:
+        return str(err)
     return None
 
 

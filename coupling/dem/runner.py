@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import case_problem
+from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import diagnose, latest_simulated_time, liggghts_version
 
 log = logging.getLogger(__name__)
@@ -181,11 +181,12 @@ def run_case(
         raise FileNotFoundError(f"{case_dir} holds no deck and deck record: write the case first (wallimpact deck)")
     if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
         raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
-    problem = case_problem(case.path)
-    if problem is not None:
-        raise ValueError(f"{case_dir}: {problem}: write the case again (wallimpact deck --force)")
+    try:
+        scene = verified_scene(case.path)
+    except ValueError as err:
+        raise ValueError(f"{case_dir}: {err}: write the case again (wallimpact deck --force)") from None
+    scene.check_ranks(ranks)
     record = case.record()
-    case.scene().check_ranks(ranks)
     cmd = command(ranks, liggghts=liggghts, mpirun=mpirun)
     case.clear_products()  # the outputs of an earlier run (named files only)
     start = time.monotonic()

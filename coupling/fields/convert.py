@@ -26,7 +26,7 @@ import xarray as xr
 
 from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import case_problem
+from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
@@ -169,19 +169,21 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise FileNotFoundError(f"{case_dir}: no such case directory")
     if not case.is_case():
         raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
-    problem = case_problem(case.path)
-    if problem is not None:
-        raise ValueError(f"{case_dir}: {problem}: write the case again (wallimpact deck --force) and rerun it")
-    if not case.exists(case.RUN):
-        raise ValueError(f"{case_dir}: no successful run to convert (not run yet: wallimpact simulate)")
+    try:
+        scene = verified_scene(case.path)
+    except ValueError as err:
+        raise ValueError(f"{case_dir}: {err}: write the case again (wallimpact deck --force) and rerun it") from None
     run = case.run_record()
-    if run["status"] != "success":
-        raise ValueError(f"{case_dir}: no successful run to convert (the last run: {run['status']})")
-    scene = case.scene()
+    if run is None or run["status"] != "success":
+        last = f"the last run: {run['status']}" if run else "not run yet: wallimpact simulate"
+        raise ValueError(f"{case_dir}: no successful run to convert ({last})")
     settings.check_scene(scene)
     record = case.record()
     if not record["dump_steps"]:
         raise ValueError(f"{case_dir}: the scene dumps no particles (outputs.dump_interval = 0)")
+    thermo = thermo_series(case / case.LOG)
+    if not thermo["time"]:
+        raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
     d50 = scene.d50
     g = scene.geometry
     wall = g.chute_length
@@ -281,30 +283,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         values = np.array([s[name] for s in frames_out["scalars"]])
         data[name] = xr.DataArray(values, dims="time", attrs=attrs_of(name))
     data["particle_count"] = data["particle_count"].astype(np.int64).assign_attrs(attrs_of("particle_count"))
-    ds = xr.Dataset(
-        data,
-        coords={
-            "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
-            "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
-        },
-    )
-    ds.attrs.update({"d50_m": d50, "cell_length_m": float(grid.widths[0])})
-    for window, suffix in ((settings.window, ""), (None, "_section")):
-        upstream = incoming_flow(ds, window)
-        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
-    thermo = thermo_series(case / case.LOG)
-    if not thermo["time"]:
-        raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
-    energy = xr.DataArray(
-        thermo["kinetic_energy"],
-        dims="thermo_time",
-        attrs=attrs_of("kinetic_energy"),
-        coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))},
-    )
-    ds = xr.merge(
-        [ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override"
-    )
-    ds.attrs = {
+    attrs = {
         "Conventions": "CF-1.8",
         "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",
         "case_id": record["case_id"],
@@ -320,6 +299,23 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         "dem_cpu_time_s": run["cpu_time"],
         "conversion_time_s": elapsed,
     }
+    coords = {
+        "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
+        "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
+    }
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
+    for window, suffix in ((settings.window, ""), (None, "_section")):
+        upstream = incoming_flow(ds, window)
+        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
+    energy = xr.DataArray(
+        thermo["kinetic_energy"],
+        dims="thermo_time",
+        attrs=attrs_of("kinetic_energy"),
+        coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))},
+    )
+    ds = xr.merge(  # the attributes are the fields' (the first)
+        [ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override"
+    )
     return ds
 
 
