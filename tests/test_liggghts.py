@@ -131,7 +131,7 @@ def test_a_failing_deck_is_reported_with_its_reason_and_log_tail(tmp_path, monke
     write_case(load_scene(PILE), tmp_path)
     deck = tmp_path / "in.liggghts"
     deck.write_text(deck.read_text().replace("pair_coeff      * *", "pair_coeff      * * nonsense_model"))
-    monkeypatch.setattr(runner, "case_problem", lambda *args, **kwargs: None)  # run the hand-broken deck anyway
+    monkeypatch.setattr(runner, "verified_scene", lambda *args, **kwargs: load_scene(PILE))  # run it anyway
     result = run_case(tmp_path)
     assert result.status == "failure"
     assert result.reason.startswith("ERROR")
