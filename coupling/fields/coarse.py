@@ -39,15 +39,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import erf
+
+from coupling.fields import _coarse_loops as loops
 
 KERNELS = ("heaviside", "lucy", "gaussian")
 THICKNESS_RULES = ("cumulative", "top")
 #: Cumulative-mass fraction of the base (the surface is at 1 - this).
 BASE_FRACTION = 0.02
-_MAX_STEPS = 100
-_MASS_TOLERANCE = 1e-13  # relative, on the cumulative mass
-_HEIGHT_TOLERANCE = 1e-13  # m
 
 
 @dataclass(frozen=True)
@@ -87,21 +85,135 @@ def support_radius(kernel: str, width: float) -> float:
     return {"heaviside": 0.0, "lucy": width, "gaussian": 3.0 * width}[kernel]
 
 
-def _cdf(kernel: str, s: np.ndarray, width: float) -> np.ndarray:
-    """Cumulative distribution of the kernel at offset ``s`` (m) from its centre."""
-    if kernel == "lucy":
-        u = np.minimum(np.abs(s) / width, 1.0)
-        half = 1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u)))
-        return 0.5 + np.copysign(half, s)
-    limit = erf(3.0 / math.sqrt(2.0))
-    return 0.5 + 0.5 * np.clip(erf(s / (width * math.sqrt(2.0))) / limit, -1.0, 1.0)
+class Workspace:
+    """Scratch arrays reused from frame to frame, grown on demand.
+
+    A conversion passes one workspace to every frame, so that the compiled
+    loops write into memory that is already paged in instead of asking the
+    system for fresh pages each frame (measured: a third of the time of a
+    2 900-particle frame).  It holds about ``8 * (span + 10)`` bytes per
+    particle of the largest frame, ``span`` the cells a kernel reaches (10 for
+    the default lucy kernel: 160 bytes per particle).
+    """
+
+    def __init__(self) -> None:
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def array(self, name: str, size: int, dtype: type = float) -> np.ndarray:
+        """A scratch array of exactly ``size`` elements (its contents are left over from earlier use)."""
+        held = self._arrays.get(name)
+        if held is None or held.size < size or held.dtype != dtype:
+            held = np.empty(max(size, 16) + size // 4, dtype=dtype)
+            self._arrays[name] = held
+        return held[:size]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held."""
+        return sum(a.nbytes for a in self._arrays.values())
+
+
+@dataclass(frozen=True)
+class _SortedFrame:
+    """One frame's particles in cell and height order, with their kernel windows and the cell sums."""
+
+    z: np.ndarray
+    r: np.ndarray
+    m: np.ndarray
+    first: np.ndarray
+    window: np.ndarray
+    span: int
+    cell_start: np.ndarray
+    reach: int
+    slack: float
+    sums: tuple[np.ndarray, ...]  # weighted mass, momentum, volume per cell
+
+    def layers(self, work: Workspace) -> tuple[np.ndarray, np.ndarray]:
+        """Base and surface of each cell by the cumulative rule, m (NaN without mass)."""
+        cells = self.cell_start.size - 1
+        base, surface = np.empty(cells), np.empty(cells)
+        loops.layer_heights_sorted(
+            self.z,
+            self.r,
+            self.m,
+            self.first,
+            self.window,
+            self.span,
+            self.cell_start,
+            self.reach,
+            self.slack,
+            self.sums[0],
+            BASE_FRACTION,
+            base,
+            surface,
+        )
+        return base, surface
+
+    def thickness(self, rule: str, work: Workspace) -> np.ndarray:
+        """Thickness of each cell by the rule, m (0 without mass)."""
+        if rule == "top":
+            tops = np.empty(self.cell_start.size - 1)
+            loops.cell_tops(self.z, self.r, self.first, self.window, self.span, tops)
+            return tops
+        base, surface = self.layers(work)
+        h = (surface - base) / (1.0 - 2.0 * BASE_FRACTION)
+        return np.where(np.isnan(h), 0.0, h)
+
+
+def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, int, int]:
+    """Kernel code, support radius (m), window length and reach (cells) of a kernel on a grid."""
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {', '.join(KERNELS)}; got {kernel!r}")
+    if kernel == "heaviside":
+        return 0, 0.0, 1, 0
+    lo, hi = grid.edges[0], grid.edges[-1]
+    reach = support_radius(kernel, width)
+    if not 0 < reach <= 0.5 * (hi - lo):
+        raise ValueError(f"kernel support {reach:g} m must be positive and at most half the grid length {hi - lo:g} m")
+    cells = math.ceil(reach / grid.widths.min())
+    code = loops.LUCY if kernel == "lucy" else loops.GAUSSIAN
+    return code, reach, 2 * cells + 2, cells + 1
+
+
+def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: Workspace) -> _SortedFrame:
+    """Sort, weight and sum one frame's particles (see :mod:`coupling.fields._coarse_loops`)."""
+    code, support, span, reach = _kernel_setup(grid, kernel, width)
+    count, cells = x.size, grid.size
+    x, z, r, m, vx = (np.ascontiguousarray(a, dtype=float) for a in (x, z, r, m, vx))
+    key = work.array("key", count, np.int64)
+    order = work.array("order", count, np.int64)
+    cell_start = work.array("cell_start", cells + 1, np.int64)
+    loops.own_cells(x, grid.edges, key)
+    slack = loops.sort_particles(
+        key,
+        z,
+        r,
+        cells,
+        order,
+        cell_start,
+        work.array("which", count, np.int64),
+        work.array("bins", max(4 * count + 17, cells + 1), np.int64),
+    )
+    xs, zs, rs, ms, vs = (
+        np.take(a, order, out=work.array(f"sorted_{i}", count)) for i, a in enumerate((x, z, r, m, vx))
+    )
+    first = work.array("first", count, np.int64)
+    window = work.array("window", count * span)
+    sums = (np.zeros(cells), np.zeros(cells), np.zeros(cells))
+    cdf = work.array("cdf", span + 1)
+    loops.kernel_pass(
+        xs, ms, vs, sphere_volume(rs), grid.edges, code, float(width), support, span, first, window, cdf, sums
+    )
+    return _SortedFrame(zs, rs, ms, first, window, span, cell_start, reach, slack, sums)
 
 
 def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fractions of each particle's kernel in each cell, as sparse ``(particle, cell, weight)`` triples.
 
     Every particle's weights sum to one (to rounding): kernels are folded back
-    at the grid ends (see the module docstring).
+    at the grid ends (see the module docstring).  Each (particle, cell) pair
+    with a positive weight appears once; the mirror images' shares are added to
+    the particle's own.
 
     Parameters
     ----------
@@ -119,136 +231,116 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     particle, cell : ndarray of int
     weight : ndarray of float
     """
-    if kernel not in KERNELS:
-        raise ValueError(f"kernel must be one of {', '.join(KERNELS)}; got {kernel!r}")
-    x = np.asarray(x, dtype=float)
-    n = grid.size
-    lo, hi = grid.edges[0], grid.edges[-1]
-    if kernel == "heaviside":
-        cell = np.clip(np.searchsorted(grid.edges, x, side="right") - 1, 0, n - 1)
-        return np.arange(x.size), cell, np.ones(x.size)
-    reach = support_radius(kernel, width)
-    if not 0 < reach <= 0.5 * (hi - lo):
-        raise ValueError(f"kernel support {reach:g} m must be positive and at most half the grid length {hi - lo:g} m")
-    xc = np.clip(x, lo, hi)
-    span = math.ceil(2 * reach / grid.widths.min()) + 2
-    particles, cells, weights = [], [], []
-    near_lo = np.flatnonzero(xc - reach < lo)
-    near_hi = np.flatnonzero(xc + reach > hi)
-    everyone = np.arange(x.size)
-    # the particles, and the mirror images of those whose kernel crosses an end
-    for owner, centre in ((everyone, xc), (near_lo, 2 * lo - xc[near_lo]), (near_hi, 2 * hi - xc[near_hi])):
-        first = np.searchsorted(grid.edges, centre - reach, side="right") - 1
-        idx = first[:, None] + np.arange(span)
-        valid = (idx >= 0) & (idx < n)
-        safe = np.clip(idx, 0, n - 1)
-        w = _cdf(kernel, grid.edges[safe + 1] - centre[:, None], width) - _cdf(
-            kernel, grid.edges[safe] - centre[:, None], width
-        )
-        keep = valid & (w > 0)
-        rows = np.broadcast_to(owner[:, None], idx.shape)
-        particles.append(rows[keep])
-        cells.append(idx[keep])
-        weights.append(w[keep])
-    return np.concatenate(particles), np.concatenate(cells), np.concatenate(weights)
+    x = np.ascontiguousarray(x, dtype=float)
+    code, support, span, _reach = _kernel_setup(grid, kernel, width)
+    first = np.empty(x.size, dtype=np.int64)
+    window = np.empty(x.size * span)
+    ones = np.ones(x.size)
+    sums = tuple(np.zeros(grid.size) for _ in range(3))
+    loops.kernel_pass(
+        x, ones, ones, ones, grid.edges, code, float(width), support, span, first, window, np.empty(span + 1), sums
+    )
+    particle = np.repeat(np.arange(x.size), span)
+    cell = (first[:, None] + np.arange(span)).ravel()
+    keep = window > 0
+    return particle[keep], cell[keep], window[keep]
 
 
-def _sphere_cdf(zeta: np.ndarray) -> np.ndarray:
-    """Fraction of a sphere's volume below ``zeta`` radii from its centre."""
-    t = np.minimum(np.maximum(zeta, -1.0), 1.0)
-    return 0.25 * (t + 1.0) ** 2 * (2.0 - t)
-
-
-def _sphere_pdf(zeta: np.ndarray) -> np.ndarray:
-    """Derivative of :func:`_sphere_cdf` (per radius)."""
-    t = np.minimum(np.maximum(zeta, -1.0), 1.0)
-    return 0.75 * (1.0 - t * t)
+def _group_frame(group, groups: int, z, r, weight, work: Workspace) -> _SortedFrame:
+    """One contribution per entry, each wholly in its group, sorted as the particles of a frame."""
+    weight = np.asarray(weight, dtype=float)
+    keep = weight > 0
+    group = np.ascontiguousarray(np.asarray(group)[keep], dtype=np.int64)
+    if group.size and not (group.min() >= 0 and group.max() < groups):
+        raise ValueError(f"groups must lie in [0, {groups}); got {group.min()} to {group.max()}")
+    # a grid whose cell j is group j, and contributions placed at the cells' centres
+    grid = Grid(np.arange(groups + 1, dtype=float))
+    return _sorted_frame(
+        group + 0.5,
+        np.asarray(z)[keep],
+        np.asarray(r)[keep],
+        weight[keep],
+        np.zeros(group.size),
+        grid,
+        "heaviside",
+        1.0,
+        work,
+    )
 
 
 def layer_heights(
-    group: np.ndarray, groups: int, z: np.ndarray, r: np.ndarray, weight: np.ndarray, fractions: tuple[float, ...]
-) -> np.ndarray:
-    """Heights below which given fractions of each group's (weighted) sphere mass lie, m.
+    group: np.ndarray, groups: int, z: np.ndarray, r: np.ndarray, weight: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Heights of the base and the surface of each group's (weighted) sphere mass, by the cumulative rule, m.
 
-    The cumulative mass of a group is a monotone piecewise cubic in height; each
+    The base and the surface are where the cumulative mass reaches
+    :data:`BASE_FRACTION` and ``1 - BASE_FRACTION`` of the group's mass.  The
+    cumulative mass of a group is a monotone piecewise cubic in height; each
     root is found by Newton steps kept inside a shrinking bracket, with a
-    bisection step wherever Newton would leave it, to rounding.
+    bisection step wherever Newton would leave it, to rounding (relative mass
+    1e-13 or 1e-13 m).  Where the cumulative mass is flat at the target (a gap
+    between spheres), any height in the gap is a root.
 
     Parameters
     ----------
     group : ndarray of int
-        Group (cell) of each contribution.
+        Group (cell) of each contribution, in ``[0, groups)``.
     groups : int
         Number of groups.
     z, r, weight : ndarray
         Centre height, radius and mass weight of each contribution.
-    fractions : tuple of float
-        Cumulative fractions in (0, 1).
+
+    Returns
+    -------
+    base, surface : ndarray
+        Shape (groups,); NaN for groups without mass.
+    """
+    work = Workspace()
+    return _group_frame(group, groups, z, r, weight, work).layers(work)
+
+
+def thickness(
+    group: np.ndarray,
+    groups: int,
+    z: np.ndarray,
+    r: np.ndarray,
+    weight: np.ndarray,
+    rule: str = "cumulative",
+    workspace: Workspace | None = None,
+) -> np.ndarray:
+    """Flow thickness of each group by the given rule (see the module docstring), m; 0 without mass.
+
+    Parameters
+    ----------
+    group : ndarray of int
+        Group of each contribution, in ``[0, groups)``.
+    groups : int
+        Number of groups.
+    z, r, weight : ndarray
+        Centre height, radius and mass weight of each contribution.
+    rule : {"cumulative", "top"}
+        Thickness rule.
+    workspace : Workspace, optional
+        Scratch memory to reuse.
 
     Returns
     -------
     ndarray
-        Shape (len(fractions), groups); NaN for groups without mass.
+        Shape (groups,).
     """
-    k = len(fractions)
-    total = np.bincount(group, weights=weight, minlength=groups)
-    bottom = np.full(groups, np.inf)
-    top = np.full(groups, -np.inf)
-    np.minimum.at(bottom, group, z - r)
-    np.maximum.at(top, group, z + r)
-    filled = total > 0
-    bottom[~filled] = 0.0
-    top[~filled] = 0.0
-    # one root problem per (fraction, group), solved together; converged ones drop out
-    n = k * groups
-    rows = (np.arange(k)[:, None] * groups + group[None, :]).ravel()
-    zz, rr, ww = (np.tile(a, k) for a in (z, r, weight))
-    target = (np.asarray(fractions)[:, None] * total[None, :]).ravel()
-    low, high = np.tile(bottom, k), np.tile(top, k)
-    share = np.repeat(np.asarray(fractions, dtype=float), groups)
-    height = low + share * (high - low)  # start as if the density were uniform in height
-    solving = np.tile(filled, k)  # problems still being solved
-    settled = np.zeros(n)  # mass of the contributions wholly below a problem's bracket
-    for _ in range(_MAX_STEPS):
-        # keep only contributions that straddle their unsolved problem's bracket
-        wholly_below = zz + rr <= low[rows]
-        settled += np.bincount(rows[wholly_below], weights=ww[wholly_below], minlength=n)
-        keep = solving[rows] & ~wholly_below & (zz - rr < high[rows])
-        rows, zz, rr, ww = rows[keep], zz[keep], rr[keep], ww[keep]
-        live = np.flatnonzero(solving)
-        if live.size == 0:
-            break
-        zeta = (height[rows] - zz) / rr
-        below = settled + np.bincount(rows, weights=ww * _sphere_cdf(zeta), minlength=n)
-        slope = np.bincount(rows, weights=ww * _sphere_pdf(zeta) / rr, minlength=n)
-        miss = target - below
-        done = (np.abs(miss) <= _MASS_TOLERANCE * target) | (high - low <= _HEIGHT_TOLERANCE)
-        under = miss > 0
-        low = np.where(solving & under, height, low)
-        high = np.where(solving & ~under, height, high)
-        trial = height + np.divide(miss, slope, out=np.full(n, np.inf), where=slope > 0)
-        inside = (trial > low) & (trial < high)
-        step = np.where(inside, trial, 0.5 * (low + high))  # Newton inside the bracket, else bisect
-        height = np.where(solving & ~done, step, height)
-        solving &= ~done
-    out = height.reshape(k, groups)
-    out[:, ~filled] = np.nan
-    return out
-
-
-def thickness(
-    group: np.ndarray, groups: int, z: np.ndarray, r: np.ndarray, weight: np.ndarray, rule: str = "cumulative"
-) -> np.ndarray:
-    """Flow thickness of each group by the given rule (see the module docstring), m; 0 without mass."""
     if rule not in THICKNESS_RULES:
         raise ValueError(f"thickness rule must be one of {', '.join(THICKNESS_RULES)}; got {rule!r}")
-    if rule == "top":
-        top = np.zeros(groups)
-        np.maximum.at(top, group[weight > 0], (z + r)[weight > 0])
-        return top
-    base, surface = layer_heights(group, groups, z, r, weight, (BASE_FRACTION, 1.0 - BASE_FRACTION))
-    h = (surface - base) / (1.0 - 2.0 * BASE_FRACTION)
-    return np.where(np.isnan(h), 0.0, h)
+    work = workspace or Workspace()
+    return _group_frame(group, groups, z, r, weight, work).thickness(rule, work)
+
+
+def cell_thickness(
+    x: np.ndarray, z: np.ndarray, r: np.ndarray, mass: np.ndarray, grid: Grid, workspace: Workspace | None = None
+) -> np.ndarray:
+    """Cumulative-rule thickness per cell of particles each wholly in the cell of its centre, m; 0 where empty."""
+    work = workspace or Workspace()
+    zero = np.zeros(np.size(x))
+    return _sorted_frame(x, z, r, mass, zero, grid, "heaviside", 0.0, work).thickness("cumulative", work)
 
 
 @dataclass(frozen=True)
@@ -287,6 +379,7 @@ def depth_averaged_fields(
     kernel: str,
     kernel_width: float,
     rule: str = "cumulative",
+    workspace: Workspace | None = None,
 ) -> Fields:
     """Coarse-grain one frame of particles into depth-averaged fields along the chute.
 
@@ -304,19 +397,21 @@ def depth_averaged_fields(
         As in :func:`kernel_weights`.
     rule : {"cumulative", "top"}
         Thickness rule.
+    workspace : Workspace, optional
+        Scratch memory to reuse (pass the same one for every frame of a run).
 
     Returns
     -------
     Fields
     """
-    p, c, w = kernel_weights(x, grid, kernel, kernel_width)
+    if rule not in THICKNESS_RULES:
+        raise ValueError(f"thickness rule must be one of {', '.join(THICKNESS_RULES)}; got {rule!r}")
+    work = workspace or Workspace()
+    frame = _sorted_frame(x, z, radius, mass, vx, grid, kernel, kernel_width, work)
     n = grid.size
     area = grid.widths * width_y
-    mw = w * mass[p]
-    mass_pa = np.bincount(c, weights=mw, minlength=n) / area
-    momentum_pa = np.bincount(c, weights=mw * vx[p], minlength=n) / area
-    volume_pa = np.bincount(c, weights=w * sphere_volume(radius[p]), minlength=n) / area
-    h = thickness(c, n, z[p], radius[p], mw, rule)
+    mass_pa, momentum_pa, volume_pa = (a / area for a in frame.sums)
+    h = frame.thickness(rule, work)
     carried = mass_pa > 0
     u = np.divide(momentum_pa, mass_pa, out=np.full(n, np.nan), where=carried)
     phi = np.divide(volume_pa, h, out=np.zeros(n), where=h > 0)

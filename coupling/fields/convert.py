@@ -32,6 +32,7 @@ from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
     KERNELS,
     THICKNESS_RULES,
+    Workspace,
     depth_averaged_fields,
     sphere_volume,
     support_radius,
@@ -194,6 +195,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     dt = record["timestep"]
     cos_a = math.cos(math.radians(g.slope_deg))
 
+    work = Workspace()  # scratch memory for every frame
     started = time.perf_counter()
     last_line = started
     frames_out: dict[str, list] = {
@@ -217,8 +219,9 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
             kernel=settings.kernel,
             kernel_width=kernel_width,
             rule=settings.thickness_rule,
+            workspace=work,
         )
-        runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50)
+        runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50, workspace=work)
         members = dead_zone_members(
             p["x"],
             p["y"],
@@ -231,7 +234,16 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
             gap=settings.contact_gap * d50,
         )
         dz = dead_zone_measures(
-            p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width, runup=runup
+            p["x"],
+            p["z"],
+            p["r"],
+            p["m"],
+            members,
+            grid=grid,
+            wall_x=wall,
+            width_y=g.width,
+            runup=runup,
+            workspace=work,
         )
         scalars = {
             "runup": runup,

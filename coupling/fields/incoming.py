@@ -15,6 +15,7 @@ With ``window_d50=None`` the window is the single cell just upstream of ``x_s``
 
 from __future__ import annotations
 
+import numpy as np
 import xarray as xr
 
 from coupling.fields.variables import attrs_of
@@ -40,23 +41,32 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None) -> xr.Dataset:
     """
     d50 = float(fields.attrs["d50_m"])
     dx = float(fields.attrs["cell_length_m"])
-    x, x_s = fields.x, fields.bore_position
+    bore = fields.bore_position
+    x = fields.x.values
+    x_s = bore.values[..., None]
     if window_d50 is None:
-        inside = x == x.where(x < x_s).max("x")
+        upstream = np.where(x < x_s, x, -np.inf).max(axis=-1, keepdims=True)
+        inside = (x == upstream) & np.isfinite(upstream)
     else:
         inside = (x >= x_s - window_d50 * d50) & (x < x_s)
-    mass = (fields.mass_per_area * dx).where(inside).sum("x")
-    h_dx = (fields.thickness * dx).where(inside).sum("x")
-    length = (inside * dx).sum("x")
+
+    def window_sum(name: str) -> np.ndarray:
+        values = fields[name].transpose(*bore.dims, "x").values
+        return np.where(inside, values * dx, 0.0).sum(axis=-1)
+
+    mass, h_dx = window_sum("mass_per_area"), window_sum("thickness")
+    length = inside.sum(axis=-1) * dx
     carried = mass > 0
-    h1 = (h_dx / length.where(length > 0)).where(carried, 0.0)
-    u1 = ((fields.momentum_per_area * dx).where(inside).sum("x") / mass.where(carried)).where(carried)
-    phi1 = ((fields.solid_volume_per_area * dx).where(inside).sum("x") / h_dx.where(h_dx > 0)).where(carried, 0.0)
+    h1 = np.divide(h_dx, length, out=np.zeros_like(h_dx), where=carried & (length > 0))
+    u1 = np.divide(window_sum("momentum_per_area"), mass, out=np.full_like(mass, np.nan), where=carried)
+    phi1 = np.divide(window_sum("solid_volume_per_area"), h_dx, out=np.zeros_like(h_dx), where=carried & (h_dx > 0))
     suffix = "" if window_d50 is not None else "_section"
+    coords = {name: c for name, c in bore.coords.items() if set(c.dims) <= set(bore.dims)}
     return xr.Dataset(
         {
-            "h1": h1.assign_attrs(attrs_of(f"h1{suffix}")),
-            "u1": u1.assign_attrs(attrs_of(f"u1{suffix}")),
-            "phi1": phi1.fillna(0.0).assign_attrs(attrs_of(f"phi1{suffix}")),
-        }
+            "h1": (bore.dims, h1, attrs_of(f"h1{suffix}")),
+            "u1": (bore.dims, u1, attrs_of(f"u1{suffix}")),
+            "phi1": (bore.dims, phi1, attrs_of(f"phi1{suffix}")),
+        },
+        coords=coords,
     )

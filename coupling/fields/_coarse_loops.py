@@ -1,0 +1,273 @@
+"""Compiled loops of the coarse-graining (:mod:`coupling.fields.coarse` holds the rules and the interface).
+
+One frame is coarse-grained in three passes over its particles, each linear in
+their number, writing into scratch arrays that the caller reuses from frame to
+frame:
+
+1. :func:`sort_particles`: the particles in order of their cell, and within a
+   cell in ascending order of height to within a tolerance (a counting sort
+   into height bins, then a stable counting sort by cell).
+2. :func:`kernel_pass`: each particle's kernel weights over the window of
+   cells it reaches (mirror images at the grid ends folded in), and the
+   weighted sums per cell.
+3. :func:`layer_heights_sorted`: per cell, the heights below which a given
+   share of the weighted sphere mass lies, by a bracketed Newton search.  The
+   mass below a height is read from the height-ordered runs of the cells within
+   the kernel's reach, from the bottom for the base and from the top for the
+   surface, stopping where the spheres start beyond the height: each search
+   reads only the spheres near its end of the layer.
+
+Every loop is written for exactness first: each weight is the kernel's
+cumulative distribution differenced at the two edges of a cell, and the cell of
+a position is exactly that of a search of the edges.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+LUCY, GAUSSIAN = 1, 2  # kernel codes (0: heaviside)
+MAX_STEPS = 100  # of a root search
+MASS_TOLERANCE = 1e-13  # relative, on the cumulative mass
+HEIGHT_TOLERANCE = 1e-13  # m
+_GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
+
+
+@njit(cache=True)
+def kernel_cdf(code, s, width):
+    """Cumulative distribution of the kernel at offset ``s`` (m) from its centre."""
+    if code == LUCY:
+        u = min(abs(s) / width, 1.0)
+        half = 1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u)))
+        return 0.5 + math.copysign(half, s)
+    return 0.5 + 0.5 * min(max(math.erf(s / (width * math.sqrt(2.0))) / _GAUSS_CUT, -1.0), 1.0)
+
+
+@njit(cache=True)
+def cell_of(edges, x):
+    """Index of the cell holding ``x`` (``edges[j] <= x < edges[j + 1]``), clipped to the grid.
+
+    A first guess from the mean cell length, corrected against the edges, so
+    that the answer is exactly that of a search of the edges.
+    """
+    n = edges.size - 1
+    j = int(min(max((x - edges[0]) * (n / (edges[n] - edges[0])), 0.0), n - 1.0))
+    while j > 0 and edges[j] > x:
+        j -= 1
+    while j < n - 1 and edges[j + 1] <= x:
+        j += 1
+    return j
+
+
+@njit(cache=True)
+def own_cells(x, edges, key):
+    """Fill ``key`` with the cell of each position, clipped to the grid."""
+    for p in range(x.size):
+        key[p] = cell_of(edges, x[p])
+
+
+@njit(cache=True)
+def sort_particles(key, z, r, cells, order, cell_start, which, bins):
+    """Order the particles by ``key`` (their cell, in ``[0, cells)``), each cell's by height to a tolerance.
+
+    Fills ``order`` (the particles in that order) and ``cell_start`` (``cells + 1``: cell ``c`` holds
+    ``order[cell_start[c]:cell_start[c + 1]]``) and returns the tolerance ``slack``: for particles ``i``
+    before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[j] + r[j] < z[i] + slack``.
+    ``which`` (one per particle) and ``bins`` (``4 * count + 17``, at least ``cells``) are scratch.
+    """
+    count = z.size
+    cell_start[:] = 0
+    if count == 0:
+        return 0.0
+    z_low = z.min()
+    span = z.max() - z_low
+    nbins = 4 * count + 16
+    step = max(0.5 * r.min(), span / (nbins - 1))
+    if not step > 0:
+        step = 1.0
+    nbins = min(nbins, int(span / step) + 2)
+    bins[: nbins + 1] = 0
+    for p in range(count):  # first by height bin ...
+        which[p] = min(int((z[p] - z_low) / step), nbins - 1)
+        bins[which[p] + 1] += 1
+    for b in range(nbins):
+        bins[b + 1] += bins[b]
+    for p in range(count):
+        order[bins[which[p]]] = p
+        bins[which[p]] += 1
+    for p in range(count):  # ... then, stably, by cell
+        cell_start[key[p] + 1] += 1
+    for c in range(cells):
+        cell_start[c + 1] += cell_start[c]
+    for c in range(cells):
+        bins[c] = cell_start[c]
+    for i in range(count):
+        p = order[i]
+        which[bins[key[p]]] = p
+        bins[key[p]] += 1
+    order[:count] = which[:count]
+    return r.max() + 2.0 * step
+
+
+@njit(cache=True)
+def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window, cdf, sums):
+    """Kernel weights of each particle over the cells it reaches, and their weighted sums per cell.
+
+    Particle ``p`` gives ``window[span * p + j]`` of itself to cell ``first[p] + j``, ``0 <= j < span``
+    (zero beyond its reach; its mirror images at the grid ends folded into the cells they fall in, each
+    share kept only where positive).  ``code`` 0 (heaviside): the particle is wholly in the cell of its
+    centre.  ``cdf`` (``span + 1``) is scratch.  ``sums`` is ``(mass, momentum, volume)`` per cell,
+    zeroed, to which the weighted sums are added.
+    """
+    mass, momentum, solid = sums
+    n = edges.size - 1
+    lo, hi = edges[0], edges[n]
+    for p in range(x.size):
+        base = span * p
+        for j in range(span):
+            window[base + j] = 0.0
+        if code == 0:
+            a = cell_of(edges, x[p])
+            window[base] = 1.0
+        else:
+            xc = min(max(x[p], lo), hi)
+            a = 0 if xc - reach < lo else cell_of(edges, xc - reach)
+            cells = min(n if xc + reach >= hi else cell_of(edges, xc + reach) + 1, a + span) - a
+            for image in range(3):
+                if image == 0:
+                    centre = xc
+                elif image == 1:
+                    if not xc - reach < lo:
+                        continue
+                    centre = 2.0 * lo - xc
+                else:
+                    if not xc + reach > hi:
+                        continue
+                    centre = 2.0 * hi - xc
+                if code == LUCY:  # written out, so that the loop is vectorised
+                    for j in range(cells + 1):
+                        s = edges[a + j] - centre
+                        u = min(abs(s) / width, 1.0)
+                        cdf[j] = 0.5 + math.copysign(1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u))), s)
+                else:
+                    for j in range(cells + 1):
+                        cdf[j] = kernel_cdf(code, edges[a + j] - centre, width)
+                for j in range(cells):
+                    window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
+        first[p] = a
+        mp, mv, vp = m[p], m[p] * vx[p], volume[p]
+        for j in range(min(span, n - a)):
+            w = window[base + j]
+            mass[a + j] += w * mp
+            momentum[a + j] += w * mv
+            solid[a + j] += w * vp
+
+
+@njit(cache=True)
+def cell_tops(z, r, first, window, span, tops):
+    """Fill ``tops`` (per cell) with the highest sphere top of the particles with a positive weight there, or 0."""
+    tops[:] = -np.inf
+    for p in range(z.size):
+        for j in range(span):
+            if window[span * p + j] > 0.0:
+                tops[first[p] + j] = max(tops[first[p] + j], z[p] + r[p])
+    for c in range(tops.size):
+        if tops[c] == -np.inf:
+            tops[c] = 0.0
+
+
+@njit(cache=True)
+def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack):
+    """Weighted sphere mass of cell ``g`` below ``height``, and its slope; heights times ``sign``.
+
+    Reads the height-ordered runs of the cells within ``reach`` cells of ``g``, from the bottom
+    (``sign`` 1) or from the top with heights mirrored (``sign`` -1), each up to the first sphere whose
+    centre lies ``slack`` beyond the height (it, and all after it, start beyond the height).
+    """
+    below = 0.0
+    slope = 0.0
+    cells = cell_start.size - 1
+    for c in range(max(g - reach, 0), min(g + reach + 1, cells)):
+        a, b = cell_start[c], cell_start[c + 1]
+        for i in range(b - a):
+            k = a + i if sign > 0 else b - 1 - i
+            centre = sign * z[k]
+            if centre - slack >= height:
+                break
+            j = g - first[k]
+            if j < 0 or j >= span:
+                continue
+            w = window[span * k + j] * m[k]
+            if not w > 0.0:
+                continue
+            zeta = (height - centre) / r[k]
+            if zeta >= 1.0:
+                below += w
+            elif zeta > -1.0:
+                below += w * 0.25 * (zeta + 1.0) ** 2 * (2.0 - zeta)
+                slope += w * 0.75 * (1.0 - zeta * zeta) / r[k]
+    return below, slope
+
+
+@njit(cache=True)
+def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack, total, fraction, base, surface):
+    """Heights of each cell's base and surface, where ``fraction`` and ``1 - fraction`` of its mass lie below.
+
+    The particles are sorted (:func:`sort_particles`, with ``slack``) and weighted (:func:`kernel_pass`,
+    ``total`` the weighted mass per cell); ``reach`` is the farthest, in cells, that a particle's window
+    reaches from its own cell.  Fills ``base`` and ``surface`` (NaN without mass).  Each root is found by
+    Newton steps kept inside a bracket (the extent of the spheres within reach, shrinking), with a
+    bisection step wherever Newton would leave it, until the mass misses by at most 1e-13 of the target,
+    the bracket is 1e-13 m wide, or a Newton step is so small (``step**2 < 1e-16 m * r_min``) that the
+    next one would be below about 1e-15 m (the cumulative mass bends on the scale of the radii).  The
+    search starts from the root of the cell before, where there is one in the bracket: neighbouring
+    cells have nearly the same base and surface.
+    """
+    cells = total.size
+    low_of = np.full(cells, np.inf)
+    high_of = np.full(cells, -np.inf)
+    for c in range(cells):
+        for k in range(cell_start[c], cell_start[c + 1]):
+            low_of[c] = min(low_of[c], z[k] - r[k])
+            high_of[c] = max(high_of[c], z[k] + r[k])
+    small = math.sqrt(1e-3 * HEIGHT_TOLERANCE * r.min()) if r.size else 0.0
+    previous = np.full(2, np.nan)
+    for g in range(cells):
+        if not total[g] > 0:
+            base[g] = np.nan
+            surface[g] = np.nan
+            previous[:] = np.nan
+            continue
+        bottom, top = np.inf, -np.inf
+        for c in range(max(g - reach, 0), min(g + reach + 1, cells)):
+            bottom = min(bottom, low_of[c])
+            top = max(top, high_of[c])
+        target = fraction * total[g]
+        for side in range(2):
+            sign = 1.0 if side == 0 else -1.0
+            low, high = (bottom, top) if side == 0 else (-top, -bottom)
+            height = previous[side]
+            if not low < height < high:
+                height = low + fraction * (high - low)  # as if the density were uniform in height
+            for _ in range(MAX_STEPS):
+                below, slope = _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack)
+                miss = target - below
+                if abs(miss) <= MASS_TOLERANCE * target or high - low <= HEIGHT_TOLERANCE:
+                    break
+                if miss > 0:
+                    low = height
+                else:
+                    high = height
+                step = miss / slope if slope > 0 else math.inf
+                if low < height + step < high:
+                    height += step
+                    if abs(step) < small:
+                        break
+                else:
+                    height = 0.5 * (low + high)
+            previous[side] = height
+        base[g] = previous[0]
+        surface[g] = -previous[1]

@@ -1,0 +1,1 @@
+"""Frozen reference implementations, used only as test oracles and benchmark baselines."""

@@ -1,0 +1,181 @@
+"""The compiled coarse-graining and dead-zone graph against the numpy implementation they replaced.
+
+The reference (``tests/reference/numpy_fields.py``) is the conversion's hot
+path as it stood before it was compiled.  On randomised frames (particles
+inside and beyond the grid, touching and apart, periodic and not) the compiled
+path must give the same answers to 1e-12:
+
+* kernel weights, mass, momentum, solid volume and velocity per cell: to 1e-12
+  relative (of the largest value of the field);
+* thickness by the cumulative rule: to 1e-12 of the layer, plus what the
+  reference's root search's own stopping rule allows (a cumulative mass within
+  1e-13 of its target, which is a height within ``1e-13 T / M'`` of the exact
+  root, or a bracket 1e-13 m wide); where the cumulative mass is flat at its
+  target (a gap between spheres), any height in the gap is a root, and the
+  compiled heights are checked to be roots;
+* the dead zone: the same particles, exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from coupling.fields import coarse, deadzone
+
+from reference import numpy_fields as ref
+
+L, W = 1.0, 0.1
+KERNELS = [("heaviside", 0.05), ("lucy", 0.03), ("lucy", 0.11), ("gaussian", 0.012), ("gaussian", 0.04)]
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def frame(seed: int, count: int, depth: float, beyond: bool) -> dict[str, np.ndarray]:
+    """A random frame: a layer ``depth`` thick, particles of 4-8 mm radius, some beyond the grid's ends."""
+    rng = np.random.default_rng(seed)
+    margin = 0.05 if beyond else 0.0
+    r = rng.uniform(0.004, 0.008, count)
+    return {
+        "x": rng.uniform(-margin, L + margin, count),
+        "y": rng.uniform(0.0, W, count),
+        "z": r + rng.uniform(0.0, depth, count),
+        "r": r,
+        "m": 2500.0 * coarse.sphere_volume(r),
+        "vx": rng.normal(1.0, 2.0, count),
+    }
+
+
+frames = st.builds(
+    frame,
+    seed=st.integers(0, 2**32 - 1),
+    count=st.integers(1, 400),
+    depth=st.sampled_from([0.0, 0.01, 0.05, 0.3]),
+    beyond=st.booleans(),
+)
+
+
+def dense_weights(particle, cell, weight, count, cells):
+    out = np.zeros((count, cells))
+    np.add.at(out, (particle, cell), weight)
+    return out
+
+
+def cumulative(height, group, groups, z, r, w):
+    """Mass below ``height[group]`` of each group and its slope, evaluated independently of both paths."""
+    t = np.clip((height[group] - z) / r, -1.0, 1.0)
+    below = np.bincount(group, weights=w * 0.25 * (t + 1) ** 2 * (2 - t), minlength=groups)
+    slope = np.bincount(group, weights=w * 0.75 * (1 - t * t) / r, minlength=groups)
+    return below, slope
+
+
+def root_tolerance(height, group, groups, z, r, w, target):
+    """How far the reference's stopping rule lets its height be from the exact root, m (inf if flat).
+
+    It stops where the mass misses its target by at most 1e-13 of it (a height within ``1e-13 T / M'``
+    of the root, doubled for safety) or where its bracket is at most 1e-13 m wide.
+    """
+    _, slope = cumulative(np.nan_to_num(height), group, groups, z, r, w)
+    return np.divide(2e-13 * target, slope, out=np.full(groups, np.inf), where=slope > 0) + 1e-13
+
+
+def assert_roots(height, fraction, group, groups, z, r, w):
+    """``height`` is where ``fraction`` of each group's mass lies below, to the stopping rule."""
+    total = np.bincount(group, weights=w, minlength=groups)
+    filled = total > 0
+    assert np.all(np.isnan(height[~filled])) and np.all(np.isfinite(height[filled]))
+    below, slope = cumulative(np.nan_to_num(height), group, groups, z, r, w)
+    miss = np.abs(below - fraction * total)[filled]
+    # a root to 1e-12 of the mass, or within the bracket's 1e-13 m of one
+    assert np.all(miss <= 1e-12 * total[filled] + slope[filled] * 2e-13 + 1e-300)
+
+
+@pytest.mark.parametrize(("kernel", "width"), KERNELS)
+@SETTINGS
+@given(particles=frames)
+def test_kernel_weights_equal_the_reference(kernel, width, particles):
+    grid = coarse.uniform_grid(0.0, L, width if kernel == "heaviside" else 0.01)
+    count = particles["x"].size
+    new = dense_weights(*coarse.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    old = dense_weights(*ref.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    np.testing.assert_allclose(new, old, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(("kernel", "width"), KERNELS)
+@pytest.mark.parametrize("rule", ["cumulative", "top"])
+@SETTINGS
+@given(particles=frames)
+def test_fields_equal_the_reference(kernel, width, rule, particles):
+    grid = coarse.uniform_grid(0.0, L, width if kernel == "heaviside" else 0.01)
+    p = particles
+    args = (p["x"], p["z"], p["r"], p["m"], p["vx"])
+    kwargs = {"grid": grid, "width_y": W, "kernel": kernel, "kernel_width": width, "rule": rule}
+    new = coarse.depth_averaged_fields(*args, **kwargs, workspace=coarse.Workspace())
+    old = ref.depth_averaged_fields(*args, **kwargs)
+    for name in ("mass", "momentum", "volume", "velocity"):
+        a, b = getattr(new, name), getattr(old, name)
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+        scale = np.nanmax(np.abs(b)) if np.any(np.isfinite(b)) else 0.0
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * scale, equal_nan=True, err_msg=name)
+    if rule == "top":
+        np.testing.assert_array_equal(new.thickness, old.thickness)
+        return
+    # the thickness: to 1e-12 of the layer plus the root searches' stopping tolerance
+    pa, c, w = ref.kernel_weights(p["x"], grid, kernel, width)
+    z, r, mw = p["z"][pa], p["r"][pa], w * p["m"][pa]
+    total = np.bincount(c, weights=mw, minlength=grid.size)
+    old_base, old_surface = ref.layer_heights(c, grid.size, z, r, mw, (0.02, 0.98))
+    slack = sum(
+        root_tolerance(h, c, grid.size, z, r, mw, share * total) for h, share in ((old_base, 0.02), (old_surface, 0.98))
+    )
+    allowed = 1e-12 * np.max(old.thickness, initial=0.0) + slack / 0.96
+    assert np.all(np.abs(new.thickness - old.thickness) <= allowed)
+
+
+@SETTINGS
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    count=st.integers(1, 60),
+    groups=st.integers(1, 6),
+    spread=st.sampled_from([0.0, 0.01, 1.0]),
+)
+def test_layer_heights_are_roots_and_equal_the_reference(seed, count, groups, spread):
+    """Sparse groups too: single spheres, gaps between spheres, weights spanning many decades."""
+    rng = np.random.default_rng(seed)
+    group = rng.integers(0, groups, count)
+    r = rng.uniform(0.001, 0.01, count)
+    z = rng.uniform(0.0, spread, count)
+    w = 10.0 ** rng.uniform(-6, 0, count)
+    base, surface = coarse.layer_heights(group, groups, z, r, w)
+    assert_roots(base, coarse.BASE_FRACTION, group, groups, z, r, w)
+    assert_roots(surface, 1 - coarse.BASE_FRACTION, group, groups, z, r, w)
+    old_base, old_surface = ref.layer_heights(group, groups, z, r, w, (0.02, 0.98))
+    total = np.bincount(group, weights=w, minlength=groups)
+    for new, old, share in ((base, old_base, 0.02), (surface, old_surface, 0.98)):
+        filled = total > 0
+        allowed = 1e-12 * np.max(r) + root_tolerance(old, group, groups, z, r, w, share * total)
+        assert np.all(np.abs(new - old)[filled] <= allowed[filled])
+
+
+@SETTINGS
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    count=st.integers(1, 500),
+    resting=st.sampled_from([0.3, 0.9, 1.0]),
+    periodic=st.booleans(),
+    width=st.sampled_from([0.03, 0.1, 0.3]),
+    packing=st.sampled_from([0.05, 0.2, 1.0]),
+)
+def test_dead_zone_equals_the_reference(seed, count, resting, periodic, width, packing):
+    """Random packings against a wall at x = 0.5 m: the same members, exactly (periodic widths too)."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(0.004, 0.008, count)
+    x = rng.uniform(0.5 - packing, 0.5 + 0.005, count)
+    y = rng.uniform(-0.5 * width, 1.5 * width, count) if periodic else rng.uniform(0, width, count)
+    z = rng.uniform(0.0, packing, count)
+    speed = np.where(rng.uniform(size=count) < resting, 0.0, 1.0)
+    kwargs = {"wall_x": 0.5, "width_y": width if periodic else None, "rest_speed": 0.05, "gap": 0.001}
+    new = deadzone.dead_zone_members(x, y, z, r, speed, **kwargs)
+    old = ref.dead_zone_members(x, y, z, r, speed, **kwargs)
+    np.testing.assert_array_equal(new, old)
