@@ -77,7 +77,8 @@ def uniform_grid(x_low: float, x_high: float, spacing: float) -> Grid:
 
 def sphere_volume(radius: np.ndarray) -> np.ndarray:
     """Volume of spheres of the given radii, m3."""
-    return (4.0 / 3.0 * math.pi) * np.asarray(radius) ** 3
+    r = np.asarray(radius)
+    return (4.0 / 3.0 * math.pi) * (r * r * r)
 
 
 def support_radius(kernel: str, width: float) -> float:

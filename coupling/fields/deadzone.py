@@ -18,8 +18,6 @@ The incoming flow upstream of the bore is :mod:`coupling.fields.incoming`.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -36,19 +34,38 @@ def _find(parent, i):
 
 
 @njit(cache=True)
+def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit):
+    """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``)."""
+    xi, yi, zi, ri = xs[i], ys[i] - shift, zs[i], rs[i] + gap
+    for j in range(first, last):  # the contacts first ...
+        dx = xs[j] - xi
+        dy = ys[j] - yi
+        dz = zs[j] - zi
+        contact = rs[j] + ri
+        hit[j - first] = dx * dx + dy * dy + dz * dz <= contact * contact
+    root = _find(parent, i)
+    for j in range(first, last):  # ... then the joins, the smaller tree under the larger
+        if hit[j - first]:
+            other = _find(parent, j)
+            if other != root:
+                if size[root] < size[other]:
+                    root, other = other, root
+                parent[other] = root
+                size[root] += size[other]
+
+
+@njit(cache=True)
 def _wall_cluster(x, y, z, r, touching_wall, period, gap):
     """Mask of the particles connected to the wall through contacts (``r_i + r_j + gap``), periodic in y if
     ``period > 0``.
 
-    A cell list of cells at least ``2 r_max + gap`` wide finds the candidate pairs; a union-find forest
-    joins the touching ones, with one node (the last) for the wall.
+    The particles are sorted into cells at least ``2 r_max + gap`` wide; each cell is compared with
+    itself and with the 13 neighbours of a half shell (so each pair of cells once), which lie in 5 runs
+    of consecutive cells in memory, the periodic image taken by shifting a run's y.  A union-find
+    forest (the smaller tree joined under the larger) joins the touching pairs, with one node (the
+    last) for the wall.
     """
     count = x.size
-    parent = np.arange(count + 1)
-    wall = count
-    for i in range(count):
-        if touching_wall[i]:
-            parent[_find(parent, i)] = _find(parent, wall)
     reach = 2.0 * r.max() + gap
     low = np.array([x.min(), y.min(), z.min()])
     extent = np.array([x.max() - low[0], y.max() - low[1], z.max() - low[2]])
@@ -60,18 +77,16 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
         if shape[0] * shape[1] * shape[2] <= 8 * count + 64:
             break
         size *= 2.0
-    ny = shape[1]
+    nx, ny, nz = shape[0], shape[1], shape[2]
     cell_y = period / ny if period > 0 else size
     key = np.empty(count, dtype=np.int64)
+    wrapped = y - period * np.floor(y / period) if period > 0 else y
     for i in range(count):
-        cx = min(int((x[i] - low[0]) / size), shape[0] - 1)
-        if period > 0:
-            cy = min(int((y[i] - period * math.floor(y[i] / period)) / cell_y), ny - 1)
-        else:
-            cy = min(int((y[i] - low[1]) / size), ny - 1)
-        cz = min(int((z[i] - low[2]) / size), shape[2] - 1)
-        key[i] = (cx * ny + cy) * shape[2] + cz
-    cells = shape[0] * shape[1] * shape[2]
+        cx = min(int((x[i] - low[0]) / size), nx - 1)
+        cy = min(int((wrapped[i] - (0.0 if period > 0 else low[1])) / cell_y), ny - 1)
+        cz = min(int((z[i] - low[2]) / size), nz - 1)
+        key[i] = (cx * ny + cy) * nz + cz
+    cells = nx * ny * nz
     start = np.zeros(cells + 1, dtype=np.int64)
     for i in range(count):
         start[key[i] + 1] += 1
@@ -79,58 +94,49 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
         start[c + 1] += start[c]
     order = np.empty(count, dtype=np.int64)  # the particles by cell, and their coordinates in that order
     fill = start[:cells].copy()
+    largest = 0
+    for c in range(cells):
+        largest = max(largest, start[c + 1] - start[c])
     for i in range(count):
         order[fill[key[i]]] = i
         fill[key[i]] += 1
-    xs, ys, zs, rs = x[order], y[order], z[order], r[order]
-    half = 0.5 * period if period > 0 else np.inf
-    if period > 0:
-        ys -= period * np.floor(ys / period)
-    # the y offsets of the neighbouring cells; across a period of one or two cells, each cell once
-    offsets = np.array([-1, 0, 1])
-    if period > 0 and ny <= 2:
-        offsets = np.arange(ny)
+    xs, ys, zs, rs = x[order], wrapped[order], z[order], r[order]
+    parent = np.arange(count + 1)  # a union-find forest over the sorted particles, the wall last
+    weight = np.ones(count + 1, dtype=np.int64)  # the size of each tree, at its root
+    wall = count
+    weight[wall] = count + 1  # the wall's tree stays the larger, so that it keeps its root
+    for i in range(count):
+        if touching_wall[order[i]]:
+            parent[_find(parent, i)] = wall
+    hit = np.empty(3 * largest + 1, dtype=np.bool_)
     for c in range(cells):
         if start[c] == start[c + 1]:
             continue
-        cz = c % shape[2]
-        cy = (c // shape[2]) % ny
-        cx = c // (shape[2] * ny)
-        for dx in range(-1, 2):
-            nx = cx + dx
-            if nx < 0 or nx >= shape[0]:
-                continue
-            for oy in offsets:
-                qy = cy + oy
-                if period > 0:
-                    qy %= ny
-                elif qy < 0 or qy >= ny:
+        cz = c % nz
+        cy = (c // nz) % ny
+        cx = c // (nz * ny)
+        z0, z1 = max(cz - 1, 0), min(cz + 1, nz - 1)
+        for i in range(start[c], start[c + 1]):
+            # this cell and the one above it, each pair once
+            _join_touching(i, i + 1, start[c + min(1, nz - 1 - cz) + 1], 0.0, xs, ys, zs, rs, gap, parent, weight, hit)
+            for dx, dy in ((0, 1), (1, -1), (1, 0), (1, 1)):  # the columns of three cells beside it
+                qx, qy = cx + dx, cy + dy
+                shift = 0.0
+                if qx >= nx:
                     continue
-                for dz in range(-1, 2):
-                    nz = cz + dz
-                    if nz < 0 or nz >= shape[2]:
+                if qy < 0 or qy >= ny:
+                    if not period > 0:
                         continue
-                    q = (nx * ny + qy) * shape[2] + nz
-                    if q < c:
-                        continue  # each pair of cells once
-                    for i in range(start[c], start[c + 1]):
-                        for j in range(max(start[q], i + 1) if q == c else start[q], start[q + 1]):
-                            ddx = xs[i] - xs[j]
-                            ddy = ys[i] - ys[j]
-                            if ddy > half:  # the nearest periodic image (ys within one period)
-                                ddy -= period
-                            elif ddy < -half:
-                                ddy += period
-                            ddz = zs[i] - zs[j]
-                            contact = rs[i] + rs[j] + gap
-                            if ddx * ddx + ddy * ddy + ddz * ddz <= contact * contact:
-                                a, b = _find(parent, order[i]), _find(parent, order[j])
-                                if a != b:
-                                    parent[a] = b
+                    shift = period if qy >= ny else -period
+                    qy %= ny
+                column = (qx * ny + qy) * nz
+                _join_touching(
+                    i, start[column + z0], start[column + z1 + 1], shift, xs, ys, zs, rs, gap, parent, weight, hit
+                )
     root = _find(parent, wall)
     out = np.zeros(count, dtype=np.bool_)
     for i in range(count):
-        out[i] = _find(parent, i) == root
+        out[order[i]] = _find(parent, i) == root
     return out
 
 
