@@ -1,17 +1,32 @@
-"""Conversion throughput for a real LIGGGHTS dump against the DEM time that produced it.
+"""Conversion throughput for real LIGGGHTS dumps, against the numpy path it replaced and the DEM time.
 
-Runs the shipped small impact scene (or reuses a finished case directory),
-then, in the same process, times (a) merely reading the dump's bytes with
-numpy, (b) reading it frame by frame, and (c) the whole conversion to fields,
-and prints particle-frames per second, MB/s, and the conversion's cost as a
-fraction of the DEM wall and CPU time.
+For each case (the shipped small impact by default, run here first; or finished
+case directories given with ``--case``), in the same process:
 
-Usage: ``python benchmarks/bench_convert.py [--case DIR] [--ranks 2] [--repeat 3]``
+1. the hot paths frame by frame (the frames read once beforehand): the
+   depth-averaged fields (kernel weights, cell sums, cumulative-rule thickness)
+   and the dead-zone contact graph, by the compiled path of the package and by
+   the numpy path it replaced (``tests/reference/numpy_fields.py``), and their
+   ratio;
+2. the whole conversion (``convert_case``: reading the dump, every frame's
+   fields and impact diagnostics, the logs, the dataset), median of repeats,
+   after one warm-up call (the first call of a process loads the compiled
+   loops from numba's cache, or compiles them: reported apart);
+3. the peak memory of a conversion: the largest resident size (``VmHWM``) of
+   a fresh process that converts the case, less that of one that only imports
+   the package;
+
+and prints particle-frames per second per core, and the conversion's cost
+against the DEM CPU time that produced the dump.
+
+Usage: ``python benchmarks/bench_convert.py [--case DIR ...] [--ranks 2] [--repeat 5]``
 """
 
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -22,58 +37,125 @@ from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
-from coupling.fields.convert import convert_case
+from coupling.fields import coarse, deadzone
+from coupling.fields.convert import Conversion, convert_case
 from coupling.fields.dump import iter_frames
 
-SCENE = Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "impact_small.toml"
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "campaigns" / "scenes" / "impact_small.toml"
+sys.path.insert(0, str(ROOT / "tests"))
+from reference import numpy_fields as reference  # noqa: E402  (the frozen numpy path, a test oracle)
+
+PEAK_RSS = """
+{body}
+print(next(line for line in open("/proc/self/status") if line.startswith("VmHWM")).split()[1])
+"""
 
 
-def timed(func, repeat):
-    times = []
+def peak_rss_mb(body: str) -> float:
+    """Largest resident size (MB) of a fresh Python process running ``body`` (its VmHWM, which exec resets)."""
+    out = subprocess.run([sys.executable, "-c", PEAK_RSS.format(body=body)], capture_output=True, text=True, check=True)
+    return int(out.stdout.split()[-1]) / 1024
+
+
+def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
+    """Seconds to compute every frame's fields and dead zone, by the compiled or the numpy path."""
+    d50, g = scene.d50, scene.geometry
+    width = settings.width * d50
+    grid = coarse.uniform_grid(0.0, g.chute_length, settings.spacing * d50)
+    fields = coarse.depth_averaged_fields if compiled else reference.depth_averaged_fields
+    members = deadzone.dead_zone_members if compiled else reference.dead_zone_members
+    work = {"workspace": coarse.Workspace()} if compiled else {}
+    start = time.perf_counter()
+    for x, y, z, r, m, vx, speed in frames:
+        fields(x, z, r, m, vx, grid=grid, width_y=g.width, kernel=settings.kernel, kernel_width=width, **work)
+        members(
+            x,
+            y,
+            z,
+            r,
+            speed,
+            wall_x=g.chute_length,
+            width_y=g.width,
+            rest_speed=settings.rest_speed,
+            gap=settings.contact_gap * d50,
+        )
+    return time.perf_counter() - start
+
+
+def bench_case(case: Path, repeat: int) -> None:
+    directory = CaseDirectory(case)
+    run = directory.read_json(directory.RUN)
+    record = directory.record()
+    scene = directory.scene()
+    dump = directory / directory.DUMP
+    size_mb = dump.stat().st_size / 1e6
+    frames = []
+    for frame in iter_frames(dump, record["dump_columns"]):
+        c = frame.columns
+        mass = scene.particles.density * coarse.sphere_volume(c["radius"])
+        speed = np.sqrt(c["vx"] ** 2 + c["vy"] ** 2 + c["vz"] ** 2)
+        frames.append((c["x"], c["y"], c["z"], c["radius"], mass, c["vx"], speed))
+    particle_frames = sum(f[0].size for f in frames)
+    settings = Conversion()
+
+    start = time.perf_counter()
+    convert_case(case)
+    first = time.perf_counter() - start
+    hot_new = np.array([hot_paths(frames, scene, settings, compiled=True) for _ in range(repeat)])
+    hot_old = np.array([hot_paths(frames, scene, settings, compiled=False) for _ in range(max(1, repeat // 2))])
+    whole = []
     for _ in range(repeat):
         start = time.perf_counter()
-        out = func()
-        times.append(time.perf_counter() - start)
-    return out, np.array(times)
+        convert_case(case)
+        whole.append(time.perf_counter() - start)
+    whole = np.array(whole)
+    conv = float(np.median(whole))
+    baseline = peak_rss_mb("import coupling.fields.convert")
+    converting = peak_rss_mb(f"from coupling.fields.convert import convert_case; convert_case({str(case)!r})")
+
+    def rate(seconds):
+        return particle_frames / seconds / 1e6
+
+    print(f"\n== {case}")
+    print(
+        f"dump: {size_mb:.1f} MB, {len(frames)} frames, {particle_frames:,} particle-frames "
+        f"({particle_frames // len(frames):,} particles)"
+    )
+    print(f"DEM run: {run['wall_time']:.2f} s wall, {run['cpu_time']:.2f} s CPU on {run['ranks']} rank(s)")
+    print(
+        f"hot paths, compiled : {np.median(hot_new):7.3f} s  ({rate(np.median(hot_new)):6.2f} M particle-frames/s; "
+        f"range {hot_new.min():.3f}-{hot_new.max():.3f} s)"
+    )
+    print(
+        f"hot paths, numpy    : {np.median(hot_old):7.3f} s  ({rate(np.median(hot_old)):6.2f} M particle-frames/s; "
+        f"range {hot_old.min():.3f}-{hot_old.max():.3f} s)"
+    )
+    print(f"hot paths speed-up  : {np.median(hot_old) / np.median(hot_new):7.1f} x")
+    print(
+        f"whole conversion    : {conv:7.3f} s  ({rate(conv):6.2f} M particle-frames/s, {size_mb / conv:.0f} MB/s; "
+        f"range {whole.min():.3f}-{whole.max():.3f} s; first call of the process {first:.3f} s)"
+    )
+    print(f"conversion peak memory : {converting - baseline:6.0f} MB above the {baseline:.0f} MB of the imports")
+    print(f"conversion / DEM CPU   : {100 * conv / run['cpu_time']:6.2f} %")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", help="a finished case directory to reuse (default: run the small impact)")
+    parser.add_argument("--case", nargs="+", help="finished case directories (default: run the small impact)")
     parser.add_argument("--ranks", type=int, default=2, help="ranks for the DEM run")
-    parser.add_argument("--repeat", type=int, default=3, help="timed repetitions")
+    parser.add_argument("--repeat", type=int, default=5, help="timed repetitions")
     args = parser.parse_args()
-
     if args.case:
-        case = Path(args.case)
+        cases = [Path(c) for c in args.case]
     else:
         case = write_case(load_scene(SCENE), Path(tempfile.mkdtemp(prefix="bench_convert_")))
         result = run_case(case, ranks=args.ranks)
         if not result.ok:
             raise SystemExit(f"DEM run failed: {result.reason}")
-    directory = CaseDirectory(case)
-    run = directory.read_json(directory.RUN)
-    record = directory.record()
-    dump = directory / directory.DUMP
-    size_mb = dump.stat().st_size / 1e6
-
-    _, t_bytes = timed(lambda: np.fromfile(dump, dtype=np.uint8).sum(), args.repeat)
-    frames, t_read = timed(lambda: sum(1 for _ in iter_frames(dump, record["dump_columns"])), args.repeat)
-    ds, t_convert = timed(lambda: convert_case(case), args.repeat)
-    particle_frames = int(ds.particle_count.sum())
-    conv = float(np.median(t_convert))
-
-    print(f"dump: {size_mb:.1f} MB, {frames} frames, {particle_frames:,} particle-frames")
-    print(f"DEM run: {run['wall_time']:.2f} s wall, {run['cpu_time']:.2f} s CPU on {run['ranks']} rank(s)")
-    print(f"read bytes with numpy : {np.median(t_bytes):7.3f} s  ({size_mb / np.median(t_bytes):8.0f} MB/s)")
-    print(f"read frames           : {np.median(t_read):7.3f} s  ({size_mb / np.median(t_read):8.0f} MB/s)")
-    print(
-        f"convert to fields     : {conv:7.3f} s  ({size_mb / conv:8.1f} MB/s, "
-        f"{particle_frames / conv / 1e6:.2f} M particle-frames/s; range {t_convert.min():.3f}-{t_convert.max():.3f} s)"
-    )
-    print(f"conversion / read bytes : {conv / np.median(t_bytes):8.1f} x")
-    print(f"conversion / DEM wall   : {100 * conv / run['wall_time']:8.1f} %")
-    print(f"conversion / DEM CPU    : {100 * conv / run['cpu_time']:8.1f} %")
+        cases = [case]
+    for case in cases:
+        bench_case(case, args.repeat)
 
 
 if __name__ == "__main__":

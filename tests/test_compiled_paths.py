@@ -12,7 +12,10 @@ path must give the same answers to 1e-12:
   1e-13 of its target, which is a height within ``1e-13 T / M'`` of the exact
   root, or a bracket 1e-13 m wide); where the cumulative mass is flat at its
   target (a gap between spheres), any height in the gap is a root, and the
-  compiled heights are checked to be roots;
+  compiled heights are checked to be roots.  The reference can stop after its
+  100 steps without converging (found by this test: a wide kernel over a sparse
+  layer, where its Newton steps crept); there the compiled heights, which halve
+  their bracket at least every other step, are checked to be roots;
 * the dead zone: the same particles, exactly.
 """
 
@@ -80,15 +83,19 @@ def root_tolerance(height, group, groups, z, r, w, target):
     return np.divide(2e-13 * target, slope, out=np.full(groups, np.inf), where=slope > 0) + 1e-13
 
 
-def assert_roots(height, fraction, group, groups, z, r, w):
-    """``height`` is where ``fraction`` of each group's mass lies below, to the stopping rule."""
+def is_root(height, fraction, group, groups, z, r, w):
+    """Where ``height`` is a height below which ``fraction`` of the group's mass lies (to 1e-12 of the mass,
+    or within 2e-13 m of such a height)."""
     total = np.bincount(group, weights=w, minlength=groups)
-    filled = total > 0
-    assert np.all(np.isnan(height[~filled])) and np.all(np.isfinite(height[filled]))
     below, slope = cumulative(np.nan_to_num(height), group, groups, z, r, w)
-    miss = np.abs(below - fraction * total)[filled]
-    # a root to 1e-12 of the mass, or within the bracket's 1e-13 m of one
-    assert np.all(miss <= 1e-12 * total[filled] + slope[filled] * 2e-13 + 1e-300)
+    return np.isfinite(height) & (np.abs(below - fraction * total) <= 1e-12 * total + slope * 2e-13 + 1e-300)
+
+
+def assert_roots(height, fraction, group, groups, z, r, w):
+    """``height`` is where ``fraction`` of each group's mass lies below, to the stopping rule; NaN without mass."""
+    filled = np.bincount(group, weights=w, minlength=groups) > 0
+    assert np.all(np.isnan(height[~filled]))
+    assert np.all(is_root(height, fraction, group, groups, z, r, w)[filled])
 
 
 @pytest.mark.parametrize(("kernel", "width"), KERNELS)
@@ -121,16 +128,23 @@ def test_fields_equal_the_reference(kernel, width, rule, particles):
     if rule == "top":
         np.testing.assert_array_equal(new.thickness, old.thickness)
         return
-    # the thickness: to 1e-12 of the layer plus the root searches' stopping tolerance
+    # the thickness: the compiled heights are roots, and equal the reference's to 1e-12 of the layer
+    # plus its stopping tolerance, wherever the reference's are roots (it may stop after 100 steps
+    # without converging: then only the compiled heights are checked)
     pa, c, w = ref.kernel_weights(p["x"], grid, kernel, width)
-    z, r, mw = p["z"][pa], p["r"][pa], w * p["m"][pa]
-    total = np.bincount(c, weights=mw, minlength=grid.size)
-    old_base, old_surface = ref.layer_heights(c, grid.size, z, r, mw, (0.02, 0.98))
-    slack = sum(
-        root_tolerance(h, c, grid.size, z, r, mw, share * total) for h, share in ((old_base, 0.02), (old_surface, 0.98))
-    )
-    allowed = 1e-12 * np.max(old.thickness, initial=0.0) + slack / 0.96
-    assert np.all(np.abs(new.thickness - old.thickness) <= allowed)
+    n, z, r, mw = grid.size, p["z"][pa], p["r"][pa], w * p["m"][pa]
+    total = np.bincount(c, weights=mw, minlength=n)
+    base, surface = coarse.layer_heights(c, n, z, r, mw)
+    assert_roots(base, 0.02, c, n, z, r, mw)
+    assert_roots(surface, 0.98, c, n, z, r, mw)
+    scale = 1e-12 * np.max(old.thickness, initial=0.0)
+    own = sum(root_tolerance(h, c, n, z, r, mw, share * total) for h, share in ((base, 0.02), (surface, 0.98)))
+    by_groups = np.nan_to_num((surface - base) / 0.96)
+    assert np.all(np.abs(new.thickness - by_groups) <= scale + own / 0.96)
+    old_base, old_surface = ref.layer_heights(c, n, z, r, mw, (0.02, 0.98))
+    converged = is_root(old_base, 0.02, c, n, z, r, mw) & is_root(old_surface, 0.98, c, n, z, r, mw)
+    slack = sum(root_tolerance(h, c, n, z, r, mw, s * total) for h, s in ((old_base, 0.02), (old_surface, 0.98)))
+    assert np.all((np.abs(new.thickness - old.thickness) <= scale + slack / 0.96)[converged])
 
 
 @SETTINGS
@@ -153,9 +167,9 @@ def test_layer_heights_are_roots_and_equal_the_reference(seed, count, groups, sp
     old_base, old_surface = ref.layer_heights(group, groups, z, r, w, (0.02, 0.98))
     total = np.bincount(group, weights=w, minlength=groups)
     for new, old, share in ((base, old_base, 0.02), (surface, old_surface, 0.98)):
-        filled = total > 0
+        converged = is_root(old, share, group, groups, z, r, w)  # the reference may stop unconverged
         allowed = 1e-12 * np.max(r) + root_tolerance(old, group, groups, z, r, w, share * total)
-        assert np.all(np.abs(new - old)[filled] <= allowed[filled])
+        assert np.all((np.abs(new - old) <= allowed)[converged])
 
 
 @SETTINGS
@@ -179,3 +193,19 @@ def test_dead_zone_equals_the_reference(seed, count, resting, periodic, width, p
     new = deadzone.dead_zone_members(x, y, z, r, speed, **kwargs)
     old = ref.dead_zone_members(x, y, z, r, speed, **kwargs)
     np.testing.assert_array_equal(new, old)
+
+
+def test_a_workspace_reused_across_frames_of_any_size_gives_the_fresh_answers():
+    """Scratch left over from a larger or a smaller frame must not leak into the next one."""
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    kwargs = {"grid": grid, "width_y": W, "kernel": "lucy", "kernel_width": 0.03}
+    work = coarse.Workspace()
+    for seed, count in enumerate((300, 5, 1000, 1, 200)):
+        p = frame(seed, count, 0.05, beyond=True)
+        args = (p["x"], p["z"], p["r"], p["m"], p["vx"])
+        reused = coarse.depth_averaged_fields(*args, **kwargs, workspace=work)
+        fresh = coarse.depth_averaged_fields(*args, **kwargs)
+        for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
+            np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name), err_msg=name)
+    span = coarse._kernel_setup(grid, "lucy", 0.03)[2]  # the window of cells a particle reaches
+    assert work.nbytes <= 1.25 * 8 * (span + 13) * 1000 + 4096  # bounded by the largest frame

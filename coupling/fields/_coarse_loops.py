@@ -27,7 +27,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from coupling.fields._jit import compiled
 
 LUCY, GAUSSIAN = 1, 2  # kernel codes (0: heaviside)
 MAX_STEPS = 100  # of a root search
@@ -36,7 +37,7 @@ HEIGHT_TOLERANCE = 1e-13  # m
 _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
 
 
-@njit(cache=True)
+@compiled
 def kernel_cdf(code, s, width):
     """Cumulative distribution of the kernel at offset ``s`` (m) from its centre."""
     if code == LUCY:
@@ -46,7 +47,7 @@ def kernel_cdf(code, s, width):
     return 0.5 + 0.5 * min(max(math.erf(s / (width * math.sqrt(2.0))) / _GAUSS_CUT, -1.0), 1.0)
 
 
-@njit(cache=True)
+@compiled
 def cell_of(edges, x):
     """Index of the cell holding ``x`` (``edges[j] <= x < edges[j + 1]``), clipped to the grid.
 
@@ -62,14 +63,14 @@ def cell_of(edges, x):
     return j
 
 
-@njit(cache=True)
+@compiled
 def own_cells(x, edges, key):
     """Fill ``key`` with the cell of each position, clipped to the grid."""
     for p in range(x.size):
         key[p] = cell_of(edges, x[p])
 
 
-@njit(cache=True)
+@compiled
 def sort_particles(key, z, r, cells, order, cell_start, which, bins):
     """Order the particles by ``key`` (their cell, in ``[0, cells)``), each cell's by height to a tolerance.
 
@@ -112,7 +113,7 @@ def sort_particles(key, z, r, cells, order, cell_start, which, bins):
     return r.max() + 2.0 * step
 
 
-@njit(cache=True)
+@compiled
 def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window, cdf, sums):
     """Kernel weights of each particle over the cells it reaches, and their weighted sums per cell.
 
@@ -127,10 +128,9 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
     lo, hi = edges[0], edges[n]
     for p in range(x.size):
         base = span * p
-        for j in range(span):
-            window[base + j] = 0.0
         if code == 0:
             a = cell_of(edges, x[p])
+            cells = 1
             window[base] = 1.0
         else:
             xc = min(max(x[p], lo), hi)
@@ -155,18 +155,24 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
                 else:
                     for j in range(cells + 1):
                         cdf[j] = kernel_cdf(code, edges[a + j] - centre, width)
-                for j in range(cells):
-                    window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
+                if image == 0:
+                    for j in range(cells):
+                        window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
+                else:
+                    for j in range(cells):
+                        window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
+        for j in range(cells, span):
+            window[base + j] = 0.0
         first[p] = a
         mp, mv, vp = m[p], m[p] * vx[p], volume[p]
-        for j in range(min(span, n - a)):
+        for j in range(cells):
             w = window[base + j]
             mass[a + j] += w * mp
             momentum[a + j] += w * mv
             solid[a + j] += w * vp
 
 
-@njit(cache=True)
+@compiled
 def cell_tops(z, r, first, window, span, tops):
     """Fill ``tops`` (per cell) with the highest sphere top of the particles with a positive weight there, or 0."""
     tops[:] = -np.inf
@@ -179,7 +185,7 @@ def cell_tops(z, r, first, window, span, tops):
             tops[c] = 0.0
 
 
-@njit(cache=True)
+@compiled
 def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack):
     """Weighted sphere mass of cell ``g`` below ``height``, and its slope; heights times ``sign``.
 
@@ -212,7 +218,7 @@ def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach
     return below, slope
 
 
-@njit(cache=True)
+@compiled
 def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack, total, fraction, base, surface):
     """Heights of each cell's base and surface, where ``fraction`` and ``1 - fraction`` of its mass lie below.
 
@@ -220,11 +226,15 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
     ``total`` the weighted mass per cell); ``reach`` is the farthest, in cells, that a particle's window
     reaches from its own cell.  Fills ``base`` and ``surface`` (NaN without mass).  Each root is found by
     Newton steps kept inside a bracket (the extent of the spheres within reach, shrinking), with a
-    bisection step wherever Newton would leave it, until the mass misses by at most 1e-13 of the target,
+    bisection step wherever Newton would leave it or would not halve the step of two iterations before
+    (so that the bracket at least halves every other step, as in Numerical Recipes' ``rtsafe``), until
+    the mass misses by at most 1e-13 of the target,
     the bracket is 1e-13 m wide, or a Newton step is so small (``step**2 < 1e-16 m * r_min``) that the
     next one would be below about 1e-15 m (the cumulative mass bends on the scale of the radii).  The
     search starts from the root of the cell before, where there is one in the bracket: neighbouring
-    cells have nearly the same base and surface.
+    cells have nearly the same base and surface.  A search that has not converged in 100 steps (which
+    the halving rule makes impossible for brackets below 1e15 m) gives NaN, never a height that is
+    not a root.
     """
     cells = total.size
     low_of = np.full(cells, np.inf)
@@ -252,22 +262,30 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             height = previous[side]
             if not low < height < high:
                 height = low + fraction * (high - low)  # as if the density were uniform in height
+            step = before = high - low
+            converged = False
             for _ in range(MAX_STEPS):
                 below, slope = _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack)
                 miss = target - below
                 if abs(miss) <= MASS_TOLERANCE * target or high - low <= HEIGHT_TOLERANCE:
+                    converged = True
                     break
                 if miss > 0:
                     low = height
                 else:
                     high = height
-                step = miss / slope if slope > 0 else math.inf
-                if low < height + step < high:
-                    height += step
-                    if abs(step) < small:
+                newton = miss / slope if slope > 0 else math.inf
+                before, step = step, newton
+                if low < height + newton < high and abs(newton) < 0.5 * abs(before):
+                    height += newton
+                    if abs(newton) < small:
+                        converged = True
                         break
-                else:
-                    height = 0.5 * (low + high)
+                else:  # Newton leaves the bracket or does not halve the step of two iterations ago: bisect
+                    step = 0.5 * (high - low)
+                    height = low + step
+            if not converged:
+                height = np.nan
             previous[side] = height
         base[g] = previous[0]
         surface[g] = -previous[1]

@@ -92,9 +92,9 @@ class Workspace:
     A conversion passes one workspace to every frame, so that the compiled
     loops write into memory that is already paged in instead of asking the
     system for fresh pages each frame (measured: a third of the time of a
-    2 900-particle frame).  It holds about ``8 * (span + 10)`` bytes per
-    particle of the largest frame, ``span`` the cells a kernel reaches (10 for
-    the default lucy kernel: 160 bytes per particle).
+    2 900-particle frame).  It holds ``8 * (span + 13)`` bytes per particle of
+    the largest frame so far, and a quarter more for growth, ``span`` the cells
+    a kernel reaches (10 for the default lucy kernel: 230 bytes per particle).
     """
 
     def __init__(self) -> None:

@@ -19,12 +19,12 @@ The incoming flow upstream of the bore is :mod:`coupling.fields.incoming`.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from coupling.fields._jit import compiled
 from coupling.fields.coarse import Grid, Workspace, cell_thickness, sphere_volume, thickness
 
 
-@njit(cache=True)
+@compiled
 def _find(parent, i):
     """Root of ``i`` in a union-find forest, halving the path on the way."""
     while parent[i] != i:
@@ -33,7 +33,7 @@ def _find(parent, i):
     return i
 
 
-@njit(cache=True)
+@compiled
 def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit):
     """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``)."""
     xi, yi, zi, ri = xs[i], ys[i] - shift, zs[i], rs[i] + gap
@@ -54,7 +54,7 @@ def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit
                 size[root] += size[other]
 
 
-@njit(cache=True)
+@compiled
 def _wall_cluster(x, y, z, r, touching_wall, period, gap):
     """Mask of the particles connected to the wall through contacts (``r_i + r_j + gap``), periodic in y if
     ``period > 0``.
