@@ -12,9 +12,9 @@ case directories given with ``--case``), in the same process:
    fields and impact diagnostics, the logs, the dataset), median of repeats,
    after one warm-up call (the first call of a process loads the compiled
    loops from numba's cache, or compiles them: reported apart);
-3. the peak memory of a conversion: the largest resident size (``VmHWM``) of
-   a fresh process that converts the case, less that of one that only imports
-   the package;
+3. the peak memory of a conversion (``benchmarks/memory.py``: the largest
+   resident size of a fresh process that converts the case, less that of one
+   that only imports the package);
 
 and prints particle-frames per second per core, and the conversion's cost
 against the DEM CPU time that produced the dump.
@@ -25,13 +25,13 @@ Usage: ``python benchmarks/bench_convert.py [--case DIR ...] [--ranks 2] [--repe
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from memory import conversion_peak_mb  # benchmarks/memory.py, beside this script
 
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
@@ -45,17 +45,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "campaigns" / "scenes" / "impact_small.toml"
 sys.path.insert(0, str(ROOT / "tests"))
 from reference import numpy_fields as reference  # noqa: E402  (the frozen numpy path, a test oracle)
-
-PEAK_RSS = """
-{body}
-print(next(line for line in open("/proc/self/status") if line.startswith("VmHWM")).split()[1])
-"""
-
-
-def peak_rss_mb(body: str) -> float:
-    """Largest resident size (MB) of a fresh Python process running ``body`` (its VmHWM, which exec resets)."""
-    out = subprocess.run([sys.executable, "-c", PEAK_RSS.format(body=body)], capture_output=True, text=True, check=True)
-    return int(out.stdout.split()[-1]) / 1024
 
 
 def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
@@ -111,8 +100,7 @@ def bench_case(case: Path, repeat: int) -> None:
         whole.append(time.perf_counter() - start)
     whole = np.array(whole)
     conv = float(np.median(whole))
-    baseline = peak_rss_mb("import coupling.fields.convert")
-    converting = peak_rss_mb(f"from coupling.fields.convert import convert_case; convert_case({str(case)!r})")
+    peak, baseline = conversion_peak_mb(str(case))
 
     def rate(seconds):
         return particle_frames / seconds / 1e6
@@ -136,7 +124,7 @@ def bench_case(case: Path, repeat: int) -> None:
         f"whole conversion    : {conv:7.3f} s  ({rate(conv):6.2f} M particle-frames/s, {size_mb / conv:.0f} MB/s; "
         f"range {whole.min():.3f}-{whole.max():.3f} s; first call of the process {first:.3f} s)"
     )
-    print(f"conversion peak memory : {converting - baseline:6.0f} MB above the {baseline:.0f} MB of the imports")
+    print(f"conversion peak memory : {peak:6.0f} MB above the {baseline:.0f} MB of the imports")
     print(f"conversion / DEM CPU   : {100 * conv / run['cpu_time']:6.2f} %")
 
 

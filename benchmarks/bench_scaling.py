@@ -6,8 +6,8 @@ per metre of width: the same flow per unit width), about 2 900 to 46 000
 particles.  Each size runs twice, alone on the machine: on 1 rank, and on 2
 ranks splitting the width (``numerics.processors = [1, 0, 1]``).  For each run:
 LIGGGHTS CPU and wall time, the dump size, the conversion's time and peak
-memory (tracemalloc, in a second conversion so that tracing does not slow the
-timed one), the shock model's time, and the package's own share of the
+memory (``benchmarks/memory.py``: a fresh process converting, less one only
+importing), the shock model's time, and the package's own share of the
 LIGGGHTS CPU time (deck, conversion, model).  Then the log-log slope of each
 cost against the particle count, the slope between successive sizes (where the
 growth stops being linear), and the LIGGGHTS wall time against simulated time
@@ -27,10 +27,10 @@ import argparse
 import json
 import tempfile
 import time
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
+from memory import conversion_peak_mb  # benchmarks/memory.py, beside this script
 
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
@@ -59,13 +59,11 @@ def one_run(width: float, ranks: int, work: Path) -> dict:
     result = run_case(case.path, ranks=ranks, progress=lambda sim: progress.append((sim, time.monotonic() - start)))
     if not result.ok:
         raise SystemExit(f"width {width:g} m on {ranks} rank(s): {result.status}: {result.reason}")
+    convert_case(case.path, Conversion())  # the first call of a process loads the compiled loops
     t = time.perf_counter()
     fields = convert_case(case.path, Conversion())
     convert_s = time.perf_counter() - t
-    tracemalloc.start()
-    convert_case(case.path, Conversion())
-    peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
-    tracemalloc.stop()
+    peak_mb, _imports = conversion_peak_mb(str(case.path))
     t = time.perf_counter()
     model_on_dem(fields, scene, ModelSettings(mu_dz="residual"))
     model_s = time.perf_counter() - t
