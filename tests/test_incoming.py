@@ -6,7 +6,7 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coupling.fields.incoming import incoming_flow
+from coupling.fields.incoming import incoming_flow, jump_toe
 
 D50, DX = 0.02, 0.01  # m
 
@@ -22,6 +22,7 @@ def profile(h, u, phi, rho_p=2500.0, bore=None):
             "mass_per_area": (("time", "x"), mass),
             "momentum_per_area": (("time", "x"), mass * u),
             "solid_volume_per_area": (("time", "x"), phi * h),
+            "velocity": (("time", "x"), np.where(mass > 0, u, np.nan)),
             "bore_position": ("time", np.full(h.shape[0], x[-1] + DX / 2 if bore is None else bore)),
         },
         coords={"time": np.arange(h.shape[0]) * 0.1, "x": x},
@@ -30,8 +31,8 @@ def profile(h, u, phi, rho_p=2500.0, bore=None):
     return frames
 
 
-def first_frame(frames, window):
-    return incoming_flow(frames, window).isel(time=0)
+def first_frame(frames, window, anchor="dead_zone"):
+    return incoming_flow(frames, window, anchor).isel(time=0)
 
 
 def test_a_uniform_layer_is_its_own_incoming_flow():
@@ -92,3 +93,72 @@ def test_a_window_that_holds_mass_keeps_it_and_grows_monotonically(heights, wind
     assert float(narrow.h1) >= 0 and float(narrow.phi1) in (0.0, pytest.approx(0.55))
     if float(narrow.h1) > 0:  # a wider window reaches further upstream: it sees flow whenever the narrow one does
         assert float(wide.h1) > 0 and float(narrow.u1) == pytest.approx(speed, abs=1e-12)
+
+
+def jump_profile(bore=0.40):
+    """Undisturbed flow (u = 3 m/s, h = 4 cm) up to 0.30 m, a jump (u = 1, h = 8 cm) up to the bore, then rest."""
+    x = (np.arange(60) + 0.5) * DX
+    h = np.where(x < 0.30, 0.04, np.where(x < bore, 0.08, 0.20))
+    u = np.where(x < 0.30, 3.0, np.where(x < bore, 1.0, 0.0))
+    return profile(h, u, np.full(x.size, 0.55), bore=bore)
+
+
+def test_the_toe_is_where_the_flow_starts_to_slow_down():
+    frames = jump_profile()
+    assert float(jump_toe(frames).isel(time=0)) == pytest.approx(0.30, abs=1e-12)
+    # a linear deceleration from 3 m/s at 0.30 m to 0 at the bore: 90 % of 3 m/s is reached 1 cm in
+    x = frames.x.values
+    u = np.where(x < 0.30, 3.0, np.clip(3.0 * (1 - (x - 0.30) / 0.10), 0, None))
+    ramp = profile(np.full(x.size, 0.05), u, np.full(x.size, 0.55), bore=0.40)
+    assert float(jump_toe(ramp).isel(time=0)) == pytest.approx(0.31, abs=1e-12)
+    assert jump_toe(frames).attrs["units"] == "m"
+
+
+def test_without_flow_upstream_the_toe_is_at_the_bore():
+    still = profile(np.full(40, 0.05), np.zeros(40), np.full(40, 0.55), bore=0.25)
+    empty = profile(np.zeros(40), np.full(40, np.nan), np.zeros(40), bore=0.25)
+    for frames in (still, empty):
+        assert float(jump_toe(frames).isel(time=0)) == pytest.approx(0.25, abs=1e-15)
+
+
+def test_each_anchor_places_its_window_and_its_section():
+    frames = jump_profile()
+    upstream, jump, section = (first_frame(frames, 5.0, anchor) for anchor in ("toe", "jump", "dead_zone"))
+    assert float(upstream.u1) == pytest.approx(3.0, rel=1e-14) and float(upstream.h1) == pytest.approx(0.04)
+    assert float(jump.u1) == pytest.approx(1.0, rel=1e-14) and float(jump.h1) == pytest.approx(0.08)
+    assert float(section.u1) == pytest.approx(1.0, rel=1e-14)  # 10 cm upstream of the bore: all in the jump
+    wide = first_frame(frames, 7.5, "dead_zone")  # 15 cm: 5 cells of undisturbed flow, 10 of the jump
+    m_fast, m_slow = 5 * 0.04, 10 * 0.08
+    assert float(wide.u1) == pytest.approx((3.0 * m_fast + 1.0 * m_slow) / (m_fast + m_slow), rel=1e-14)
+    assert float(first_frame(frames, None, "toe").u1) == pytest.approx(3.0, rel=1e-14)  # the cell before the toe
+    assert float(first_frame(frames, None, "dead_zone").u1) == pytest.approx(1.0, rel=1e-14)
+    assert upstream.u1.attrs["window_anchor"] == "toe"
+
+
+def test_an_unknown_anchor_is_named_with_the_choices():
+    with pytest.raises(ValueError, match="window anchor must be one of dead_zone, toe, jump; got 'wall'"):
+        incoming_flow(jump_profile(), 15.0, "wall")
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 5.0), min_size=10, max_size=60),
+    st.lists(st.floats(0.0, 0.2), min_size=10, max_size=60),
+    st.floats(0.0, 0.7),
+)
+def test_the_toe_rule_holds_on_any_profile(speeds, heights, bore):
+    n = min(len(speeds), len(heights))
+    u, h = np.array(speeds[:n]), np.array(heights[:n])
+    frames = profile(h, u, np.full(n, 0.55), bore=bore)
+    toe = float(jump_toe(frames).isel(time=0))
+    x = frames.x.values
+    search = (x >= bore - 40 * D50) & (x < bore) & (h > 0)
+    assert toe <= bore
+    if not search.any() or u[search].max() <= 0:
+        assert toe == bore
+        return
+    fastest = u[search].max()
+    assert np.all(u[search & (x > toe)] < 0.9 * fastest)  # downstream of the toe, in the search: slowed
+    if toe < bore:  # the toe is the downstream edge of a cell of undisturbed flow
+        last = search & np.isclose(x, toe - DX / 2)
+        assert last.any() and u[last][0] >= 0.9 * fastest

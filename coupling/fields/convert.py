@@ -40,7 +40,7 @@ from coupling.fields.coarse import (
 )
 from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, wall_runup
 from coupling.fields.dump import iter_frames
-from coupling.fields.incoming import incoming_flow
+from coupling.fields.incoming import ANCHORS, incoming_flow, jump_toe
 from coupling.fields.variables import attrs_of
 from coupling.records import ConfigError, from_mapping, param, to_mapping
 from shockmodel.constants import GRAVITY
@@ -60,8 +60,13 @@ class Conversion:
         0.5, unit="d50", doc="cell length of the grid (heaviside: ignored, = width)", low=0.05, high=100.0
     )
     thickness_rule: str = param("cumulative", unit="", doc="thickness rule", choices=THICKNESS_RULES)
-    window: float = param(
-        15.0, unit="d50", doc="length of the incoming-flow window upstream of the bore", low=0.5, high=1000.0
+    window: float = param(15.0, unit="d50", doc="length of the incoming-flow window", low=0.5, high=1000.0)
+    anchor: str = param(
+        "dead_zone",
+        unit="",
+        doc="where the incoming-flow window sits: upstream of the dead-zone edge, upstream of the jump's toe, "
+        "or from the toe downstream (coupling.fields.incoming)",
+        choices=ANCHORS,
     )
     rest_speed: float = param(
         0.05, unit="m s-1", doc="particles slower than this are at rest", low=0.0, high=100.0, low_open=True
@@ -316,8 +321,9 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
+    ds["toe_position"] = jump_toe(ds)
     for window, suffix in ((settings.window, ""), (None, "_section")):
-        upstream = incoming_flow(ds, window)
+        upstream = incoming_flow(ds, window, settings.anchor)
         ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
     energy = xr.DataArray(
         thermo["kinetic_energy"],
