@@ -109,6 +109,13 @@ def _study(args: argparse.Namespace) -> None:
     ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
     slopes = ensemble(load_campaign(args.slopes, output=args.slopes_output)) if args.slopes else None
     check = ensemble(load_campaign(args.check)) if args.check else None
+    if args.feeding:
+        from coupling.analysis.feeding import write_feeding
+
+        if slopes is None:
+            raise ValueError("--feeding analyses the slope campaign: give --slopes")
+        write_feeding(slopes, Path(args.output))
+        return
     write_study(ladder, slopes, Path(args.output), check)
 
 
@@ -161,6 +168,12 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--slopes", help="the slope campaign TOML (finished)")
     study.add_argument("--slopes-output", help="its results directory (default: its campaign.output)")
     study.add_argument("--check", help="a finished campaign of the combined setting against the finest (ladder_check)")
+    study.add_argument(
+        "--feeding",
+        action="store_true",
+        help="only the comparison of how the model is fed and scored (window anchors, common time base, bore "
+        "speed): feeding.md and feeding.png",
+    )
     study.add_argument("-o", "--output", default="results/study", help="where the study is written")
     study.set_defaults(func=_study)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")

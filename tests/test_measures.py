@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis.measures import align_on_contact, force_measures, over_packings, resolved, running_mean
+from coupling.analysis.measures import (
+    align_on_contact,
+    force_measures,
+    on_force_samples,
+    over_packings,
+    resolved,
+    running_mean,
+)
 from coupling.dem.deck import write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
@@ -85,3 +92,20 @@ def test_different_seeds_give_different_packings(tmp_path):
         first[seed] = np.column_stack([frame.columns[c][order] for c in ("x", "y", "z")])
     n = min(len(first[1]), len(first[2]))
     assert np.abs(first[1][:n] - first[2][:n]).max() > 0.01  # positions differ by more than a centimetre
+
+
+def test_a_model_on_the_dem_force_samples_is_scored_on_the_same_time_base():
+    """A piecewise-linear history with its kinks at the model's frames is reproduced exactly on the DEM's samples."""
+    frames = np.arange(0.2, 1.0001, 0.02)
+    model = xr.DataArray(np.interp(frames, [0.2, 0.5, 1.0], [0.0, 300.0, 100.0]), dims="time", coords={"time": frames})
+    samples = np.arange(0.0, 1.2001, 0.002)
+    dem = xr.DataArray(np.zeros(samples.size), dims="force_time", coords={"force_time": samples})
+    on_dem = on_force_samples(model, dem)
+    inside = (samples >= 0.2) & (samples <= 1.0)
+    exact = np.interp(samples, [0.2, 0.5, 1.0], [0.0, 300.0, 100.0])
+    np.testing.assert_allclose(on_dem.values[inside], exact[inside], rtol=0, atol=1e-9)
+    assert np.all(on_dem.values[samples < 0.199] == 0.0) and np.all(on_dem.values[samples > 1.001] == float(model[-1]))
+    # the same history on both time bases: equal 0.05 s running-mean peaks, to the sampling of the window
+    truth = dem.copy(data=exact)
+    a, b = (force_measures(f)["peak_running_mean"] for f in (on_dem, truth))
+    assert float(a) == pytest.approx(float(b), rel=1e-12)

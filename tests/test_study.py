@@ -92,3 +92,20 @@ def test_the_report_is_written(campaigns):
         "ladder_error_cost",
     ):
         assert (tmp / "report" / f"{name}.png").stat().st_size > 10_000
+
+
+def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaigns):
+    from coupling.analysis.feeding import write_feeding
+    from coupling.fields.incoming import ANCHORS
+
+    tmp, _, slopes = campaigns
+    report = write_feeding(slopes, tmp / "feeding")
+    rows = [r for r in slope_rows(slopes, windows=(15.0,), anchor="toe")[0]]
+    for row in rows:
+        assert row["anchor"] == "toe" and row["dem_spike"] >= 1.0
+        assert np.isfinite(row["peak_common_error"]) and row["model_peak_common"] > 0
+        assert row["dem_peak_running_mean"] <= row["dem_peak"]
+    text = report.read_text()
+    for anchor in ANCHORS:
+        assert f"| {anchor} |" in text
+    assert (tmp / "feeding" / "feeding.png").stat().st_size > 10_000

@@ -62,6 +62,35 @@ def running_mean(force: xr.DataArray, dim: str, window: float) -> xr.DataArray:
     return force.rolling({dim: samples}, center=True, min_periods=samples).mean()
 
 
+def on_force_samples(model_force: xr.DataArray, dem_force: xr.DataArray, dim: str = "time") -> xr.DataArray:
+    """A model's force history on the DEM's force samples, so that both are scored on one time base.
+
+    The model is given at the DEM frames (every 0.02 s, say), the DEM force at
+    its own, finer samples (every 0.002 s): a maximum over each of its own
+    samples favours the finer record.  Here the model is interpolated linearly
+    between its frames onto the DEM's ``force_time`` (0 before its first frame,
+    where there is no bore yet; its last value after its last), so that a
+    running mean over the same window of both compares like with like.
+
+    Parameters
+    ----------
+    model_force : xarray.DataArray
+        Model wall force along ``dim`` (s).
+    dem_force : xarray.DataArray
+        DEM wall force along ``force_time`` (s).
+    dim : str
+        The model's time dimension.
+
+    Returns
+    -------
+    xarray.DataArray
+        The model force along the DEM's ``force_time``.
+    """
+    t = dem_force.force_time
+    values = np.interp(t.values, model_force[dim].values, model_force.values, left=0.0, right=float(model_force[-1]))
+    return xr.DataArray(values, dims="force_time", coords={"force_time": t}, attrs=model_force.attrs)
+
+
 def force_measures(
     force: xr.DataArray,
     *,

@@ -28,10 +28,18 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.ensemble import Ensemble, Member
-from coupling.analysis.measures import force_measures, resolved
+from coupling.analysis.measures import (
+    PEAK_WINDOW,
+    first_contact,
+    force_measures,
+    on_force_samples,
+    resolved,
+    running_mean,
+)
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.fields.convert import convert_case
 from coupling.fields.incoming import incoming_flow
+from shockmodel.constants import GRAVITY
 
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
@@ -220,8 +228,22 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
     return rows
 
 
-def slope_rows(ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) -> tuple[list[dict], dict]:
+def slope_rows(
+    ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0), anchor: str = "dead_zone"
+) -> tuple[list[dict], dict]:
     """Per slope and window: DEM and model peak, residual and history error, over packings.
+
+    The model is fed with each window placed by ``anchor``
+    (:func:`coupling.fields.incoming.incoming_flow`).  Peaks are scored two
+    ways: each record's own maximum (``peak_error``: the DEM over its 0.002 s
+    samples, the model over its frames), and on a common time base
+    (``peak_common_error``: both as :data:`PEAK_WINDOW` running means on the
+    DEM's force samples, :func:`coupling.analysis.measures.on_force_samples`);
+    ``dem_spike`` is the DEM's instantaneous peak over its running-mean peak,
+    the impact spike a continuum model does not represent.  Bore speeds are
+    least-squares rates from the first contact to the DEM's running-mean peak:
+    of the dead-zone length, of the distance of the jump's toe from the wall,
+    and of the model's ``L_s``.
 
     Returns the rows and, per slope, the packing-mean series used by the figures.
     """
@@ -234,19 +256,34 @@ def slope_rows(ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) 
         fields = [c.fields() for c in cases]
         dem = [f.force_wall for f in fields]
         dem_m = xr.concat([force_measures(f) for f in dem], "packing")
+        rise = [_rise_window(d) for d in dem]
         series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
         for window in windows:
-            models = [model_on_dem(f, c.scene, ensemble.model, incoming_flow(f, window)) for f, c in zip(fields, cases)]
+            inflows = [incoming_flow(f, window, anchor) for f in fields]
+            models = [model_on_dem(f, c.scene, ensemble.model, i) for f, c, i in zip(fields, cases, inflows)]
             series[slope]["models"][window] = models
             mod_m = xr.concat([force_measures(m.force_wall, dim="time") for m in models], "packing")
+            common = xr.concat(
+                [force_measures(on_force_samples(m.force_wall, d)) for m, d in zip(models, dem)], "packing"
+            )
             l2 = [l2_error(m.force_wall.rename(time="force_time"), d) for m, d in zip(models, dem)]
-            row = {"slope_deg": slope, "window_d50": "section" if window is None else window, "packings": len(cases)}
-            for name in ("peak", "residual", "surge_mean", "impulse"):
+            row = {
+                "slope_deg": slope,
+                "anchor": anchor,
+                "window_d50": "section" if window is None else window,
+                "packings": len(cases),
+            }
+            for name in ("peak", "residual", "surge_mean", "impulse", "peak_running_mean"):
                 d, m = dem_m[name], mod_m[name]
                 row[f"dem_{name}"], row[f"model_{name}"] = float(d.mean()), float(m.mean())
                 row[f"dem_{name}_sd"] = float(d.std(ddof=1)) if d.size > 1 else math.nan
                 row[f"model_{name}_sd"] = float(m.std(ddof=1)) if m.size > 1 else math.nan
                 row[f"{name}_error"] = float(m.mean() / d.mean() - 1)
+            c_peak = common["peak_running_mean"]
+            row["model_peak_common"] = float(c_peak.mean())
+            row["model_peak_common_sd"] = float(c_peak.std(ddof=1)) if c_peak.size > 1 else math.nan
+            row["peak_common_error"] = float(c_peak.mean() / dem_m["peak_running_mean"].mean() - 1)
+            row["dem_spike"] = float((dem_m["peak"] / dem_m["peak_running_mean"]).mean())
             row["history_l2"] = float(np.mean(l2))
             row["history_l2_sd"] = float(np.std(l2, ddof=1)) if len(l2) > 1 else math.nan
             row["model_h2_max"] = float(np.mean([float(m.h2.max()) for m in models]))
@@ -255,8 +292,39 @@ def slope_rows(ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0)) 
                 row[name] = float(np.mean([p[name] for p in fitted]))
                 row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
+            cos_a = math.cos(math.radians(slope))
+            for name, values in (
+                ("u1_rise", [i.u1 for i in inflows]),
+                ("froude1_rise", [i.u1 / np.sqrt(GRAVITY * cos_a * i.h1.where(i.h1 > 0)) for i in inflows]),
+                ("dem_dead_zone_speed", [f.dead_zone_length for f in fields]),
+                ("dem_toe_speed", [_toe_distance(f) for f in fields]),
+                ("model_bore_speed", [m.shock_distance for m in models]),
+            ):
+                per_case = [
+                    _rise_mean(v, t0, t1) if name.endswith("_rise") else rise_rates(v.time, v, t0, t1)
+                    for v, (t0, t1) in zip(values, rise)
+                ]
+                row[name] = float(np.nanmean(per_case))
+                row[f"{name}_sd"] = float(np.nanstd(per_case, ddof=1)) if len(per_case) > 1 else math.nan
             rows.append(row)
     return rows, series
+
+
+def _rise_window(dem: xr.DataArray) -> tuple[float, float]:
+    """From the first wall contact to the peak of the DEM's running mean, s."""
+    smooth = running_mean(dem, "force_time", PEAK_WINDOW)
+    return float(first_contact(dem)), float(smooth.idxmax("force_time"))
+
+
+def _rise_mean(values: xr.DataArray, start: float, end: float) -> float:
+    inside = (values.time >= start) & (values.time <= end)
+    return float(values.where(inside).mean()) if bool(inside.any()) else math.nan
+
+
+def _toe_distance(fields: xr.Dataset) -> xr.DataArray:
+    """Distance of the jump's toe from the wall, m (the wall at the end of the grid)."""
+    wall = float(fields.x[-1]) + 0.5 * float(fields.attrs["cell_length_m"])
+    return wall - fields.toe_position
 
 
 def rise_rates(times: xr.DataArray, values: xr.DataArray, start: float, end: float) -> float:

@@ -1,0 +1,112 @@
+"""How the model is fed and scored (issue 14, section 0): the window's anchor, a common time base, the bore speed.
+
+For each reading of the incoming-flow window (:data:`coupling.fields.incoming.ANCHORS`:
+upstream of the dead-zone edge, upstream of the jump's toe, from the toe
+downstream) the slope study's comparison is redone
+(:func:`coupling.analysis.study.slope_rows`): the incoming flow during the
+rise, the model's peak against the DEM's scored both as before (each record's
+own maximum) and on a common time base (both as 0.05 s running means on the
+DEM's force samples), the DEM's impact spike, the history L2 error, the bore
+speeds, and the seed's claims (:func:`coupling.analysis.study_report.claims`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from coupling.analysis.ensemble import Ensemble
+from coupling.analysis.figures import colours, new_figure, save
+from coupling.analysis.study import slope_rows, write_table
+from coupling.analysis.study_report import claims
+from coupling.fields.incoming import ANCHORS
+
+WINDOW = 15.0  # d50, the seed's
+COLUMNS = [
+    ("slope_deg", "slope", "g"),
+    ("anchor", "anchor", ""),
+    ("window_d50", "window d50", ""),
+    ("u1_rise", "u1 m/s (rise)", ".2f"),
+    ("froude1_rise", "Fr1 (rise)", ".2f"),
+    ("dem_peak", "DEM peak N", ".0f"),
+    ("model_peak", "model peak N", ".0f"),
+    ("peak_error", "peak error (own maxima)", "+.3f"),
+    ("dem_peak_running_mean", "DEM 0.05 s peak N", ".0f"),
+    ("dem_peak_running_mean_sd", "sd", ".0f"),
+    ("model_peak_common", "model 0.05 s peak N", ".0f"),
+    ("model_peak_common_sd", "sd", ".0f"),
+    ("peak_common_error", "peak error (common base)", "+.3f"),
+    ("dem_spike", "DEM spike / 0.05 s peak", ".2f"),
+    ("history_l2", "history L2", ".3f"),
+    ("history_l2_sd", "sd", ".3f"),
+    ("dem_dead_zone_speed", "DEM dead-zone edge m/s", ".3f"),
+    ("dem_toe_speed", "DEM toe m/s", ".3f"),
+    ("model_bore_speed", "model L_s m/s", ".3f"),
+]
+
+
+def feeding_rows(slopes: Ensemble) -> tuple[list[dict], list[dict]]:
+    """The comparison rows of every anchor (15 d50 window and single section), and the claims per anchor."""
+    rows: list[dict] = []
+    verdicts: list[dict] = []
+    for anchor in ANCHORS:
+        mine, series = slope_rows(slopes, windows=(None, WINDOW), anchor=anchor)
+        rows += mine
+        verdicts += [{"anchor": anchor} | claim for claim in claims(mine, series)]
+    return rows, verdicts
+
+
+def feeding_figure(rows: list[dict], path: Path) -> Path:
+    """Peak error on the common time base, and the bore speeds, against slope, per anchor."""
+    fig, (left, right) = new_figure((10, 4), 1, 2)
+    palette = colours("viridis", np.arange(len(ANCHORS)))
+    for colour, anchor in zip(palette, ANCHORS):
+        mine = sorted(
+            (r for r in rows if r["anchor"] == anchor and r["window_d50"] == WINDOW), key=lambda r: r["slope_deg"]
+        )
+        slopes = [r["slope_deg"] for r in mine]
+        spread = [
+            np.hypot(r["model_peak_common_sd"], r["dem_peak_running_mean_sd"]) / r["dem_peak_running_mean"]
+            for r in mine
+        ]
+        left.errorbar(
+            slopes, [r["peak_common_error"] for r in mine], yerr=spread, fmt="o-", color=colour, capsize=3, label=anchor
+        )
+        right.plot(slopes, [r["model_bore_speed"] for r in mine], "o-", color=colour, label=f"model L_s, {anchor}")
+    dem = sorted(
+        (r for r in rows if r["anchor"] == ANCHORS[0] and r["window_d50"] == WINDOW), key=lambda r: r["slope_deg"]
+    )
+    right.plot(
+        [r["slope_deg"] for r in dem], [r["dem_dead_zone_speed"] for r in dem], "k^--", label="DEM dead-zone edge"
+    )
+    right.plot([r["slope_deg"] for r in dem], [r["dem_toe_speed"] for r in dem], "kv:", label="DEM toe")
+    left.axhline(0.0, color="0.5", lw=0.8)
+    left.set(xlabel="slope (deg)", ylabel="model / DEM - 1, 0.05 s peaks", title="peak, common time base (15 d50)")
+    right.set(xlabel="slope (deg)", ylabel="speed upslope during the rise (m/s)", title="bore speed")
+    left.legend(fontsize="small")
+    right.legend(fontsize="x-small")
+    return save(fig, path)
+
+
+def write_feeding(slopes: Ensemble, directory: Path) -> Path:
+    """Write ``feeding.md`` (tables and claims per anchor) and ``feeding.png``; return the report's path."""
+    if not slopes.members:
+        raise ValueError(f"campaign {slopes.name}: no finished case to analyse (run it first)")
+    directory.mkdir(parents=True, exist_ok=True)
+    rows, verdicts = feeding_rows(slopes)
+    parts = [
+        "# How the model is fed and scored: the window's anchor, a common time base, the bore speed\n\n",
+        f"Campaign `{slopes.name}` ({len(slopes.members)} cases).  Rows: packing means; sd over packings.\n\n",
+        write_table(rows, COLUMNS, directory / "feeding_rows.md"),
+        "\nThe seed's claims under each reading of the window:\n\n",
+        write_table(
+            verdicts,
+            [("anchor", "anchor", ""), ("claim", "claim", ""), ("measure", "measure", ""), ("holds", "holds", "")],
+            directory / "feeding_claims.md",
+        ),
+    ]
+    feeding_figure(rows, directory / "feeding.png")
+    report = directory / "feeding.md"
+    report.write_text("".join(parts) + "\n![feeding](feeding.png)\n")
+    return report
