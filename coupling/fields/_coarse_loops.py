@@ -120,10 +120,10 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
     Particle ``p`` gives ``window[span * p + j]`` of itself to cell ``first[p] + j``, ``0 <= j < span``
     (zero beyond its reach; its mirror images at the grid ends folded into the cells they fall in, each
     share kept only where positive).  ``code`` 0 (heaviside): the particle is wholly in the cell of its
-    centre.  ``cdf`` (``span + 1``) is scratch.  ``sums`` is ``(mass, momentum, volume)`` per cell,
-    zeroed, to which the weighted sums are added.
+    centre.  ``cdf`` (``span + 1``) is scratch.  ``sums`` is ``(mass, momentum, volume, momentum flux)``
+    per cell, zeroed, to which the weighted sums of ``m``, ``m vx``, ``volume`` and ``m vx**2`` are added.
     """
-    mass, momentum, solid = sums
+    mass, momentum, solid, flux = sums
     n = edges.size - 1
     lo, hi = edges[0], edges[n]
     for p in range(x.size):
@@ -165,11 +165,13 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
             window[base + j] = 0.0
         first[p] = a
         mp, mv, vp = m[p], m[p] * vx[p], volume[p]
+        mvv = mv * vx[p]
         for j in range(cells):
             w = window[base + j]
             mass[a + j] += w * mp
             momentum[a + j] += w * mv
             solid[a + j] += w * vp
+            flux[a + j] += w * mvv
 
 
 @compiled

@@ -11,7 +11,8 @@ exact cell averages of the coarse-grained field and
 
 * the mass per unit bed area :math:`\rho h = \sum_i w_{ij} m_i / (\Delta x_j W)`,
 * the momentum per unit bed area :math:`\rho h u = \sum_i w_{ij} m_i v_{x,i} / (\Delta x_j W)`,
-* the solid volume per unit bed area :math:`\sum_i w_{ij} V_i / (\Delta x_j W)`
+* the solid volume per unit bed area :math:`\sum_i w_{ij} V_i / (\Delta x_j W)`,
+* the momentum flux per unit bed area :math:`\rho h \langle u^2 \rangle = \sum_i w_{ij} m_i v_{x,i}^2 / (\Delta x_j W)`
 
 integrate over the grid to the total mass, momentum and solid volume (to
 rounding).  **Ends of the grid** (the wall, the chute's upper end): the part of
@@ -31,6 +32,12 @@ r_i)`.  The depth-averaged velocity :math:`u = \rho h u / \rho h` (mass
 weighted) is NaN where a cell holds no mass; the volume fraction
 :math:`\phi = V/(h)` per area and the Froude number :math:`u/\sqrt{g h
 \cos\alpha}` are 0 and NaN there.  An empty cell has ``h = 0``.
+
+**Momentum shape factor** :math:`\beta = \langle u^2 \rangle / \langle u
+\rangle^2 = (\rho h \langle u^2 \rangle)(\rho h) / (\rho h u)^2` (mass-weighted
+depth averages; 1 for a plug, 4/3 for a linear profile from rest at the base
+of a uniform layer, at least 1 by Cauchy-Schwarz): NaN where the cell is empty
+or its momentum is zero (the ratio is undefined).
 """
 
 from __future__ import annotations
@@ -127,7 +134,7 @@ class _SortedFrame:
     cell_start: np.ndarray
     reach: int
     slack: float
-    sums: tuple[np.ndarray, ...]  # weighted mass, momentum, volume per cell
+    sums: tuple[np.ndarray, ...]  # weighted mass, momentum, volume, momentum flux per cell
 
     def layers(self, work: Workspace) -> tuple[np.ndarray, np.ndarray]:
         """Base and surface of each cell by the cumulative rule, m (NaN without mass)."""
@@ -200,7 +207,7 @@ def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: W
     )
     first = work.array("first", count, np.int64)
     window = work.array("window", count * span)
-    sums = (np.zeros(cells), np.zeros(cells), np.zeros(cells))
+    sums = tuple(np.zeros(cells) for _ in range(4))
     cdf = work.array("cdf", span + 1)
     loops.kernel_pass(
         xs, ms, vs, sphere_volume(rs), grid.edges, code, float(width), support, span, first, window, cdf, sums
@@ -237,7 +244,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     first = np.empty(x.size, dtype=np.int64)
     window = np.empty(x.size * span)
     ones = np.ones(x.size)
-    sums = tuple(np.zeros(grid.size) for _ in range(3))
+    sums = tuple(np.zeros(grid.size) for _ in range(4))
     loops.kernel_pass(
         x, ones, ones, ones, grid.edges, code, float(width), support, span, first, window, np.empty(span + 1), sums
     )
@@ -344,20 +351,41 @@ def cell_thickness(
     return _sorted_frame(x, z, r, mass, zero, grid, "heaviside", 0.0, work).thickness("cumulative", work)
 
 
+def shape_factor(mass: np.ndarray, momentum: np.ndarray, flux: np.ndarray) -> np.ndarray:
+    """Momentum shape factor ``flux * mass / momentum**2`` (see the module docstring); NaN where undefined.
+
+    Parameters
+    ----------
+    mass, momentum, flux : ndarray
+        Sums (or integrals) of ``m``, ``m u`` and ``m u**2`` over the same region.
+
+    Returns
+    -------
+    ndarray
+        beta, NaN where the mass or the momentum is zero.
+    """
+    mass, momentum, flux = (np.asarray(a, dtype=float) for a in (mass, momentum, flux))
+    defined = (mass > 0) & (momentum != 0)
+    return np.divide(flux * mass, momentum * momentum, out=np.full(np.shape(mass), np.nan), where=defined)
+
+
 @dataclass(frozen=True)
 class Fields:
     """Depth-averaged fields of one frame on a grid (per unit bed area unless stated).
 
     Attributes
     ----------
-    mass, momentum, volume : ndarray
-        Mass (kg m-2), x-momentum (kg m-1 s-1) and solid volume (m) per unit bed area.
+    mass, momentum, volume, momentum_flux : ndarray
+        Mass (kg m-2), x-momentum (kg m-1 s-1), solid volume (m) and x-momentum flux (kg s-2)
+        per unit bed area.
     thickness : ndarray
         Flow thickness, m (0 where empty).
     velocity : ndarray
         Depth-averaged x-velocity, m/s (NaN where empty).
     volume_fraction : ndarray
         Depth-averaged solid volume fraction (0 where empty).
+    shape_factor : ndarray
+        Momentum shape factor beta (NaN where empty or without momentum).
     """
 
     mass: np.ndarray
@@ -366,6 +394,8 @@ class Fields:
     thickness: np.ndarray
     velocity: np.ndarray
     volume_fraction: np.ndarray
+    momentum_flux: np.ndarray
+    shape_factor: np.ndarray
 
 
 def depth_averaged_fields(
@@ -411,9 +441,10 @@ def depth_averaged_fields(
     frame = _sorted_frame(x, z, radius, mass, vx, grid, kernel, kernel_width, work)
     n = grid.size
     area = grid.widths * width_y
-    mass_pa, momentum_pa, volume_pa = (a / area for a in frame.sums)
+    mass_pa, momentum_pa, volume_pa, flux_pa = (a / area for a in frame.sums)
     h = frame.thickness(rule, work)
     carried = mass_pa > 0
     u = np.divide(momentum_pa, mass_pa, out=np.full(n, np.nan), where=carried)
     phi = np.divide(volume_pa, h, out=np.zeros(n), where=h > 0)
-    return Fields(mass_pa, momentum_pa, volume_pa, h, u, phi)
+    beta = shape_factor(mass_pa, momentum_pa, flux_pa)
+    return Fields(mass_pa, momentum_pa, volume_pa, h, u, phi, flux_pa, beta)

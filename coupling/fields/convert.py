@@ -204,7 +204,19 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     started = time.perf_counter()
     last_line = started
     frames_out: dict[str, list] = {
-        k: [] for k in ("time", "mass", "momentum", "volume", "thickness", "velocity", "volume_fraction", "scalars")
+        k: []
+        for k in (
+            "time",
+            "mass",
+            "momentum",
+            "volume",
+            "thickness",
+            "velocity",
+            "volume_fraction",
+            "momentum_flux",
+            "shape_factor",
+            "scalars",
+        )
     }
     for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"])):
         where = f"{case / case.DUMP}: frame {index}"
@@ -262,7 +274,16 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
             "total_mass": float(p["m"].sum()),
         }
         frames_out["time"].append(frame.step * dt)
-        for name in ("mass", "momentum", "volume", "thickness", "velocity", "volume_fraction"):
+        for name in (
+            "mass",
+            "momentum",
+            "volume",
+            "thickness",
+            "velocity",
+            "volume_fraction",
+            "momentum_flux",
+            "shape_factor",
+        ):
             frames_out[name].append(getattr(f, name))
         frames_out["scalars"].append(scalars)
         if time.perf_counter() - last_line > PROGRESS_INTERVAL:
@@ -289,6 +310,8 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
             ("thickness", "thickness"),
             ("velocity", "velocity"),
             ("volume_fraction", "volume_fraction"),
+            ("momentum_flux_per_area", "momentum_flux"),
+            ("shape_factor", "shape_factor"),
         )
     }
     h = stack["thickness"]

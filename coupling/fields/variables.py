@@ -27,6 +27,8 @@ VARIABLES: dict[str, Variable] = {
     "thickness": Variable("m", TX, "flow thickness"),
     "velocity": Variable("m s-1", TX, "depth-averaged downslope velocity (mass weighted)"),
     "volume_fraction": Variable("1", TX, "depth-averaged solid volume fraction"),
+    "momentum_flux_per_area": Variable("kg s-2", TX, "x-momentum flux per unit bed area (rho h <u^2>)"),
+    "shape_factor": Variable("1", TX, "momentum shape factor beta = <u^2> / <u>^2 (mass-weighted depth averages)"),
     "froude": Variable("1", TX, "Froude number u / sqrt(g h cos(slope))"),
     # impact diagnostics
     "runup": Variable("m", T, "run-up h_dz: thickness of the material within one d50 of the wall"),

@@ -2,7 +2,7 @@
 
 This is the conversion's hot path as it stood before it was compiled (commit
 1d57667): vectorised numpy, scipy's kd-tree and connected components.  It is
-kept, unchanged but for its imports, only so that the compiled path in
+kept, unchanged but for its imports and its own result record, only so that the compiled path in
 :mod:`coupling.fields.coarse` and :mod:`coupling.fields.deadzone` can be tested
 against it on randomised frames (``tests/test_compiled_paths.py``) and timed
 against it (``benchmarks/bench_convert.py``).  Nothing in the package imports it.
@@ -11,6 +11,7 @@ against it (``benchmarks/bench_convert.py``).  Nothing in the package imports it
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -18,7 +19,19 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.special import erf
 
-from coupling.fields.coarse import BASE_FRACTION, KERNELS, THICKNESS_RULES, Fields, Grid, sphere_volume, support_radius
+from coupling.fields.coarse import BASE_FRACTION, KERNELS, THICKNESS_RULES, Grid, sphere_volume, support_radius
+
+
+class Fields(NamedTuple):
+    """The six fields this implementation computed (the package's record has grown since)."""
+
+    mass: np.ndarray
+    momentum: np.ndarray
+    volume: np.ndarray
+    thickness: np.ndarray
+    velocity: np.ndarray
+    volume_fraction: np.ndarray
+
 
 _MAX_STEPS = 100
 _MASS_TOLERANCE = 1e-13
