@@ -51,6 +51,7 @@ def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
     """Seconds to compute every frame's fields and dead zone, by the compiled or the numpy path."""
     d50, g = scene.d50, scene.geometry
     width = settings.width * d50
+    period = g.width if g.lateral == "periodic" else None  # as the conversion does
     grid = coarse.uniform_grid(0.0, g.chute_length, settings.spacing * d50)
     fields = coarse.depth_averaged_fields if compiled else reference.depth_averaged_fields
     members = deadzone.dead_zone_members if compiled else reference.dead_zone_members
@@ -65,7 +66,7 @@ def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
             r,
             speed,
             wall_x=g.chute_length,
-            width_y=g.width,
+            width_y=period,
             rest_speed=settings.rest_speed,
             gap=settings.contact_gap * d50,
         )
@@ -83,7 +84,7 @@ def bench_case(case: Path, repeat: int) -> None:
     for frame in iter_frames(dump, record["dump_columns"]):
         c = frame.columns
         mass = scene.particles.density * coarse.sphere_volume(c["radius"])
-        speed = np.sqrt(c["vx"] ** 2 + c["vy"] ** 2 + c["vz"] ** 2)
+        speed = np.sqrt(c["vx"] ** 2 + c.get("vy", 0.0) ** 2 + c.get("vz", 0.0) ** 2)
         frames.append((c["x"], c["y"], c["z"], c["radius"], mass, c["vx"], speed))
     particle_frames = sum(f[0].size for f in frames)
     settings = Conversion()

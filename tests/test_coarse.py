@@ -166,3 +166,25 @@ def test_empty_chute_single_column_and_rest_give_finite_values():
     carried = f.mass > 0
     np.testing.assert_array_equal(f.velocity[carried], 0.0)  # all at rest: zero, not NaN
     assert np.all(np.isnan(f.velocity[~carried]))
+
+
+def test_the_shape_factor_is_one_for_a_plug_and_the_layer_mean_for_a_shear():
+    x, z, r, m, vx, zs, _ = lattice(4)
+    _grid, plug = fields(x, z, r, m, vx, kernel="lucy", width=0.03, spacing=0.02)
+    np.testing.assert_allclose(plug.shape_factor, 1.0, rtol=1e-14)
+    gamma = 40.0
+    x, z, r, m, vx, zs, _ = lattice(5, speed=lambda z: gamma * z)
+    _grid, shear = fields(x, z, r, m, vx, kernel="lucy", width=0.03, spacing=0.02)
+    u = gamma * zs  # equal mass in every layer of the lattice
+    np.testing.assert_allclose(shear.shape_factor, np.mean(u**2) / np.mean(u) ** 2, rtol=1e-12)
+    # the momentum flux integrates over the grid to the particles' sum of m u^2
+    grid, f = fields(x, z, r, m, vx, kernel="gaussian", width=0.05, spacing=0.02)
+    total = np.sum(f.momentum_flux * grid.widths * W)
+    assert total == pytest.approx(np.sum(m * vx**2), rel=1e-12)
+
+
+def test_the_shape_factor_is_nan_where_undefined():
+    _grid, f = fields([0.512, 0.512], [0.3, 0.32], [0.01, 0.01], [0.02, 0.02], [1.0, -1.0])
+    cell = int(0.512 // 0.05)
+    assert np.isnan(f.shape_factor[cell])  # momentum zero: <u>^2 = 0
+    assert np.all(np.isnan(np.delete(f.shape_factor, cell)))  # empty cells

@@ -178,7 +178,7 @@ def test_layer_heights_are_roots_and_equal_the_reference(seed, count, groups, sp
     count=st.integers(1, 500),
     resting=st.sampled_from([0.3, 0.9, 1.0]),
     periodic=st.booleans(),
-    width=st.sampled_from([0.03, 0.1, 0.3]),
+    width=st.sampled_from([0.03, 0.04, 0.1, 0.3]),  # periods of 1, 2, 5 and 17 cells
     packing=st.sampled_from([0.05, 0.2, 1.0]),
 )
 def test_dead_zone_equals_the_reference(seed, count, resting, periodic, width, packing):
@@ -209,3 +209,47 @@ def test_a_workspace_reused_across_frames_of_any_size_gives_the_fresh_answers():
             np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name), err_msg=name)
     span = coarse._kernel_setup(grid, "lucy", 0.03)[2]  # the window of cells a particle reaches
     assert work.nbytes <= 1.25 * 8 * (span + 13) * 1000 + 4096  # bounded by the largest frame
+
+
+def test_layers_far_above_the_origin_give_the_same_thickness():
+    """Heights where floats are coarser than the 1e-13 m bracket: the search still converges."""
+    p = frame(7, 2000, 0.05, beyond=False)
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    kwargs = {"grid": grid, "width_y": W, "kernel": "lucy", "kernel_width": 0.03}
+    low = coarse.depth_averaged_fields(p["x"], p["z"], p["r"], p["m"], p["vx"], **kwargs)
+    for lift in (600.0, 5000.0):
+        high = coarse.depth_averaged_fields(p["x"], p["z"] + lift, p["r"], p["m"], p["vx"], **kwargs)
+        assert np.all(np.isfinite(high.thickness))
+        spacing = np.spacing(lift)  # each height is found to a few float spacings there
+        np.testing.assert_allclose(high.thickness, low.thickness, rtol=0, atol=20 * spacing)
+
+
+@pytest.mark.parametrize("name", ["x", "z", "r", "m", "vx"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_particles_are_refused_by_name_before_any_loop_runs(name, bad):
+    p = frame(3, 20, 0.05, beyond=False)
+    p[name][4] = bad
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    label = {"r": "radius", "m": "mass"}.get(name, name)
+    for kernel in ("lucy", "heaviside"):
+        with pytest.raises(ValueError, match=f"^{label} must be finite"):
+            coarse.depth_averaged_fields(
+                p["x"], p["z"], p["r"], p["m"], p["vx"], grid=grid, width_y=W, kernel=kernel, kernel_width=0.03
+            )
+    if name in ("x", "z", "r"):
+        speed = np.zeros(20)
+        with pytest.raises(ValueError, match=f"^{label} must be finite"):
+            deadzone.dead_zone_members(
+                p["x"], p["y"], p["z"], p["r"], speed, wall_x=L, width_y=W, rest_speed=0.05, gap=0.001
+            )
+
+
+def test_a_radius_of_zero_is_refused():
+    p = frame(3, 20, 0.05, beyond=False)
+    p["r"][0] = 0.0
+    with pytest.raises(ValueError, match=r"^radius must be finite and positive; 1 value"):
+        coarse.thickness(np.zeros(20, int), 1, p["z"], p["r"], p["m"])
+    with pytest.raises(ValueError, match=r"^radius must be finite and positive"):
+        deadzone.dead_zone_members(
+            p["x"], p["y"], p["z"], p["r"], np.zeros(20), wall_x=L, width_y=None, rest_speed=0.05, gap=0.0
+        )

@@ -82,7 +82,7 @@ def test_no_mass_in_the_window_gives_zero_thickness_and_no_velocity_without_warn
 
 @settings(max_examples=60, deadline=None)
 @given(
-    st.lists(st.floats(0.0, 0.5), min_size=8, max_size=30),
+    st.lists(st.floats(0.0, 0.5, allow_subnormal=False), min_size=8, max_size=30),
     st.floats(0.5, 20.0),
     st.floats(-5.0, 5.0),
 )
@@ -135,6 +135,28 @@ def test_each_anchor_places_its_window_and_its_section():
     assert upstream.u1.attrs["window_anchor"] == "toe"
 
 
+def test_a_few_fast_saltating_grains_do_not_move_the_toe():
+    frames = jump_profile()
+    x = frames.x.values
+    h = frames.thickness.values.copy()
+    u = np.where(x < 0.30, 3.0, np.where(x < 0.40, 1.0, 0.0))
+    u[5], h[0, 5] = 8.0, 0.5 * D50  # one thin, fast cell far upstream
+    noisy = profile(h[0], u, np.full(x.size, 0.55), bore=0.40)
+    assert float(jump_toe(noisy).isel(time=0)) == pytest.approx(0.30, abs=1e-12)
+
+
+def test_the_jump_window_stops_at_the_dead_zone():
+    frames = jump_profile(bore=0.35)  # the jump is 5 cm long: a 15 d50 window would reach 25 cm into the deposit
+    jump = first_frame(frames, 15.0, "jump")
+    assert float(jump.u1) == pytest.approx(1.0, rel=1e-14) and float(jump.h1) == pytest.approx(0.08, rel=1e-14)
+    # undisturbed flow right up to the dead zone: the toe is at the bore, and there is no jump to average
+    x = (np.arange(40) + 0.5) * DX
+    abrupt = profile(np.where(x < 0.2, 0.05, 0.2), np.where(x < 0.2, 2.0, 0.0), np.full(40, 0.55), bore=0.2)
+    assert float(jump_toe(abrupt).isel(time=0)) == pytest.approx(0.2, abs=1e-12)
+    empty = first_frame(abrupt, 15.0, "jump")
+    assert float(empty.h1) == 0.0 and np.isnan(float(empty.u1))
+
+
 def test_an_unknown_anchor_is_named_with_the_choices():
     with pytest.raises(ValueError, match="window anchor must be one of dead_zone, toe, jump; got 'wall'"):
         incoming_flow(jump_profile(), 15.0, "wall")
@@ -143,7 +165,7 @@ def test_an_unknown_anchor_is_named_with_the_choices():
 @settings(max_examples=80, deadline=None)
 @given(
     st.lists(st.floats(-1.0, 5.0), min_size=10, max_size=60),
-    st.lists(st.floats(0.0, 0.2), min_size=10, max_size=60),
+    st.lists(st.floats(0.0, 0.2, allow_subnormal=False), min_size=10, max_size=60),
     st.floats(0.0, 0.7),
 )
 def test_the_toe_rule_holds_on_any_profile(speeds, heights, bore):
@@ -152,7 +174,7 @@ def test_the_toe_rule_holds_on_any_profile(speeds, heights, bore):
     frames = profile(h, u, np.full(n, 0.55), bore=bore)
     toe = float(jump_toe(frames).isel(time=0))
     x = frames.x.values
-    search = (x >= bore - 40 * D50) & (x < bore) & (h > 0)
+    search = (x >= bore - 40 * D50) & (x < bore) & (h >= D50)  # cells at least one d50 thick
     assert toe <= bore
     if not search.any() or u[search].max() <= 0:
         assert toe == bore

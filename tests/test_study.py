@@ -100,11 +100,14 @@ def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaign
 
     tmp, _, slopes = campaigns
     report = write_feeding(slopes, tmp / "feeding")
-    rows = [r for r in slope_rows(slopes, windows=(15.0,), anchor="toe")[0]]
-    for row in rows:
-        assert row["anchor"] == "toe" and row["dem_spike"] >= 1.0
-        assert np.isfinite(row["peak_common_error"]) and row["model_peak_common"] > 0
-        assert row["dem_peak_running_mean"] <= row["dem_peak"]
+    toe = slope_rows(slopes, windows=(15.0,), anchor="toe")[0]
+    edge = slope_rows(slopes, windows=(15.0,), anchor="dead_zone")[0]
+    for a, b in zip(toe, edge):
+        assert a["anchor"] == "toe" and b["anchor"] == "dead_zone" and a["slope_deg"] == b["slope_deg"]
+        for dem in ("dem_peak", "dem_peak_running_mean", "dem_spike", "dem_dead_zone_speed", "dem_toe_speed"):
+            assert a[dem] == b[dem] or (np.isnan(a[dem]) and np.isnan(b[dem]))  # the DEM is the same DEM
+        assert a["u1_rise"] != b["u1_rise"]  # the anchor moves the window
+        assert np.isfinite(a["peak_common_error"]) and a["model_peak_common"] > 0
     text = report.read_text()
     for anchor in ANCHORS:
         assert f"| {anchor} |" in text

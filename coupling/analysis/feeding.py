@@ -18,11 +18,10 @@ import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import colours, new_figure, save
-from coupling.analysis.study import slope_rows, write_table
+from coupling.analysis.study import SEED_WINDOW, slope_rows, write_table
 from coupling.analysis.study_report import claims
 from coupling.fields.incoming import ANCHORS
 
-WINDOW = 15.0  # d50, the seed's
 COLUMNS = [
     ("slope_deg", "slope", "g"),
     ("anchor", "anchor", ""),
@@ -47,23 +46,49 @@ COLUMNS = [
 
 
 def feeding_rows(slopes: Ensemble) -> tuple[list[dict], list[dict]]:
-    """The comparison rows of every anchor (15 d50 window and single section), and the claims per anchor."""
+    """The comparison rows of every anchor (the seed's window and the single section), and the claims per anchor.
+
+    Parameters
+    ----------
+    slopes : Ensemble
+        The finished slope campaign.
+
+    Returns
+    -------
+    rows : list of dict
+        :func:`coupling.analysis.study.slope_rows` for each anchor.
+    verdicts : list of dict
+        :func:`coupling.analysis.study_report.claims` for each anchor, with the anchor.
+    """
     rows: list[dict] = []
     verdicts: list[dict] = []
     for anchor in ANCHORS:
-        mine, series = slope_rows(slopes, windows=(None, WINDOW), anchor=anchor)
+        mine, series = slope_rows(slopes, windows=(None, SEED_WINDOW), anchor=anchor)
         rows += mine
         verdicts += [{"anchor": anchor} | claim for claim in claims(mine, series)]
     return rows, verdicts
 
 
 def feeding_figure(rows: list[dict], path: Path) -> Path:
-    """Peak error on the common time base, and the bore speeds, against slope, per anchor."""
+    """Peak error on the common time base, and the bore speeds, against slope, per anchor.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of :func:`feeding_rows`.
+    path : Path
+        The figure file.
+
+    Returns
+    -------
+    Path
+        The figure file.
+    """
     fig, (left, right) = new_figure((10, 4), 1, 2)
     palette = colours("viridis", np.arange(len(ANCHORS)))
     for colour, anchor in zip(palette, ANCHORS):
         mine = sorted(
-            (r for r in rows if r["anchor"] == anchor and r["window_d50"] == WINDOW), key=lambda r: r["slope_deg"]
+            (r for r in rows if r["anchor"] == anchor and r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"]
         )
         slopes = [r["slope_deg"] for r in mine]
         spread = [
@@ -75,7 +100,7 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
         )
         right.plot(slopes, [r["model_bore_speed"] for r in mine], "o-", color=colour, label=f"model L_s, {anchor}")
     dem = sorted(
-        (r for r in rows if r["anchor"] == ANCHORS[0] and r["window_d50"] == WINDOW), key=lambda r: r["slope_deg"]
+        (r for r in rows if r["anchor"] == ANCHORS[0] and r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"]
     )
     right.plot(
         [r["slope_deg"] for r in dem], [r["dem_dead_zone_speed"] for r in dem], "k^--", label="DEM dead-zone edge"
@@ -90,7 +115,25 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
 
 
 def write_feeding(slopes: Ensemble, directory: Path) -> Path:
-    """Write ``feeding.md`` (tables and claims per anchor) and ``feeding.png``; return the report's path."""
+    """Write ``feeding.md`` (tables and claims per anchor), its tables and ``feeding.png``.
+
+    Parameters
+    ----------
+    slopes : Ensemble
+        The finished slope campaign.
+    directory : Path
+        Where the report is written.
+
+    Returns
+    -------
+    Path
+        The report, ``feeding.md``.
+
+    Raises
+    ------
+    ValueError
+        The campaign has no finished case.
+    """
     if not slopes.members:
         raise ValueError(f"campaign {slopes.name}: no finished case to analyse (run it first)")
     directory.mkdir(parents=True, exist_ok=True)

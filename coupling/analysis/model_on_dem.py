@@ -11,7 +11,8 @@ Parameters (:class:`ModelSettings` says where each comes from):
   (:func:`coupling.analysis.measures.residual_force`), recorded as a fit;
 * ``m_tot``: the released mass; slope, density and width from the scene.
 
-The incoming flow is the window average of :mod:`coupling.fields.deadzone`, from the
+The incoming flow is the window average of :mod:`coupling.fields.incoming` (placed by
+the conversion's ``anchor``, or given), from the
 first wall contact in the DEM on (before it there is no bore: ``h1 = 0``).  Where the
 measured ``phi1`` exceeds ``phi_dz`` (the DEM window caught a denser patch than
 the deposit's mean) it is capped at ``phi_dz``; the number of capped samples is

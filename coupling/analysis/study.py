@@ -38,9 +38,10 @@ from coupling.analysis.measures import (
 )
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.fields.convert import convert_case
-from coupling.fields.incoming import incoming_flow
-from shockmodel.constants import GRAVITY
+from coupling.fields.incoming import incoming_flow, jump_toe
 
+#: The seed's window of the incoming flow, d50: the study's main comparison.
+SEED_WINDOW = 15.0
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
     "numerics.timestep_fraction": min,
@@ -229,12 +230,13 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
 
 
 def slope_rows(
-    ensemble: Ensemble, windows=(None, 5.0, 10.0, 15.0, 20.0, 30.0), anchor: str = "dead_zone"
+    ensemble: Ensemble, windows=(None, 5.0, 10.0, SEED_WINDOW, 20.0, 30.0), anchor: str | None = None
 ) -> tuple[list[dict], dict]:
     """Per slope and window: DEM and model peak, residual and history error, over packings.
 
     The model is fed with each window placed by ``anchor``
-    (:func:`coupling.fields.incoming.incoming_flow`).  Peaks are scored two
+    (:func:`coupling.fields.incoming.incoming_flow`; by default the campaign's
+    ``conversion.anchor``).  Peaks are scored two
     ways: each record's own maximum (``peak_error``: the DEM over its 0.002 s
     samples, the model over its frames), and on a common time base
     (``peak_common_error``: both as :data:`PEAK_WINDOW` running means on the
@@ -247,6 +249,7 @@ def slope_rows(
 
     Returns the rows and, per slope, the packing-mean series used by the figures.
     """
+    anchor = anchor or ensemble.conversion.anchor
     by_slope: dict[float, list[Member]] = {}
     for member in ensemble.members:
         by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
@@ -256,7 +259,7 @@ def slope_rows(
         fields = [c.fields() for c in cases]
         dem = [f.force_wall for f in fields]
         dem_m = xr.concat([force_measures(f) for f in dem], "packing")
-        rise = [_rise_window(d) for d in dem]
+        rise = [rise_window(d) for d in dem]
         series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
         for window in windows:
             inflows = [incoming_flow(f, window, anchor) for f in fields]
@@ -292,39 +295,49 @@ def slope_rows(
                 row[name] = float(np.mean([p[name] for p in fitted]))
                 row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
-            cos_a = math.cos(math.radians(slope))
             for name, values in (
                 ("u1_rise", [i.u1 for i in inflows]),
-                ("froude1_rise", [i.u1 / np.sqrt(GRAVITY * cos_a * i.h1.where(i.h1 > 0)) for i in inflows]),
+                ("froude1_rise", [m.froude for m in models]),
                 ("dem_dead_zone_speed", [f.dead_zone_length for f in fields]),
-                ("dem_toe_speed", [_toe_distance(f) for f in fields]),
+                ("dem_toe_speed", [c.scene.geometry.chute_length - jump_toe(f) for f, c in zip(fields, cases)]),
                 ("model_bore_speed", [m.shock_distance for m in models]),
             ):
                 per_case = [
                     _rise_mean(v, t0, t1) if name.endswith("_rise") else rise_rates(v.time, v, t0, t1)
                     for v, (t0, t1) in zip(values, rise)
                 ]
-                row[name] = float(np.nanmean(per_case))
-                row[f"{name}_sd"] = float(np.nanstd(per_case, ddof=1)) if len(per_case) > 1 else math.nan
+                row[name], row[f"{name}_sd"] = _mean_sd(per_case)
             rows.append(row)
     return rows, series
 
 
-def _rise_window(dem: xr.DataArray) -> tuple[float, float]:
-    """From the first wall contact to the peak of the DEM's running mean, s."""
-    smooth = running_mean(dem, "force_time", PEAK_WINDOW)
+def rise_window(dem: xr.DataArray) -> tuple[float, float]:
+    """The rise of a DEM wall force: from its first contact to the peak of its running mean, s.
+
+    Parameters
+    ----------
+    dem : xarray.DataArray
+        DEM wall force along ``force_time``.
+
+    Returns
+    -------
+    tuple of float
+        Start and end of the rise, s (NaN without contact).
+    """
+    smooth = running_mean(dem, "force_time", PEAK_WINDOW)  # the rise, not the first collisions' spikes
     return float(first_contact(dem)), float(smooth.idxmax("force_time"))
 
 
 def _rise_mean(values: xr.DataArray, start: float, end: float) -> float:
-    inside = (values.time >= start) & (values.time <= end)
+    inside = (values.time >= start) & (values.time <= end) & np.isfinite(values)
     return float(values.where(inside).mean()) if bool(inside.any()) else math.nan
 
 
-def _toe_distance(fields: xr.Dataset) -> xr.DataArray:
-    """Distance of the jump's toe from the wall, m (the wall at the end of the grid)."""
-    wall = float(fields.x[-1]) + 0.5 * float(fields.attrs["cell_length_m"])
-    return wall - fields.toe_position
+def _mean_sd(values: list[float]) -> tuple[float, float]:
+    """Mean and sample sd of the finite values (NaN where too few), without warnings."""
+    finite = np.array([v for v in values if np.isfinite(v)])
+    mean = float(finite.mean()) if finite.size else math.nan
+    return mean, float(finite.std(ddof=1)) if finite.size > 1 else math.nan
 
 
 def rise_rates(times: xr.DataArray, values: xr.DataArray, start: float, end: float) -> float:

@@ -11,13 +11,15 @@ import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save
-from coupling.analysis.measures import PEAK_WINDOW, first_contact, running_mean
+from coupling.analysis.measures import PEAK_WINDOW, running_mean
 from coupling.analysis.study import (
+    SEED_WINDOW,
     cheapest_within,
     combined_check,
     kernel_rows,
     ladder_rows,
     rise_rates,
+    rise_window,
     slope_rows,
     write_table,
 )
@@ -78,14 +80,14 @@ def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
 def _forces(ax, s):
     t = np.arange(0, float(s["dem"][0].force_time[-1]), 0.005)
     _mean_band(ax, t, s["dem"], "0.35", "DEM", 0.8)
-    _mean_band(ax, t, [m.force_wall for m in s["models"][15.0]], "C3", "model, 15 d50 window", 1.6)
+    _mean_band(ax, t, [m.force_wall for m in s["models"][SEED_WINDOW]], "C3", "model, 15 d50 window", 1.6)
     _mean_band(ax, t, [m.force_wall for m in s["models"][None]], "C0", "model, single section", 1.0)
 
 
 def _heights(ax, s):
     t = np.arange(0, float(s["runup"][0].time[-1]), 0.01)
     _mean_band(ax, t, s["runup"], "0.35", "DEM run-up h_dz")
-    _mean_band(ax, t, [m.h2 for m in s["models"][15.0]], "C3", "model bore h2")
+    _mean_band(ax, t, [m.h2 for m in s["models"][SEED_WINDOW]], "C3", "model bore h2")
 
 
 def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
@@ -94,12 +96,12 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
     n = len(slopes)
     paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, "wall force (N)")]
     # Figure 5: peak and residual against slope
-    main = [r for r in rows if r["window_d50"] == 15.0]
+    main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
     x = [r["slope_deg"] for r in main]
     fig, ax = new_figure((6.5, 4.2))
     measure_errorbars(ax, x, lambda m: [r[m] for r in main], lambda m: [r[f"{m}_sd"] for r in main], line="-")
-    hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
-    hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][15.0]]) for s in slopes]
+    hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][SEED_WINDOW]]) for s in slopes]
+    hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][SEED_WINDOW]]) for s in slopes]
     ax.plot(slopes, hs, "--", color="C2", label="hydrostatic (k = 1), peak")
     ax.plot(slopes, hd, ":", color="C1", label="hydrodynamic (C_d = 1), peak")
     ax.set(xlabel="slope (degrees)", ylabel="force (N)")
@@ -124,7 +126,7 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
 
 def claims(rows: list[dict], series: dict) -> list[dict]:
     """The seed's claims (field notes, section 2) checked against the slope study."""
-    main = sorted((r for r in rows if r["window_d50"] == 15.0), key=lambda r: r["slope_deg"])
+    main = sorted((r for r in rows if r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"])
     slopes = np.array([r["slope_deg"] for r in main])
     l2 = np.array([r["history_l2"] for r in main])
     trend = float(np.corrcoef(slopes, l2)[0, 1]) if len(main) > 2 else math.nan
@@ -139,10 +141,9 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     rise, runup = [], []
     for slope in slopes:
         s = series[slope]
-        for dem, model, h_dz in zip(s["dem"], s["models"][15.0], s["runup"]):
-            smooth = running_mean(dem, "force_time", PEAK_WINDOW)  # the rise, not the first collisions' spikes
-            t0 = float(first_contact(dem))
-            t_peak = float(smooth.idxmax("force_time"))
+        for dem, model, h_dz in zip(s["dem"], s["models"][SEED_WINDOW], s["runup"]):
+            smooth = running_mean(dem, "force_time", PEAK_WINDOW)
+            t0, t_peak = rise_window(dem)
             rise.append(
                 rise_rates(model.time, model.force_wall, t0, t_peak) / rise_rates(smooth.force_time, smooth, t0, t_peak)
             )
@@ -279,7 +280,7 @@ def write_study(
         rows, series = slope_rows(slopes)
         figures = slope_figures(series, rows, directory)
         parts.append("\n## Model against DEM across slopes (means over packings, sd in brackets)\n")
-        main = [r for r in rows if r["window_d50"] == 15.0]
+        main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
         parts.append(
             write_table(
                 main,

@@ -33,17 +33,21 @@ from coupling.fields._jit import compiled
 LUCY, GAUSSIAN = 1, 2  # kernel codes (0: heaviside)
 MAX_STEPS = 100  # of a root search
 MASS_TOLERANCE = 1e-13  # relative, on the cumulative mass
-HEIGHT_TOLERANCE = 1e-13  # m
+HEIGHT_TOLERANCE = 1e-13  # m, or 4 float spacings at the height where those are wider
+EPSILON = float(np.finfo(float).eps)
 _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
 
 
 @compiled
-def kernel_cdf(code, s, width):
-    """Cumulative distribution of the kernel at offset ``s`` (m) from its centre."""
-    if code == LUCY:
-        u = min(abs(s) / width, 1.0)
-        half = 1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u)))
-        return 0.5 + math.copysign(half, s)
+def lucy_cdf(s, width):
+    """Cumulative distribution of the Lucy kernel of support ``width`` at offset ``s`` (m) from its centre."""
+    u = min(abs(s) / width, 1.0)
+    return 0.5 + math.copysign(1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u))), s)
+
+
+@compiled
+def gaussian_cdf(s, width):
+    """Cumulative distribution of the Gaussian kernel (sd ``width``, cut at 3 sd, renormalised) at offset ``s``."""
     return 0.5 + 0.5 * min(max(math.erf(s / (width * math.sqrt(2.0))) / _GAUSS_CUT, -1.0), 1.0)
 
 
@@ -76,7 +80,7 @@ def sort_particles(key, z, r, cells, order, cell_start, which, bins):
 
     Fills ``order`` (the particles in that order) and ``cell_start`` (``cells + 1``: cell ``c`` holds
     ``order[cell_start[c]:cell_start[c + 1]]``) and returns the tolerance ``slack``: for particles ``i``
-    before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[j] + r[j] < z[i] + slack``.
+    before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[i] + r[i] < z[j] + slack``.
     ``which`` (one per particle) and ``bins`` (``4 * count + 17``, at least ``cells``) are scratch.
     """
     count = z.size
@@ -147,14 +151,12 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
                     if not xc + reach > hi:
                         continue
                     centre = 2.0 * hi - xc
-                if code == LUCY:  # written out, so that the loop is vectorised
+                if code == LUCY:
                     for j in range(cells + 1):
-                        s = edges[a + j] - centre
-                        u = min(abs(s) / width, 1.0)
-                        cdf[j] = 0.5 + math.copysign(1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u))), s)
+                        cdf[j] = lucy_cdf(edges[a + j] - centre, width)
                 else:
                     for j in range(cells + 1):
-                        cdf[j] = kernel_cdf(code, edges[a + j] - centre, width)
+                        cdf[j] = gaussian_cdf(edges[a + j] - centre, width)
                 if image == 0:
                     for j in range(cells):
                         window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
@@ -229,14 +231,13 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
     reaches from its own cell.  Fills ``base`` and ``surface`` (NaN without mass).  Each root is found by
     Newton steps kept inside a bracket (the extent of the spheres within reach, shrinking), with a
     bisection step wherever Newton would leave it or would not halve the step of two iterations before
-    (so that the bracket at least halves every other step, as in Numerical Recipes' ``rtsafe``), until
-    the mass misses by at most 1e-13 of the target,
-    the bracket is 1e-13 m wide, or a Newton step is so small (``step**2 < 1e-16 m * r_min``) that the
-    next one would be below about 1e-15 m (the cumulative mass bends on the scale of the radii).  The
-    search starts from the root of the cell before, where there is one in the bracket: neighbouring
-    cells have nearly the same base and surface.  A search that has not converged in 100 steps (which
-    the halving rule makes impossible for brackets below 1e15 m) gives NaN, never a height that is
-    not a root.
+    (Numerical Recipes' ``rtsafe`` rule, so that Newton cannot creep), until the mass misses by at most
+    1e-13 of the target, the bracket is 1e-13 m wide (or 4 float spacings, for heights above about
+    100 m), or a Newton step is so small (``step**2 < 1e-16 m * r_min``) that the next one would be
+    below about 1e-15 m (the cumulative mass bends on the scale of the radii).  The search starts from
+    the root of the cell before, where there is one in the bracket: neighbouring cells have nearly the
+    same base and surface.  A search that has not converged in 100 steps gives NaN, never a height
+    that is not a root (with the halving rule, 100 steps narrow any bracket to its float spacing).
     """
     cells = total.size
     low_of = np.full(cells, np.inf)
@@ -264,12 +265,13 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             height = previous[side]
             if not low < height < high:
                 height = low + fraction * (high - low)  # as if the density were uniform in height
-            step = before = high - low
+            last = older = high - low  # the steps of the last two iterations
             converged = False
             for _ in range(MAX_STEPS):
                 below, slope = _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack)
                 miss = target - below
-                if abs(miss) <= MASS_TOLERANCE * target or high - low <= HEIGHT_TOLERANCE:
+                tolerance = max(HEIGHT_TOLERANCE, 4.0 * EPSILON * max(abs(low), abs(high)))
+                if abs(miss) <= MASS_TOLERANCE * target or high - low <= tolerance:
                     converged = True
                     break
                 if miss > 0:
@@ -277,15 +279,15 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
                 else:
                     high = height
                 newton = miss / slope if slope > 0 else math.inf
-                before, step = step, newton
-                if low < height + newton < high and abs(newton) < 0.5 * abs(before):
+                if low < height + newton < high and abs(newton) < 0.5 * abs(older):
                     height += newton
+                    older, last = last, newton
                     if abs(newton) < small:
                         converged = True
                         break
                 else:  # Newton leaves the bracket or does not halve the step of two iterations ago: bisect
-                    step = 0.5 * (high - low)
-                    height = low + step
+                    older, last = last, 0.5 * (high - low)
+                    height = low + last
             if not converged:
                 height = np.nan
             previous[side] = height

@@ -17,11 +17,12 @@ exact cell averages of the coarse-grained field and
 integrate over the grid to the total mass, momentum and solid volume (to
 rounding).  **Ends of the grid** (the wall, the chute's upper end): the part of
 a kernel beyond an end is folded back into the grid as a mirror image, so
-nothing is lost; particles whose centre lies beyond an end are counted in the
-end cell.  Kernels: ``heaviside`` (each particle wholly in the cell holding its
-centre, a cell containing its left edge; the grid spacing is the width),
-``lucy`` (support radius = width) and ``gaussian`` (standard deviation = width,
-cut at 3 widths and renormalised).
+nothing is lost; particles whose centre lies beyond an end are placed at the
+end (heaviside: counted in the end cell; a kernel: spread from the end).
+Kernels: ``heaviside`` (each particle wholly in the cell holding its centre,
+a cell containing its left edge; the grid spacing is the width), ``lucy``
+(support radius = width) and ``gaussian`` (standard deviation = width, cut at
+3 widths and renormalised).
 
 **Thickness** (``cumulative``, the default, Weinhart et al. 2012): each
 particle is a sphere whose mass is spread over its height; the base and the
@@ -108,7 +109,22 @@ class Workspace:
         self._arrays: dict[str, np.ndarray] = {}
 
     def array(self, name: str, size: int, dtype: type = float) -> np.ndarray:
-        """A scratch array of exactly ``size`` elements (its contents are left over from earlier use)."""
+        """A scratch array of exactly ``size`` elements, its contents left over from earlier use.
+
+        Parameters
+        ----------
+        name : str
+            Which array (each name is one buffer).
+        size : int
+            Elements wanted.
+        dtype : type
+            Element type.
+
+        Returns
+        -------
+        ndarray
+            A view of the buffer, grown to ``size`` (and a quarter more) when too small.
+        """
         held = self._arrays.get(name)
         if held is None or held.size < size or held.dtype != dtype:
             held = np.empty(max(size, 16) + size // 4, dtype=dtype)
@@ -119,6 +135,45 @@ class Workspace:
     def nbytes(self) -> int:
         """Bytes held."""
         return sum(a.nbytes for a in self._arrays.values())
+
+
+def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
+    """Particle values as a contiguous float array, refused in one line if any is not finite.
+
+    The compiled loops index arrays by cells computed from these values, so a
+    NaN or an infinity must never reach them.
+
+    Parameters
+    ----------
+    name : str
+        What the values are (named in the error).
+    values : array_like
+        The values.
+    positive : bool
+        Also require every value to be above zero (radii).
+
+    Returns
+    -------
+    ndarray
+        The values, contiguous, as float.
+
+    Raises
+    ------
+    ValueError
+        A value is not finite (or not positive), naming ``name`` and the first such value.
+    """
+    values = np.ascontiguousarray(values, dtype=float)
+    bad = ~np.isfinite(values) | (values <= 0 if positive else False)
+    if bad.any():
+        rule = "finite and positive" if positive else "finite"
+        raise ValueError(f"{name} must be {rule}; {int(bad.sum())} value(s) are not (first: {values[bad][0]!r})")
+    return values
+
+
+def _checked_grid(grid: Grid) -> None:
+    edges = grid.edges
+    if edges.size < 2 or not np.all(np.isfinite(edges)) or not np.all(np.diff(edges) > 0):
+        raise ValueError("grid edges must be finite and strictly increasing, at least 2 of them")
 
 
 @dataclass(frozen=True)
@@ -136,8 +191,8 @@ class _SortedFrame:
     slack: float
     sums: tuple[np.ndarray, ...]  # weighted mass, momentum, volume, momentum flux per cell
 
-    def layers(self, work: Workspace) -> tuple[np.ndarray, np.ndarray]:
-        """Base and surface of each cell by the cumulative rule, m (NaN without mass)."""
+    def layers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Base and surface of each cell by the cumulative rule, m (NaN without mass, or where a search failed)."""
         cells = self.cell_start.size - 1
         base, surface = np.empty(cells), np.empty(cells)
         loops.layer_heights_sorted(
@@ -157,19 +212,20 @@ class _SortedFrame:
         )
         return base, surface
 
-    def thickness(self, rule: str, work: Workspace) -> np.ndarray:
-        """Thickness of each cell by the rule, m (0 without mass)."""
+    def thickness(self, rule: str) -> np.ndarray:
+        """Thickness of each cell by the rule, m: 0 without mass, NaN where a root search failed."""
         if rule == "top":
             tops = np.empty(self.cell_start.size - 1)
             loops.cell_tops(self.z, self.r, self.first, self.window, self.span, tops)
             return tops
-        base, surface = self.layers(work)
+        base, surface = self.layers()
         h = (surface - base) / (1.0 - 2.0 * BASE_FRACTION)
-        return np.where(np.isnan(h), 0.0, h)
+        return np.where(self.sums[0] > 0, h, 0.0)
 
 
 def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, int, int]:
     """Kernel code, support radius (m), window length and reach (cells) of a kernel on a grid."""
+    _checked_grid(grid)
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {', '.join(KERNELS)}; got {kernel!r}")
     if kernel == "heaviside":
@@ -186,8 +242,9 @@ def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, in
 def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: Workspace) -> _SortedFrame:
     """Sort, weight and sum one frame's particles (see :mod:`coupling.fields._coarse_loops`)."""
     code, support, span, reach = _kernel_setup(grid, kernel, width)
+    x, z, m, vx = (checked_values(name, a) for name, a in (("x", x), ("z", z), ("mass", m), ("vx", vx)))
+    r = checked_values("radius", r, positive=True)
     count, cells = x.size, grid.size
-    x, z, r, m, vx = (np.ascontiguousarray(a, dtype=float) for a in (x, z, r, m, vx))
     key = work.array("key", count, np.int64)
     order = work.array("order", count, np.int64)
     cell_start = work.array("cell_start", cells + 1, np.int64)
@@ -239,7 +296,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     particle, cell : ndarray of int
     weight : ndarray of float
     """
-    x = np.ascontiguousarray(x, dtype=float)
+    x = checked_values("x", x)
     code, support, span, _reach = _kernel_setup(grid, kernel, width)
     first = np.empty(x.size, dtype=np.int64)
     window = np.empty(x.size * span)
@@ -256,7 +313,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
 
 def _group_frame(group, groups: int, z, r, weight, work: Workspace) -> _SortedFrame:
     """One contribution per entry, each wholly in its group, sorted as the particles of a frame."""
-    weight = np.asarray(weight, dtype=float)
+    weight = checked_values("weight", weight)
     keep = weight > 0
     group = np.ascontiguousarray(np.asarray(group)[keep], dtype=np.int64)
     if group.size and not (group.min() >= 0 and group.max() < groups):
@@ -301,10 +358,10 @@ def layer_heights(
     Returns
     -------
     base, surface : ndarray
-        Shape (groups,); NaN for groups without mass.
+        Shape (groups,); NaN for groups without mass (or where a search failed).
     """
     work = Workspace()
-    return _group_frame(group, groups, z, r, weight, work).layers(work)
+    return _group_frame(group, groups, z, r, weight, work).layers()
 
 
 def thickness(
@@ -339,16 +396,31 @@ def thickness(
     if rule not in THICKNESS_RULES:
         raise ValueError(f"thickness rule must be one of {', '.join(THICKNESS_RULES)}; got {rule!r}")
     work = workspace or Workspace()
-    return _group_frame(group, groups, z, r, weight, work).thickness(rule, work)
+    return _group_frame(group, groups, z, r, weight, work).thickness(rule)
 
 
 def cell_thickness(
     x: np.ndarray, z: np.ndarray, r: np.ndarray, mass: np.ndarray, grid: Grid, workspace: Workspace | None = None
 ) -> np.ndarray:
-    """Cumulative-rule thickness per cell of particles each wholly in the cell of its centre, m; 0 where empty."""
+    """Cumulative-rule thickness per cell of particles each wholly in the cell of its centre.
+
+    Parameters
+    ----------
+    x, z, r, mass : ndarray
+        Positions along and normal to the bed (m), radii (m) and masses (kg).
+    grid : Grid
+        The cells.
+    workspace : Workspace, optional
+        Scratch memory to reuse.
+
+    Returns
+    -------
+    ndarray
+        Thickness per cell, m; 0 where empty.
+    """
     work = workspace or Workspace()
     zero = np.zeros(np.size(x))
-    return _sorted_frame(x, z, r, mass, zero, grid, "heaviside", 0.0, work).thickness("cumulative", work)
+    return _sorted_frame(x, z, r, mass, zero, grid, "heaviside", 0.0, work).thickness("cumulative")
 
 
 def shape_factor(mass: np.ndarray, momentum: np.ndarray, flux: np.ndarray) -> np.ndarray:
@@ -379,7 +451,8 @@ class Fields:
         Mass (kg m-2), x-momentum (kg m-1 s-1), solid volume (m) and x-momentum flux (kg s-2)
         per unit bed area.
     thickness : ndarray
-        Flow thickness, m (0 where empty).
+        Flow thickness, m (0 where empty; NaN where its root search failed, which the
+        convergence rule of :mod:`coupling.fields._coarse_loops` makes exceptional).
     velocity : ndarray
         Depth-averaged x-velocity, m/s (NaN where empty).
     volume_fraction : ndarray
@@ -442,9 +515,9 @@ def depth_averaged_fields(
     n = grid.size
     area = grid.widths * width_y
     mass_pa, momentum_pa, volume_pa, flux_pa = (a / area for a in frame.sums)
-    h = frame.thickness(rule, work)
+    h = frame.thickness(rule)
     carried = mass_pa > 0
     u = np.divide(momentum_pa, mass_pa, out=np.full(n, np.nan), where=carried)
-    phi = np.divide(volume_pa, h, out=np.zeros(n), where=h > 0)
+    phi = np.divide(volume_pa, h, out=np.where(np.isnan(h), np.nan, 0.0), where=h > 0)
     beta = shape_factor(mass_pa, momentum_pa, flux_pa)
     return Fields(mass_pa, momentum_pa, volume_pa, h, u, phi, flux_pa, beta)

@@ -18,10 +18,12 @@ The incoming flow upstream of the bore is :mod:`coupling.fields.incoming`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from coupling.fields._jit import compiled
-from coupling.fields.coarse import Grid, Workspace, cell_thickness, sphere_volume, thickness
+from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_values, sphere_volume, thickness
 
 
 @compiled
@@ -74,7 +76,7 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
         shape = np.array([int(extent[d] / size) + 1 for d in range(3)])
         if period > 0:
             shape[1] = max(1, int(period / size))
-        if shape[0] * shape[1] * shape[2] <= 8 * count + 64:
+        if float(shape[0]) * float(shape[1]) * float(shape[2]) <= 8.0 * count + 64.0:  # in float: no overflow
             break
         size *= 2.0
     nx, ny, nz = shape[0], shape[1], shape[2]
@@ -173,12 +175,18 @@ def dead_zone_members(
     -------
     ndarray of bool
     """
+    x, y, z, speed = (checked_values(name, a) for name, a in (("x", x), ("y", y), ("z", z), ("speed", speed)))
+    r = checked_values("radius", r, positive=True)
+    if not (math.isfinite(gap) and gap >= 0):
+        raise ValueError(f"gap must be finite and >= 0; got {gap!r}")
+    if width_y is not None and not (math.isfinite(width_y) and width_y > 0):
+        raise ValueError(f"width_y must be finite and positive, or None; got {width_y!r}")
     rest = np.flatnonzero(speed < rest_speed)
     members = np.zeros(np.size(x), dtype=bool)
     on_wall = x[rest] + r[rest] >= wall_x - gap
     if not np.any(on_wall):  # nothing at rest against the wall: no dead zone
         return members
-    xr, yr, zr, rr = (np.ascontiguousarray(np.asarray(a, dtype=float)[rest]) for a in (x, y, z, r))
+    xr, yr, zr, rr = (np.ascontiguousarray(a[rest]) for a in (x, y, z, r))
     period = float(width_y) if width_y is not None else 0.0
     members[rest[_wall_cluster(xr, yr, zr, rr, on_wall, period, float(gap))]] = True
     return members

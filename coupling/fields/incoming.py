@@ -11,9 +11,10 @@ Upstream of it the flow slows down across the jump; the **toe** of the jump
   bore rises);
 * ``"toe"``: ``[x_toe - N d50, x_toe)``, the undisturbed flow upstream of the
   jump's toe;
-* ``"jump"``: ``[x_toe, x_toe + N d50)``, from the toe downstream across the
-  jump ("starting from the beginning of the jump and stopping after a distance
-  15 d50 along the slope").
+* ``"jump"``: ``[x_toe, min(x_toe + N d50, x_s))``, from the toe downstream
+  across the jump ("starting from the beginning of the jump and stopping after a
+  distance 15 d50 along the slope"), never into the dead zone; where the toe is
+  at ``x_s`` (no jump found) the window is empty.
 
 Over the window:
 
@@ -40,6 +41,8 @@ ANCHORS = ("dead_zone", "toe", "jump")
 TOE_SEARCH = 40.0
 #: Share of that speed below which the flow counts as slowed by the jump.
 TOE_SPEED_SHARE = 0.9
+#: Thinnest cell, in d50, that counts as flowing in the toe search (thinner ones: a few saltating grains).
+TOE_MIN_THICKNESS = 1.0
 
 
 def _frames(fields: xr.Dataset, name: str) -> np.ndarray:
@@ -50,11 +53,12 @@ def jump_toe(fields: xr.Dataset) -> xr.DataArray:
     """Position of the jump's toe in each frame, m: where the incoming flow starts to slow down.
 
     Rule: among the cells whose centres lie within :data:`TOE_SEARCH` d50
-    upstream of the bore ``x_s`` and that carry mass, take the fastest velocity
-    along the bed, ``u_max``.  The toe is the downstream edge of the
+    upstream of the bore ``x_s`` and whose flow is at least
+    :data:`TOE_MIN_THICKNESS` d50 thick, take the fastest velocity along the
+    bed, ``u_max``.  The toe is the downstream edge of the
     downstream-most of those cells whose velocity is at least
     :data:`TOE_SPEED_SHARE` ``u_max``: downstream of it, up to ``x_s``, the flow
-    is slower (the jump).  Without flowing mass there (no cell with mass, or
+    is slower (the jump).  Without flow there (no cell that thick, or
     ``u_max <= 0``) the toe is at ``x_s``: no jump to find.
 
     Parameters
@@ -73,7 +77,7 @@ def jump_toe(fields: xr.Dataset) -> xr.DataArray:
     x = fields.x.values
     x_s = bore.values[..., None]
     u = _frames(fields, "velocity")
-    carried = (_frames(fields, "mass_per_area") > 0) & np.isfinite(u)
+    carried = (_frames(fields, "thickness") >= TOE_MIN_THICKNESS * d50) & np.isfinite(u)
     search = (x >= x_s - TOE_SEARCH * d50) & (x < x_s) & carried
     fastest = np.where(search, u, -np.inf).max(axis=-1, keepdims=True)
     undisturbed = search & (fastest > 0) & (u >= TOE_SPEED_SHARE * fastest)
@@ -116,7 +120,7 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "d
         upstream = np.where(x < point, x, -np.inf).max(axis=-1, keepdims=True)
         inside = (x == upstream) & np.isfinite(upstream)
     elif anchor == "jump":
-        inside = (x >= point) & (x < point + window_d50 * d50)
+        inside = (x >= point) & (x < np.minimum(point + window_d50 * d50, bore.values[..., None]))
     else:
         inside = (x >= point - window_d50 * d50) & (x < point)
 
