@@ -6,7 +6,7 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coupling.fields.incoming import incoming_flow, jump_toe
+from coupling.fields.incoming import incoming_flow, jump_measures, jump_toe
 
 D50, DX = 0.02, 0.01  # m
 
@@ -184,3 +184,39 @@ def test_the_toe_rule_holds_on_any_profile(speeds, heights, bore):
     if toe < bore:  # the toe is the downstream edge of a cell of undisturbed flow
         last = search & np.isclose(x, toe - DX / 2)
         assert last.any() and u[last][0] >= 0.9 * fastest
+
+
+def test_the_jump_length_is_the_distance_from_10_to_90_percent_of_the_rise():
+    # undisturbed 4 cm up to 0.30 m, then a linear ramp to 14 cm at the bore (0.40 m), the deposit beyond
+    x = (np.arange(60) + 0.5) * DX
+    h = np.where(x < 0.30, 0.04, np.where(x < 0.40, 0.04 + (x - 0.30), 0.14))
+    u = np.where(x < 0.30, 3.0, np.where(x < 0.40, 1.0, 0.0))
+    phi = np.where(x < 0.30, 0.5, np.where(x < 0.40, 0.55, 0.6))
+    jump = jump_measures(profile(h, u, phi, bore=0.40)).isel(time=0)
+    # h1 + 10 % of the rise (0.05 m) is first exceeded at the cell centred on 0.315 m, 90 % (0.13 m) first
+    # reached at the one on 0.395 m: 8 cm, the 10-90 % distance of a 10 cm ramp
+    assert float(jump.jump_length) == pytest.approx(0.08, abs=1e-12)
+    assert float(jump.jump_volume_fraction) == pytest.approx(0.55, rel=1e-13)
+    assert jump.jump_length.attrs["units"] == "m"
+
+
+def test_without_a_rise_there_is_no_jump():
+    flat = profile(np.full(40, 0.05), np.full(40, 2.0), np.full(40, 0.55), bore=0.25)
+    jump = jump_measures(flat).isel(time=0)
+    assert float(jump.jump_length) == 0.0
+    empty = profile(np.zeros(40), np.full(40, np.nan), np.zeros(40), bore=0.25)
+    jump = jump_measures(empty).isel(time=0)
+    assert float(jump.jump_length) == 0.0 and float(jump.jump_volume_fraction) == 0.0
+
+
+def test_the_incoming_shape_factor_is_that_of_the_window():
+    frames = profile([0.01, 0.03], [4.0, 1.0], [0.4, 0.6])
+    assert "beta1" not in first_frame(frames, 1.0)  # fields converted before the momentum flux was added
+    frames["momentum_flux_per_area"] = frames.momentum_per_area * frames.velocity  # each cell a plug
+    flow = first_frame(frames, 1.0)
+    m = 2500.0 * np.array([0.4 * 0.01, 0.6 * 0.03])
+    u = np.array([4.0, 1.0])
+    assert float(flow.beta1) == pytest.approx(np.sum(m * u**2) * np.sum(m) / np.sum(m * u) ** 2, rel=1e-14)
+    plug = profile(np.full(10, 0.05), np.full(10, 2.0), np.full(10, 0.55))
+    plug["momentum_flux_per_area"] = plug.momentum_per_area * plug.velocity
+    assert float(first_frame(plug, 5.0).beta1) == pytest.approx(1.0, rel=1e-14)

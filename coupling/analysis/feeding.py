@@ -18,9 +18,9 @@ import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import colours, new_figure, save
-from coupling.analysis.study import SEED_WINDOW, slope_rows, write_table
+from coupling.analysis.study import SEED_WINDOW, mean_sd, rise_window, slope_rows, write_table
 from coupling.analysis.study_report import claims
-from coupling.fields.incoming import ANCHORS
+from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
 
 COLUMNS = [
     ("slope_deg", "slope", "g"),
@@ -32,7 +32,7 @@ COLUMNS = [
     ("model_peak", "model peak N", ".0f"),
     ("peak_error", "peak error (own maxima)", "+.3f"),
     ("dem_peak_running_mean", "DEM 0.05 s peak N", ".0f"),
-    ("dem_peak_running_mean_sd", "sd", ".0f"),
+    ("dem_peak_runningmean_sd", "sd", ".0f"),
     ("model_peak_common", "model 0.05 s peak N", ".0f"),
     ("model_peak_common_sd", "sd", ".0f"),
     ("peak_common_error", "peak error (common base)", "+.3f"),
@@ -69,6 +69,76 @@ def feeding_rows(slopes: Ensemble) -> tuple[list[dict], list[dict]]:
     return rows, verdicts
 
 
+JUMP_COLUMNS = [
+    ("slope_deg", "slope", "g"),
+    ("packings", "packings", "d"),
+    ("t_peak", "DEM 0.05 s peak at s", ".3f"),
+    ("toe_distance", "toe from wall m", ".3f"),
+    ("toe_distance_sd", "sd", ".3f"),
+    ("dead_zone_length", "dead zone m", ".3f"),
+    ("dead_zone_length_sd", "sd", ".3f"),
+    ("jump_length", "jump l m (10-90 % of the rise)", ".3f"),
+    ("jump_length_sd", "sd", ".3f"),
+    ("jump_volume_fraction", "phi in the jump", ".3f"),
+    ("jump_volume_fraction_sd", "sd", ".3f"),
+    ("phi_dz", "phi_dz (final)", ".3f"),
+    ("beta1_toe", "beta1 (toe window)", ".3f"),
+    ("beta1_toe_sd", "sd", ".3f"),
+    ("beta1_dead_zone", "beta1 (dead-zone window)", ".3f"),
+    ("beta1_dead_zone_sd", "sd", ".3f"),
+]
+
+
+def jump_rows(slopes: Ensemble) -> list[dict]:
+    """Per slope, the DEM's jump at the peak of its 0.05 s running-mean force, over packings.
+
+    The toe's and the dead-zone edge's distances from the wall, the jump's
+    length and volume fraction (:func:`coupling.fields.incoming.jump_measures`),
+    the final dead zone's volume fraction, and the momentum shape factor of the
+    incoming flow over the seed's window upstream of the toe and of the
+    dead-zone edge (NaN for fields files without the momentum flux).
+
+    Parameters
+    ----------
+    slopes : Ensemble
+        The finished slope campaign.
+
+    Returns
+    -------
+    list of dict
+        One row per slope: means and sds over packings.
+    """
+    by_slope: dict[float, list] = {}
+    for member in slopes.members:
+        by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
+    rows = []
+    for slope, cases in sorted(by_slope.items()):
+        samples: dict[str, list[float]] = {}
+        for case in cases:
+            fields = case.fields()
+            _, t_peak = rise_window(fields.force_wall)
+            frame = int(np.argmin(np.abs(fields.time.values - t_peak)))  # the frame nearest the peak
+            jump = jump_measures(fields).isel(time=frame)
+            values = {
+                "t_peak": t_peak,
+                "toe_distance": case.scene.geometry.chute_length - float(jump_toe(fields).isel(time=frame)),
+                "dead_zone_length": float(fields.dead_zone_length.isel(time=frame)),
+                "jump_length": float(jump.jump_length),
+                "jump_volume_fraction": float(jump.jump_volume_fraction),
+                "phi_dz": float(fields.dead_zone_volume_fraction.isel(time=-1)),
+            }
+            for anchor in ("toe", "dead_zone"):
+                inflow = incoming_flow(fields, SEED_WINDOW, anchor)
+                values[f"beta1_{anchor}"] = float(inflow.beta1.isel(time=frame)) if "beta1" in inflow else np.nan
+            for name, value in values.items():
+                samples.setdefault(name, []).append(value)
+        row: dict = {"slope_deg": slope, "packings": len(cases)}
+        for name, series in samples.items():
+            row[name], row[f"{name}_sd"] = mean_sd(series)
+        rows.append(row)
+    return rows
+
+
 def feeding_figure(rows: list[dict], path: Path) -> Path:
     """Peak error on the common time base, and the bore speeds, against slope, per anchor.
 
@@ -92,8 +162,7 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
         )
         slopes = [r["slope_deg"] for r in mine]
         spread = [
-            np.hypot(r["model_peak_common_sd"], r["dem_peak_running_mean_sd"]) / r["dem_peak_running_mean"]
-            for r in mine
+            np.hypot(r["model_peak_common_sd"], r["dem_peak_runningmean_sd"]) / r["dem_peak_running_mean"] for r in mine
         ]
         left.errorbar(
             slopes, [r["peak_common_error"] for r in mine], yerr=spread, fmt="o-", color=colour, capsize=3, label=anchor
@@ -148,6 +217,10 @@ def write_feeding(slopes: Ensemble, directory: Path) -> Path:
             [("anchor", "anchor", ""), ("claim", "claim", ""), ("measure", "measure", ""), ("holds", "holds", "")],
             directory / "feeding_claims.md",
         ),
+    ]
+    parts += [
+        "\nThe DEM's jump at the peak of its 0.05 s running-mean force (means and sds over packings):\n\n",
+        write_table(jump_rows(slopes), JUMP_COLUMNS, directory / "feeding_jump.md"),
     ]
     feeding_figure(rows, directory / "feeding.png")
     report = directory / "feeding.md"

@@ -306,7 +306,7 @@ def slope_rows(
                     _rise_mean(v, t0, t1) if name.endswith("_rise") else rise_rates(v.time, v, t0, t1)
                     for v, (t0, t1) in zip(values, rise)
                 ]
-                row[name], row[f"{name}_sd"] = _mean_sd(per_case)
+                row[name], row[f"{name}_sd"] = mean_sd(per_case)
             rows.append(row)
     return rows, series
 
@@ -333,8 +333,19 @@ def _rise_mean(values: xr.DataArray, start: float, end: float) -> float:
     return float(values.where(inside).mean()) if bool(inside.any()) else math.nan
 
 
-def _mean_sd(values: list[float]) -> tuple[float, float]:
-    """Mean and sample sd of the finite values (NaN where too few), without warnings."""
+def mean_sd(values: list[float]) -> tuple[float, float]:
+    """Mean and sample sd of the finite values (NaN where too few), without warnings.
+
+    Parameters
+    ----------
+    values : list of float
+        Values, some perhaps NaN.
+
+    Returns
+    -------
+    tuple of float
+        Mean (NaN without a finite value) and sd (NaN with fewer than two).
+    """
     finite = np.array([v for v in values if np.isfinite(v)])
     mean = float(finite.mean()) if finite.size else math.nan
     return mean, float(finite.std(ddof=1)) if finite.size > 1 else math.nan

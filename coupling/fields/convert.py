@@ -40,7 +40,7 @@ from coupling.fields.coarse import (
 )
 from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, wall_runup
 from coupling.fields.dump import iter_frames
-from coupling.fields.incoming import ANCHORS, incoming_flow, jump_toe
+from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
 from coupling.fields.variables import attrs_of
 from coupling.records import ConfigError, from_mapping, param, to_mapping
 from shockmodel.constants import GRAVITY
@@ -345,9 +345,10 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
     ds["toe_position"] = jump_toe(ds)
+    ds = ds.assign(jump_measures(ds))
     for window, suffix in ((settings.window, ""), (None, "_section")):
         upstream = incoming_flow(ds, window, settings.anchor)
-        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in ("h1", "u1", "phi1")})
+        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in upstream.data_vars})
     energy = xr.DataArray(
         thermo["kinetic_energy"],
         dims="thermo_time",

@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from coupling.fields.coarse import shape_factor
 from coupling.fields.variables import attrs_of
 
 #: Where the window of the incoming flow is placed (see the module docstring).
@@ -43,6 +44,8 @@ TOE_SEARCH = 40.0
 TOE_SPEED_SHARE = 0.9
 #: Thinnest cell, in d50, that counts as flowing in the toe search (thinner ones: a few saltating grains).
 TOE_MIN_THICKNESS = 1.0
+#: Length upstream of the toe, in d50, whose mean thickness is the jump's incoming h1.
+JUMP_REFERENCE = 5.0
 
 
 def _frames(fields: xr.Dataset, name: str) -> np.ndarray:
@@ -87,6 +90,69 @@ def jump_toe(fields: xr.Dataset) -> xr.DataArray:
     return xr.DataArray(toe, dims=bore.dims, coords=coords, attrs=attrs_of("toe_position"), name="toe_position")
 
 
+def _window(fields: xr.Dataset, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    x = fields.x.values
+    return (x >= start[..., None]) & (x < end[..., None])
+
+
+def jump_measures(fields: xr.Dataset) -> xr.Dataset:
+    """The jump's length and volume fraction in each frame, between its toe and the dead-zone edge.
+
+    Rule: the jump runs from the toe (:func:`jump_toe`) to the bore ``x_s``.
+    Its incoming thickness ``h1`` is the mean over the :data:`JUMP_REFERENCE` d50
+    upstream of the toe; its height ``h2`` is the thickness of the cell holding
+    ``x_s`` (the dead zone's upstream end; the last cell before there is a dead
+    zone).  Scanning the cells from the toe downstream, the thickening starts at
+    the first cell thicker than ``h1 + 0.1 (h2 - h1)`` and ends at the first
+    cell at least ``h1 + 0.9 (h2 - h1)`` thick; the length ``l`` is the distance
+    between their centres (0 where ``h2 <= h1`` or no cell thickens: no jump).
+    ``phi`` inside the jump is its solid volume over its thickness times length,
+    over the cells from the toe to ``x_s`` (0 where they hold no mass).
+
+    Parameters
+    ----------
+    fields : xarray.Dataset
+        As for :func:`incoming_flow`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``jump_length`` (m) and ``jump_volume_fraction`` along the frames.
+    """
+    d50 = float(fields.attrs["d50_m"])
+    bore = fields.bore_position
+    x = fields.x.values
+    toe, x_s = jump_toe(fields).values, bore.values
+    h = _frames(fields, "thickness")
+    reference = _window(fields, toe - JUMP_REFERENCE * d50, toe)
+    counted = reference.sum(axis=-1)
+    h1 = np.divide(np.where(reference, h, 0.0).sum(axis=-1), counted, out=np.zeros(x_s.shape), where=counted > 0)
+    dx = float(fields.attrs["cell_length_m"])
+    holding = np.clip(np.searchsorted(x + 0.5 * dx, x_s, side="right"), 0, x.size - 1)  # the cell holding x_s
+    h2 = np.take_along_axis(h, holding[..., None], axis=-1)[..., 0]
+    rise = h2 - h1
+    across = _window(fields, toe, x_s + 0.5 * dx) & (rise[..., None] > 0)  # from the toe to that cell
+    starts = across & (h > (h1 + 0.1 * rise)[..., None])
+    ends = across & (h >= (h1 + 0.9 * rise)[..., None])
+    first_start = np.where(starts, x, np.inf).min(axis=-1)
+    first_end = np.where(ends & (x >= first_start[..., None]), x, np.inf).min(axis=-1)
+    found = np.isfinite(first_start) & np.isfinite(first_end)
+    length = np.zeros(x_s.shape)
+    length[found] = first_end[found] - first_start[found]
+    inside = _window(fields, toe, x_s)
+    volume = np.where(inside, _frames(fields, "solid_volume_per_area"), 0.0).sum(axis=-1) * dx
+    h_dx = np.where(inside, h, 0.0).sum(axis=-1) * dx
+    phi = np.divide(volume, h_dx, out=np.zeros(x_s.shape), where=h_dx > 0)
+    coords = {name: c for name, c in bore.coords.items() if set(c.dims) <= set(bore.dims)}
+    return xr.Dataset(
+        {
+            "jump_length": (bore.dims, length, attrs_of("jump_length")),
+            "jump_volume_fraction": (bore.dims, phi, attrs_of("jump_volume_fraction")),
+        },
+        coords=coords,
+    )
+
+
 def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "dead_zone") -> xr.Dataset:
     """Incoming ``h1, u1, phi1`` over a window placed by ``anchor``, per frame.
 
@@ -106,8 +172,10 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "d
     Returns
     -------
     xarray.Dataset
-        ``h1`` (m), ``u1`` (m/s) and ``phi1`` along the frames of ``fields``,
-        each with the attribute ``window_anchor``.
+        ``h1`` (m), ``u1`` (m/s), ``phi1`` and, where the fields carry the
+        momentum flux, ``beta1`` (the momentum shape factor over the window,
+        NaN without mass or momentum) along the frames of ``fields``, each
+        with the attribute ``window_anchor``.
     """
     if anchor not in ANCHORS:
         raise ValueError(f"window anchor must be one of {', '.join(ANCHORS)}; got {anchor!r}")
@@ -135,10 +203,13 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "d
     phi1 = np.divide(window_sum("solid_volume_per_area"), h_dx, out=np.zeros_like(h_dx), where=carried & (h_dx > 0))
     suffix = "" if window_d50 is not None else "_section"
     coords = {name: c for name, c in bore.coords.items() if set(c.dims) <= set(bore.dims)}
+    values = {"h1": h1, "u1": u1, "phi1": phi1}
+    if "momentum_flux_per_area" in fields:  # fields files converted before it was added lack it
+        values["beta1"] = shape_factor(mass, window_sum("momentum_per_area"), window_sum("momentum_flux_per_area"))
     return xr.Dataset(
         {
-            name: (bore.dims, values, attrs_of(f"{name}{suffix}") | {"window_anchor": anchor})
-            for name, values in (("h1", h1), ("u1", u1), ("phi1", phi1))
+            name: (bore.dims, array, attrs_of(f"{name}{suffix}") | {"window_anchor": anchor})
+            for name, array in values.items()
         },
         coords=coords,
     )
