@@ -32,7 +32,7 @@ COLUMNS = [
     ("model_peak", "model peak N", ".0f"),
     ("peak_error", "peak error (own maxima)", "+.3f"),
     ("dem_peak_running_mean", "DEM 0.05 s peak N", ".0f"),
-    ("dem_peak_runningmean_sd", "sd", ".0f"),
+    ("dem_peak_running_mean_sd", "sd", ".0f"),
     ("model_peak_common", "model 0.05 s peak N", ".0f"),
     ("model_peak_common_sd", "sd", ".0f"),
     ("peak_common_error", "peak error (common base)", "+.3f"),
@@ -162,7 +162,8 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
         )
         slopes = [r["slope_deg"] for r in mine]
         spread = [
-            np.hypot(r["model_peak_common_sd"], r["dem_peak_runningmean_sd"]) / r["dem_peak_running_mean"] for r in mine
+            np.hypot(r["model_peak_common_sd"], r["dem_peak_running_mean_sd"]) / r["dem_peak_running_mean"]
+            for r in mine
         ]
         left.errorbar(
             slopes, [r["peak_common_error"] for r in mine], yerr=spread, fmt="o-", color=colour, capsize=3, label=anchor
