@@ -196,6 +196,13 @@ def test_the_jump_length_is_the_distance_from_10_to_90_percent_of_the_rise():
     # h1 + 10 % of the rise (0.05 m) is first exceeded at the cell centred on 0.315 m, 90 % (0.13 m) first
     # reached at the one on 0.395 m: 8 cm, the 10-90 % distance of a 10 cm ramp
     assert float(jump.jump_length) == pytest.approx(0.08, abs=1e-12)
+    # the bore on a cell edge or inside the cell: the same cell holds it, the same h2, the same length
+    for bore in (0.4000001, 0.405):
+        other = jump_measures(profile(h, u, phi, bore=bore)).isel(time=0)
+        assert float(other.jump_length) == pytest.approx(0.08, abs=1e-12)
+    failed = h.copy()
+    failed[35] = np.nan  # a failed thickness inside the jump: the length is unknown, not zero
+    assert np.isnan(float(jump_measures(profile(failed, u, phi, bore=0.40)).isel(time=0).jump_length))
     assert float(jump.jump_volume_fraction) == pytest.approx(0.55, rel=1e-13)
     assert jump.jump_length.attrs["units"] == "m"
 
@@ -209,14 +216,14 @@ def test_without_a_rise_there_is_no_jump():
     assert float(jump.jump_length) == 0.0 and float(jump.jump_volume_fraction) == 0.0
 
 
-def test_the_incoming_shape_factor_is_that_of_the_window():
+def test_the_incoming_shape_factor_is_that_of_the_depth_profile():
     frames = profile([0.01, 0.03], [4.0, 1.0], [0.4, 0.6])
     assert "beta1" not in first_frame(frames, 1.0)  # fields converted before the momentum flux was added
     frames["momentum_flux_per_area"] = frames.momentum_per_area * frames.velocity  # each cell a plug
-    flow = first_frame(frames, 1.0)
-    m = 2500.0 * np.array([0.4 * 0.01, 0.6 * 0.03])
-    u = np.array([4.0, 1.0])
-    assert float(flow.beta1) == pytest.approx(np.sum(m * u**2) * np.sum(m) / np.sum(m * u) ** 2, rel=1e-14)
-    plug = profile(np.full(10, 0.05), np.full(10, 2.0), np.full(10, 0.55))
-    plug["momentum_flux_per_area"] = plug.momentum_per_area * plug.velocity
-    assert float(first_frame(plug, 5.0).beta1) == pytest.approx(1.0, rel=1e-14)
+    # two plugs at different speeds: still plug flow, whatever the speed does along the window
+    assert float(first_frame(frames, 1.0).beta1) == pytest.approx(1.0, rel=1e-14)
+    frames["momentum_flux_per_area"] = 4 / 3 * frames.momentum_per_area * frames.velocity  # linear profiles
+    assert float(first_frame(frames, 1.0).beta1) == pytest.approx(4 / 3, rel=1e-14)
+    still = profile(np.full(10, 0.05), np.zeros(10), np.full(10, 0.55))
+    still["momentum_flux_per_area"] = still.momentum_per_area * 0.0
+    assert np.isnan(float(first_frame(still, 5.0).beta1))  # no momentum: undefined

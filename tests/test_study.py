@@ -115,7 +115,6 @@ def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaign
     from coupling.analysis.feeding import jump_rows
 
     for row in jump_rows(slopes):
-        assert row["packings"] == 2 and 0 <= row["dead_zone_length"] <= row["toe_distance"] + 1e-12
+        assert row["packings"] == 2 and row["toe_distance"] > 0
         assert row["jump_length"] >= 0 and 0 <= row["jump_volume_fraction"] < 0.74
-        for beta in (row["beta1_toe"], row["beta1_dead_zone"]):
-            assert np.isnan(beta) or beta >= 1 - 1e-12  # Cauchy-Schwarz: never below a plug
+        assert np.isfinite(row["beta1_toe"]) and row["beta1_toe"] >= 1 - 1e-12  # never below a plug

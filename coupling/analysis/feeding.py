@@ -117,6 +117,8 @@ def jump_rows(slopes: Ensemble) -> list[dict]:
         for case in cases:
             fields = case.fields()
             _, t_peak = rise_window(fields.force_wall)
+            if not np.isfinite(t_peak):  # the flow never reached the wall: nothing to measure
+                continue
             frame = int(np.argmin(np.abs(fields.time.values - t_peak)))  # the frame nearest the peak
             jump = jump_measures(fields).isel(time=frame)
             values = {

@@ -297,7 +297,7 @@ def slope_rows(
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
             for name, values in (
                 ("u1_rise", [i.u1 for i in inflows]),
-                ("froude1_rise", [m.froude for m in models]),
+                ("froude1_rise", [m.froude.where(i.h1 > 0) for m, i in zip(models, inflows)]),
                 ("dem_dead_zone_speed", [f.dead_zone_length for f in fields]),
                 ("dem_toe_speed", [c.scene.geometry.chute_length - jump_toe(f) for f, c in zip(fields, cases)]),
                 ("model_bore_speed", [m.shock_distance for m in models]),
@@ -324,8 +324,11 @@ def rise_window(dem: xr.DataArray) -> tuple[float, float]:
     tuple of float
         Start and end of the rise, s (NaN without contact).
     """
+    contact = float(first_contact(dem))
+    if not np.isfinite(contact):
+        return math.nan, math.nan
     smooth = running_mean(dem, "force_time", PEAK_WINDOW)  # the rise, not the first collisions' spikes
-    return float(first_contact(dem)), float(smooth.idxmax("force_time"))
+    return contact, float(smooth.idxmax("force_time"))
 
 
 def _rise_mean(values: xr.DataArray, start: float, end: float) -> float:

@@ -438,7 +438,8 @@ def shape_factor(mass: np.ndarray, momentum: np.ndarray, flux: np.ndarray) -> np
     """
     mass, momentum, flux = (np.asarray(a, dtype=float) for a in (mass, momentum, flux))
     defined = (mass > 0) & (momentum != 0)
-    return np.divide(flux * mass, momentum * momentum, out=np.full(np.shape(mass), np.nan), where=defined)
+    safe = np.where(defined, momentum, 1.0)
+    return np.where(defined, (flux / safe) * (mass / safe), np.nan)  # as a product of ratios: no underflow
 
 
 @dataclass(frozen=True)

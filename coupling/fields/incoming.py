@@ -33,7 +33,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from coupling.fields.coarse import shape_factor
 from coupling.fields.variables import attrs_of
 
 #: Where the window of the incoming flow is placed (see the module docstring).
@@ -105,9 +104,11 @@ def jump_measures(fields: xr.Dataset) -> xr.Dataset:
     zone).  Scanning the cells from the toe downstream, the thickening starts at
     the first cell thicker than ``h1 + 0.1 (h2 - h1)`` and ends at the first
     cell at least ``h1 + 0.9 (h2 - h1)`` thick; the length ``l`` is the distance
-    between their centres (0 where ``h2 <= h1`` or no cell thickens: no jump).
-    ``phi`` inside the jump is its solid volume over its thickness times length,
-    over the cells from the toe to ``x_s`` (0 where they hold no mass).
+    between their centres (0 where ``h2 <= h1`` or no cell thickens: no jump;
+    NaN where a thickness it needs is NaN, or ``x_s`` is).  ``phi`` inside the
+    jump is its solid volume over its thickness times length, over the cells
+    from the toe to ``x_s`` (0 where they hold no mass, NaN where a thickness
+    there is NaN).
 
     Parameters
     ----------
@@ -131,7 +132,8 @@ def jump_measures(fields: xr.Dataset) -> xr.Dataset:
     holding = np.clip(np.searchsorted(x + 0.5 * dx, x_s, side="right"), 0, x.size - 1)  # the cell holding x_s
     h2 = np.take_along_axis(h, holding[..., None], axis=-1)[..., 0]
     rise = h2 - h1
-    across = _window(fields, toe, x_s + 0.5 * dx) & (rise[..., None] > 0)  # from the toe to that cell
+    # the cells from the toe to the one holding x_s, by index (x_s on a cell edge: that cell included)
+    across = (x >= toe[..., None]) & (np.arange(x.size) <= holding[..., None]) & (rise[..., None] > 0)
     starts = across & (h > (h1 + 0.1 * rise)[..., None])
     ends = across & (h >= (h1 + 0.9 * rise)[..., None])
     first_start = np.where(starts, x, np.inf).min(axis=-1)
@@ -139,10 +141,13 @@ def jump_measures(fields: xr.Dataset) -> xr.Dataset:
     found = np.isfinite(first_start) & np.isfinite(first_end)
     length = np.zeros(x_s.shape)
     length[found] = first_end[found] - first_start[found]
+    scanned = (x >= toe[..., None]) & (np.arange(x.size) <= holding[..., None])
+    unknown = ~np.isfinite(h1) | ~np.isfinite(h2) | np.any(scanned & np.isnan(h), axis=-1) | np.isnan(x_s)
+    length[unknown] = np.nan
     inside = _window(fields, toe, x_s)
     volume = np.where(inside, _frames(fields, "solid_volume_per_area"), 0.0).sum(axis=-1) * dx
     h_dx = np.where(inside, h, 0.0).sum(axis=-1) * dx
-    phi = np.divide(volume, h_dx, out=np.zeros(x_s.shape), where=h_dx > 0)
+    phi = np.divide(volume, h_dx, out=np.where(np.isnan(h_dx) | np.isnan(x_s), np.nan, 0.0), where=h_dx > 0)
     coords = {name: c for name, c in bore.coords.items() if set(c.dims) <= set(bore.dims)}
     return xr.Dataset(
         {
@@ -173,9 +178,11 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "d
     -------
     xarray.Dataset
         ``h1`` (m), ``u1`` (m/s), ``phi1`` and, where the fields carry the
-        momentum flux, ``beta1`` (the momentum shape factor over the window,
-        NaN without mass or momentum) along the frames of ``fields``, each
-        with the attribute ``window_anchor``.
+        momentum flux, ``beta1``: the window's momentum flux over that of
+        plugs of each cell's mass and momentum, the depth profile's shape
+        factor (1 where every cell is a plug, whatever the speed does along
+        the window; NaN without mass or momentum), along the frames of
+        ``fields``, each with the attribute ``window_anchor``.
     """
     if anchor not in ANCHORS:
         raise ValueError(f"window anchor must be one of {', '.join(ANCHORS)}; got {anchor!r}")
@@ -200,12 +207,26 @@ def incoming_flow(fields: xr.Dataset, window_d50: float | None, anchor: str = "d
     carried = mass > 0
     h1 = np.divide(h_dx, length, out=np.zeros_like(h_dx), where=carried & (length > 0))
     u1 = np.divide(window_sum("momentum_per_area"), mass, out=np.full_like(mass, np.nan), where=carried)
-    phi1 = np.divide(window_sum("solid_volume_per_area"), h_dx, out=np.zeros_like(h_dx), where=carried & (h_dx > 0))
+    phi1 = np.divide(
+        window_sum("solid_volume_per_area"),
+        h_dx,
+        out=np.where(np.isnan(h_dx), np.nan, 0.0),
+        where=carried & (h_dx > 0),
+    )
     suffix = "" if window_d50 is not None else "_section"
     coords = {name: c for name, c in bore.coords.items() if set(c.dims) <= set(bore.dims)}
     values = {"h1": h1, "u1": u1, "phi1": phi1}
     if "momentum_flux_per_area" in fields:  # fields files converted before it was added lack it
-        values["beta1"] = shape_factor(mass, window_sum("momentum_per_area"), window_sum("momentum_flux_per_area"))
+        # each cell's flux against that of a plug of its mass and momentum: exactly 1 whenever every cell of
+        # the window is a plug, however the speed varies from cell to cell
+        m, p = _frames(fields, "mass_per_area"), _frames(fields, "momentum_per_area")
+        plug = np.divide(p * p, m, out=np.zeros_like(m), where=m > 0)
+        values["beta1"] = np.divide(
+            window_sum("momentum_flux_per_area"),
+            np.where(inside, plug * dx, 0.0).sum(axis=-1),
+            out=np.full_like(mass, np.nan),
+            where=carried & (window_sum("momentum_per_area") != 0),
+        )
     return xr.Dataset(
         {
             name: (bore.dims, array, attrs_of(f"{name}{suffix}") | {"window_anchor": anchor})
