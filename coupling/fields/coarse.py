@@ -163,11 +163,14 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
         A value is not finite (or not positive), naming ``name`` and the first such value.
     """
     values = np.ascontiguousarray(values, dtype=float)
+    if values.size == 0:
+        return values
+    low, high = values.min(), values.max()  # NaN if any is NaN: two reductions, no temporary array
+    if np.isfinite(low) and np.isfinite(high) and (low > 0 or not positive):
+        return values
     bad = ~np.isfinite(values) | (values <= 0 if positive else False)
-    if bad.any():
-        rule = "finite and positive" if positive else "finite"
-        raise ValueError(f"{name} must be {rule}; {int(bad.sum())} value(s) are not (first: {values[bad][0]!r})")
-    return values
+    rule = "finite and positive" if positive else "finite"
+    raise ValueError(f"{name} must be {rule}; {int(bad.sum())} value(s) are not (first: {values[bad][0]!r})")
 
 
 def _checked_grid(grid: Grid) -> None:
