@@ -344,21 +344,20 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
     }
     ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
-    ds["toe_position"] = jump_toe(ds)
-    ds = ds.assign(jump_measures(ds))
+    variables = {name: array.variable for name, array in ds.data_vars.items()}
+    variables["toe_position"] = jump_toe(ds).variable
+    variables |= {name: array.variable for name, array in jump_measures(ds).data_vars.items()}
     for window, suffix in ((settings.window, ""), (None, "_section")):
         upstream = incoming_flow(ds, window, settings.anchor)
-        ds = ds.assign({f"{name}{suffix}": upstream[name] for name in upstream.data_vars})
-    energy = xr.DataArray(
-        thermo["kinetic_energy"],
-        dims="thermo_time",
-        attrs=attrs_of("kinetic_energy"),
-        coords={"thermo_time": ("thermo_time", thermo["time"], attrs_of("thermo_time"))},
-    )
-    ds = xr.merge(  # the attributes are the fields' (the first)
-        [ds, _force_series(case, record, dt), energy.to_dataset(name="kinetic_energy")], combine_attrs="override"
-    )
-    return ds
+        variables |= {f"{name}{suffix}": array.variable for name, array in upstream.data_vars.items()}
+    force = _force_series(case, record, dt)
+    variables |= {name: array.variable for name, array in force.data_vars.items()}
+    variables["kinetic_energy"] = xr.Variable("thermo_time", thermo["kinetic_energy"], attrs_of("kinetic_energy"))
+    axes = {name: ds[name].variable for name in ("time", "x")} | {
+        "force_time": force.force_time.variable,
+        "thermo_time": xr.Variable("thermo_time", thermo["time"], attrs_of("thermo_time")),
+    }
+    return xr.Dataset(variables, coords=axes, attrs=attrs)  # built once: no merge to align
 
 
 def write_fields(ds: xr.Dataset, path: str | Path) -> Path:
