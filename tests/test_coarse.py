@@ -188,3 +188,13 @@ def test_the_shape_factor_is_nan_where_undefined():
     cell = int(0.512 // 0.05)
     assert np.isnan(f.shape_factor[cell])  # momentum zero: <u>^2 = 0
     assert np.all(np.isnan(np.delete(f.shape_factor, cell)))  # empty cells
+
+
+def test_every_field_has_one_declared_name_in_the_fields_file():
+    import dataclasses
+
+    from coupling.fields.coarse import FIELD_VARIABLES, Fields
+    from coupling.fields.variables import VARIABLES
+
+    assert list(FIELD_VARIABLES) == [f.name for f in dataclasses.fields(Fields)]
+    assert all(name in VARIABLES for name in FIELD_VARIABLES.values())

@@ -205,16 +205,7 @@ def test_a_workspace_reused_across_frames_of_any_size_gives_the_fresh_answers():
         args = (p["x"], p["z"], p["r"], p["m"], p["vx"])
         reused = coarse.depth_averaged_fields(*args, **kwargs, workspace=work)
         fresh = coarse.depth_averaged_fields(*args, **kwargs)
-        for name in (
-            "mass",
-            "momentum",
-            "volume",
-            "thickness",
-            "velocity",
-            "volume_fraction",
-            "momentum_flux",
-            "shape_factor",
-        ):
+        for name in coarse.FIELD_VARIABLES:
             np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name), err_msg=name)
     span = coarse._kernel_setup(grid, "lucy", 0.03)[2]  # the window of cells a particle reaches
     assert work.nbytes <= 1.25 * 8 * (span + 13) * 1000 + 4096  # bounded by the largest frame

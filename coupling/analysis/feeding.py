@@ -18,7 +18,7 @@ import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import colours, new_figure, save
-from coupling.analysis.study import SEED_WINDOW, mean_sd, rise_window, slope_rows, write_table
+from coupling.analysis.study import SEED_WINDOW, mean_sd, members_by_slope, rise_window, slope_rows, write_table
 from coupling.analysis.study_report import claims
 from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
 
@@ -108,11 +108,8 @@ def jump_rows(slopes: Ensemble) -> list[dict]:
     list of dict
         One row per slope: means and sds over packings.
     """
-    by_slope: dict[float, list] = {}
-    for member in slopes.members:
-        by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
     rows = []
-    for slope, cases in sorted(by_slope.items()):
+    for slope, cases in members_by_slope(slopes).items():
         samples: dict[str, list[float]] = {}
         for case in cases:
             fields = case.fields()

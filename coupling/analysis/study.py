@@ -250,16 +250,20 @@ def slope_rows(
     Returns the rows and, per slope, the packing-mean series used by the figures.
     """
     anchor = anchor or ensemble.conversion.anchor
-    by_slope: dict[float, list[Member]] = {}
-    for member in ensemble.members:
-        by_slope.setdefault(member.scene.geometry.slope_deg, []).append(member)
     rows: list[dict] = []
     series: dict[float, dict] = {}
-    for slope, cases in sorted(by_slope.items()):
+    for slope, cases in members_by_slope(ensemble).items():
         fields = [c.fields() for c in cases]
         dem = [f.force_wall for f in fields]
         dem_m = xr.concat([force_measures(f) for f in dem], "packing")
         rise = [rise_window(d) for d in dem]
+        fronts = {  # the DEM's fronts during the rise: the same whatever feeds the model
+            f"{name}_speed": mean_sd([rise_rates(v.time, v, t0, t1) for v, (t0, t1) in zip(values, rise)])
+            for name, values in (
+                ("dem_dead_zone", [f.dead_zone_length for f in fields]),
+                ("dem_toe", [c.scene.geometry.chute_length - jump_toe(f) for f, c in zip(fields, cases)]),
+            )
+        }
         series[slope] = {"dem": dem, "runup": [f.runup for f in fields], "models": {}}
         for window in windows:
             inflows = [incoming_flow(f, window, anchor) for f in fields]
@@ -295,11 +299,11 @@ def slope_rows(
                 row[name] = float(np.mean([p[name] for p in fitted]))
                 row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
+            for name, (mean, sd) in fronts.items():
+                row[name], row[f"{name}_sd"] = mean, sd
             for name, values in (
                 ("u1_rise", [i.u1 for i in inflows]),
                 ("froude1_rise", [m.froude.where(i.h1 > 0) for m, i in zip(models, inflows)]),
-                ("dem_dead_zone_speed", [f.dead_zone_length for f in fields]),
-                ("dem_toe_speed", [c.scene.geometry.chute_length - jump_toe(f) for f, c in zip(fields, cases)]),
                 ("model_bore_speed", [m.shock_distance for m in models]),
             ):
                 per_case = [
@@ -309,6 +313,25 @@ def slope_rows(
                 row[name], row[f"{name}_sd"] = mean_sd(per_case)
             rows.append(row)
     return rows, series
+
+
+def members_by_slope(ensemble: Ensemble) -> dict[float, list[Member]]:
+    """The members of an ensemble grouped by slope, in ascending slope.
+
+    Parameters
+    ----------
+    ensemble : Ensemble
+        Finished cases.
+
+    Returns
+    -------
+    dict
+        Slope (degrees) to its members (the packings of that slope).
+    """
+    groups: dict[float, list[Member]] = {}
+    for member in ensemble.members:
+        groups.setdefault(member.scene.geometry.slope_deg, []).append(member)
+    return dict(sorted(groups.items()))
 
 
 def rise_window(dem: xr.DataArray) -> tuple[float, float]:

@@ -475,6 +475,19 @@ class Fields:
     shape_factor: np.ndarray
 
 
+#: Each per-cell field of :class:`Fields` and the name it has in a fields file.
+FIELD_VARIABLES = {
+    "mass": "mass_per_area",
+    "momentum": "momentum_per_area",
+    "volume": "solid_volume_per_area",
+    "thickness": "thickness",
+    "velocity": "velocity",
+    "volume_fraction": "volume_fraction",
+    "momentum_flux": "momentum_flux_per_area",
+    "shape_factor": "shape_factor",
+}
+
+
 def depth_averaged_fields(
     x: np.ndarray,
     z: np.ndarray,

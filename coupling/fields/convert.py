@@ -30,6 +30,7 @@ from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
+    FIELD_VARIABLES,
     KERNELS,
     THICKNESS_RULES,
     Workspace,
@@ -203,21 +204,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     work = Workspace()  # scratch memory for every frame
     started = time.perf_counter()
     last_line = started
-    frames_out: dict[str, list] = {
-        k: []
-        for k in (
-            "time",
-            "mass",
-            "momentum",
-            "volume",
-            "thickness",
-            "velocity",
-            "volume_fraction",
-            "momentum_flux",
-            "shape_factor",
-            "scalars",
-        )
-    }
+    frames_out: dict[str, list] = {k: [] for k in ("time", *FIELD_VARIABLES, "scalars")}
     for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"])):
         where = f"{case / case.DUMP}: frame {index}"
         if frames_out["time"] and frame.step * dt <= frames_out["time"][-1]:
@@ -274,16 +261,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
             "total_mass": float(p["m"].sum()),
         }
         frames_out["time"].append(frame.step * dt)
-        for name in (
-            "mass",
-            "momentum",
-            "volume",
-            "thickness",
-            "velocity",
-            "volume_fraction",
-            "momentum_flux",
-            "shape_factor",
-        ):
+        for name in FIELD_VARIABLES:
             frames_out[name].append(getattr(f, name))
         frames_out["scalars"].append(scalars)
         if time.perf_counter() - last_line > PROGRESS_INTERVAL:
@@ -301,19 +279,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     log.info("%s: %d frames converted in %.2f s", case.path, len(frames_out["time"]), elapsed)
 
     tx = ("time", "x")
-    stack = {
-        name: np.array(frames_out[key])
-        for name, key in (
-            ("mass_per_area", "mass"),
-            ("momentum_per_area", "momentum"),
-            ("solid_volume_per_area", "volume"),
-            ("thickness", "thickness"),
-            ("velocity", "velocity"),
-            ("volume_fraction", "volume_fraction"),
-            ("momentum_flux_per_area", "momentum_flux"),
-            ("shape_factor", "shape_factor"),
-        )
-    }
+    stack = {variable: np.array(frames_out[name]) for name, variable in FIELD_VARIABLES.items()}
     h = stack["thickness"]
     stack["froude"] = np.divide(
         stack["velocity"], np.sqrt(GRAVITY * cos_a * h), out=np.full(h.shape, np.nan), where=h > 0
