@@ -16,18 +16,27 @@ to the pair and wall code), not the member's: so
 Measured 2026-12-14 (e = 0.5): one member 0.4999 (bed and wall), two members
 0.3659 (bed and wall), predicted 0.3660.  YADE, the seed's engine, does the
 opposite (the member's mass: 0.60 one member, 0.50 two; field notes, section 8).
+
+The linear law takes its dashpot as an absolute coefficient, computed by the
+project from the clump's mass (``Scene.linear_pairs``), so it follows the same
+rule, and exactly: n contacts striking at once are n springs and n dashpots in
+parallel on the clump's mass, the damping ratio ``sqrt(n)`` times the stated
+one (:func:`coupling.dem.contact.rebound`).
 """
+
+import math
 
 import pytest
 from clump_impacts import clump_impact, hertz_restitution
 
+from coupling.dem.contact import damping_ratio, rebound
 from coupling.dem.scene import scene_from_dict
 
 #: (target, axis of the dimer, members striking): the bed's normal is z, the wall's x.
 STRIKES = [("bed", "z", 1), ("bed", "x", 2), ("wall", "x", 1), ("wall", "y", 2)]
 
 
-def dimer_scene(restitution):
+def dimer_scene(restitution, law="hertz"):
     contacts = {
         k: {"restitution": restitution, "friction": 0.0} for k in ("particle_particle", "particle_bed", "particle_wall")
     }
@@ -37,7 +46,7 @@ def dimer_scene(restitution):
             "outputs": {"dump_interval": 0.0},
             "particles": {"shape": "dimer", "classes": 1, "d_min": 0.02, "d_max": 0.02},
             "materials": {"wall": {"youngs_modulus": 3e7}},  # a stiffer wall than particles, as for the spheres
-            "contacts": contacts,
+            "contacts": contacts | ({"law": "linear", "stiffness_ratio": 0.25} if law == "linear" else {}),
             "numerics": {"timestep_fraction": 0.0025},  # as the sphere impacts: the law, not the step
         }
     )
@@ -65,3 +74,21 @@ def test_a_clump_contact_is_damped_with_the_clump_mass(tmp_path, restitution, ta
     # and not the member sphere's mass (half the dimer's), which would rebound at these
     member_rule = hertz_restitution(restitution, members / 2)
     assert abs(got.restitution - member_rule) > 0.02 * member_rule
+
+
+def linear_restitution(restitution, members):
+    """The linear law's rebound of ``members`` equal contacts at once, each damped with the whole clump's mass."""
+    return rebound(min(1.0, math.sqrt(members) * damping_ratio(restitution))).restitution
+
+
+@pytest.mark.slow  # real LIGGGHTS runs
+@pytest.mark.parametrize("restitution", [0.5, 0.9])
+@pytest.mark.parametrize(("target", "axis", "members"), STRIKES, ids=[f"{t}-{n}" for t, _, n in STRIKES])
+def test_a_linear_clump_contact_is_damped_with_the_clump_mass(tmp_path, restitution, target, axis, members):
+    got = clump_impact(dimer_scene(restitution, "linear"), target, axis, 1.0, tmp_path)
+    assert got.members_touching == members
+    assert got.restitution == pytest.approx(linear_restitution(restitution, members), rel=0.02)
+    if members == 1:
+        assert got.restitution == pytest.approx(restitution, rel=0.02)
+    else:  # two members rebound lower than one, beyond the tolerance
+        assert got.restitution < (1 - 0.03) * restitution

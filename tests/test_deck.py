@@ -22,7 +22,7 @@ from coupling.dem.deck import (
 )
 from coupling.dem.decktext import DeckText, integer, number, word
 from coupling.dem.mesh import read_stl_triangles, stl_text
-from coupling.dem.scene import scene_from_dict
+from coupling.dem.scene import CLUMPS, scene_from_dict
 from coupling.records import ConfigError
 
 MINIMAL = {"release": {"mass": 5.0, "settle_time": 0.0}, "outputs": {"dump_interval": 0.0}}
@@ -297,6 +297,50 @@ def test_linear_law_on_a_smooth_bed_gives_the_bed_plane_its_stiffness():
         # equal moduli: k_n = E R against a plane
         assert kn[types.classes[i] - 1, types.bed - 1] == pytest.approx(1e7 * d / 2, rel=1e-11)
         assert kn[types.classes[i] - 1, types.wall - 1] == pytest.approx(1e7 * d / 2, rel=1e-11)
+
+
+@pytest.mark.parametrize("shape", ["dimer", "trimer", "tetrahedron"])
+def test_linear_clumps_are_stiff_as_their_members_and_damped_with_the_whole_clump(shape):
+    s = make(contacts=LINEAR, particles={"shape": shape}, release={"mass": 5.0})
+    deck, types = render_deck(s), atom_types(s)
+    kn, gamma = pair_matrix(deck, "m_kn"), pair_matrix(deck, "m_gamman")
+    members = CLUMPS[shape]
+    for i, (d, _) in enumerate(s.diameters()):
+        template = next(line for line in deck.splitlines() if line.startswith(f"fix             template{i + 1} "))
+        assert f" atom_type {types.classes[i]} " in template  # each size class its own type, as for spheres
+        r = members[0][3] * d
+        member = 2500 * 4 / 3 * np.pi * r**3
+        k = 1e7 * r  # equal moduli against a plane: E R of the touching member
+        assert kn[types.classes[i] - 1, types.bed - 1] == pytest.approx(k, rel=1e-11)
+        zeta = gamma[types.classes[i] - 1, types.bed - 1] / (2 * np.sqrt(len(members) * member * k))
+        assert rebound(zeta).restitution == pytest.approx(0.5, abs=1e-10)  # the clump's mass in the dashpot
+    # the time step from the smallest member's own mass against its smallest partner: two smallest members
+    r0 = members[0][3] * s.diameters()[0][0]
+    critical = np.pi * np.sqrt(2500 * 4 / 3 * np.pi * r0**3 / 2 / (1e7 * r0))
+    assert s.critical_time() == pytest.approx(critical, rel=1e-12)
+    assert deck_record(s)["critical_time_rule"].endswith("with one member sphere's mass per clump")
+
+
+def test_clump_templates_have_equal_members_that_do_not_overlap():
+    """The contact bodies' rule (member radius, clump mass = the members' sum) holds for every template."""
+    for shape, members in CLUMPS.items():
+        centres, radii = np.array(members)[:, :3], np.array(members)[:, 3]
+        assert np.all(radii == radii[0]), shape
+        gaps = np.linalg.norm(centres[:, None] - centres[None], axis=-1) + 2 * radii[0] * np.eye(len(radii))
+        assert gaps.min() >= 2 * radii[0] - 1e-4, shape  # touching at most (dimer: to the template's 4 digits)
+        s = make(particles={"shape": shape}, release={"mass": 5.0})
+        r, body = s.contact_bodies()[0]
+        assert body == pytest.approx(len(members) * 2500 * 4 / 3 * np.pi * r**3, rel=1e-14)
+        assert s.contact_bodies("member")[0][1] == pytest.approx(body / len(members), rel=1e-14)
+        # a member's mass bounds from below the effective mass 1 / (1/m + (c x n) I^-1 (c x n)) of any one
+        # contact on the rigid clump: a force along n through member centre c (from the centre of mass)
+        c = centres - centres.mean(axis=0)
+        inertia = sum(np.dot(x, x) * np.eye(3) - np.outer(x, x) for x in c) + len(c) * 0.4 * radii[0] ** 2 * np.eye(3)
+        normals = np.random.default_rng(1).normal(size=(20000, 3))
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        arms = np.cross(c[:, None, :], normals[None])  # member, direction, xyz
+        turn = np.einsum("mdi,ij,mdj->md", arms, np.linalg.inv(inertia), arms)
+        assert (1.0 / (1.0 / len(c) + turn)).min() > 1.0, shape  # in members' masses
 
 
 def test_hertz_record_keeps_the_rayleigh_time_and_one_particle_type():

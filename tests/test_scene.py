@@ -95,11 +95,6 @@ def test_a_hertz_scene_keeps_its_identity_and_a_linear_one_gets_its_own():
             {},
             r"contacts.particle_wall.restitution must be at least e\^-2 = 0.1353",
         ),
-        (
-            LINEAR,
-            {"particles": {"shape": "dimer"}, "numerics": {"processors": [1, 1, 1]}},
-            r"particles.shape = 'sphere'",
-        ),
     ],
 )
 def test_bad_contact_law_settings_are_refused_naming_the_field(contacts, extra, message):

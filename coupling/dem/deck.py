@@ -303,6 +303,7 @@ def _steps(interval: float, dt: float) -> int:
 
 def _clump_classes(scene: Scene, class_seeds: list[int]) -> list[dict]:
     spheres = CLUMPS[scene.particles.shape]
+    types = atom_types(scene).classes
     out = []
     for i, ((d, fraction), seed) in enumerate(zip(scene.diameters(), class_seeds)):
         scaled = [[number(c * d) for c in s] for s in spheres]
@@ -310,6 +311,7 @@ def _clump_classes(scene: Scene, class_seeds: list[int]) -> list[dict]:
             {
                 "id": DeckText(f"template{i + 1}"),
                 "seed": integer(seed),
+                "type": integer(types[i]),
                 "fraction": number(fraction),
                 "spheres": scaled,
                 "n_spheres": integer(len(scaled)),

@@ -321,31 +321,60 @@ class Scene:
             r_min *= min(s[3] for s in CLUMPS[self.particles.shape]) * 2.0
         return math.pi * r_min * math.sqrt(self.particles.density / shear) / (0.1631 * m.poisson_ratio + 0.8766)
 
-    def linear_pairs(self) -> dict[tuple[int, int | str], LinearPair]:
+    def contact_bodies(self, mass: str = "body") -> list[tuple[float, float]]:
+        """Per size class: the radius of the spheres that touch, m, and the mass a contact of one carries, kg.
+
+        A sphere is its own body.  A clump touches with its member spheres
+        (:data:`CLUMPS`, equal radii that do not overlap), and ``mass`` says
+        which mass: ``"body"`` the whole clump's (the sum of its members', the
+        mass LIGGGHTS' multisphere damps a contact with), ``"member"`` one
+        member's, a lower bound of the effective mass any single contact on a
+        rigid clump sees (its least over directions and members: 1.17 members'
+        masses for a dimer, 1.16 for a trimer, 1.83 for a tetrahedron), so no
+        single contact of a clump oscillates faster than a member's would.
+        """
+        if mass not in ("body", "member"):
+            raise ValueError(f"mass must be 'body' or 'member'; got {mass!r}")
+        rho = self.particles.density
+        out = []
+        for d, _ in self.diameters():
+            if self.particles.shape == "sphere":
+                out.append((d / 2.0, rho * math.pi / 6.0 * d**3))
+                continue
+            members = CLUMPS[self.particles.shape]
+            r = members[0][3] * d
+            sphere = rho * 4.0 / 3.0 * math.pi * r**3
+            out.append((r, sphere * (len(members) if mass == "body" else 1)))
+        return out
+
+    def linear_pairs(self, mass: str = "body") -> dict[tuple[int, int | str], LinearPair]:
         """The linear law's pairs: size class ``i`` (index into :meth:`diameters`) with each body it can touch.
 
         Keys ``(i, j)`` for another size class ``j >= i``, ``(i, "bed")`` and
         ``(i, "wall")`` for the planes (bed mesh; wall, back, side walls and
         gate), and ``(i, "grain")`` for the fixed grains of a rough bed.  Only
         defined with ``contacts.law = "linear"`` only (ValueError otherwise).
+        The stiffness comes from the touching spheres' radii, the mass from
+        :meth:`contact_bodies` with ``mass`` (``"body"``: the damping's;
+        ``"member"``: the time step's, for clumps).
         """
-        m, c, p = self.materials, self.contacts, self.particles
+        m, c = self.materials, self.contacts
         ratio = c.stiffness_ratio
         if c.law != "linear" or ratio is None:
             raise ValueError(f"linear pairs need contacts.law = 'linear'; this scene's law is {c.law!r}")
-        spheres = [(d / 2.0, p.density * math.pi / 6.0 * d**3) for d, _ in self.diameters()]
+        spheres = self.contact_bodies(mass)
         e_p = m.particle.youngs_modulus
         out: dict[tuple[int, int | str], LinearPair] = {}
-        for i, (r, mass) in enumerate(spheres):
+        for i, (r, body) in enumerate(spheres):
             for j in range(i, len(spheres)):
                 r2, m2 = spheres[j]
-                out[i, j] = linear_pair(e_p, r, mass, e_p, r2, m2, c.particle_particle.restitution, ratio)
+                out[i, j] = linear_pair(e_p, r, body, e_p, r2, m2, c.particle_particle.restitution, ratio)
             e_bed, e_wall = m.bed.youngs_modulus, m.wall.youngs_modulus
-            out[i, "bed"] = linear_pair(e_p, r, mass, e_bed, None, math.inf, c.particle_bed.restitution, ratio)
-            out[i, "wall"] = linear_pair(e_p, r, mass, e_wall, None, math.inf, c.particle_wall.restitution, ratio)
+            out[i, "bed"] = linear_pair(e_p, r, body, e_bed, None, math.inf, c.particle_bed.restitution, ratio)
+            out[i, "wall"] = linear_pair(e_p, r, body, e_wall, None, math.inf, c.particle_wall.restitution, ratio)
             if self.bed.kind == "rough":
                 grain = self.bed_grid()[2] / 2.0
-                out[i, "grain"] = linear_pair(e_p, r, mass, e_bed, grain, math.inf, c.particle_bed.restitution, ratio)
+                out[i, "grain"] = linear_pair(e_p, r, body, e_bed, grain, math.inf, c.particle_bed.restitution, ratio)
         return out
 
     def critical_time(self) -> float:
@@ -354,16 +383,18 @@ class Scene:
         Hertz: :meth:`rayleigh_time`.  Linear: the shortest undamped half
         period ``pi sqrt(m / k_n)`` over :meth:`linear_pairs`, set by stiffness
         and mass alone (a damped, force-limited contact lasts longer: its
-        overlap time is 1.0-1.27 times that).
+        overlap time is 1.0-1.27 times that), with a clump's member mass
+        (``linear_pairs("member")``).
         """
         if self.contacts.law == "linear":
-            return min(pair.critical_time for pair in self.linear_pairs().values())
+            return min(pair.critical_time for pair in self.linear_pairs("member").values())
         return self.rayleigh_time()
 
     def critical_time_rule(self) -> str:
         """How :meth:`critical_time` is computed for this scene's contact law, in words."""
         if self.contacts.law == "linear":
-            return "linear: min over pairs of pi sqrt(m_eff / k_n), the undamped half period"
+            rule = "linear: min over pairs of pi sqrt(m_eff / k_n), the undamped half period"
+            return rule if self.particles.shape == "sphere" else rule + ", with one member sphere's mass per clump"
         return "hertz: Rayleigh time of the smallest particle, pi r sqrt(rho / G) / (0.1631 nu + 0.8766)"
 
     def timestep(self) -> float:
@@ -479,10 +510,6 @@ def _check_law(scene: Scene) -> None:
         return
     if c.stiffness_ratio is None:
         raise ConfigError("contacts.stiffness_ratio (k_t / k_n) is required with contacts.law = 'linear'")
-    if scene.particles.shape != "sphere":
-        raise ConfigError(
-            f"contacts.law = 'linear' supports particles.shape = 'sphere' only; got {scene.particles.shape!r}"
-        )
     for name in ("particle_particle", "particle_bed", "particle_wall"):
         e = getattr(c, name).restitution
         if e < LEAST_RESTITUTION:
