@@ -104,12 +104,23 @@ def _study(args: argparse.Namespace) -> None:
     from coupling.campaign.config import load_campaign
     from coupling.campaign.process import ensemble
 
-    if not (args.ladder or args.slopes or args.check or args.runout):
-        raise ValueError("give at least one finished campaign to analyse: --ladder, --slopes, --check or --runout")
+    if not (args.ladder or args.slopes or args.check or args.runout or args.shapes):
+        raise ValueError(
+            "give at least one finished campaign to analyse: --ladder, --slopes, --check, --runout or --shapes"
+        )
     ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
     slopes = ensemble(load_campaign(args.slopes, output=args.slopes_output)) if args.slopes else None
     check = ensemble(load_campaign(args.check)) if args.check else None
     runout = ensemble(load_campaign(args.runout)) if args.runout else None
+    if args.fidelity:
+        from coupling.analysis.fidelity_report import write_fidelity
+
+        if not args.shapes:
+            raise ValueError("--fidelity analyses the shape ladder: give --shapes")
+        shapes = ensemble(load_campaign(args.shapes))
+        seed = ensemble(load_campaign(args.seed_fidelity)) if args.seed_fidelity else None
+        write_fidelity(shapes, seed, slopes, ladder, Path(args.output))
+        return
     if args.design:
         from coupling.analysis.runout import write_runout
 
@@ -227,6 +238,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="only the model fed with the measured beta1, k1, k2 and jump length, and the share of the peak gap "
         "each closes: assumptions.md and assumptions.png",
+    )
+    study.add_argument("--shapes", help="the shape ladder campaign TOML (finished), for --fidelity")
+    study.add_argument("--seed-fidelity", help="the seed-fidelity campaign TOML (finished), for --fidelity")
+    study.add_argument(
+        "--fidelity",
+        action="store_true",
+        help="only the particle-shape and contact-law rungs of --shapes (with the cases of --seed-fidelity at its "
+        "slope), the accuracy-cost figure with them beside the knobs of --ladder, and the seed's claims on "
+        "--seed-fidelity against --slopes: fidelity.md, fidelity_rows.md, fidelity_claims.md, ladder_error_cost.png",
     )
     study.add_argument("--runout", help="the run-out campaign TOML (finished), for --design")
     study.add_argument(

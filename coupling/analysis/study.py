@@ -127,7 +127,7 @@ def ladder_rows(ensemble: Ensemble) -> list[dict]:
         rungs[_lookup(base_scene, knob)] = base
         finest = rungs[pick(rungs)]
         for value in sorted(rungs):
-            rows.append(_compare(knob, value, rungs[value], finest))
+            rows.append(compare(knob, value, rungs[value], finest) | {"reference": rungs[value] is finest})
     return rows
 
 
@@ -138,7 +138,29 @@ def _lookup(scene, dotted: str):
     return node
 
 
-def _compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
+def compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
+    """One ladder row: a rung's cost and its force measures against a reference rung (``finest``).
+
+    Parameters
+    ----------
+    knob : str
+        The knob's name.
+    value : object
+        The rung's value (a number, or a label).
+    rung, finest : Sample
+        The rung's packings and the reference's.
+
+    Returns
+    -------
+    dict
+        ``knob``, ``value``, ``packings``, ``dem_wall_s``, ``core_s`` (DEM CPU and
+        conversion, medians over packings); per force measure the signed relative
+        ``<measure>_error`` of the packing means, both relative sds
+        (``_spread``, ``_finest_spread``) and ``_resolved`` (two combined
+        standard errors); the model's ``model_peak_running_mean_error`` and
+        ``model_residual_error``; ``history_l2`` of the mean histories and
+        ``history_l2_packing_noise`` between the reference's packings.
+    """
     row = {
         "knob": knob,
         "value": value,
@@ -169,7 +191,7 @@ def combined_check(ensemble: Ensemble) -> list[dict]:
     finest = min(samples, key=lambda s: s.values.get("numerics.timestep_fraction", math.inf))
     label = ", ".join
     return [
-        _compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
+        compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
         for s in samples
     ]
 
@@ -219,6 +241,7 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
             {
                 "knob": "conversion.width (d50)",
                 "value": width,
+                "reference": width == min(widths),
                 "packings": len(peak),
                 "core_s": seconds,
                 "model_peak_error": float(peak.mean() / finest[0].mean() - 1),

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save
@@ -34,29 +35,84 @@ def _mean_band(ax, t, runs, colour, label, width=1.2):
     band(ax, t, stack.mean(0), spread, colour, width, label)
 
 
+def _value_text(value) -> str:
+    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
+
+
+def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread: str, along: str) -> None:
+    """One knob: signed error (%) of each rung against ``along`` (a row key: its cost, or its value), the
+    reference's packing spread shaded."""
+    rows = sorted(rows, key=lambda r: r[along])
+    x = np.array([r[along] for r in rows], dtype=float)
+    err = 100 * np.array([r[error] for r in rows])
+    sd = 100 * np.array([r[spread] for r in rows])
+    reference = next((r for r in rows if r["reference"]), None)
+    floor = 100 * reference[spread] if reference is not None else math.nan
+    span = (x.min() / 1.6, x.max() * 1.6)
+    if math.isfinite(floor):
+        ax.fill_between(span, -floor, floor, color="0.85", lw=0, label="packing sd of the reference")
+    for level in (-5, 5):
+        ax.axhline(level, color="k", ls="--", lw=0.7, label="5 %" if level > 0 else None)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.errorbar(x, err, yerr=np.nan_to_num(sd), fmt="o-", color="C0", ms=4, capsize=2, lw=1, label="DEM (bars: sd)")
+    if f"model_{error}" in rows[0]:
+        model = 100 * np.array([r[f"model_{error}"] for r in rows])
+        ax.plot(x, model, "s", mfc="none", color="C3", ms=5, label="model fed by it")
+    for i, r in enumerate(rows):
+        text = _value_text(r["value"]) if along == "core_s" else f"{r['core_s']:.2f} s"
+        offset = (0, 9) if i % 2 == 0 else (0, -14)
+        ax.annotate(
+            text, (r[along], 100 * r[error]), xytext=offset, textcoords="offset points", ha="center", fontsize=7
+        )
+    if reference is not None:
+        ax.plot([reference[along]], [100 * reference[error]], "*", color="k", ms=11, label="reference")
+    if cheapest is not None and cheapest is not reference:
+        ring = {"mfc": "none", "mec": "C2", "ms": 14, "mew": 2, "label": "cheapest within 5 %"}
+        ax.plot([cheapest[along]], [100 * cheapest[error]], "o", **ring)
+    ax.margins(y=0.12)
+    ax.set_xscale("log")
+    ax.set_xlim(*span)
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
-    fig, (ax_p, ax_h) = new_figure((11, 4.2), 1, 2)
-    knobs = sorted({r["knob"] for r in rows})
-    for i, knob in enumerate(knobs):
+    """The accuracy-cost figure: per knob, the signed error of its rungs against what each costs.
+
+    One panel per knob of ``rows`` (the DEM's peak of the :data:`PEAK_WINDOW`
+    running mean per unit width against the knob's reference, in percent,
+    bars the rung's packing sd, the reference's sd shaded: differences inside
+    the band are not resolved) and one for the coarse-graining ``kernel``
+    (the model's peak against the kernel width; its conversion seconds
+    written beside each point).  The reference is a star; the cheapest rung
+    within 5 % (:func:`cheapest_within`) a green ring.
+    """
+    knobs = list(dict.fromkeys(r["knob"] for r in rows))
+    chosen = cheapest_within(rows)
+    panels = len(knobs) + (1 if kernel else 0)
+    cols = min(panels, 3)
+    lines = math.ceil(panels / cols)
+    fig, axes = new_figure((4.3 * cols, 3.4 * lines + 0.6), lines, cols, squeeze=False)
+    for ax, knob in zip(axes.flat, knobs):
         mine = [r for r in rows if r["knob"] == knob]
-        cost = [r["core_s"] for r in mine]
-        err = [max(abs(r["peak_running_mean_error"]), 1e-4) for r in mine]
-        spread = [r["peak_running_mean_spread"] for r in mine]
-        ax_p.errorbar(cost, err, yerr=spread, fmt="o-", color=f"C{i}", capsize=3, label=knob.rsplit(".", 1)[-1])
-        ax_h.plot(cost, [max(r["history_l2"], 1e-4) for r in mine], "o-", color=f"C{i}", label=knob.rsplit(".", 1)[-1])
-        for r in mine:
-            ax_p.annotate(f"{r['value']:g}", (r["core_s"], max(abs(r["peak_running_mean_error"]), 1e-4)), fontsize=7)
-    noise = np.nanmean([r["history_l2_packing_noise"] for r in rows])
-    ax_h.axhline(noise, color="0.5", ls=":", label="between packings")
-    for ax in (ax_p, ax_h):
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        _knob_panel(ax, mine, chosen.get(knob), "peak_running_mean_error", "peak_running_mean_spread", "core_s")
+        ax.set_title(knob, fontsize=9)
         ax.set_xlabel("cost per case (core-seconds)")
-    ax_p.axhline(0.05, color="k", ls="--", lw=0.8)
-    ax_p.set_ylabel(f"|peak ({PEAK_WINDOW:g} s mean) force error| vs finest (bars: sd)")
-    ax_h.set_ylabel("normalised L2 error of the force history")
-    ax_p.legend(fontsize="small")
-    ax_h.legend(fontsize="small")
+        ax.set_ylabel(f"{PEAK_WINDOW:g} s peak force error (%)")
+    if kernel:
+        ax = axes.flat[len(knobs)]
+        _knob_panel(ax, kernel, None, "model_peak_error", "model_peak_spread", "value")
+        ax.set_title("conversion.width: the model's peak (conversion s)", fontsize=9)
+        ax.set_xlabel("kernel width (d50)")
+        ax.set_ylabel("model peak force error (%)")
+    for ax in list(axes.flat)[panels:]:
+        ax.set_visible(False)
+    handles: dict = {}
+    for ax in list(axes.flat)[:panels]:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=len(handles), fontsize="small")
     save(fig, path)
 
 

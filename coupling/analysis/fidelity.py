@@ -1,0 +1,127 @@
+"""The fidelity ladder: what particle shape and the contact law change in the DEM, and what they cost.
+
+Two campaigns feed it: the shape ladder (``campaigns/shape_ladder.toml``, each
+rung alone around the slope study's scene) and, for the rung of the seed's law
+on clumps, the cases of the seed-fidelity campaign
+(``campaigns/seed_fidelity.toml``) at the ladder's slope.  Every rung is
+compared with the sphere rung (the Hertz spheres every other study here uses),
+which is the reference, not the most accurate rung: the seed's DEM is the
+linear law on clumps.
+
+:func:`fidelity_rows` gives one row per rung: costs, body and sphere counts,
+the DEM force measures per unit width (with their packing spreads and the
+signed difference from the sphere rung, :func:`coupling.analysis.study.compare`
+columns), the deposit's surface angle, the model's measured parameters and its
+scores against the rung's own DEM, each with its spread over packings.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+from coupling.analysis.deposit import deposit_angle
+from coupling.analysis.ensemble import Ensemble, Member
+from coupling.analysis.model_on_dem import model_on_dem
+from coupling.analysis.study import collect, compare, model_scores, packing_means, rise_window
+from coupling.dem.scene import CLUMPS, Scene
+
+#: The knob's name in the ladder's table and figure.
+KNOB = "particle shape and contact law"
+#: Plural names of the particle shapes.
+SHAPES = {"sphere": "spheres", "dimer": "dimers", "trimer": "trimers", "tetrahedron": "tetrahedra"}
+
+
+def rung_label(scene: Scene) -> str:
+    """The rung a scene stands for: shape, contact law and rolling resistance, e.g. ``"dimers, linear"``.
+
+    Parameters
+    ----------
+    scene : Scene
+        A case's scene.
+
+    Returns
+    -------
+    str
+        ``"<shape>, <hertz|linear>"``, with ``", rolling <coefficient>"`` where a contact resists rolling.
+    """
+    c = scene.contacts
+    label = f"{SHAPES[scene.particles.shape]}, {c.law}"
+    rolling = sorted({k.rolling_friction for k in (c.particle_particle, c.particle_bed, c.particle_wall)})
+    if rolling != [0.0]:
+        label += ", rolling " + "/".join(f"{r:g}" for r in rolling)
+    return label
+
+
+def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
+    """The members of each rung, as ensembles: the ladder's, and the seed campaign's at the ladder's slope."""
+    base = next((m for m in ladder.members if not m.values), None)
+    if base is None:
+        raise ValueError(f"campaign {ladder.name}: its base case (the sphere rung) has not finished")
+    slope = base.scene.geometry.slope_deg
+    members: list[Member] = list(ladder.members)
+    if seed is not None:
+        members += [m for m in seed.members if m.scene.geometry.slope_deg == slope]
+    groups: dict[str, list[Member]] = {}
+    for m in members:
+        groups.setdefault(rung_label(m.scene), []).append(m)
+    return {
+        label: dataclasses.replace(ladder, name=label, members=tuple(sorted(group, key=lambda m: m.packing)))
+        for label, group in groups.items()
+    }
+
+
+def _per_case(member: Member, ensemble: Ensemble) -> dict[str, float]:
+    """What one packing of a rung measures, beyond the force measures of :func:`coupling.analysis.study.collect`."""
+    fields = member.fields()
+    scene = member.scene
+    model = model_on_dem(fields, scene, ensemble.model)
+    spheres = float(fields.particle_count.isel(time=0))
+    out = {
+        "spheres": spheres,
+        "bodies": spheres / (len(CLUMPS[scene.particles.shape]) if scene.particles.shape in CLUMPS else 1),
+        "deposit_angle": deposit_angle(fields.thickness.isel(time=-1), scene.geometry.slope_deg, scene.d50),
+    }
+    out.update(model_scores(model, fields.force_wall, rise_window(fields.force_wall)))
+    parameters = json.loads(model.attrs["model_parameters"])
+    out.update({name: float(parameters[name]) for name in ("phi_dz", "c_dz", "h_plus", "mu_dz")})
+    return out
+
+
+def fidelity_rows(ladder: Ensemble, seed: Ensemble | None = None) -> list[dict]:
+    """One row per rung of shape and contact law, against the sphere rung.
+
+    Parameters
+    ----------
+    ladder : Ensemble
+        The shape ladder's finished cases; its base case is the sphere rung.
+    seed : Ensemble, optional
+        The seed-fidelity campaign's; its cases at the ladder's slope are one more rung.
+
+    Returns
+    -------
+    list of dict
+        Per rung, in ascending cost: the columns of :func:`coupling.analysis.study.compare`
+        (``knob`` is :data:`KNOB`, ``value`` the rung's label, errors signed against the sphere
+        rung), the DEM measures per unit width ``dem_<measure>`` with ``_sd``, and the
+        packing means and sds of ``spheres``, ``bodies``, ``deposit_angle`` (degrees),
+        ``phi_dz``, ``c_dz``, ``h_plus`` (m), ``mu_dz`` (fit) and the model's
+        :data:`coupling.analysis.study.SCORES` against the rung's own DEM.
+    """
+    rungs = _rungs(ladder, seed)
+    samples = {label: next(iter(collect(e).values())) for label, e in rungs.items()}
+    reference_label = rung_label(next(m for m in ladder.members if not m.values).scene)
+    reference = samples[reference_label]
+    rows = []
+    for label, ensemble in rungs.items():
+        sample = samples[label]
+        row = compare(KNOB, label, sample, reference)
+        row["reference"] = label == reference_label
+        for name in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual"):
+            values = sample.measures[name]
+            row[f"dem_{name}"] = float(values.mean())
+            row[f"dem_{name}_sd"] = float(values.std(ddof=1)) if values.size > 1 else math.nan
+        row.update(packing_means([_per_case(m, ensemble) for m in ensemble.members]))
+        rows.append(row)
+    return sorted(rows, key=lambda r: r["core_s"])

@@ -1,0 +1,165 @@
+"""The fidelity report: the shape and contact-law rungs, and the seed's claims retested at seed fidelity."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from pathlib import Path
+
+from coupling.analysis.ensemble import Ensemble
+from coupling.analysis.fidelity import fidelity_rows
+from coupling.analysis.measures import PEAK_WINDOW
+from coupling.analysis.study import kernel_rows, ladder_rows, members_by_slope, slope_rows, write_table
+from coupling.analysis.study_report import claims, ladder_figure
+
+log = logging.getLogger(__name__)
+
+#: The columns of ``fidelity.md``: (row key, header, format).
+COLUMNS = [
+    ("value", "rung", ""),
+    ("packings", "packings", "d"),
+    ("core_s", "core-s", ".0f"),
+    ("bodies", "bodies", ".0f"),
+    ("spheres", "spheres", ".0f"),
+    ("dem_peak_running_mean", f"DEM {PEAK_WINDOW:g} s peak N/m", ".0f"),
+    ("dem_peak_running_mean_sd", "sd", ".0f"),
+    ("peak_running_mean_error", "vs spheres", "+.3f"),
+    ("peak_running_mean_resolved", "resolved", ""),
+    ("dem_surge_mean", "surge mean N/m", ".0f"),
+    ("dem_surge_mean_sd", "sd", ".0f"),
+    ("surge_mean_resolved", "resolved", ""),
+    ("dem_impulse", "impulse N s/m", ".0f"),
+    ("dem_impulse_sd", "sd", ".0f"),
+    ("impulse_resolved", "resolved", ""),
+    ("dem_residual", "residual N/m", ".0f"),
+    ("dem_residual_sd", "sd", ".0f"),
+    ("residual_error", "vs spheres", "+.3f"),
+    ("residual_resolved", "resolved", ""),
+    ("deposit_angle", "deposit angle deg", ".1f"),
+    ("deposit_angle_sd", "sd", ".1f"),
+    ("phi_dz", "phi_dz", ".3f"),
+    ("phi_dz_sd", "sd", ".3f"),
+    ("c_dz", "c_dz", ".2f"),
+    ("c_dz_sd", "sd", ".2f"),
+    ("h_plus", "h_plus m", ".3f"),
+    ("h_plus_sd", "sd", ".3f"),
+    ("peak_common_error", "model peak error", "+.3f"),
+    ("peak_common_error_sd", "sd", ".3f"),
+    ("history_l2", "model history L2", ".3f"),
+    ("history_l2_sd", "sd", ".3f"),
+]
+#: The columns of ``fidelity_claims.md``.
+CLAIM_COLUMNS = [
+    ("claim", "claim", ""),
+    ("reference_measure", "Hertz spheres, same slopes", ""),
+    ("reference_holds", "holds", ""),
+    ("reference_all_holds", "holds at all its slopes", ""),
+    ("seed_measure", "seed fidelity", ""),
+    ("seed_holds", "holds", ""),
+    ("changed", "verdict changes", ""),
+]
+
+
+def _at_slopes(ensemble: Ensemble, slopes: list[float]) -> Ensemble:
+    members = tuple(m for m in ensemble.members if m.scene.geometry.slope_deg in slopes)
+    return dataclasses.replace(ensemble, members=members)
+
+
+def claims_at_fidelity(slopes: Ensemble, seed: Ensemble) -> list[dict]:
+    """The seed's claims (:func:`coupling.analysis.study_report.claims`) on both DEMs, slope by common slope.
+
+    Parameters
+    ----------
+    slopes : Ensemble
+        The slope study (the reference DEM: Hertz spheres).
+    seed : Ensemble
+        The seed-fidelity campaign.
+
+    Returns
+    -------
+    list of dict
+        Per claim: the reference's measure and verdict at the slopes both campaigns ran
+        (``reference_*``), the reference's verdict at all its slopes (``reference_all_holds``),
+        the seed-fidelity measure and verdict (``seed_*``) and whether the verdict changes.
+
+    Raises
+    ------
+    ValueError
+        The campaigns share fewer than three slopes (a trend needs three).
+    """
+    common = sorted(set(members_by_slope(slopes)) & set(members_by_slope(seed)))
+    if len(common) < 3:
+        raise ValueError(f"campaigns {slopes.name} and {seed.name} share {len(common)} slope(s); the claims need 3")
+    reference = claims(*slope_rows(_at_slopes(slopes, common)))
+    everywhere = claims(*slope_rows(slopes))
+    faithful = claims(*slope_rows(_at_slopes(seed, common)))
+    return [
+        {
+            "claim": r["claim"],
+            "reference_measure": r["measure"],
+            "reference_holds": r["holds"],
+            "reference_all_holds": a["holds"],
+            "seed_measure": s["measure"],
+            "seed_holds": s["holds"],
+            "changed": s["holds"] != r["holds"],
+        }
+        for r, a, s in zip(reference, everywhere, faithful)
+    ]
+
+
+def write_fidelity(
+    shapes: Ensemble, seed: Ensemble | None, slopes: Ensemble | None, ladder: Ensemble | None, directory: Path
+) -> Path:
+    """Write ``fidelity.md`` with its tables, and the accuracy-cost figure with the shape knob.
+
+    Parameters
+    ----------
+    shapes : Ensemble
+        The shape ladder (finished).
+    seed : Ensemble, optional
+        The seed-fidelity campaign: its cases at the ladder's slope are a rung, and with ``slopes``
+        the claims are retested on it (``fidelity_claims.md``).
+    slopes : Ensemble, optional
+        The slope study, for the claims' reference.
+    ladder : Ensemble, optional
+        The accuracy ladder: its knobs are drawn beside the shape knob in ``ladder_error_cost.png``.
+    directory : Path
+        Where the report is written.
+
+    Returns
+    -------
+    Path
+        The report, ``fidelity.md``.
+    """
+    for given in (shapes, seed, slopes, ladder):
+        if given is not None and not given.members:
+            raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
+    directory.mkdir(parents=True, exist_ok=True)
+    rows = fidelity_rows(shapes, seed)
+    base = next(m.scene for m in shapes.members if not m.values)
+    parts = [
+        "# The fidelity ladder: particle shape and contact law\n\n",
+        f"Campaign `{shapes.name}`"
+        + (f" and the {base.geometry.slope_deg:g} degree cases of `{seed.name}`" if seed is not None else "")
+        + f": {base.geometry.slope_deg:g} degrees, forces per unit width; means over packings, sd over "
+        "packings; differences against the sphere rung, resolved beyond two combined standard errors.\n\n",
+        write_table(rows, COLUMNS, directory / "fidelity_rows.md"),
+    ]
+    figure_rows = rows
+    kernel: list[dict] = []
+    if ladder is not None:
+        figure_rows = ladder_rows(ladder) + rows
+        kernel = kernel_rows(ladder)
+    ladder_figure(figure_rows, kernel, directory / "ladder_error_cost.png")
+    parts.append("\n![ladder](ladder_error_cost.png)\n")
+    verdicts: list[dict] = []
+    if seed is not None and slopes is not None:
+        verdicts = claims_at_fidelity(slopes, seed)
+        parts.append(f"\n## The seed's claims at seed fidelity (`{seed.name}` against `{slopes.name}`)\n\n")
+        parts.append(write_table(verdicts, CLAIM_COLUMNS, directory / "fidelity_claims.md"))
+    report = directory / "fidelity.md"
+    report.write_text("".join(parts))
+    (directory / "fidelity.json").write_text(json.dumps({"rows": rows, "claims": verdicts}, indent=1, default=str))
+    log.info("wrote %s", report)
+    return report
