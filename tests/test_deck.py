@@ -321,6 +321,14 @@ def test_linear_clumps_are_stiff_as_their_members_and_damped_with_the_whole_clum
     assert deck_record(s)["critical_time_rule"].endswith("with one member sphere's mass per clump")
 
 
+@pytest.mark.parametrize("shape", ["sphere", "dimer", "tetrahedron"])
+def test_the_neighbour_skin_is_measured_on_the_largest_sphere_that_touches(shape):
+    s = make(particles={"shape": shape}, release={"mass": 5.0}, numerics={"skin": 0.4})
+    largest = s.particles.d_max * (1.0 if shape == "sphere" else 2 * CLUMPS[shape][0][3])
+    line = next(line for line in render_deck(s).splitlines() if line.startswith("neighbor "))
+    assert float(line.split()[1]) == pytest.approx(0.4 * largest, rel=1e-12)  # a clump's members, not its bound
+
+
 def test_clump_templates_have_equal_members_that_do_not_overlap():
     """The contact bodies' rule (member radius, clump mass = the members' sum) holds for every template."""
     for shape, members in CLUMPS.items():

@@ -50,6 +50,12 @@ def test_a_thin_tail_upstream_and_particles_far_upstream_are_not_the_deposit():
     assert deposit_angle(h, 40.0, 0.02) == pytest.approx(20.0, abs=1e-9)
 
 
+def test_thinning_between_the_top_and_the_wall_is_not_the_ramp():
+    h = profile(40.0, 20.0, top=0.3)
+    h[-15:] = np.linspace(0.3, 0.1, 15)  # the deposit thins again next to the wall
+    assert deposit_angle(h, 40.0, 0.02) == pytest.approx(20.0, abs=1e-9)
+
+
 def test_no_deposit_is_nan():
     assert math.isnan(deposit_angle(xr.zeros_like(X).assign_coords(x=X), 40.0, 0.02))
     assert math.isnan(deposit_angle(xr.full_like(X, np.nan).assign_coords(x=X), 40.0, 0.02))

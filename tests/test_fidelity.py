@@ -97,8 +97,9 @@ def test_every_rung_is_measured_against_the_sphere_rung(fidelity_campaigns):
         for name in ("dem_peak_running_mean", "dem_residual", "dem_impulse", "phi_dz", "c_dz", "peak_common_error"):
             assert np.isfinite(row[name]) and np.isfinite(row[f"{name}_sd"]), (row["value"], name)
         assert row["dem_peak_running_mean"] > 0 and 0 < row["phi_dz"] <= 0.74
-        # a tiny deposit still has a surface between horizontal and the bed
-        assert np.isnan(row["deposit_angle"]) or -5 < row["deposit_angle"] < 40 + 5
+        # the ramp rises towards the wall: its surface is never steeper than the bed (a tiny heap against
+        # the wall may rise above the horizontal, a negative angle)
+        assert -90 < row["deposit_angle"] <= 40.0
 
 
 @pytest.mark.slow  # real LIGGGHTS runs

@@ -85,3 +85,11 @@ def test_importing_the_library_leaves_a_notebooks_backend_alone():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
+
+
+def test_a_sweep_over_a_shape_or_a_law_names_its_values_as_words():
+    ds = campaign_dataset({"shape": ["dimer", "tetrahedron"], "slope_deg": [30.0, 55.0]}, packings=3)
+    assert case_label(ds, 1) == "shape = tetrahedron, slope_deg = 55 (3 packings)"
+    assert campaign_forces_figure(ds).axes[0].get_title() == "shape = dimer, slope_deg = 30 (3 packings)"
+    labels = [t.get_text() for t in campaign_peaks_figure(ds).axes[0].get_xticklabels()]
+    assert labels[1].startswith("shape = tetrahedron, slope_deg = 55")

@@ -25,8 +25,9 @@ def deposit_angle(thickness: xr.DataArray, slope_deg: float, d50: float, ramp: t
 
     The deposit is the run of cells at least ``d50`` thick that ends in the
     thick cell nearest the wall; its surface is the least-squares line through
-    the cells of that run whose thickness lies within ``ramp`` shares of the
-    run's largest (the wedge's ramp, without the flat top and the thin tail).
+    the cells of that run, upstream of its thickest, whose thickness lies
+    within ``ramp`` shares of the largest (the wedge's ramp, without its top,
+    its thin tail and any thinning between the top and the wall).
 
     Parameters
     ----------
@@ -54,8 +55,9 @@ def deposit_angle(thickness: xr.DataArray, slope_deg: float, d50: float, ramp: t
     while start > 0 and np.isfinite(h[start - 1]) and h[start - 1] >= d50:
         start -= 1
     run_h, run_x = h[start : end + 1], x[start : end + 1]
-    top = float(run_h.max())
-    inside = (run_h >= ramp[0] * top) & (run_h <= ramp[1] * top)
+    peak = int(np.argmax(run_h))
+    top = float(run_h[peak])
+    inside = (run_h >= ramp[0] * top) & (run_h <= ramp[1] * top) & (np.arange(run_h.size) <= peak)
     if inside.sum() < 3:
         return math.nan
     rise = float(np.polyfit(run_x[inside], run_h[inside], 1)[0])

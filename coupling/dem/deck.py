@@ -369,7 +369,7 @@ def fragments(scene: Scene) -> list[Fragment]:
                 "domain": domain,
                 "n_types": integer(types.count),
                 "flow_types": [integer(t) for t in sorted(set(types.classes))],
-                "skin": number(n.skin * p.d_max),
+                "skin": number(n.skin * p.d_max * scene.member_share()),
                 "timestep": number(dt),
                 "gravity": number(GRAVITY),
                 "gravity_x": number(math.sin(alpha)),

@@ -188,7 +188,13 @@ class Numerics:
         high=0.5,
         low_open=True,
     )
-    skin: float = param(0.5, unit="1", doc="neighbour skin in units of d_max", low=0.01, high=5.0)
+    skin: float = param(
+        0.5,
+        unit="1",
+        doc="neighbour skin in units of d_max times Scene.member_share (a clump: of its members, not its bound)",
+        low=0.01,
+        high=5.0,
+    )
     processors: tuple[int, ...] = param(
         [1, 0, 1], unit="1", doc="processor grid along x, y, z (0: chosen by LIGGGHTS)", low=0, high=4096
     )
@@ -312,13 +318,16 @@ class Scene:
             need = f"a multiple of {fixed}" if free else f"{fixed}"
             raise ValueError(f"numerics.processors = {grid} needs {need} rank(s); got {ranks}")
 
+    def member_share(self) -> float:
+        """Diameter of the spheres that touch over the particle's (bounding) diameter: 1 for spheres,
+        a clump's member spheres' for clumps (:data:`CLUMPS`: equal members)."""
+        return 1.0 if self.particles.shape == "sphere" else 2.0 * CLUMPS[self.particles.shape][0][3]
+
     def rayleigh_time(self) -> float:
         """Rayleigh time of the smallest particle, s (as LIGGGHTS' check/timestep/gran computes it)."""
         m = self.materials.particle
         shear = m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio))
-        r_min = min(d for d, _ in self.diameters()) / 2.0
-        if self.particles.shape != "sphere":
-            r_min *= min(s[3] for s in CLUMPS[self.particles.shape]) * 2.0
+        r_min = min(d for d, _ in self.diameters()) / 2.0 * self.member_share()
         return math.pi * r_min * math.sqrt(self.particles.density / shear) / (0.1631 * m.poisson_ratio + 0.8766)
 
     def contact_bodies(self, mass: str = "body") -> list[tuple[float, float]]:
@@ -342,7 +351,7 @@ class Scene:
                 out.append((d / 2.0, rho * math.pi / 6.0 * d**3))
                 continue
             members = CLUMPS[self.particles.shape]
-            r = members[0][3] * d
+            r = self.member_share() * d / 2.0
             sphere = rho * 4.0 / 3.0 * math.pi * r**3
             out.append((r, sphere * (len(members) if mass == "body" else 1)))
         return out
