@@ -6,7 +6,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := liggghts openmpi-bin
 MPIRUN_FLAGS := $(shell [ "$$(id -u)" = 0 ] && echo --allow-run-as-root)
 
-.PHONY: setup demo model study test test-fast lint bench clean
+.PHONY: setup demo model study fidelity test test-fast lint bench clean
 
 $(STAMPS)/debian:
 	@mkdir -p $(STAMPS)
@@ -57,6 +57,16 @@ study: setup
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder_check.toml
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
 	wallimpact study --ladder campaigns/ladder.toml --check campaigns/ladder_check.toml --slopes campaigns/slopes.toml -o results/study
+
+# The seed's DEM (about 2 h on 2 cores): clumps and the linear law at three
+# slopes, the shape and contact-law rungs, then fidelity.md in results/study
+# (its accuracy-cost figure, with the shape knob, replaces the study's).
+fidelity: setup
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/seed_fidelity.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/shape_ladder.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
+	wallimpact study --fidelity --shapes campaigns/shape_ladder.toml --seed-fidelity campaigns/seed_fidelity.toml --slopes campaigns/slopes.toml --ladder campaigns/ladder.toml -o results/study
 
 clean:
 	rm -rf $(STAMPS) results

@@ -118,3 +118,22 @@ def test_the_claims_are_retested_on_the_common_slopes_and_the_report_is_written(
     assert (tmp / "report" / "ladder_error_cost.png").stat().st_size > 10_000
     with pytest.raises(ValueError, match="share 1 slope"):
         claims_at_fidelity(reference, shapes)
+
+
+def test_a_seed_rung_that_differs_beyond_shape_and_law_is_refused_before_anything_is_read(tmp_path):
+    from coupling.analysis.ensemble import Ensemble, Member
+    from coupling.analysis.model_on_dem import ModelSettings
+    from coupling.dem.casedir import CaseDirectory
+    from coupling.fields.convert import Conversion
+
+    base = scene_from_dict({"release": {"mass": 5.0}})
+    other = base.replace(particles={"shape": "dimer"}, numerics={"timestep_fraction": 0.2})
+    nowhere = CaseDirectory(tmp_path / "missing")
+
+    def ensemble(name, scene, values):
+        return Ensemble(name, (Member(scene, values, 1, nowhere),), Conversion(), ModelSettings())
+
+    with pytest.raises(
+        ValueError, match=r"seed: .* differ from the sphere rung of ladder .* numerics.timestep_fraction"
+    ):
+        fidelity_rows(ensemble("ladder", base, {}), ensemble("seed", other, {"particles.shape": "dimer"}))

@@ -26,6 +26,7 @@ from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.study import collect, compare, model_scores, packing_means, rise_window
 from coupling.dem.scene import CLUMPS, Scene
+from coupling.records import flatten_keys
 
 #: The knob's name in the ladder's table and figure.
 KNOB = "particle shape and contact law"
@@ -54,6 +55,16 @@ def rung_label(scene: Scene) -> str:
     return label
 
 
+#: The scene keys a rung may change: shape, contact law (and its stiffness ratio), rolling resistance.
+RUNG_KEYS = ("particles.shape", "contacts.law", "contacts.stiffness_ratio", "numerics.seed")
+
+
+def _setting(scene: Scene) -> dict:
+    """A scene's flattened fields, without the keys a rung may change and the rolling coefficients."""
+    flat = flatten_keys(scene.to_dict())
+    return {k: v for k, v in flat.items() if k not in RUNG_KEYS and not k.endswith(".rolling_friction")}
+
+
 def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
     """The members of each rung, as ensembles: the ladder's, and the seed campaign's at the ladder's slope."""
     base = next((m for m in ladder.members if not m.values), None)
@@ -62,7 +73,15 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
     slope = base.scene.geometry.slope_deg
     members: list[Member] = list(ladder.members)
     if seed is not None:
-        members += [m for m in seed.members if m.scene.geometry.slope_deg == slope]
+        extra = [m for m in seed.members if m.scene.geometry.slope_deg == slope]
+        for m in extra:
+            changed = sorted(k for k, v in _setting(m.scene).items() if _setting(base.scene).get(k) != v)
+            if changed:
+                raise ValueError(
+                    f"campaign {seed.name}: its {slope:g} degree cases differ from the sphere rung of "
+                    f"{ladder.name} beyond shape and contact law, in {', '.join(changed)}"
+                )
+        members += extra
     groups: dict[str, list[Member]] = {}
     for m in members:
         groups.setdefault(rung_label(m.scene), []).append(m)

@@ -60,7 +60,7 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
         ax.plot(x, model, "s", mfc="none", color="C3", ms=5, label="model fed by it")
     for i, r in enumerate(rows):
         text = _value_text(r["value"]) if along == "core_s" else f"{r['core_s']:.2f} s"
-        offset = (0, 9) if i % 2 == 0 else (0, -14)
+        offset = (0, (9, -14, 20, -25)[i % 4])  # rungs of about one cost stack their labels
         ax.annotate(
             text, (r[along], 100 * r[error]), xytext=offset, textcoords="offset points", ha="center", fontsize=7
         )
