@@ -58,15 +58,16 @@ study: setup
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
 	wallimpact study --ladder campaigns/ladder.toml --check campaigns/ladder_check.toml --slopes campaigns/slopes.toml -o results/study
 
-# The seed's DEM (about 2 h on 2 cores): clumps and the linear law at three
+# The seed's DEM (about 80 min on 2 cores): clumps and the linear law at three
 # slopes, the shape and contact-law rungs, then fidelity.md in results/study
 # (its accuracy-cost figure, with the shape knob, replaces the study's).
 fidelity: setup
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/seed_fidelity.toml
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/shape_ladder.toml
+	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/fidelity_reference.toml
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/ladder.toml
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
-	wallimpact study --fidelity --shapes campaigns/shape_ladder.toml --seed-fidelity campaigns/seed_fidelity.toml --slopes campaigns/slopes.toml --ladder campaigns/ladder.toml -o results/study
+	wallimpact study --fidelity --shapes campaigns/shape_ladder.toml --seed-fidelity campaigns/seed_fidelity.toml --reference campaigns/fidelity_reference.toml --slopes campaigns/slopes.toml --ladder campaigns/ladder.toml -o results/study
 
 clean:
 	rm -rf $(STAMPS) results

@@ -119,7 +119,8 @@ def _study(args: argparse.Namespace) -> None:
             raise ValueError("--fidelity analyses the shape ladder: give --shapes")
         shapes = ensemble(load_campaign(args.shapes))
         seed = ensemble(load_campaign(args.seed_fidelity)) if args.seed_fidelity else None
-        write_fidelity(shapes, seed, slopes, ladder, Path(args.output))
+        reference = ensemble(load_campaign(args.reference)) if args.reference else None
+        write_fidelity(shapes, Path(args.output), seed=seed, reference=reference, study=slopes, ladder=ladder)
         return
     if args.design:
         from coupling.analysis.runout import write_runout
@@ -242,11 +243,15 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--shapes", help="the shape ladder campaign TOML (finished), for --fidelity")
     study.add_argument("--seed-fidelity", help="the seed-fidelity campaign TOML (finished), for --fidelity")
     study.add_argument(
+        "--reference", help="Hertz spheres on the seed-fidelity scene and slopes (finished), for --fidelity"
+    )
+    study.add_argument(
         "--fidelity",
         action="store_true",
         help="only the particle-shape and contact-law rungs of --shapes (with the cases of --seed-fidelity at its "
         "slope), the accuracy-cost figure with them beside the knobs of --ladder, and the seed's claims on "
-        "--seed-fidelity against --slopes: fidelity.md, fidelity_rows.md, fidelity_claims.md, ladder_error_cost.png",
+        "--seed-fidelity against --reference (and --slopes beside): fidelity.md, fidelity_rows.md, "
+        "fidelity_claims.md, ladder_error_cost.png",
     )
     study.add_argument("--runout", help="the run-out campaign TOML (finished), for --design")
     study.add_argument(

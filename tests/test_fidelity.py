@@ -105,12 +105,13 @@ def test_every_rung_is_measured_against_the_sphere_rung(fidelity_campaigns):
 @pytest.mark.slow  # real LIGGGHTS runs
 def test_the_claims_are_retested_on_the_common_slopes_and_the_report_is_written(fidelity_campaigns):
     tmp, shapes, seed, reference = fidelity_campaigns
-    verdicts = claims_at_fidelity(reference, seed)
+    verdicts = claims_at_fidelity(reference, seed, study=reference)
     assert len(verdicts) == 5
     for v in verdicts:
         assert isinstance(v["seed_holds"], bool) and v["changed"] == (v["seed_holds"] != v["reference_holds"])
-        assert v["reference_holds"] == v["reference_all_holds"]  # here the common slopes are all the slopes
-    report = write_fidelity(shapes, seed, reference, None, tmp / "report")
+        assert v["reference_holds"] == v["study_holds"]  # here the study is the reference, at the same slopes
+    assert all(v["study_holds"] is None for v in claims_at_fidelity(reference, seed))
+    report = write_fidelity(shapes, tmp / "report", seed=seed, reference=reference)
     text = report.read_text()
     assert "| dimers, linear |" in text and "seed fidelity" in text
     saved = json.loads((tmp / "report" / "fidelity.json").read_text())

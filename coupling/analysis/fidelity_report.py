@@ -52,9 +52,9 @@ COLUMNS = [
 #: The columns of ``fidelity_claims.md``.
 CLAIM_COLUMNS = [
     ("claim", "claim", ""),
-    ("reference_measure", "Hertz spheres, same slopes", ""),
+    ("study_holds", "the study (its slopes)", ""),
+    ("reference_measure", "Hertz spheres, same scene and slopes", ""),
     ("reference_holds", "holds", ""),
-    ("reference_all_holds", "holds at all its slopes", ""),
     ("seed_measure", "seed fidelity", ""),
     ("seed_holds", "holds", ""),
     ("changed", "verdict changes", ""),
@@ -66,50 +66,58 @@ def _at_slopes(ensemble: Ensemble, slopes: list[float]) -> Ensemble:
     return dataclasses.replace(ensemble, members=members)
 
 
-def claims_at_fidelity(slopes: Ensemble, seed: Ensemble) -> list[dict]:
-    """The seed's claims (:func:`coupling.analysis.study_report.claims`) on both DEMs, slope by common slope.
+def claims_at_fidelity(reference: Ensemble, seed: Ensemble, study: Ensemble | None = None) -> list[dict]:
+    """The seed's claims (:func:`coupling.analysis.study_report.claims`) on both DEMs at their common slopes.
 
     Parameters
     ----------
-    slopes : Ensemble
-        The slope study (the reference DEM: Hertz spheres).
+    reference : Ensemble
+        Hertz spheres on the seed campaign's scene (the DEM every other study here uses).
     seed : Ensemble
         The seed-fidelity campaign.
+    study : Ensemble, optional
+        The slope study, whose verdicts at all its slopes are set beside (``study_holds``).
 
     Returns
     -------
     list of dict
-        Per claim: the reference's measure and verdict at the slopes both campaigns ran
-        (``reference_*``), the reference's verdict at all its slopes (``reference_all_holds``),
-        the seed-fidelity measure and verdict (``seed_*``) and whether the verdict changes.
+        Per claim: the reference's measure and verdict (``reference_*``) and the seed
+        fidelity's (``seed_*``) at the slopes both ran, whether the verdict changes
+        (``changed``), and ``study_holds`` (None without ``study``).
 
     Raises
     ------
     ValueError
-        The campaigns share fewer than three slopes (a trend needs three).
+        The two campaigns share fewer than three slopes (a trend needs three).
     """
-    common = sorted(set(members_by_slope(slopes)) & set(members_by_slope(seed)))
+    common = sorted(set(members_by_slope(reference)) & set(members_by_slope(seed)))
     if len(common) < 3:
-        raise ValueError(f"campaigns {slopes.name} and {seed.name} share {len(common)} slope(s); the claims need 3")
-    reference = claims(*slope_rows(_at_slopes(slopes, common)))
-    everywhere = claims(*slope_rows(slopes))
+        raise ValueError(f"campaigns {reference.name} and {seed.name} share {len(common)} slope(s); the claims need 3")
+    spheres = claims(*slope_rows(_at_slopes(reference, common)))
     faithful = claims(*slope_rows(_at_slopes(seed, common)))
+    studied = claims(*slope_rows(study)) if study is not None else [{"holds": None}] * len(spheres)
     return [
         {
             "claim": r["claim"],
+            "study_holds": a["holds"],
             "reference_measure": r["measure"],
             "reference_holds": r["holds"],
-            "reference_all_holds": a["holds"],
             "seed_measure": s["measure"],
             "seed_holds": s["holds"],
             "changed": s["holds"] != r["holds"],
         }
-        for r, a, s in zip(reference, everywhere, faithful)
+        for r, a, s in zip(spheres, studied, faithful)
     ]
 
 
 def write_fidelity(
-    shapes: Ensemble, seed: Ensemble | None, slopes: Ensemble | None, ladder: Ensemble | None, directory: Path
+    shapes: Ensemble,
+    directory: Path,
+    *,
+    seed: Ensemble | None = None,
+    reference: Ensemble | None = None,
+    study: Ensemble | None = None,
+    ladder: Ensemble | None = None,
 ) -> Path:
     """Write ``fidelity.md`` with its tables, and the accuracy-cost figure with the shape knob.
 
@@ -117,22 +125,24 @@ def write_fidelity(
     ----------
     shapes : Ensemble
         The shape ladder (finished).
-    seed : Ensemble, optional
-        The seed-fidelity campaign: its cases at the ladder's slope are a rung, and with ``slopes``
-        the claims are retested on it (``fidelity_claims.md``).
-    slopes : Ensemble, optional
-        The slope study, for the claims' reference.
-    ladder : Ensemble, optional
-        The accuracy ladder: its knobs are drawn beside the shape knob in ``ladder_error_cost.png``.
     directory : Path
         Where the report is written.
+    seed : Ensemble, optional
+        The seed-fidelity campaign: its cases at the ladder's slope are a rung, and with
+        ``reference`` the claims are retested on it (``fidelity_claims.md``).
+    reference : Ensemble, optional
+        Hertz spheres on the seed campaign's scene and slopes.
+    study : Ensemble, optional
+        The slope study, whose verdicts are set beside.
+    ladder : Ensemble, optional
+        The accuracy ladder: its knobs are drawn beside the shape knob in ``ladder_error_cost.png``.
 
     Returns
     -------
     Path
         The report, ``fidelity.md``.
     """
-    for given in (shapes, seed, slopes, ladder):
+    for given in (shapes, seed, reference, study, ladder):
         if given is not None and not given.members:
             raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
     directory.mkdir(parents=True, exist_ok=True)
@@ -154,9 +164,9 @@ def write_fidelity(
     ladder_figure(figure_rows, kernel, directory / "ladder_error_cost.png")
     parts.append("\n![ladder](ladder_error_cost.png)\n")
     verdicts: list[dict] = []
-    if seed is not None and slopes is not None:
-        verdicts = claims_at_fidelity(slopes, seed)
-        parts.append(f"\n## The seed's claims at seed fidelity (`{seed.name}` against `{slopes.name}`)\n\n")
+    if seed is not None and reference is not None:
+        verdicts = claims_at_fidelity(reference, seed, study)
+        parts.append(f"\n## The seed's claims at seed fidelity (`{seed.name}` against `{reference.name}`)\n\n")
         parts.append(write_table(verdicts, CLAIM_COLUMNS, directory / "fidelity_claims.md"))
     report = directory / "fidelity.md"
     report.write_text("".join(parts))
