@@ -29,6 +29,14 @@ def test_a_rung_is_named_by_shape_law_and_rolling_resistance(sections, label):
     assert rung_label(scene) == (label or "spheres, hertz, rolling 0/0.2")
 
 
+def test_a_rung_names_the_other_settings_it_changes_but_not_its_packing():
+    base = scene_from_dict({"release": {"mass": 5.0}})
+    finer = base.replace(contacts={"law": "linear", "stiffness_ratio": 0.25}, numerics={"timestep_fraction": 0.05})
+    assert rung_label(finer, base) == "spheres, linear, timestep_fraction 0.05"
+    assert rung_label(base.replace(numerics={"seed": 3}), base) == "spheres, hertz"
+    assert rung_label(base.replace(geometry={"lateral": "walls"}), base) == "spheres, hertz, lateral walls"
+
+
 def synthetic_rows():
     rows = []
     for knob, values, cost in (

@@ -34,13 +34,16 @@ KNOB = "particle shape and contact law"
 SHAPES = {"sphere": "spheres", "dimer": "dimers", "trimer": "trimers", "tetrahedron": "tetrahedra"}
 
 
-def rung_label(scene: Scene) -> str:
+def rung_label(scene: Scene, base: Scene | None = None) -> str:
     """The rung a scene stands for: shape, contact law and rolling resistance, e.g. ``"dimers, linear"``.
 
     Parameters
     ----------
     scene : Scene
         A case's scene.
+    base : Scene, optional
+        The sphere rung's: any other setting in which ``scene`` differs from it follows
+        (``", timestep_fraction 0.05"``).
 
     Returns
     -------
@@ -52,11 +55,20 @@ def rung_label(scene: Scene) -> str:
     rolling = sorted({k.rolling_friction for k in (c.particle_particle, c.particle_bed, c.particle_wall)})
     if rolling != [0.0]:
         label += ", rolling " + "/".join(f"{r:g}" for r in rolling)
+    if base is not None:
+        mine, reference = _setting(scene), _setting(base)
+        label += "".join(
+            f", {k.rsplit('.', 1)[-1]} {_word(mine[k])}" for k in sorted(mine) if mine[k] != reference.get(k)
+        )
     return label
 
 
 #: The scene keys a rung may change: shape, contact law (and its stiffness ratio), rolling resistance.
 RUNG_KEYS = ("particles.shape", "contacts.law", "contacts.stiffness_ratio", "numerics.seed")
+
+
+def _word(value: object) -> str:
+    return format(value, "g") if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
 
 
 def _setting(scene: Scene) -> dict:
@@ -66,7 +78,8 @@ def _setting(scene: Scene) -> dict:
 
 
 def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
-    """The members of each rung, as ensembles: the ladder's, and the seed campaign's at the ladder's slope."""
+    """The members of each rung (:func:`rung_label` against the sphere rung), as ensembles: the ladder's, and
+    the seed campaign's at the ladder's slope."""
     base = next((m for m in ladder.members if not m.values), None)
     if base is None:
         raise ValueError(f"campaign {ladder.name}: its base case (the sphere rung) has not finished")
@@ -84,7 +97,7 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
         members += extra
     groups: dict[str, list[Member]] = {}
     for m in members:
-        groups.setdefault(rung_label(m.scene), []).append(m)
+        groups.setdefault(rung_label(m.scene, base.scene), []).append(m)
     return {
         label: dataclasses.replace(ladder, name=label, members=tuple(sorted(group, key=lambda m: m.packing)))
         for label, group in groups.items()
