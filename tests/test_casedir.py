@@ -212,3 +212,14 @@ def test_a_stop_signal_that_ends_liggghts_too_still_stops_the_runner(tmp_path):
     assert runner.returncode == -signal.SIGTERM  # stopped as asked, not "LIGGGHTS failed" and on to the next case
     run = json.loads((case / "run.json").read_text())
     assert run["reason"] == "interrupted by SIGTERM"
+
+
+def test_an_insertion_short_of_the_requested_mass_by_more_than_5_percent_fails():
+    from coupling.dem.runner import INSERTION_SHORTFALL, _check_insertion
+
+    assert INSERTION_SHORTFALL == 0.05
+    assert _check_insertion(20.0, 19.0) == ("success", "")  # exactly 5 % short: allowed
+    assert _check_insertion(20.0, 20.01) == ("success", "")
+    assert _check_insertion(None, 3.0) == ("success", "")  # a count of particles was asked for, not a mass
+    state, reason = _check_insertion(20.0, 12.3)
+    assert state == "failure" and reason.startswith("inserted 12.3 kg of release.mass = 20 kg (62 %)")

@@ -93,3 +93,13 @@ def test_a_sweep_over_a_shape_or_a_law_names_its_values_as_words():
     assert campaign_forces_figure(ds).axes[0].get_title() == "shape = dimer, slope_deg = 30 (3 packings)"
     labels = [t.get_text() for t in campaign_peaks_figure(ds).axes[0].get_xticklabels()]
     assert labels[1].startswith("shape = tetrahedron, slope_deg = 55")
+
+
+def test_long_setting_labels_wrap_and_every_figure_is_laid_out(tmp_path):
+    """Six rungs of a ladder that each set three keys: the labels wrap, and no layout collapses (a warning)."""
+    names = ["contacts.particle_particle.rolling_friction", "contacts.particle_bed.rolling_friction"]
+    ds = campaign_dataset({n: [0.05 * i for i in range(6)] for n in names}, packings=3)
+    assert len(case_label(ds, 1)) > 80
+    fig = campaign_peaks_figure(ds)
+    assert all(max(map(len, t.get_text().splitlines())) <= 45 for t in fig.axes[0].get_xticklabels())
+    plot_campaign(ds, tmp_path / "f.png", tmp_path / "p.png")  # a collapsed layout would warn: an error here

@@ -295,3 +295,21 @@ def test_clumps_across_a_split_periodic_width_keep_shape_mass_and_force(tmp_path
         measures[ranks] = force_measures(xr.DataArray(f["wall_fx"], dims="force_time", coords={"force_time": t}))
     assert float(measures[2].peak_running_mean) == pytest.approx(float(measures[1].peak_running_mean), rel=0.16)
     assert float(measures[2].residual) == pytest.approx(float(measures[1].residual), rel=0.20)
+
+
+def test_a_release_box_too_small_for_compact_clumps_fails_the_run_naming_the_mass(tmp_path):
+    """insert/pack places a clump by its bounding sphere: tetrahedra fill a quarter of it, and a box that holds
+    the spheres' mass holds only part of theirs.  The run fails instead of flowing with less mass."""
+    scene = load_scene(TINY).replace(
+        particles={"shape": "tetrahedron"},
+        release={"mass": 3.5},
+        numerics={"duration": 0.002},
+        outputs={"dump_interval": 0.0},
+    )
+    result = run_case(write_case(scene, tmp_path))
+    assert result.status == "failure"
+    assert re.fullmatch(
+        r"inserted [0-9.]+ kg of release\.mass = 3.5 kg \([0-9]+ %\): the release box holds no more .*release\.length",
+        result.reason,
+    )
+    assert result.released_mass < 0.95 * 3.5

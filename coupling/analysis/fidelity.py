@@ -111,6 +111,7 @@ def _per_case(member: Member, ensemble: Ensemble) -> dict[str, float]:
     model = model_on_dem(fields, scene, ensemble.model)
     spheres = float(fields.particle_count.isel(time=0))
     out = {
+        "released_mass": float(fields.total_mass.isel(time=0)),
         "spheres": spheres,
         "bodies": spheres / (len(CLUMPS[scene.particles.shape]) if scene.particles.shape in CLUMPS else 1),
         "deposit_angle": deposit_angle(fields.thickness.isel(time=-1), scene.geometry.slope_deg, scene.d50),
@@ -137,7 +138,7 @@ def fidelity_rows(ladder: Ensemble, seed: Ensemble | None = None) -> list[dict]:
         Per rung, in ascending cost: the columns of :func:`coupling.analysis.study.compare`
         (``knob`` is :data:`KNOB`, ``value`` the rung's label, errors signed against the sphere
         rung), the DEM measures per unit width ``dem_<measure>`` with ``_sd``, and the
-        packing means and sds of ``spheres``, ``bodies``, ``deposit_angle`` (degrees),
+        packing means and sds of ``released_mass`` (kg), ``spheres``, ``bodies``, ``deposit_angle`` (degrees),
         ``phi_dz``, ``c_dz``, ``h_plus`` (m), ``mu_dz`` (fit) and the model's
         :data:`coupling.analysis.study.SCORES` against the rung's own DEM.
     """

@@ -20,6 +20,7 @@ COLUMNS = [
     ("value", "rung", ""),
     ("packings", "packings", "d"),
     ("core_s", "core-s", ".0f"),
+    ("released_mass", "mass kg", ".2f"),
     ("bodies", "bodies", ".0f"),
     ("spheres", "spheres", ".0f"),
     ("dem_peak_running_mean", f"DEM {PEAK_WINDOW:g} s peak N/m", ".0f"),

@@ -8,6 +8,7 @@ this module leaves a notebook's backend alone.
 from __future__ import annotations
 
 import json
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,9 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from coupling.atomic import atomic_output
+
+#: Characters per line of a setting's label on a campaign figure (longer labels wrap).
+LABEL_WIDTH = 45
 
 
 def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **subplots: Any) -> tuple[Figure, Any]:
@@ -151,7 +155,7 @@ def campaign_forces_figure(ds: xr.Dataset) -> Figure:
         one = ds.isel(case=i)
         band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
         band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, model_label(ds))
-        ax.set_title(case_label(ds, i), fontsize="medium")
+        ax.set_title(textwrap.fill(case_label(ds, i), LABEL_WIDTH), fontsize="medium")
         ax.set_xlabel("time since release (s)")
         if i % cols == 0:
             ax.set_ylabel("wall force (N)")
@@ -163,10 +167,11 @@ def campaign_forces_figure(ds: xr.Dataset) -> Figure:
 def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
     """Peak and residual force of DEM and model per setting, with their spread over packings."""
     n = ds.sizes["case"]
-    labels = [case_label(ds, i) for i in range(n)]
+    labels = [textwrap.fill(case_label(ds, i), LABEL_WIDTH) for i in range(n)]
     steep = n > 6  # many settings: wider, with the labels upright enough to fit
-    longest = max((len(label) for label in labels), default=0)
-    size = (max(6.0, 0.6 * n + 2.0), 4.4 + (0.07 * longest if steep else 0.0))
+    longest = max((len(line) for label in labels for line in label.splitlines()), default=0)
+    lines = max((label.count("\n") + 1 for label in labels), default=1)
+    size = (max(6.0, 0.6 * n + 2.0), 4.4 + (0.07 * longest if steep else 0.0) + 0.2 * lines)
     fig, ax = new_figure(size)
     x = np.arange(n)
     measure_errorbars(ax, x, lambda m: ds[f"{m}_mean"], lambda m: ds[f"{m}_std"].fillna(0.0), ms=8)

@@ -54,16 +54,20 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
     for level in (-5, 5):
         ax.axhline(level, color="k", ls="--", lw=0.7, label="5 %" if level > 0 else None)
     ax.axhline(0.0, color="0.5", lw=0.6)
-    ax.errorbar(x, err, yerr=np.nan_to_num(sd), fmt="o-", color="C0", ms=4, capsize=2, lw=1, label="DEM (bars: sd)")
+    named = any(isinstance(r["value"], str) for r in rows)  # rungs that are kinds, not an ordered scale
+    fmt = "o" if named else "o-"
+    ax.errorbar(x, err, yerr=np.nan_to_num(sd), fmt=fmt, color="C0", ms=4, capsize=2, lw=1, label="DEM (bars: sd)")
     if f"model_{error}" in rows[0]:
         model = 100 * np.array([r[f"model_{error}"] for r in rows])
         ax.plot(x, model, "s", mfc="none", color="C3", ms=5, label="model fed by it")
     for i, r in enumerate(rows):
         text = _value_text(r["value"]) if along == "core_s" else f"{r['core_s']:.2f} s"
         offset = (0, (9, -14, 20, -25)[i % 4])  # rungs of about one cost stack their labels
-        ax.annotate(
-            text, (r[along], 100 * r[error]), xytext=offset, textcoords="offset points", ha="center", fontsize=7
-        )
+        tag = str(i + 1) if named else text  # named rungs by number, keyed in the panel
+        ax.annotate(tag, (r[along], 100 * r[error]), xytext=offset, textcoords="offset points", ha="center", fontsize=7)
+    if named:
+        key = "\n".join(f"{i + 1} {_value_text(r['value'])}" for i, r in enumerate(rows))
+        ax.text(0.02, 0.02, key, transform=ax.transAxes, fontsize=6, va="bottom", ha="left")
     if reference is not None:
         ax.plot([reference[along]], [100 * reference[error]], "*", color="k", ms=11, label="reference")
     if cheapest is not None and cheapest is not reference:

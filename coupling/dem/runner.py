@@ -135,6 +135,21 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
     return core if ranks == 1 else [mpirun, "-np", str(ranks), "--host", f"{socket.gethostname()}:{ranks}", *core]
 
 
+#: Largest share of ``release.mass`` that insertion may leave out before a run fails: the accuracy ladder's
+#: 5 % criterion (a wall force scales with the mass that reaches the wall).
+INSERTION_SHORTFALL = 0.05
+
+
+def _check_insertion(requested: float | None, inserted: float | None) -> tuple[str, str]:
+    """Fail a run that inserted less than ``1 - INSERTION_SHORTFALL`` of the requested mass (kg), naming it."""
+    if requested is None or inserted is None or inserted >= (1.0 - INSERTION_SHORTFALL) * requested:
+        return "success", ""
+    return "failure", (
+        f"inserted {inserted:.4g} kg of release.mass = {requested:g} kg ({100 * inserted / requested:.0f} %): "
+        f"the release box holds no more of these particles at insertion; raise release.height or release.length"
+    )
+
+
 def _read(path: Path) -> str:
     return path.read_text(errors="replace") if path.exists() else ""
 
@@ -232,6 +247,8 @@ def run_case(
     screen_text = _read(case / case.SCREEN)
     text = _read(case / case.LOG) + "\n" + screen_text
     state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
+    if state == "success":
+        state, reason = _check_insertion(case.scene().release.mass, facts.get("released_mass"))
     if interrupted:
         state, reason = "failure", f"interrupted by {signal.Signals(interrupted).name}"
     result = RunResult(
