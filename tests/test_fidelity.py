@@ -95,14 +95,22 @@ def test_every_rung_is_measured_against_the_sphere_rung(fidelity_campaigns):
     rows = {r["value"]: r for r in fidelity_rows(shapes, seed)}
     assert set(rows) == {"spheres, hertz", "spheres, hertz, rolling 0/0.1", "spheres, linear", "dimers, linear"}
     spheres, dimers = rows["spheres, hertz"], rows["dimers, linear"]
-    assert spheres["reference"] and spheres["peak_running_mean_error"] == 0.0 and spheres["history_l2"] >= 0
+    assert spheres["reference"] and spheres["peak_running_mean_error"] == 0.0 and spheres["history_l2"] == 0.0
+    assert dimers["history_l2"] > 0 and 0 < dimers["model_history_l2"] < 2  # DEM against spheres; model against DEM
     assert not spheres["peak_running_mean_resolved"]
     assert dimers["spheres"] == pytest.approx(2 * dimers["bodies"])  # two member spheres a dimer
     assert spheres["spheres"] == spheres["bodies"]
     assert dimers["core_s"] > 3 * spheres["core_s"]  # clumps cost more: smaller spheres, more of them
     for row in rows.values():
         assert row["knob"] == KNOB and row["packings"] == 2
-        for name in ("dem_peak_running_mean", "dem_residual", "dem_impulse", "phi_dz", "c_dz", "peak_common_error"):
+        for name in (
+            "dem_peak_running_mean",
+            "dem_residual",
+            "dem_impulse",
+            "phi_dz",
+            "c_dz",
+            "model_peak_common_error",
+        ):
             assert np.isfinite(row[name]) and np.isfinite(row[f"{name}_sd"]), (row["value"], name)
         assert row["dem_peak_running_mean"] > 0 and 0 < row["phi_dz"] <= 0.74
         # the ramp rises towards the wall: its surface is never steeper than the bed (a tiny heap against

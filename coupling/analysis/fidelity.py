@@ -116,7 +116,8 @@ def _per_case(member: Member, ensemble: Ensemble) -> dict[str, float]:
         "bodies": spheres / (len(CLUMPS[scene.particles.shape]) if scene.particles.shape in CLUMPS else 1),
         "deposit_angle": deposit_angle(fields.thickness.isel(time=-1), scene.geometry.slope_deg, scene.d50),
     }
-    out.update(model_scores(model, fields.force_wall, rise_window(fields.force_wall)))
+    scores = model_scores(model, fields.force_wall, rise_window(fields.force_wall))
+    out.update({f"model_{name}": value for name, value in scores.items()})
     parameters = json.loads(model.attrs["model_parameters"])
     out.update({name: float(parameters[name]) for name in ("phi_dz", "c_dz", "h_plus", "mu_dz")})
     return out
@@ -140,7 +141,8 @@ def fidelity_rows(ladder: Ensemble, seed: Ensemble | None = None) -> list[dict]:
         rung), the DEM measures per unit width ``dem_<measure>`` with ``_sd``, and the
         packing means and sds of ``released_mass`` (kg), ``spheres``, ``bodies``, ``deposit_angle`` (degrees),
         ``phi_dz``, ``c_dz``, ``h_plus`` (m), ``mu_dz`` (fit) and the model's
-        :data:`coupling.analysis.study.SCORES` against the rung's own DEM.
+        :data:`coupling.analysis.study.SCORES` against the rung's own DEM, each prefixed
+        ``model_`` (``model_peak_common_error``, ``model_history_l2``, ...).
     """
     rungs = _rungs(ladder, seed)
     samples = {label: next(iter(collect(e).values())) for label, e in rungs.items()}
