@@ -104,10 +104,14 @@ def _study(args: argparse.Namespace) -> None:
     from coupling.campaign.config import load_campaign
     from coupling.campaign.process import ensemble
 
+    given = {"--shapes": args.shapes, "--seed-fidelity": args.seed_fidelity, "--reference": args.reference}
+    fidelity_only = [flag for flag, value in given.items() if value]
+    if fidelity_only and not args.fidelity:
+        raise ValueError(f"{', '.join(fidelity_only)} belong to --fidelity: add it")
+    if args.fidelity and not args.shapes:
+        raise ValueError("--fidelity analyses the shape ladder: give --shapes")
     if not (args.ladder or args.slopes or args.check or args.runout or args.shapes):
-        raise ValueError(
-            "give at least one finished campaign to analyse: --ladder, --slopes, --check, --runout or --shapes"
-        )
+        raise ValueError("give at least one finished campaign to analyse: --ladder, --slopes, --check or --runout")
     ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
     slopes = ensemble(load_campaign(args.slopes, output=args.slopes_output)) if args.slopes else None
     check = ensemble(load_campaign(args.check)) if args.check else None
@@ -115,8 +119,6 @@ def _study(args: argparse.Namespace) -> None:
     if args.fidelity:
         from coupling.analysis.fidelity_report import write_fidelity
 
-        if not args.shapes:
-            raise ValueError("--fidelity analyses the shape ladder: give --shapes")
         shapes = ensemble(load_campaign(args.shapes))
         seed = ensemble(load_campaign(args.seed_fidelity)) if args.seed_fidelity else None
         reference = ensemble(load_campaign(args.reference)) if args.reference else None

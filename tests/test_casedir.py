@@ -218,8 +218,11 @@ def test_an_insertion_short_of_the_requested_mass_by_more_than_5_percent_fails()
     from coupling.dem.runner import INSERTION_SHORTFALL, _check_insertion
 
     assert INSERTION_SHORTFALL == 0.05
-    assert _check_insertion(20.0, 19.0) == ("success", "")  # exactly 5 % short: allowed
-    assert _check_insertion(20.0, 20.01) == ("success", "")
-    assert _check_insertion(None, 3.0) == ("success", "")  # a count of particles was asked for, not a mass
-    state, reason = _check_insertion(20.0, 12.3)
+    mass = ("release.mass", "kg")
+    assert _check_insertion(20.0, 19.0, *mass) == ("success", "")  # exactly 5 % short: allowed
+    assert _check_insertion(20.0, 20.01, *mass) == ("success", "")
+    assert _check_insertion(None, 3.0, *mass) == ("success", "")  # a count of particles was asked for, not a mass
+    state, reason = _check_insertion(20.0, 12.3, *mass)
     assert state == "failure" and reason.startswith("inserted 12.3 kg of release.mass = 20 kg (62 %)")
+    state, reason = _check_insertion(1000, 900, "release.particles", "")
+    assert state == "failure" and reason.startswith("inserted 900 of release.particles = 1000 (90 %)")

@@ -90,7 +90,5 @@ def test_a_linear_clump_contact_is_damped_with_the_clump_mass(tmp_path, restitut
     got = clump_impact(dimer_scene(restitution, "linear"), target, axis, 1.0, tmp_path)
     assert got.members_touching == members
     assert got.restitution == pytest.approx(linear_restitution(restitution, members), rel=0.02)
-    if members == 1:
-        assert got.restitution == pytest.approx(restitution, rel=0.02)
-    else:  # two members rebound lower than one, beyond the tolerance
+    if members > 1:  # two members rebound lower than one, beyond the tolerance
         assert got.restitution < (1 - 0.03) * restitution

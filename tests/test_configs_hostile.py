@@ -132,6 +132,19 @@ def test_a_study_of_nothing_is_an_error(tmp_path, capsys):
     assert not (tmp_path / "s").exists()
 
 
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--shapes", "campaigns/shape_ladder.toml"], "--shapes belong to --fidelity: add it"),
+        (["--reference", "x.toml", "--slopes", "y.toml"], "--reference belong to --fidelity"),
+        (["--fidelity", "--ladder", "campaigns/ladder.toml"], "--fidelity analyses the shape ladder: give --shapes"),
+    ],
+)
+def test_fidelity_options_without_their_mode_are_refused_before_anything_is_read(tmp_path, capsys, args, message):
+    assert message in one_line_error(capsys, ["study", *args, "-o", str(tmp_path / "s")])
+    assert not (tmp_path / "s").exists()  # nothing written, not even the report's directory
+
+
 def test_a_study_of_a_campaign_that_never_ran_is_an_error(tmp_path, capsys):
     path = campaign_file(tmp_path, '"geometry.slope_deg" = [30.0]')
     line = one_line_error(capsys, ["study", "--slopes", path, "-o", str(tmp_path / "s")])

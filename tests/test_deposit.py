@@ -38,8 +38,9 @@ def test_a_wedge_gives_its_surface_angle_exactly(slope, angle, start, top):
     assert deposit_angle(h, slope, 0.001) == pytest.approx(angle, abs=1e-9)
 
 
-def test_a_layer_of_constant_thickness_lies_at_the_slope_and_a_horizontal_top_at_zero():
+def test_a_horizontal_top_is_at_zero_and_a_layer_of_constant_thickness_has_no_ramp():
     assert deposit_angle(profile(40.0, 0.0, top=0.3), 40.0, 0.01) == pytest.approx(0.0, abs=1e-9)
+    assert math.isnan(deposit_angle(xr.full_like(X, 0.1).assign_coords(x=X), 40.0, 0.01))
     ramp = profile(40.0, 20.0)  # a wedge; its flat top cut at 0.2 m plays no part
     assert deposit_angle(ramp, 40.0, 0.01) == pytest.approx(deposit_angle(profile(40.0, 20.0, top=0.2), 40.0, 0.01))
 

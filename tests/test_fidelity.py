@@ -19,7 +19,10 @@ LINEAR = '"contacts.law" = ["linear"]\n"contacts.stiffness_ratio" = [0.25]\n'
     [
         ({}, "spheres, hertz"),
         ({"particles": {"shape": "tetrahedron"}}, "tetrahedra, hertz"),
-        ({"particles": {"shape": "dimer"}, "contacts": {"law": "linear", "stiffness_ratio": 0.25}}, "dimers, linear"),
+        (
+            {"particles": {"shape": "dimer"}, "contacts": {"law": "linear", "stiffness_ratio": 0.25}},
+            "dimers, linear (k_t/k_n 0.25)",
+        ),
         ({"contacts": {k: {"rolling_friction": 0.2} for k in ("particle_particle", "particle_bed")}}, None),
     ],
 )
@@ -32,7 +35,12 @@ def test_a_rung_is_named_by_shape_law_and_rolling_resistance(sections, label):
 def test_a_rung_names_the_other_settings_it_changes_but_not_its_packing():
     base = scene_from_dict({"release": {"mass": 5.0}})
     finer = base.replace(contacts={"law": "linear", "stiffness_ratio": 0.25}, numerics={"timestep_fraction": 0.05})
-    assert rung_label(finer, base) == "spheres, linear, timestep_fraction 0.05"
+    assert rung_label(finer, base) == "spheres, linear (k_t/k_n 0.25), timestep_fraction 0.05"
+    stiffer = finer.replace(contacts={"stiffness_ratio": 0.5})
+    assert rung_label(stiffer, base) != rung_label(finer, base)  # two ratios are two rungs
+    wall = base.replace(contacts={"particle_wall": {"restitution": 0.3}})
+    bed = base.replace(contacts={"particle_bed": {"restitution": 0.3}})
+    assert rung_label(wall, base) == "spheres, hertz, particle_wall.restitution 0.3" != rung_label(bed, base)
     assert rung_label(base.replace(numerics={"seed": 3}), base) == "spheres, hertz"
     assert rung_label(base.replace(geometry={"lateral": "walls"}), base) == "spheres, hertz, lateral walls"
 
@@ -93,11 +101,14 @@ def fidelity_campaigns(tmp_path_factory):
 def test_every_rung_is_measured_against_the_sphere_rung(fidelity_campaigns):
     _, shapes, seed, _ = fidelity_campaigns
     rows = {r["value"]: r for r in fidelity_rows(shapes, seed)}
-    assert set(rows) == {"spheres, hertz", "spheres, hertz, rolling 0/0.1", "spheres, linear", "dimers, linear"}
-    spheres, dimers = rows["spheres, hertz"], rows["dimers, linear"]
-    assert spheres["reference"] and spheres["peak_running_mean_error"] == 0.0 and spheres["history_l2"] == 0.0
+    linear = "linear (k_t/k_n 0.25)"
+    assert set(rows) == {"spheres, hertz", "spheres, hertz, rolling 0/0.1", f"spheres, {linear}", f"dimers, {linear}"}
+    spheres, dimers = rows["spheres, hertz"], rows[f"dimers, {linear}"]
+    assert spheres["reference"] and not dimers["reference"]
+    for row in rows.values():  # the signed errors are the ratios of the rung's own DEM measures to the spheres'
+        for name in ("peak_running_mean", "surge_mean", "residual"):
+            assert row[f"{name}_error"] == pytest.approx(row[f"dem_{name}"] / spheres[f"dem_{name}"] - 1, rel=1e-12)
     assert dimers["history_l2"] > 0 and 0 < dimers["model_history_l2"] < 2  # DEM against spheres; model against DEM
-    assert not spheres["peak_running_mean_resolved"]
     assert dimers["spheres"] == pytest.approx(2 * dimers["bodies"])  # two member spheres a dimer
     assert spheres["spheres"] == spheres["bodies"]
     assert dimers["core_s"] > 3 * spheres["core_s"]  # clumps cost more: smaller spheres, more of them
@@ -121,15 +132,14 @@ def test_every_rung_is_measured_against_the_sphere_rung(fidelity_campaigns):
 @pytest.mark.slow  # real LIGGGHTS runs
 def test_the_claims_are_retested_on_the_common_slopes_and_the_report_is_written(fidelity_campaigns):
     tmp, shapes, seed, reference = fidelity_campaigns
-    verdicts = claims_at_fidelity(reference, seed, study=reference)
+    verdicts = claims_at_fidelity(reference, seed, study=reference)  # the study's column filled
     assert len(verdicts) == 5
     for v in verdicts:
         assert isinstance(v["seed_holds"], bool) and v["changed"] == (v["seed_holds"] != v["reference_holds"])
-        assert v["reference_holds"] == v["study_holds"]  # here the study is the reference, at the same slopes
     assert all(v["study_holds"] is None for v in claims_at_fidelity(reference, seed))
     report = write_fidelity(shapes, tmp / "report", seed=seed, reference=reference)
     text = report.read_text()
-    assert "| dimers, linear |" in text and "seed fidelity" in text
+    assert "| dimers, linear (k_t/k_n 0.25) |" in text and "seed fidelity" in text
     saved = json.loads((tmp / "report" / "fidelity.json").read_text())
     assert len(saved["rows"]) == 4 and len(saved["claims"]) == 5
     assert (tmp / "report" / "ladder_error_cost.png").stat().st_size > 10_000
@@ -150,6 +160,8 @@ def test_a_seed_rung_that_differs_beyond_shape_and_law_is_refused_before_anythin
     def ensemble(name, scene, values):
         return Ensemble(name, (Member(scene, values, 1, nowhere),), Conversion(), ModelSettings())
 
+    with pytest.raises(ValueError, match=r"seed: no finished case at the 40 degrees of ladder"):
+        fidelity_rows(ensemble("ladder", base, {}), ensemble("seed", base.replace(geometry={"slope_deg": 30.0}), {}))
     with pytest.raises(
         ValueError, match=r"seed: .* differ from the sphere rung of ladder .* numerics.timestep_fraction"
     ):

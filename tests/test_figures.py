@@ -96,7 +96,7 @@ def test_a_sweep_over_a_shape_or_a_law_names_its_values_as_words():
 
 
 def test_long_setting_labels_wrap_and_every_figure_is_laid_out(tmp_path):
-    """Six rungs of a ladder that each set three keys: the labels wrap, and no layout collapses (a warning)."""
+    """Six rungs of a ladder that each set two long keys: the labels wrap, and no layout collapses (a warning)."""
     names = ["contacts.particle_particle.rolling_friction", "contacts.particle_bed.rolling_friction"]
     ds = campaign_dataset({n: [0.05 * i for i in range(6)] for n in names}, packings=3)
     assert len(case_label(ds, 1)) > 80

@@ -5,8 +5,8 @@ friction angle when the slope exceeds it; this measures it on the final
 thickness profile of a case.  ``h(x)`` is the thickness normal to the bed at
 the distance ``x`` down the chute (the wall downstream), so a surface that
 rises towards the wall at ``dh/dx`` relative to the bed is inclined by
-``slope - atan(dh/dx)`` to the horizontal, descending towards the wall: the
-slope itself for a layer of constant thickness, zero for a horizontal top.
+``slope - atan(dh/dx)`` to the horizontal, descending towards the wall (zero
+for a horizontal top).  A layer of constant thickness has no ramp: NaN.
 """
 
 from __future__ import annotations

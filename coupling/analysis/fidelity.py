@@ -23,6 +23,7 @@ import math
 
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble, Member
+from coupling.analysis.figures import value_text
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.study import collect, compare, model_scores, packing_means, rise_window
 from coupling.dem.scene import CLUMPS, Scene
@@ -48,17 +49,20 @@ def rung_label(scene: Scene, base: Scene | None = None) -> str:
     Returns
     -------
     str
-        ``"<shape>, <hertz|linear>"``, with ``", rolling <coefficient>"`` where a contact resists rolling.
+        ``"<shape>, <hertz|linear (k_t/k_n ratio)>"``, with ``", rolling <coefficients>"`` where a contact
+        resists rolling, then ``", <key below its section> <value>"`` for every other difference from ``base``.
     """
     c = scene.contacts
     label = f"{SHAPES[scene.particles.shape]}, {c.law}"
+    if c.law == "linear":
+        label += f" (k_t/k_n {c.stiffness_ratio:g})"
     rolling = sorted({k.rolling_friction for k in (c.particle_particle, c.particle_bed, c.particle_wall)})
     if rolling != [0.0]:
         label += ", rolling " + "/".join(f"{r:g}" for r in rolling)
     if base is not None:
         mine, reference = _setting(scene), _setting(base)
         label += "".join(
-            f", {k.rsplit('.', 1)[-1]} {_word(mine[k])}" for k in sorted(mine) if mine[k] != reference.get(k)
+            f", {k.split('.', 1)[-1]} {value_text(mine[k])}" for k in sorted(mine) if mine[k] != reference.get(k)
         )
     return label
 
@@ -67,14 +71,15 @@ def rung_label(scene: Scene, base: Scene | None = None) -> str:
 RUNG_KEYS = ("particles.shape", "contacts.law", "contacts.stiffness_ratio", "numerics.seed")
 
 
-def _word(value: object) -> str:
-    return format(value, "g") if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
-
-
 def _setting(scene: Scene) -> dict:
     """A scene's flattened fields, without the keys a rung may change and the rolling coefficients."""
     flat = flatten_keys(scene.to_dict())
     return {k: v for k, v in flat.items() if k not in RUNG_KEYS and not k.endswith(".rolling_friction")}
+
+
+def _setting_key(scene: Scene) -> str:
+    """A scene's identity without its packing (``numerics.seed``)."""
+    return json.dumps({k: v for k, v in flatten_keys(scene.to_dict()).items() if k != "numerics.seed"}, sort_keys=True)
 
 
 def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
@@ -87,6 +92,8 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
     members: list[Member] = list(ladder.members)
     if seed is not None:
         extra = [m for m in seed.members if m.scene.geometry.slope_deg == slope]
+        if not extra:
+            raise ValueError(f"campaign {seed.name}: no finished case at the {slope:g} degrees of {ladder.name}")
         for m in extra:
             changed = sorted(k for k, v in _setting(m.scene).items() if _setting(base.scene).get(k) != v)
             if changed:
@@ -98,6 +105,9 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
     groups: dict[str, list[Member]] = {}
     for m in members:
         groups.setdefault(rung_label(m.scene, base.scene), []).append(m)
+    for label, group in groups.items():
+        if len({_setting_key(m.scene) for m in group}) > 1:
+            raise ValueError(f"rung {label!r} holds cases of different settings; they would be pooled")
     return {
         label: dataclasses.replace(ladder, name=label, members=tuple(sorted(group, key=lambda m: m.packing)))
         for label, group in groups.items()

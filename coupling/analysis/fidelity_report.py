@@ -47,7 +47,7 @@ COLUMNS = [
     ("h_plus_sd", "sd", ".3f"),
     ("history_l2", "DEM history L2 vs spheres", ".3f"),
     ("history_l2_packing_noise", "between sphere packings", ".3f"),
-    ("model_peak_common_error", "model peak error", "+.3f"),
+    ("model_peak_common_error", f"model {PEAK_WINDOW:g} s peak error", "+.3f"),
     ("model_peak_common_error_sd", "sd", ".3f"),
     ("model_history_l2", "model history L2", ".3f"),
     ("model_history_l2_sd", "sd", ".3f"),

@@ -104,8 +104,8 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     return save(fig, path, dpi=120)
 
 
-def _text(value: Any) -> str:
-    """A swept value as a label: numbers in ``g`` format, anything else (a shape, a law) as it is."""
+def value_text(value: Any) -> str:
+    """A swept value as a label: numbers in ``g`` format, anything else (a shape, a law, a flag) as it is."""
     return f"{value:g}" if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else str(value)
 
 
@@ -115,7 +115,7 @@ def case_label(ds: xr.Dataset, i: int) -> str:
     The packing count follows when there is more than one packing.
     """
     names = json.loads(ds.attrs.get("swept_coordinates", "[]"))
-    parts = [f"{n} = {_text(ds[n].values[i])}" for n in names if n in ds.coords and ds[n].dims == ("case",)]
+    parts = [f"{n} = {value_text(ds[n].values[i])}" for n in names if n in ds.coords and ds[n].dims == ("case",)]
     if not parts:  # nothing swept: say what the one setting is
         scene = json.loads(str(np.ravel(ds["scene"].isel(case=i).values)[0]))
         g = scene["geometry"]

@@ -42,6 +42,8 @@ from coupling.fields.incoming import incoming_flow, jump_toe
 
 #: The seed's window of the incoming flow, d50: the study's main comparison.
 SEED_WINDOW = 15.0
+#: The ladder's accuracy criterion: a rung within this share of its finest rung's 0.05 s peak is good enough.
+TOLERANCE = 0.05
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
     "numerics.timestep_fraction": min,
@@ -196,7 +198,7 @@ def combined_check(ensemble: Ensemble) -> list[dict]:
     ]
 
 
-def cheapest_within(rows: list[dict], tolerance: float = 0.05) -> dict[str, dict]:
+def cheapest_within(rows: list[dict], tolerance: float = TOLERANCE) -> dict[str, dict]:
     """Per knob, the cheapest rung whose mean peak force (of the DEM, and of the model fed by it) is within
     ``tolerance`` of the finest rung's; the peak is that of the :data:`PEAK_WINDOW` running mean."""
     out = {}

@@ -11,10 +11,11 @@ import numpy as np
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from coupling.analysis.ensemble import Ensemble
-from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save
+from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save, value_text
 from coupling.analysis.measures import PEAK_WINDOW, running_mean
 from coupling.analysis.study import (
     SEED_WINDOW,
+    TOLERANCE,
     cheapest_within,
     combined_check,
     kernel_rows,
@@ -35,10 +36,6 @@ def _mean_band(ax, t, runs, colour, label, width=1.2):
     band(ax, t, stack.mean(0), spread, colour, width, label)
 
 
-def _value_text(value) -> str:
-    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
-
-
 def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread: str, along: str) -> None:
     """One knob: signed error (%) of each rung against ``along`` (a row key: its cost, or its value), the
     reference's packing spread shaded."""
@@ -51,8 +48,8 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
     span = (x.min() / 1.6, x.max() * 1.6)
     if math.isfinite(floor):
         ax.fill_between(span, -floor, floor, color="0.85", lw=0, label="packing sd of the reference")
-    for level in (-5, 5):
-        ax.axhline(level, color="k", ls="--", lw=0.7, label="5 %" if level > 0 else None)
+    for level in (-100 * TOLERANCE, 100 * TOLERANCE):
+        ax.axhline(level, color="k", ls="--", lw=0.7, label=f"{100 * TOLERANCE:g} %" if level > 0 else None)
     ax.axhline(0.0, color="0.5", lw=0.6)
     named = any(isinstance(r["value"], str) for r in rows)  # rungs that are kinds, not an ordered scale
     fmt = "o" if named else "o-"
@@ -61,12 +58,12 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
         model = 100 * np.array([r[f"model_{error}"] for r in rows])
         ax.plot(x, model, "s", mfc="none", color="C3", ms=5, label="model fed by it")
     for i, r in enumerate(rows):
-        text = _value_text(r["value"]) if along == "core_s" else f"{r['core_s']:.2f} s"
+        text = value_text(r["value"]) if along == "core_s" else f"{r['core_s']:.2f} s"
         offset = (0, (9, -14, 20, -25)[i % 4])  # rungs of about one cost stack their labels
         tag = str(i + 1) if named else text  # named rungs by number, keyed in the panel
         ax.annotate(tag, (r[along], 100 * r[error]), xytext=offset, textcoords="offset points", ha="center", fontsize=7)
     if named:
-        key = "\n".join(f"{i + 1} {_value_text(r['value'])}" for i, r in enumerate(rows))
+        key = "\n".join(f"{i + 1} {value_text(r['value'])}" for i, r in enumerate(rows))
         ax.text(0.02, 0.02, key, transform=ax.transAxes, fontsize=6, va="bottom", ha="left")
     if reference is not None:
         ax.plot([reference[along]], [100 * reference[error]], "*", color="k", ms=11, label="reference")

@@ -140,12 +140,13 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
 INSERTION_SHORTFALL = 0.05
 
 
-def _check_insertion(requested: float | None, inserted: float | None) -> tuple[str, str]:
-    """Fail a run that inserted less than ``1 - INSERTION_SHORTFALL`` of the requested mass (kg), naming it."""
+def _check_insertion(requested: float | None, inserted: float | None, field: str, unit: str) -> tuple[str, str]:
+    """Fail a run that inserted less than ``1 - INSERTION_SHORTFALL`` of what ``field`` requested, naming it."""
     if requested is None or inserted is None or inserted >= (1.0 - INSERTION_SHORTFALL) * requested:
         return "success", ""
+    unit = f" {unit}" if unit else ""
     return "failure", (
-        f"inserted {inserted:.4g} kg of release.mass = {requested:g} kg ({100 * inserted / requested:.0f} %): "
+        f"inserted {inserted:.4g}{unit} of {field} = {requested:g}{unit} ({100 * inserted / requested:.0f} %): "
         f"the release box holds no more of these particles at insertion; raise release.height or release.length"
     )
 
@@ -248,7 +249,10 @@ def run_case(
     text = _read(case / case.LOG) + "\n" + screen_text
     state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
     if state == "success":
-        state, reason = _check_insertion(case.scene().release.mass, facts.get("released_mass"))
+        release = case.scene().release
+        state, reason = _check_insertion(release.mass, facts.get("released_mass"), "release.mass", "kg")
+        if state == "success":
+            state, reason = _check_insertion(release.particles, facts.get("released"), "release.particles", "")
     if interrupted:
         state, reason = "failure", f"interrupted by {signal.Signals(interrupted).name}"
     result = RunResult(

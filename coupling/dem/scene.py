@@ -145,7 +145,7 @@ class Contacts:
         unit="",
         doc="contact law: hertz (Hertz-Mindlin from E, Poisson ratio and the restitution) or linear "
         "(spring-dashpot, Coulomb limit, no attraction: k_n from E and the radii as YADE does, damping from "
-        "the restitution of each pair; spheres only; coupling.dem.contact)",
+        "the restitution of each pair; spheres and clumps; coupling.dem.contact)",
         choices=("hertz", "linear"),
         neutral=True,
     )
