@@ -16,16 +16,13 @@ numerical integration of the law).
 from __future__ import annotations
 
 import math
-import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from collisions import LAW_FRAGMENTS
+from collisions import LAW_FRAGMENTS, run_traced
 
-from coupling.dem.deck import atom_types, fragments, meshes
-from coupling.dem.mesh import stl_text
-from coupling.dem.runner import child_environment
+from coupling.dem.deck import atom_types, fragments
 from coupling.dem.scene import CLUMPS, Scene
 
 #: The gap the nearest member starts from, in member radii.
@@ -109,24 +106,7 @@ def clump_impact(scene: Scene, target: str, axis: str, speed: float, directory: 
     columns = " ".join(f"${{{q}{m}}}" for m in range(1, n + 1) for q in ("x", "y", "z", "vx", "vy", "vz"))
     deck += f'fix             trace all print 1 "{columns}" file trace.txt screen no title none\n'
     deck += f"run             {steps}\n"
-    directory.mkdir(parents=True, exist_ok=True)
-    for mesh in meshes(scene):
-        path = directory / mesh.file
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(stl_text(mesh.name, list(mesh.rectangles), max_tile=g.width))
-    (directory / "in.impact").write_text(deck)
-    done = subprocess.run(
-        ["liggghts", "-in", "in.impact", "-log", "log.impact"],
-        cwd=directory,
-        env=child_environment(),
-        capture_output=True,
-        text=True,
-        errors="replace",
-        timeout=120,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"LIGGGHTS failed in {directory}: {done.stdout[-2000:]}")
-    trace = np.loadtxt(directory / "trace.txt", ndmin=2).reshape(-1, n, 6)
+    trace = run_traced(scene, deck, directory).reshape(-1, n, 6)
     overlap = radius - sign * (trace[:, :, k] - plane)  # per step and member
     if np.abs(np.mean(trace[0, :, :3], axis=0) - com).max() > 0.03 * d or np.any(overlap[0] > 0):
         raise RuntimeError(f"the clump in {directory} was not inserted where it was meant to be")

@@ -53,6 +53,29 @@ def _crossing(t: np.ndarray, overlap: np.ndarray, i: int) -> float:
     return float(t[i] + (t[i + 1] - t[i]) * a / (a - b))
 
 
+def run_traced(scene: Scene, deck: str, directory: Path) -> np.ndarray:
+    """Write the scene's meshes and ``deck`` (which prints ``trace.txt`` every step) into ``directory``, run
+    LIGGGHTS there, and return the trace, a row a step."""
+    directory.mkdir(parents=True, exist_ok=True)
+    for mesh in meshes(scene):
+        path = directory / mesh.file
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(stl_text(mesh.name, list(mesh.rectangles), max_tile=scene.geometry.width))
+    (directory / "in.impact").write_text(deck)
+    done = subprocess.run(
+        ["liggghts", "-in", "in.impact", "-log", "log.impact"],
+        cwd=directory,
+        env=child_environment(),
+        capture_output=True,
+        text=True,
+        errors="replace",
+        timeout=120,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"LIGGGHTS failed in {directory}: {done.stdout[-2000:]}")
+    return np.loadtxt(directory / "trace.txt", ndmin=2)
+
+
 def impact(scene: Scene, target: str, classes: tuple[int, int], speed: float, directory: Path) -> Impact:
     """Run one head-on impact and measure it.
 
@@ -116,23 +139,7 @@ def impact(scene: Scene, target: str, classes: tuple[int, int], speed: float, di
     deck += "fix             integrate flow nve/sphere\n"
     deck += f'fix             trace all print 1 "{columns}" file trace.txt screen no title none\n'
     deck += f"run             {steps}\n"
-    directory.mkdir(parents=True, exist_ok=True)
-    for mesh in meshes(scene):
-        path = directory / mesh.file
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(stl_text(mesh.name, list(mesh.rectangles), max_tile=g.width))
-    (directory / "in.impact").write_text(deck)
-    done = subprocess.run(
-        ["liggghts", "-in", "in.impact", "-log", "log.impact"],
-        cwd=directory,
-        env=child_environment(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"LIGGGHTS failed in {directory}: {done.stdout[-2000:]}")
-    trace = np.loadtxt(directory / "trace.txt", ndmin=2)
+    trace = run_traced(scene, deck, directory)
     t = dt * np.arange(len(trace))
     if target == "sphere":
         overlap = radii[0] + radii[1] - (trace[:, 4] - trace[:, 0])

@@ -21,10 +21,11 @@ import dataclasses
 import json
 import math
 
+import xarray as xr
+
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.figures import value_text
-from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.study import collect, compare, model_scores, packing_means, rise_window
 from coupling.dem.scene import CLUMPS, Scene
 from coupling.records import flatten_keys
@@ -60,10 +61,8 @@ def rung_label(scene: Scene, base: Scene | None = None) -> str:
     if rolling != [0.0]:
         label += ", rolling " + "/".join(f"{r:g}" for r in rolling)
     if base is not None:
-        mine, reference = _setting(scene), _setting(base)
-        label += "".join(
-            f", {k.split('.', 1)[-1]} {value_text(mine[k])}" for k in sorted(mine) if mine[k] != reference.get(k)
-        )
+        mine = _setting(scene)
+        label += "".join(f", {k.split('.', 1)[-1]} {value_text(mine[k])}" for k in _differences(scene, base))
     return label
 
 
@@ -75,6 +74,12 @@ def _setting(scene: Scene) -> dict:
     """A scene's flattened fields, without the keys a rung may change and the rolling coefficients."""
     flat = flatten_keys(scene.to_dict())
     return {k: v for k, v in flat.items() if k not in RUNG_KEYS and not k.endswith(".rolling_friction")}
+
+
+def _differences(scene: Scene, base: Scene) -> list[str]:
+    """The keys, sorted, in which ``scene`` differs from ``base`` beyond what a rung may change."""
+    mine, reference = _setting(scene), _setting(base)
+    return sorted(k for k, v in mine.items() if reference.get(k) != v)
 
 
 def _setting_key(scene: Scene) -> str:
@@ -95,7 +100,7 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
         if not extra:
             raise ValueError(f"campaign {seed.name}: no finished case at the {slope:g} degrees of {ladder.name}")
         for m in extra:
-            changed = sorted(k for k, v in _setting(m.scene).items() if _setting(base.scene).get(k) != v)
+            changed = _differences(m.scene, base.scene)
             if changed:
                 raise ValueError(
                     f"campaign {seed.name}: its {slope:g} degree cases differ from the sphere rung of "
@@ -114,11 +119,10 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
     }
 
 
-def _per_case(member: Member, ensemble: Ensemble) -> dict[str, float]:
-    """What one packing of a rung measures, beyond the force measures of :func:`coupling.analysis.study.collect`."""
-    fields = member.fields()
+def _per_case(member: Member, fields: xr.Dataset, model: xr.Dataset) -> dict[str, float]:
+    """What one packing of a rung measures, beyond the force measures of :func:`coupling.analysis.study.collect`
+    (from the fields and the model run that collected)."""
     scene = member.scene
-    model = model_on_dem(fields, scene, ensemble.model)
     spheres = float(fields.particle_count.isel(time=0))
     out = {
         "released_mass": float(fields.total_mass.isel(time=0)),
@@ -159,14 +163,13 @@ def fidelity_rows(ladder: Ensemble, seed: Ensemble | None = None) -> list[dict]:
     reference_label = rung_label(next(m for m in ladder.members if not m.values).scene)
     reference = samples[reference_label]
     rows = []
-    for label, ensemble in rungs.items():
-        sample = samples[label]
+    for label, sample in samples.items():
         row = compare(KNOB, label, sample, reference)
         row["reference"] = label == reference_label
         for name in ("peak", "peak_running_mean", "surge_mean", "impulse", "residual"):
             values = sample.measures[name]
             row[f"dem_{name}"] = float(values.mean())
             row[f"dem_{name}_sd"] = float(values.std(ddof=1)) if values.size > 1 else math.nan
-        row.update(packing_means([_per_case(m, ensemble) for m in ensemble.members]))
+        row.update(packing_means([_per_case(*run) for run in sample.runs]))
         rows.append(row)
     return sorted(rows, key=lambda r: r["core_s"])

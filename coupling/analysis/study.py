@@ -80,6 +80,7 @@ class Sample:
     dem_cpu: float
     dem_wall: float
     convert: float
+    runs: list[tuple[Member, xr.Dataset, xr.Dataset]]  # per packing: the member, its fields, the model on them
 
     def mean_force(self) -> xr.DataArray:
         t = self.forces[0].force_time
@@ -98,12 +99,14 @@ def collect(ensemble: Ensemble) -> dict[str, Sample]:
         groups.setdefault(json.dumps(dict(member.values), sort_keys=True), []).append(member)
     out = {}
     for key, members in groups.items():
-        forces, models, timings = [], [], []
+        forces, models, timings, runs = [], [], [], []
         for member in sorted(members, key=lambda m: m.packing):
             fields = member.fields()
+            model = model_on_dem(fields, member.scene, ensemble.model)
             forces.append(_per_width(fields.force_wall, member))
-            models.append(_per_width(model_on_dem(fields, member.scene, ensemble.model).force_wall, member))
+            models.append(_per_width(model.force_wall, member))
             timings.append(member.timings())
+            runs.append((member, fields, model))
         measures = xr.concat([force_measures(f) for f in forces], "packing")
         model_measures = xr.concat([force_measures(m, dim="time") for m in models], "packing")
         out[key] = Sample(
@@ -114,6 +117,7 @@ def collect(ensemble: Ensemble) -> dict[str, Sample]:
             statistics.median(t["dem_cpu_s"] for t in timings),
             statistics.median(t["dem_wall_s"] for t in timings),
             statistics.median(t["convert_s"] for t in timings),
+            runs,
         )
     return out
 
