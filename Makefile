@@ -29,7 +29,7 @@ demo: setup
 model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
-# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 3 min).
+# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 6-7 min).
 test: setup
 	$(PYTHON) -m pytest
 
