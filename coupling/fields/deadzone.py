@@ -22,11 +22,11 @@ import math
 
 import numpy as np
 
-from coupling.fields._jit import compiled
+from coupling.fields._jit import compiled, inlined
 from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_values, sphere_volume, thickness
 
 
-@compiled
+@inlined
 def _find(parent, i):
     """Root of ``i`` in a union-find forest, halving the path on the way."""
     while parent[i] != i:
@@ -35,25 +35,34 @@ def _find(parent, i):
     return i
 
 
-@compiled
+@inlined
 def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit):
-    """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``)."""
+    """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``).
+
+    The touching ones are listed first (in ``hit``, without a branch a candidate), then joined.
+    """
     xi, yi, zi, ri = xs[i], ys[i] - shift, zs[i], rs[i] + gap
+    n = 0
     for j in range(first, last):  # the contacts first ...
         dx = xs[j] - xi
         dy = ys[j] - yi
         dz = zs[j] - zi
         contact = rs[j] + ri
-        hit[j - first] = dx * dx + dy * dy + dz * dz <= contact * contact
+        hit[n] = j
+        n += dx * dx + dy * dy + dz * dz <= contact * contact
+    if n == 0:
+        return
     root = _find(parent, i)
-    for j in range(first, last):  # ... then the joins, the smaller tree under the larger
-        if hit[j - first]:
-            other = _find(parent, j)
-            if other != root:
-                if size[root] < size[other]:
-                    root, other = other, root
-                parent[other] = root
-                size[root] += size[other]
+    for k in range(n):  # ... then the joins, the smaller tree under the larger
+        j = hit[k]
+        if parent[j] == root:
+            continue
+        other = _find(parent, j)
+        if other != root:
+            if size[root] < size[other]:
+                root, other = other, root
+            parent[other] = root
+            size[root] += size[other]
 
 
 @compiled
@@ -110,7 +119,7 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
     for i in range(count):
         if touching_wall[order[i]]:
             parent[_find(parent, i)] = wall
-    hit = np.empty(3 * largest + 1, dtype=np.bool_)
+    hit = np.empty(3 * largest + 1, dtype=np.int64)
     for c in range(cells):
         if start[c] == start[c + 1]:
             continue
