@@ -17,6 +17,10 @@ Measured 2026-12-14 (e = 0.5): one member 0.4999 (bed and wall), two members
 0.3659 (bed and wall), predicted 0.3660.  YADE, the seed's engine, does the
 opposite (the member's mass: 0.60 one member, 0.50 two; field notes, section 8).
 
+Two dimers meeting head-on follow the same rule with the pair's effective
+mass of the two clumps (tip to tip, one member pair; side by side, two pairs at
+once): :func:`test_two_clumps_meeting_are_damped_with_the_clump_masses`.
+
 The linear law takes its dashpot as an absolute coefficient, computed by the
 project from the clump's mass (``Scene.linear_pairs``), so it follows the same
 rule, and exactly: n contacts striking at once are n springs and n dashpots in
@@ -29,7 +33,7 @@ wall): e = 0.5, one member 0.4994-0.5002, two 0.3940-0.3946 (predicted
 import math
 
 import pytest
-from clump_impacts import clump_impact, hertz_restitution
+from clump_impacts import clump_impact, clump_pair_impact, hertz_restitution
 
 from coupling.dem.contact import damping_ratio, rebound
 from coupling.dem.scene import scene_from_dict
@@ -92,3 +96,29 @@ def test_a_linear_clump_contact_is_damped_with_the_clump_mass(tmp_path, restitut
     assert got.restitution == pytest.approx(linear_restitution(restitution, members), rel=0.02)
     if members > 1:  # two members rebound lower than one, beyond the tolerance
         assert got.restitution < (1 - 0.03) * restitution
+
+
+@pytest.mark.slow  # real LIGGGHTS runs
+@pytest.mark.parametrize("law", ["hertz", "linear"])
+@pytest.mark.parametrize("restitution", [0.5, 0.9])
+@pytest.mark.parametrize(("axis", "members"), [("x", 1), ("y", 2)], ids=["tip-to-tip", "side-by-side"])
+def test_two_clumps_meeting_are_damped_with_the_clump_masses(tmp_path, law, restitution, axis, members):
+    """Two dimers head-on, tip to tip (one member pair touches) and side by side (two pairs at once).
+
+    The pair's dashpot uses the effective mass of the two clumps, so the rule is the one on the bed and
+    the wall with the clump's mass: a one-pair meeting rebounds at the scene's restitution, ``n`` pairs at
+    once at that of ``n`` contacts damped with the whole mass.  Measured 2026-12-15 (e = 0.5): tip to tip
+    0.4942 (Hertz and linear), side by side 0.3633 (Hertz, rule 0.3660) and 0.3916 (linear, rule 0.3945).
+    Tip to tip the clumps meet off-centre by up to 0.03 d (:data:`clump_impacts.BOX`), which is why they
+    rebound about 1 % below the rule; the member-mass rule (0.62 for 0.5, one pair) is far outside.
+    """
+    got = clump_pair_impact(dimer_scene(restitution, law), axis, 1.0, tmp_path)
+    assert got.members_touching == members
+    if law == "hertz":
+        expected = hertz_restitution(restitution, float(members))
+    else:
+        expected = linear_restitution(restitution, members)
+    assert got.restitution == pytest.approx(expected, rel=0.02)
+    if law == "hertz":  # not the member spheres' masses
+        member_rule = hertz_restitution(restitution, members / 2)
+        assert abs(got.restitution - member_rule) > 0.02 * member_rule
