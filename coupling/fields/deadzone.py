@@ -72,7 +72,8 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
 
     The particles are sorted into cells at least ``2 r_max + gap`` wide; each cell is compared with
     itself and with the 13 neighbours of a half shell (so each pair of cells once), which lie in 5 runs
-    of consecutive cells in memory, the periodic image taken by shifting a run's y.  A union-find
+    of consecutive cells in memory, the periodic image taken by shifting a run's y; each run is found once
+    a cell and compared with each of the cell's particles.  A union-find
     forest (the smaller tree joined under the larger) joins the touching pairs, with one node (the
     last) for the wall.
     """
@@ -127,23 +128,25 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
         cy = (c // nz) % ny
         cx = c // (nz * ny)
         z0, z1 = max(cz - 1, 0), min(cz + 1, nz - 1)
+        top = start[c + min(1, nz - 1 - cz) + 1]  # this cell and the one above it, each pair once
         for i in range(start[c], start[c + 1]):
-            # this cell and the one above it, each pair once
-            _join_touching(i, i + 1, start[c + min(1, nz - 1 - cz) + 1], 0.0, xs, ys, zs, rs, gap, parent, weight, hit)
-            for dx, dy in ((0, 1), (1, -1), (1, 0), (1, 1)):  # the columns of three cells beside it
-                qx, qy = cx + dx, cy + dy
-                shift = 0.0
-                if qx >= nx:
+            _join_touching(i, i + 1, top, 0.0, xs, ys, zs, rs, gap, parent, weight, hit)
+        for dx, dy in ((0, 1), (1, -1), (1, 0), (1, 1)):  # the columns of three cells beside it
+            qx, qy = cx + dx, cy + dy
+            shift = 0.0
+            if qx >= nx:
+                continue
+            if qy < 0 or qy >= ny:
+                if not period > 0:
                     continue
-                if qy < 0 or qy >= ny:
-                    if not period > 0:
-                        continue
-                    shift = period if qy >= ny else -period
-                    qy %= ny
-                column = (qx * ny + qy) * nz
-                _join_touching(
-                    i, start[column + z0], start[column + z1 + 1], shift, xs, ys, zs, rs, gap, parent, weight, hit
-                )
+                shift = period if qy >= ny else -period
+                qy %= ny
+            column = (qx * ny + qy) * nz
+            first, last = start[column + z0], start[column + z1 + 1]
+            if first == last:
+                continue
+            for i in range(start[c], start[c + 1]):
+                _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, weight, hit)
     root = _find(parent, wall)
     out = np.zeros(count, dtype=np.bool_)
     for i in range(count):
