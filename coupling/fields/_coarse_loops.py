@@ -6,7 +6,8 @@ frame:
 
 1. :func:`sort_particles`: the particles in order of their cell, and within a
    cell in ascending order of height to within a tolerance (a counting sort
-   into height bins, then a stable counting sort by cell).
+   into height bins, then a stable counting sort by cell), and their values
+   copied in that order.
 2. :func:`kernel_pass`: each particle's kernel weights over the window of
    cells it reaches (mirror images at the grid ends folded in), and the
    weighted sums per cell.
@@ -68,21 +69,19 @@ def cell_of(edges, x):
 
 
 @compiled
-def own_cells(x, edges, key):
-    """Fill ``key`` with the cell of each position, clipped to the grid."""
+def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, sorted_values):
+    """Order the particles by their cell, each cell's by height to a tolerance, and their values so.
+
+    Fills ``key`` (each particle's cell), ``order`` (the particles in that order), ``cell_start``
+    (``cells + 1``: cell ``c`` holds ``order[cell_start[c]:cell_start[c + 1]]``) and ``sorted_values``
+    (``(5, count)``: ``x, z, r, m, vx`` in that order), and returns the tolerance ``slack``: for
+    particles ``i`` before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[i] + r[i] < z[j] +
+    slack``.  ``which`` (one per particle) and ``bins`` (``4 * count + 17``, at least ``cells``) are
+    scratch.
+    """
+    cells = edges.size - 1
     for p in range(x.size):
         key[p] = cell_of(edges, x[p])
-
-
-@compiled
-def sort_particles(key, z, r, cells, order, cell_start, which, bins):
-    """Order the particles by ``key`` (their cell, in ``[0, cells)``), each cell's by height to a tolerance.
-
-    Fills ``order`` (the particles in that order) and ``cell_start`` (``cells + 1``: cell ``c`` holds
-    ``order[cell_start[c]:cell_start[c + 1]]``) and returns the tolerance ``slack``: for particles ``i``
-    before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[i] + r[i] < z[j] + slack``.
-    ``which`` (one per particle) and ``bins`` (``4 * count + 17``, at least ``cells``) are scratch.
-    """
     count = z.size
     cell_start[:] = 0
     if count == 0:
@@ -114,6 +113,13 @@ def sort_particles(key, z, r, cells, order, cell_start, which, bins):
         which[bins[key[p]]] = p
         bins[key[p]] += 1
     order[:count] = which[:count]
+    for i in range(count):
+        p = order[i]
+        sorted_values[0, i] = x[p]
+        sorted_values[1, i] = z[p]
+        sorted_values[2, i] = r[p]
+        sorted_values[3, i] = m[p]
+        sorted_values[4, i] = vx[p]
     return r.max() + 2.0 * step
 
 

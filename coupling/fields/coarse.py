@@ -248,23 +248,24 @@ def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: W
     x, z, m, vx = (checked_values(name, a) for name, a in (("x", x), ("z", z), ("mass", m), ("vx", vx)))
     r = checked_values("radius", r, positive=True)
     count, cells = x.size, grid.size
-    key = work.array("key", count, np.int64)
     order = work.array("order", count, np.int64)
     cell_start = work.array("cell_start", cells + 1, np.int64)
-    loops.own_cells(x, grid.edges, key)
+    values = work.array("sorted", 5 * count).reshape(5, count)
     slack = loops.sort_particles(
-        key,
+        x,
         z,
         r,
-        cells,
+        m,
+        vx,
+        grid.edges,
+        work.array("key", count, np.int64),
         order,
         cell_start,
         work.array("which", count, np.int64),
         work.array("bins", max(4 * count + 17, cells + 1), np.int64),
+        values,
     )
-    xs, zs, rs, ms, vs = (
-        np.take(a, order, out=work.array(f"sorted_{i}", count)) for i, a in enumerate((x, z, r, m, vx))
-    )
+    xs, zs, rs, ms, vs = values
     first = work.array("first", count, np.int64)
     window = work.array("window", count * span)
     sums = tuple(np.zeros(cells) for _ in range(4))
