@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import math
 from collections import Counter
 
 import numpy as np
@@ -22,8 +23,17 @@ from coupling.dem.deck import (
 )
 from coupling.dem.decktext import DeckText, integer, number, word
 from coupling.dem.mesh import read_stl_triangles, stl_text
-from coupling.dem.scene import CLUMPS, scene_from_dict
+from coupling.dem.scene import (
+    CLUMPS,
+    INSERTION_SHORTFALL,
+    MAX_INSERTION_WAVES,
+    ONE_PASS_PACKING,
+    load_scene,
+    scene_from_dict,
+)
 from coupling.records import ConfigError
+
+from conftest import ROOT
 
 MINIMAL = {"release": {"mass": 5.0, "settle_time": 0.0}, "outputs": {"dump_interval": 0.0}}
 
@@ -225,6 +235,80 @@ def test_each_effect_adds_exactly_its_commands(sections, added, removed):
     got_added, got_removed = diff(scene)
     assert got_added == sorted(added)
     assert got_removed == sorted(removed)
+
+
+#: Releases behind a gate in the minimal scene's 0.5 x 0.1 x 0.3 m box: 0.13 and 0.27 of it solid.  One insert/pack
+#: pass places about 0.17 of trimers and tetrahedra there and 0.27 of dimers.
+LIGHT, DENSE = {"mass": 5.0, "settle_time": 0.2}, {"mass": 10.0, "settle_time": 0.2}
+#: The commands insertion waves add to a one-pass clump deck (the insertion and the mass change, ``run 1`` goes).
+WAVE_COMMANDS = [
+    'if "${{inserted_mass}}',
+    "jump SELF",
+    "label wave_loop",
+    "label waves_done",
+    "next wave",
+    'print "wallimpact:',
+    "run {wave}",
+    "variable inserted_mass",
+    "variable wave",
+]
+
+
+@pytest.mark.parametrize("shape", ["sphere", *CLUMPS])
+def test_only_clumps_that_one_pass_cannot_place_are_inserted_in_waves(shape):
+    light, dense = make(release=LIGHT, particles={"shape": shape}), make(release=DENSE, particles={"shape": shape})
+    waves = shape in ("trimer", "tetrahedron")
+    assert not light.insertion_waves() and dense.insertion_waves() == waves
+    mass = ["fix insertion"] + (["variable flow_mass"] if shape != "sphere" else [])  # the mass, where it is written
+    added = Counter(commands(render_deck(dense))) - Counter(commands(render_deck(light)))
+    removed = Counter(commands(render_deck(light))) - Counter(commands(render_deck(dense)))
+    wave = round(dense.insertion_wave_time() / dense.timestep())
+    expected = [c.format(wave=wave) for c in WAVE_COMMANDS] if waves else []
+    assert sorted(key(line) for line in added.elements()) == sorted(mass + expected)
+    assert sorted(key(line) for line in removed.elements()) == sorted(mass + (["run 1"] if waves else []))
+    assert ("release_waves.j2" in deck_record(dense)["fragments"]) == waves
+    assert ("release.j2" in deck_record(dense)["fragments"]) != waves
+
+
+def test_the_wave_rule_is_one_pass_short_of_the_runs_criterion():
+    """Waves exactly when one pass is expected to leave more than INSERTION_SHORTFALL of the mass out: of the
+    shipped scenes' 20 kg in their 0.8 x 0.1 x 0.35 m box, for trimers and tetrahedra (12.3 kg in one pass), never for
+    dimers (19.5 kg) or spheres."""
+    for name in ("fidelity", "impact_small", "slope_study"):
+        base = load_scene(ROOT / "campaigns" / "scenes" / f"{name}.toml")
+        for shape in ("sphere", *CLUMPS):
+            scene = base.replace(particles={"shape": shape})
+            assert scene.insertion_waves() == (shape in ("trimer", "tetrahedron")), (name, shape)
+    for shape in CLUMPS:
+        for mass in np.linspace(1.0, 13.0, 25):
+            scene = make(release={"mass": float(mass), "settle_time": 0.2}, particles={"shape": shape})
+            inner = 0.475 * 0.075 * 0.275 / (0.5 * 0.1 * 0.3)  # the box less d_max / 2 on each face
+            short = (1 - INSERTION_SHORTFALL) * mass / 2500.0 / 0.015 > ONE_PASS_PACKING[shape] * inner
+            assert scene.insertion_waves() == short
+
+
+def test_waves_fill_the_box_before_the_scenes_own_settling_and_time_zero():
+    scene = make(release=DENSE, particles={"shape": "tetrahedron"})
+    deck, dt = commands(render_deck(scene)), scene.timestep()
+    wave = round(math.sqrt(2 * 0.3 / (9.81 * math.cos(math.radians(40.0)))) / dt)  # the fall through the box
+    assert f"insert_every {wave} " in next(line for line in deck if line.startswith("fix             insertion"))
+    assert f"variable        wave loop {MAX_INSERTION_WAVES}" in deck
+    d_top = max(d for d, _ in scene.diameters())  # the largest class's bounding diameter
+    largest = 2500.0 * sum(math.pi / 6 * (2 * s[3] * d_top) ** 3 for s in CLUMPS["tetrahedron"])
+    assert f'if              "${{inserted_mass}} >= {number(10.0 - largest)}" then "jump SELF waves_done"' in deck
+    done = deck.index("label           waves_done")
+    settle = round(0.2 / dt)
+    assert deck[done + 1 : done + 5] == [
+        "unfix           insertion",
+        f"run             {settle}",
+        "unfix           walls",
+        "unfix           gate",
+    ]
+    assert deck.index("reset_timestep  0") > done + 4  # t = 0 is still the gate's opening
+    before = deck[: deck.index("reset_timestep  0")]
+    assert not [line for line in before if line.startswith(("dump", "fix             force_log"))]
+    one_pass = make(release=LIGHT, particles={"shape": "tetrahedron"})
+    assert deck_record(scene)["settle_steps"] == settle == deck_record(one_pass)["settle_steps"]
 
 
 def test_model_lines_name_only_the_models_in_use():

@@ -15,7 +15,7 @@ from coupling.analysis.measures import force_measures
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import child_environment, run_case
-from coupling.dem.scene import CLUMPS, load_scene
+from coupling.dem.scene import CLUMPS, MAX_INSERTION_WAVES, load_scene
 from coupling.fields.dump import columns_from_record, iter_frames
 from shockmodel.constants import GRAVITY as G
 
@@ -297,19 +297,24 @@ def test_clumps_across_a_split_periodic_width_keep_shape_mass_and_force(tmp_path
     assert float(measures[2].residual) == pytest.approx(float(measures[1].residual), rel=0.20)
 
 
-def test_a_release_box_too_small_for_compact_clumps_fails_the_run_naming_the_mass(tmp_path):
-    """insert/pack places a clump by its bounding sphere: tetrahedra fill a quarter of it, and a box that holds
-    the spheres' mass holds only part of theirs.  The run fails instead of flowing with less mass."""
+def test_tetrahedra_one_pass_cannot_place_are_inserted_in_waves_behind_the_gate(tmp_path):
+    """One insert/pack pass places about 0.13 of this 0.25 x 0.1 x 0.1 m box as tetrahedra and 0.24 is asked for:
+    the first wave leaves far more than 5 % out, and later waves fill the space it left above it, behind the gate,
+    until all but one largest clump's mass is in.  The run stops just after the gate opens."""
+    mass = 1.5
     scene = load_scene(TINY).replace(
         particles={"shape": "tetrahedron"},
-        release={"mass": 3.5},
-        numerics={"duration": 0.002},
+        release={"mass": mass, "height": 0.1, "settle_time": 0.02},
+        numerics={"processors": [1, 1, 1], "duration": 0.002, "timestep_fraction": 0.4},
         outputs={"dump_interval": 0.0},
     )
+    assert scene.insertion_waves()
     result = run_case(write_case(scene, tmp_path))
-    assert result.status == "failure"
-    assert re.fullmatch(
-        r"inserted [0-9.]+ kg of release\.mass = 3.5 kg \([0-9]+ %\): the release box holds no more .*release\.length",
-        result.reason,
-    )
-    assert result.released_mass < 0.95 * 3.5
+    assert result.ok, result.reason
+    screen = (tmp_path / CaseDirectory.SCREEN).read_text()
+    waves = [float(m) for m in re.findall(r"^wallimpact: insertion wave \d+, ([0-9.e+-]+) kg inserted$", screen, re.M)]
+    assert waves[0] < 0.9 * mass  # one wave alone would fail the run
+    assert 2 <= len(waves) < MAX_INSERTION_WAVES
+    assert waves == sorted(waves) and waves[-1] == pytest.approx(result.released_mass, rel=1e-6)
+    largest = max(body for _, body in scene.contact_bodies())
+    assert mass - largest <= result.released_mass <= mass + largest

@@ -145,6 +145,14 @@ HOSTILE = 'periodic"\nshell rm -rf /\n#'
         ({"release": {"mass": 5.0, "particles": 100}}, "give exactly one of release.mass"),
         ({"release": {"mass": None}}, "give exactly one of release.mass"),
         ({"release": {"mass": 500.0}}, "release.mass does not fit the release box"),
+        (
+            {"release": {"mass": 14.0}, "particles": {"shape": "tetrahedron"}},
+            r"release.mass does not fit the release box even settled: .* at most 0.35: .*at most 13.12 kg",
+        ),
+        (
+            {"release": {"mass": 8.0, "settle_time": 0.0}, "particles": {"shape": "trimer"}},
+            "release.settle_time must be above 0 for this release: trimers .* inserted in waves",
+        ),
         ({"release": {"mass": 5.0, "start": 1.8}}, "release.start \\+ release.length must end"),
         ({"geometry": {"width": 0.03}}, "geometry.width must be at least 2 d_max"),
         (

@@ -4,8 +4,9 @@ The deck is made of the fragments in ``liggghts_inputs/`` (Jinja2 templates,
 one per physical effect or output), and only of those the scene needs: the
 rolling-resistance and cohesion models appear only when a contact asks for
 them, multisphere only for clumps, side walls only without a periodic width,
-the gate only with a settling stage, the dump only with a dump interval, and
-the dump holds just the fields the scene lists.
+the gate only with a settling stage, insertion waves only for clumps that one
+pass cannot place (:meth:`Scene.insertion_waves`), the dump only with a dump
+interval, and the dump holds just the fields the scene lists.
 
 Every value a template receives is a :class:`~coupling.dem.decktext.DeckText`
 made from a float, an integer or a word of a fixed vocabulary; the renderer
@@ -25,7 +26,7 @@ import jinja2
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.decktext import DeckText, integer, number, word
 from coupling.dem.mesh import Rectangle, stl_text
-from coupling.dem.scene import CLUMPS, DUMP_FIELDS, Scene
+from coupling.dem.scene import CLUMPS, DUMP_FIELDS, MAX_INSERTION_WAVES, Scene
 from liggghts_inputs import TEMPLATES
 from shockmodel.constants import GRAVITY
 
@@ -495,10 +496,19 @@ def fragments(scene: Scene) -> list[Fragment]:
         amount_keyword, amount = "mass_in_region", number(r.mass)
     else:  # validated: exactly one of mass and particles
         amount_keyword, amount = "particles_in_region", integer(int(scene.released_count()))
+    waves = {}
+    if scene.insertion_waves():
+        assert r.mass is not None  # validated: clumps release a mass
+        waves = {
+            "wave_steps": integer(_steps(scene.insertion_wave_time(), dt)),
+            "max_waves": integer(MAX_INSERTION_WAVES),
+            "enough_mass": number(r.mass - max(body for _, body in scene.contact_bodies())),
+        }
     out.append(
         Fragment(
-            "release.j2",
+            "release_waves.j2" if waves else "release.j2",
             {
+                **waves,
                 "box": {
                     "x0": number(r.start),
                     "x1": number(r.start + r.length),

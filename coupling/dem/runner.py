@@ -32,6 +32,7 @@ from pathlib import Path
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import diagnose, latest_simulated_time, liggghts_version
+from coupling.dem.scene import INSERTION_SHORTFALL
 
 log = logging.getLogger(__name__)
 
@@ -133,11 +134,6 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
         CaseDirectory.LOG,
     ]  # stdbuf: keep the last error message
     return core if ranks == 1 else [mpirun, "-np", str(ranks), "--host", f"{socket.gethostname()}:{ranks}", *core]
-
-
-#: Largest share of ``release.mass`` that insertion may leave out before a run fails: the accuracy ladder's
-#: 5 % criterion (a wall force scales with the mass that reaches the wall).
-INSERTION_SHORTFALL = 0.05
 
 
 def _check_insertion(requested: float | None, inserted: float | None, field: str, unit: str) -> tuple[str, str]:

@@ -18,10 +18,28 @@ from pathlib import Path
 
 from coupling.dem.contact import LEAST_RESTITUTION, LinearPair, linear_pair
 from coupling.records import ConfigError, canonical_hash, from_mapping, identity_mapping, load_toml, param, to_mapping
+from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction at which insert/pack reliably places the released
 #: particles at random without overlaps.
 INSERT_PACKING_MAX = 0.3
+#: Largest share of ``release.mass`` (or ``release.particles``) that insertion may leave out before a run fails
+#: (coupling.dem.runner): the accuracy ladder's 5 % criterion (a wall force scales with the mass that reaches the wall).
+INSERTION_SHORTFALL = 0.05
+#: Solid volume fraction that one insert/pack pass fills with clumps of each shape before it gives up, of the
+#: release box less a d_max/2 layer on each face (Scene.one_pass_packing), where no clump's centre is put: it keeps
+#: each clump's bounding sphere inside the box and away from the subdomain's borders, the periodic width's too.  It
+#: checks every member sphere for overlaps, and random sequential placement of clumps jams early.  Measured on
+#: campaigns/scenes/fidelity.toml (a 0.8 x 0.1 x 0.35 m box, 0.675 of it left, 12.5-25 mm, 20 kg asked): 19.5 kg of
+#: dimers, 12.3 kg of trimers and of tetrahedra.
+ONE_PASS_PACKING: dict[str, float] = {"dimer": 0.41, "trimer": 0.26, "tetrahedron": 0.26}
+#: Solid volume fraction of the release box that clumps may fill when inserted in waves behind the gate
+#: (Scene.insertion_waves): the box holds no more, even settled.  Measured on the fidelity box, trimers asked for
+#: 60 kg reached 0.31 of it in 3 waves, 0.36 in 5 and 0.39 in 8, still climbing by about 1 % a wave.
+SETTLED_PACKING_MAX = 0.35
+#: Most insertion waves of a release (each one Scene.insertion_wave_time): far more than a release that fits
+#: SETTLED_PACKING_MAX needs (3 on the fidelity scene), so that a box that holds no more stops filling.
+MAX_INSERTION_WAVES = 10
 #: Most released particles (clumps count once) and most fixed grains of a rough bed a scene may ask for:
 #: beyond them a run does not fit a machine of this project's size, and LIGGGHTS would only fail late.
 MAX_PARTICLES = 10_000_000
@@ -92,7 +110,11 @@ class Release:
     )
     velocity: float = param(0.0, unit="m s-1", doc="velocity along the chute given at release", low=-100.0, high=100.0)
     settle_time: float = param(
-        0.3, unit="s", doc="time the mass settles behind a gate before release (0: no gate)", low=0.0, high=100.0
+        0.3,
+        unit="s",
+        doc="time the mass settles behind a gate before release, after its last insertion wave (0: no gate)",
+        low=0.0,
+        high=100.0,
     )
 
 
@@ -277,6 +299,43 @@ class Scene:
         """Mean volume of a released particle (or clump's bounding sphere), m3, over the equal-mass size classes."""
         return math.pi / 6.0 / sum(f / d**3 for d, f in self.diameters())
 
+    def release_packing(self) -> float:
+        """Solid volume fraction of the release box that the released particles would fill."""
+        r, p = self.release, self.particles
+        solid = r.mass / p.density if r.mass is not None else self.released_count() * self.mean_particle_volume()
+        return solid / (r.length * self.geometry.width * r.height)
+
+    def insertion_waves(self) -> bool:
+        """Whether the release is inserted in waves behind the gate rather than in one pass.
+
+        Clumps whose one insert/pack pass (:meth:`one_pass_packing`) is
+        expected to place less than ``1 - INSERTION_SHORTFALL`` of the
+        release: each wave fills what the earlier ones left above them, one
+        every :meth:`insertion_wave_time`, until all but one largest clump's
+        mass is in (at most :data:`MAX_INSERTION_WAVES`); then
+        ``release.settle_time`` as for any release.  insert/pack counts what
+        lies in the box, by each clump's centre.  Spheres are held to
+        :data:`INSERT_PACKING_MAX`, which one pass places.
+        """
+        if self.particles.shape == "sphere":
+            return False
+        return (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing()
+
+    def one_pass_packing(self) -> float:
+        """Solid volume fraction of the release box that one insert/pack pass places of these clumps:
+        :data:`ONE_PASS_PACKING` of the box less a ``d_max / 2`` layer on each face."""
+        r, d = self.release, self.particles.d_max
+        inner = (
+            (r.length - d) * (self.geometry.width - d) * (r.height - d) / (r.length * self.geometry.width * r.height)
+        )
+        return ONE_PASS_PACKING[self.particles.shape] * inner
+
+    def insertion_wave_time(self) -> float:
+        """Time from one insertion wave to the next, s: the fall from rest through the release box's height under
+        the gravity normal to the bed, ``sqrt(2 h / (g cos alpha))``, after which the wave lies on the earlier ones."""
+        alpha = math.radians(self.geometry.slope_deg)
+        return math.sqrt(2.0 * self.release.height / (GRAVITY * math.cos(alpha)))
+
     def released_count(self) -> float:
         """Number of released particles: ``release.particles``, or the released mass over the mean particle mass."""
         r = self.release
@@ -434,6 +493,8 @@ def _check_consistency(scene: Scene) -> None:
         raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")
     if (r.mass is None) == (r.particles is None):
         raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
+    if p.shape != "sphere" and r.mass is None:
+        raise ConfigError("release.mass is required for clumps (release.particles counts spheres only)")
     if r.start + r.length > g.chute_length - p.d_max:
         raise ConfigError(
             f"release.start + release.length must end at least d_max before the wall "
@@ -446,16 +507,24 @@ def _check_consistency(scene: Scene) -> None:
     if r.height < p.d_max or r.length < p.d_max:
         raise ConfigError(f"release.length and release.height must be at least d_max ({p.d_max:g} m)")
     volume = r.length * g.width * r.height
-    if r.mass is not None:
-        solid = r.mass / p.density
-    else:
-        solid = scene.released_count() * scene.mean_particle_volume()
-    if solid > INSERT_PACKING_MAX * volume:
+    what = "release.mass" if r.mass is not None else "release.particles"
+    if p.shape == "sphere" and scene.release_packing() > INSERT_PACKING_MAX:
         limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
-        what = "release.mass" if r.mass is not None else "release.particles"
         raise ConfigError(
             f"{what} does not fit the release box at the insertion volume fraction {INSERT_PACKING_MAX}: "
             f"enlarge the box or release less (at most {limit:.4g} {'kg' if r.mass is not None else 'm3 of solid'})"
+        )
+    if p.shape != "sphere" and scene.release_packing() > SETTLED_PACKING_MAX:
+        raise ConfigError(
+            f"release.mass does not fit the release box even settled: its solid would fill "
+            f"{scene.release_packing():.3g} of the box, clumps settle to at most {SETTLED_PACKING_MAX}: "
+            f"enlarge the box or release less (at most {SETTLED_PACKING_MAX * volume * p.density:.4g} kg)"
+        )
+    if scene.insertion_waves() and r.settle_time == 0:
+        raise ConfigError(
+            f"release.settle_time must be above 0 for this release: {p.shape}s filling {scene.release_packing():.3g} "
+            f"of the release box are inserted in waves that settle behind the gate (one pass places about "
+            f"{scene.one_pass_packing():.3g})"
         )
     if len(n.processors) != 3:
         raise ConfigError(f"numerics.processors must have 3 entries (x, y, z); got {len(n.processors)}")
@@ -469,8 +538,6 @@ def _check_consistency(scene: Scene) -> None:
             f"numerics.processors must be [1, 1, 1] or [1, 0, 1] for clumps with geometry.lateral = {g.lateral!r} "
             f"(only a periodic width may be split across ranks); got {list(n.processors)}"
         )
-    if p.shape != "sphere" and r.mass is None:
-        raise ConfigError("release.mass is required for clumps (release.particles counts spheres only)")
     _check_law(scene)
     if o.dump_interval > n.duration:
         raise ConfigError(f"outputs.dump_interval must not exceed numerics.duration ({n.duration:g} s)")
