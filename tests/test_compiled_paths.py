@@ -253,3 +253,23 @@ def test_a_radius_of_zero_is_refused():
         deadzone.dead_zone_members(
             p["x"], p["y"], p["z"], p["r"], np.zeros(20), wall_x=L, width_y=None, rest_speed=0.05, gap=0.0
         )
+
+
+@pytest.mark.parametrize("short", ["z", "r", "m", "vx"])
+def test_particle_arrays_of_different_lengths_are_refused_naming_the_array(short):
+    """The compiled loops index every array by particle: a short one must be refused, not read past its end."""
+    p = frame(0, 50, 0.05, beyond=False)
+    p[short] = p[short][:40]
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    name = {"r": "radius", "m": "mass"}.get(short, short)
+    with pytest.raises(ValueError, match=rf"^{name} has 40 values and x 50"):
+        coarse.depth_averaged_fields(
+            p["x"], p["z"], p["r"], p["m"], p["vx"], grid=grid, width_y=W, kernel="lucy", kernel_width=0.03
+        )
+    if short in ("z", "r"):
+        with pytest.raises(ValueError, match=rf"^{name} has 40 values and x 50"):
+            deadzone.dead_zone_members(
+                p["x"], p["y"], p["z"], p["r"], np.zeros(50), wall_x=L, width_y=W, rest_speed=0.05, gap=0.001
+            )
+    with pytest.raises(ValueError, match=r"^group has 50 values and weight 40"):
+        coarse.layer_heights(np.zeros(50, dtype=int), 1, p["z"][:40], p["r"][:40], p["m"][:40])

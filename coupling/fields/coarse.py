@@ -173,6 +173,36 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
     raise ValueError(f"{name} must be {rule}; {int(bad.sum())} value(s) are not (first: {values[bad][0]!r})")
 
 
+def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ()) -> list[np.ndarray]:
+    """Per-particle values, each checked as :func:`checked_values` does, and refused unless all have one length.
+
+    Parameters
+    ----------
+    arrays : dict
+        The values by name (named in the errors), one entry a particle each.
+    positive : tuple of str
+        The names whose values must also be above zero (radii).
+
+    Returns
+    -------
+    list of ndarray
+        The values, contiguous, as float, in the order of ``arrays``.
+
+    Raises
+    ------
+    ValueError
+        A value is not finite (or not positive), or an array's length differs from the first's.
+    """
+    out = [checked_values(name, a, positive=name in positive) for name, a in arrays.items()]
+    names = list(arrays)
+    for name, values in zip(names[1:], out[1:], strict=True):
+        if values.size != out[0].size:
+            raise ValueError(
+                f"{name} has {values.size} values and {names[0]} {out[0].size}: give one value a particle for each"
+            )
+    return out
+
+
 def _checked_grid(grid: Grid) -> None:
     edges = grid.edges
     if edges.size < 2 or not np.all(np.isfinite(edges)) or not np.all(np.diff(edges) > 0):
@@ -245,8 +275,7 @@ def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, in
 def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: Workspace) -> _SortedFrame:
     """Sort, weight and sum one frame's particles (see :mod:`coupling.fields._coarse_loops`)."""
     code, support, span, reach = _kernel_setup(grid, kernel, width)
-    x, z, m, vx = (checked_values(name, a) for name, a in (("x", x), ("z", z), ("mass", m), ("vx", vx)))
-    r = checked_values("radius", r, positive=True)
+    x, z, r, m, vx = checked_particles({"x": x, "z": z, "radius": r, "mass": m, "vx": vx}, positive=("radius",))
     count, cells = x.size, grid.size
     order = work.array("order", count, np.int64)
     cell_start = work.array("cell_start", cells + 1, np.int64)
@@ -317,7 +346,9 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
 
 def _group_frame(group, groups: int, z, r, weight, work: Workspace) -> _SortedFrame:
     """One contribution per entry, each wholly in its group, sorted as the particles of a frame."""
-    weight = checked_values("weight", weight)
+    weight, z, r = checked_particles({"weight": weight, "z": z, "radius": r})  # radii checked where kept, below
+    if np.size(group) != weight.size:
+        raise ValueError(f"group has {np.size(group)} values and weight {weight.size}: give one group a contribution")
     keep = weight > 0
     group = np.ascontiguousarray(np.asarray(group)[keep], dtype=np.int64)
     if group.size and not (group.min() >= 0 and group.max() < groups):
@@ -326,8 +357,8 @@ def _group_frame(group, groups: int, z, r, weight, work: Workspace) -> _SortedFr
     grid = Grid(np.arange(groups + 1, dtype=float))
     return _sorted_frame(
         group + 0.5,
-        np.asarray(z)[keep],
-        np.asarray(r)[keep],
+        z[keep],
+        r[keep],
         weight[keep],
         np.zeros(group.size),
         grid,

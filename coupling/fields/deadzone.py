@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from coupling.fields._jit import compiled, inlined
-from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_values, sphere_volume, thickness
+from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_particles, sphere_volume, thickness
 
 
 @inlined
@@ -187,8 +187,7 @@ def dead_zone_members(
     -------
     ndarray of bool
     """
-    x, y, z, speed = (checked_values(name, a) for name, a in (("x", x), ("y", y), ("z", z), ("speed", speed)))
-    r = checked_values("radius", r, positive=True)
+    x, y, z, r, speed = checked_particles({"x": x, "y": y, "z": z, "radius": r, "speed": speed}, positive=("radius",))
     if not (math.isfinite(gap) and gap >= 0):
         raise ValueError(f"gap must be finite and >= 0; got {gap!r}")
     if width_y is not None and not (math.isfinite(width_y) and width_y > 0):

@@ -41,7 +41,7 @@ import numpy as np
 
 from coupling.fields import _coarse_loops as loops
 from coupling.fields import _stress_loops as stress_loops
-from coupling.fields.coarse import Grid, Workspace, _kernel_setup, checked_values
+from coupling.fields.coarse import Grid, Workspace, _kernel_setup, checked_particles, checked_values
 
 #: Height of the layers over which the kinetic part's mean velocity is taken, in d50.
 LAYER = 1.0
@@ -187,9 +187,7 @@ def kinetic_stress(
     code, support, span, _reach = _kernel_setup(grid, kernel, kernel_width)
     if not (layer > 0 and math.isfinite(layer)):
         raise ValueError(f"layer must be a positive length; got {layer!r}")
-    x, z, mass, vx, vz = (
-        checked_values(name, a) for name, a in (("x", x), ("z", z), ("mass", mass), ("vx", vx), ("vz", vz))
-    )
+    x, z, mass, vx, vz = checked_particles({"x": x, "z": z, "mass": mass, "vx": vx, "vz": vz})
     work = workspace or Workspace()
     count, cells = x.size, grid.size
     first = work.array("stress_first", count, np.int64)
