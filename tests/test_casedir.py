@@ -215,7 +215,8 @@ def test_a_stop_signal_that_ends_liggghts_too_still_stops_the_runner(tmp_path):
 
 
 def test_an_insertion_short_of_the_requested_mass_by_more_than_5_percent_fails():
-    from coupling.dem.runner import INSERTION_SHORTFALL, _check_insertion
+    from coupling.dem.runner import _check_insertion
+    from coupling.dem.scene import INSERTION_SHORTFALL
 
     assert INSERTION_SHORTFALL == 0.05
     mass = ("release.mass", "kg")
@@ -226,3 +227,8 @@ def test_an_insertion_short_of_the_requested_mass_by_more_than_5_percent_fails()
     assert state == "failure" and reason.startswith("inserted 12.3 kg of release.mass = 20 kg (62 %)")
     state, reason = _check_insertion(1000, 900, "release.particles", "")
     assert state == "failure" and reason.startswith("inserted 900 of release.particles = 1000 (90 %)")
+    assert _check_insertion(20.0, 21.0, *mass) == ("success", "")  # exactly 5 % over: allowed
+    state, reason = _check_insertion(20.0, 21.5, *mass)  # waves that counted a layer twice
+    assert state == "failure" and reason == (
+        "inserted 21.5 kg of release.mass = 20 kg (108 %): the insertion waves put in more than the release asks"
+    )

@@ -153,6 +153,10 @@ HOSTILE = 'periodic"\nshell rm -rf /\n#'
             {"release": {"mass": 8.0, "settle_time": 0.0}, "particles": {"shape": "trimer"}},
             "release.settle_time must be above 0 for this release: trimers .* inserted in waves",
         ),
+        (
+            {"release": {"mass": 8.0}, "particles": {"shape": "trimer"}, "bed": {"kind": "rough"}},
+            "bed.kind = 'rough' is not supported with this release: trimers .* inserted in waves",
+        ),
         ({"release": {"mass": 5.0, "start": 1.8}}, "release.start \\+ release.length must end"),
         ({"geometry": {"width": 0.03}}, "geometry.width must be at least 2 d_max"),
         (
@@ -200,6 +204,22 @@ def test_clumps_run_on_several_ranks_only_across_a_periodic_width(sections, rank
         with pytest.raises(ValueError, match=message) as err:
             s.check_ranks(ranks)
         assert "\n" not in str(err.value)
+
+
+def test_a_clump_release_one_pass_cannot_place_on_split_ranks_is_refused_before_the_run():
+    """insert/pack keeps each clump's bounding sphere off every subdomain border: the fidelity scene's 20 kg of
+    dimers (0.286 of the box) fit one pass on 1 rank (0.277 less 5 %), not with the width split in two (0.184)."""
+    s = load_scene(Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "fidelity.toml").replace(
+        particles={"shape": "dimer"}, numerics={"processors": [1, 0, 1]}
+    )
+    assert not s.insertion_waves()
+    s.check_ranks(1)
+    expected = r"^release.mass of dimers fills 0.286 of the release box, but one insertion pass on 2 ranks splitting"
+    with pytest.raises(ValueError, match=expected + r" the width places about 0.184: run it on 1 rank") as err:
+        s.check_ranks(2)
+    assert "\n" not in str(err.value)
+    assert s.replace(release={"mass": 10.0}).one_pass_packing(2) == pytest.approx(s.one_pass_packing(2))
+    s.replace(release={"mass": 10.0}).check_ranks(2)  # 0.143 of the box: one pass places it on 2 ranks too
 
 
 def test_load_scene_names_the_file(tmp_path):

@@ -137,14 +137,20 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
 
 
 def _check_insertion(requested: float | None, inserted: float | None, field: str, unit: str) -> tuple[str, str]:
-    """Fail a run that inserted less than ``1 - INSERTION_SHORTFALL`` of what ``field`` requested, naming it."""
-    if requested is None or inserted is None or inserted >= (1.0 - INSERTION_SHORTFALL) * requested:
+    """Fail a run that inserted less than ``1 - INSERTION_SHORTFALL`` of what ``field`` requested, or more than
+    ``1 + INSERTION_SHORTFALL`` of it, naming it."""
+    if requested is None or inserted is None:
         return "success", ""
     unit = f" {unit}" if unit else ""
-    return "failure", (
-        f"inserted {inserted:.4g}{unit} of {field} = {requested:g}{unit} ({100 * inserted / requested:.0f} %): "
-        f"the release box holds no more of these particles at insertion; raise release.height or release.length"
-    )
+    share = f"inserted {inserted:.4g}{unit} of {field} = {requested:g}{unit} ({100 * inserted / requested:.0f} %)"
+    if inserted < (1.0 - INSERTION_SHORTFALL) * requested:
+        return "failure", (
+            f"{share}: the release box holds no more of these particles at insertion; "
+            f"raise release.height or release.length"
+        )
+    if inserted > (1.0 + INSERTION_SHORTFALL) * requested:
+        return "failure", f"{share}: the insertion waves put in more than the release asks"
+    return "success", ""
 
 
 def _read(path: Path) -> str:

@@ -321,13 +321,13 @@ class Scene:
             return False
         return (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing()
 
-    def one_pass_packing(self) -> float:
+    def one_pass_packing(self, width_parts: int = 1) -> float:
         """Solid volume fraction of the release box that one insert/pack pass places of these clumps:
-        :data:`ONE_PASS_PACKING` of the box less a ``d_max / 2`` layer on each face."""
-        r, d = self.release, self.particles.d_max
-        inner = (
-            (r.length - d) * (self.geometry.width - d) * (r.height - d) / (r.length * self.geometry.width * r.height)
-        )
+        :data:`ONE_PASS_PACKING` of the box less a ``d_max / 2`` layer on each face, and on each face of the
+        ``width_parts`` subdomains the width is split into on several ranks (insert/pack keeps each clump's
+        bounding sphere off a subdomain's borders)."""
+        r, d, w = self.release, self.particles.d_max, self.geometry.width
+        inner = (r.length - d) * max(w - width_parts * d, 0.0) * (r.height - d) / (r.length * w * r.height)
         return ONE_PASS_PACKING[self.particles.shape] * inner
 
     def insertion_wave_time(self) -> float:
@@ -362,8 +362,10 @@ class Scene:
         Raises
         ------
         ValueError
-            ``numerics.processors`` fixes a grid of another size, or clumps
-            would run on several ranks without a periodic width.
+            ``numerics.processors`` fixes a grid of another size, clumps
+            would run on several ranks without a periodic width, or one
+            insertion pass would place too little of a clump release on
+            that many subdomains (:meth:`one_pass_packing`).
         """
         fixed = math.prod(k for k in self.numerics.processors if k > 0)
         free = any(k == 0 for k in self.numerics.processors)
@@ -376,6 +378,18 @@ class Scene:
             grid = list(self.numerics.processors)
             need = f"a multiple of {fixed}" if free else f"{fixed}"
             raise ValueError(f"numerics.processors = {grid} needs {need} rank(s); got {ranks}")
+        parts = self.numerics.processors[1] or ranks  # clumps split the width only (checked above and on load)
+        if (
+            self.particles.shape != "sphere"
+            and parts > 1
+            and not self.insertion_waves()
+            and (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing(parts)
+        ):
+            raise ValueError(
+                f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box, but "
+                f"one insertion pass on {ranks} ranks splitting the width places about "
+                f"{self.one_pass_packing(parts):.3g}: run it on 1 rank (ranks_per_case = 1) or release less"
+            )
 
     def member_share(self) -> float:
         """Diameter of the spheres that touch over the particle's (bounding) diameter: 1 for spheres,
@@ -519,6 +533,14 @@ def _check_consistency(scene: Scene) -> None:
             f"release.mass does not fit the release box even settled: its solid would fill "
             f"{scene.release_packing():.3g} of the box, clumps settle to at most {SETTLED_PACKING_MAX}: "
             f"enlarge the box or release less (at most {SETTLED_PACKING_MAX * volume * p.density:.4g} kg)"
+        )
+    if scene.insertion_waves() and scene.bed.kind == "rough":
+        raise ConfigError(
+            f"bed.kind = 'rough' is not supported with this release: {p.shape}s filling "
+            f"{scene.release_packing():.3g} of the release box are inserted in waves, which count the clumps "
+            f"already in the box by their centre, and the box starts above the bed's grains, so the clumps "
+            f"between them would be inserted again; use a smooth bed or release less (one pass places about "
+            f"{scene.one_pass_packing():.3g} of the box)"
         )
     if scene.insertion_waves() and r.settle_time == 0:
         raise ConfigError(
