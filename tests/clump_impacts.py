@@ -29,8 +29,9 @@ from coupling.dem.scene import CLUMPS, Scene
 #: The gap the nearest member starts from, in member radii.
 GAP = 0.2
 #: Half the side of the box a clump is inserted in, in bounding diameters: it lands within 0.02 d of the
-#: box's centre.  LIGGGHTS refuses a smaller box (it cannot estimate the volume left for the centre); so
-#: two clumps meet off-centre by up to 0.03 d, which turns a little of the impact into rotation.
+#: box's centre along each axis.  LIGGGHTS refuses a smaller box (it cannot estimate the volume left for the
+#: centre); so two clumps may meet off-centre by up to 0.04 d along y and z, which turns a little of the
+#: impact into rotation (:attr:`ClumpImpact.offset` says by how much they did).
 BOX = 0.52
 #: Insertion seeds (LIGGGHTS wants primes above 10 000), one a clump.
 SEEDS = (10039, 10061)
@@ -42,10 +43,12 @@ AXIS_Y = (math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5))
 
 @dataclass(frozen=True)
 class ClumpImpact:
-    """What a run measured: the restitution of the centre-of-mass normal velocity, and how many members touched."""
+    """What a run measured: the restitution of the centre-of-mass normal velocity, how many members touched, and
+    (two clumps) how far apart across the line of approach their centres started, in bounding diameters."""
 
     restitution: float
     members_touching: int
+    offset: float = 0.0
 
 
 def _member_frame(scene: Scene, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, ...]]:
@@ -179,7 +182,10 @@ def clump_pair_impact(scene: Scene, axis: str, speed: float, directory: Path) ->
     touching = (gap < radius[:, None] + radius[None, :]).reshape(len(trace), -1)
     _contact_span(touching, directory)
     relative = right[:, :, 3].mean(axis=1) - left[:, :, 3].mean(axis=1)  # centre-of-mass velocities, apart > 0
-    return ClumpImpact(float(relative[-1] / -relative[0]), int(touching.any(axis=0).sum()))
+    across = right[0, :, 1:3].mean(axis=0) - left[0, :, 1:3].mean(axis=0)  # y and z of the centres
+    return ClumpImpact(
+        float(relative[-1] / -relative[0]), int(touching.any(axis=0).sum()), float(np.hypot(*across) / d)
+    )
 
 
 def hertz_beta(restitution: float) -> float:

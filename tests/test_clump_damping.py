@@ -107,13 +107,15 @@ def test_two_clumps_meeting_are_damped_with_the_clump_masses(tmp_path, law, rest
 
     The pair's dashpot uses the effective mass of the two clumps, so the rule is the one on the bed and
     the wall with the clump's mass: a one-pair meeting rebounds at the scene's restitution, ``n`` pairs at
-    once at that of ``n`` contacts damped with the whole mass.  Measured 2026-12-15 (e = 0.5): tip to tip
-    0.4942 (Hertz and linear), side by side 0.3633 (Hertz, rule 0.3660) and 0.3916 (linear, rule 0.3945).
-    Tip to tip the clumps meet off-centre by up to 0.03 d (:data:`clump_impacts.BOX`), which is why they
-    rebound about 1 % below the rule; the member-mass rule (0.62 for 0.5, one pair) is far outside.
+    once at that of ``n`` contacts damped with the whole mass.  Measured 2026-12-15, tip to tip and side by side
+    (rule in brackets): e = 0.5, Hertz 0.4942 (0.5) and 0.3633 (0.3660), linear 0.4942 (0.5) and 0.3916 (0.3945);
+    e = 0.9, Hertz 0.8931 (0.9) and 0.8579 (0.8615), linear 0.8937 (0.9) and 0.8593 (0.8627).  The clumps' centres
+    start 0.021 d apart across the line of approach (:data:`clump_impacts.BOX`), which is why they rebound 0.4-1.2 %
+    below the rule; the member-mass rule (0.62 for 0.5, one pair) is far outside.
     """
     got = clump_pair_impact(dimer_scene(restitution, law), axis, 1.0, tmp_path)
     assert got.members_touching == members
+    assert got.offset < 0.025  # a small miss of head-on, as documented
     if law == "hertz":
         expected = hertz_restitution(restitution, float(members))
     else:

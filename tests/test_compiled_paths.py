@@ -178,7 +178,7 @@ def test_layer_heights_are_roots_and_equal_the_reference(seed, count, groups, sp
     count=st.integers(1, 500),
     resting=st.sampled_from([0.3, 0.9, 1.0]),
     periodic=st.booleans(),
-    width=st.sampled_from([0.03, 0.04, 0.1, 0.3]),  # periods of 1, 2, 5 and 17 cells
+    width=st.sampled_from([0.004, 0.012, 0.03, 0.04, 0.1, 0.3]),  # periods below the reach, and of 1, 2, 5, 17 cells
     packing=st.sampled_from([0.05, 0.2, 1.0]),
 )
 def test_dead_zone_equals_the_reference(seed, count, resting, periodic, width, packing):

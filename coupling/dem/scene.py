@@ -34,8 +34,8 @@ INSERTION_SHORTFALL = 0.05
 #: dimers, 12.3 kg of trimers and of tetrahedra.
 ONE_PASS_PACKING: dict[str, float] = {"dimer": 0.41, "trimer": 0.26, "tetrahedron": 0.26}
 #: Solid volume fraction of the release box that clumps may fill when inserted in waves behind the gate
-#: (Scene.insertion_waves): the box holds no more, even settled.  Measured on the fidelity box, trimers asked for
-#: 60 kg reached 0.31 of it in 3 waves, 0.36 in 5 and 0.39 in 8, still climbing by about 1 % a wave.
+#: (Scene.insertion_waves): a chosen limit, reached in about 5 waves.  Measured on the fidelity box, trimers asked
+#: for 60 kg reached 0.31 of it in 3 waves, 0.36 in 5 and 0.39 in 8, still climbing by about 1 % a wave.
 SETTLED_PACKING_MAX = 0.35
 #: Most insertion waves of a release (each one Scene.insertion_wave_time): far more than a release that fits
 #: SETTLED_PACKING_MAX needs (3 on the fidelity scene), so that a box that holds no more stops filling.
@@ -332,7 +332,8 @@ class Scene:
 
     def insertion_wave_time(self) -> float:
         """Time from one insertion wave to the next, s: the fall from rest through the release box's height under
-        the gravity normal to the bed, ``sqrt(2 h / (g cos alpha))``, after which the wave lies on the earlier ones."""
+        the gravity normal to the bed, ``sqrt(2 h / (g cos alpha))``, by when a wave has reached the earlier ones
+        (it also slides against the gate; the settling after the last wave lets it come to rest)."""
         alpha = math.radians(self.geometry.slope_deg)
         return math.sqrt(2.0 * self.release.height / (GRAVITY * math.cos(alpha)))
 

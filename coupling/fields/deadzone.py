@@ -39,7 +39,7 @@ def _find(parent, i):
 def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit):
     """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``).
 
-    The touching ones are listed first (in ``hit``, without a branch a candidate), then joined.
+    The touching candidates' indices are written to ``hit`` first (without a branch), then joined.
     """
     xi, yi, zi, ri = xs[i], ys[i] - shift, zs[i], rs[i] + gap
     n = 0
