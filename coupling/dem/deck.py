@@ -498,11 +498,10 @@ def fragments(scene: Scene) -> list[Fragment]:
         amount_keyword, amount = "particles_in_region", integer(int(scene.released_count()))
     waves = {}
     if scene.insertion_waves():
-        assert r.mass is not None  # validated: clumps release a mass
         waves = {
             "wave_steps": integer(_steps(scene.insertion_wave_time(), dt)),
             "max_waves": integer(MAX_INSERTION_WAVES),
-            "enough_mass": number(r.mass - max(body for _, body in scene.contact_bodies())),
+            "enough_mass": number(scene.insertion_target()),
         }
     out.append(
         Fragment(

@@ -311,8 +311,8 @@ class Scene:
         Clumps whose one insert/pack pass (:meth:`one_pass_packing`) is
         expected to place less than ``1 - INSERTION_SHORTFALL`` of the
         release: each wave fills what the earlier ones left above them, one
-        every :meth:`insertion_wave_time`, until all but one largest clump's
-        mass is in (at most :data:`MAX_INSERTION_WAVES`); then
+        every :meth:`insertion_wave_time`, until :meth:`insertion_target` is
+        in (at most :data:`MAX_INSERTION_WAVES` waves); then
         ``release.settle_time`` as for any release.  insert/pack counts what
         lies in the box, by each clump's centre.  Spheres are held to
         :data:`INSERT_PACKING_MAX`, which one pass places.
@@ -329,6 +329,13 @@ class Scene:
         r, d, w = self.release, self.particles.d_max, self.geometry.width
         inner = (r.length - d) * max(w - width_parts * d, 0.0) * (r.height - d) / (r.length * w * r.height)
         return ONE_PASS_PACKING[self.particles.shape] * inner
+
+    def insertion_target(self) -> float:
+        """Inserted mass at which the insertion waves stop, kg: ``release.mass`` less one largest clump's (a box
+        that holds that much has room left for less than one more clump); clump releases give a mass."""
+        if self.release.mass is None:
+            raise ValueError("release.mass is required for insertion waves (clumps release a mass)")
+        return self.release.mass - max(body for _, body in self.contact_bodies())
 
     def insertion_wave_time(self) -> float:
         """Time from one insertion wave to the next, s: the fall from rest through the release box's height under
