@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 from pathlib import Path
 
 from coupling.analysis.fidelity import fidelity_rows
+from coupling.analysis.measures import combined_standard_error
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 
@@ -63,7 +63,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for key, name, unit in MEASURES:
-        se = math.sqrt(a[f"{key}_sd"] ** 2 / len(coarse) + b[f"{key}_sd"] ** 2 / len(fine))
+        se = combined_standard_error(a[f"{key}_sd"], len(coarse), b[f"{key}_sd"], len(fine))
         diff = b[key] - a[key]
         share = f" ({100 * diff / abs(a[key]):+.1f} %)" if a[key] else ""
         lines.append(

@@ -113,14 +113,13 @@ def _deck(scene: Scene, spheres: np.ndarray, clumps: list[tuple[np.ndarray, np.n
     return deck
 
 
-def _contact_span(touching: np.ndarray, directory: Path) -> np.ndarray:
-    """The steps of the one contact episode in ``touching`` (steps x contacts), checked to be one and to end."""
+def _check_one_contact(touching: np.ndarray, directory: Path) -> None:
+    """Refuse a run whose ``touching`` (steps x contacts) is not one contact episode that ends within the run."""
     steps_in = np.flatnonzero(touching.any(axis=1))
     if len(steps_in) == 0 or steps_in[-1] == len(touching) - 1:
         raise RuntimeError(f"the impact in {directory} did not end within the run")
     if not np.all(touching[steps_in[0] : steps_in[-1] + 1].any(axis=1)):
         raise RuntimeError(f"the impact in {directory} was more than one contact")
-    return steps_in
 
 
 def clump_impact(scene: Scene, target: str, axis: str, speed: float, directory: Path) -> ClumpImpact:
@@ -150,7 +149,7 @@ def clump_impact(scene: Scene, target: str, axis: str, speed: float, directory: 
         raise RuntimeError(f"the clump in {directory} was not inserted where it was meant to be")
     normal_speed = sign * np.mean(trace[:, :, 3 + k], axis=1)  # centre of mass, leaving > 0
     touching = overlap > 0
-    _contact_span(touching, directory)
+    _check_one_contact(touching, directory)
     return ClumpImpact(float(normal_speed[-1] / -normal_speed[0]), int(touching.any(axis=0).sum()))
 
 
@@ -180,7 +179,7 @@ def clump_pair_impact(scene: Scene, axis: str, speed: float, directory: Path) ->
     left, right = trace[:, first], trace[:, ~first]
     gap = np.linalg.norm(left[:, :, None, :3] - right[:, None, :, :3], axis=-1)  # step x left member x right member
     touching = (gap < radius[:, None] + radius[None, :]).reshape(len(trace), -1)
-    _contact_span(touching, directory)
+    _check_one_contact(touching, directory)
     relative = right[:, :, 3].mean(axis=1) - left[:, :, 3].mean(axis=1)  # centre-of-mass velocities, apart > 0
     across = right[0, :, 1:3].mean(axis=0) - left[0, :, 1:3].mean(axis=0)  # y and z of the centres
     return ClumpImpact(

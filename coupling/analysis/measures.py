@@ -192,10 +192,14 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
     return xr.Dataset(out)
 
 
+def combined_standard_error(a_std, a_count, b_std, b_count):
+    """Standard error of the difference of two packing means, from their sds and packing counts."""
+    return np.sqrt(a_std**2 / a_count + b_std**2 / b_count)
+
+
 def resolved(a_mean, a_std, a_count, b_mean, b_std, b_count, sigmas: float = 2.0):
     """Whether two packing means differ by more than ``sigmas`` combined standard errors."""
-    error = np.sqrt(a_std**2 / a_count + b_std**2 / b_count)
-    return np.abs(a_mean - b_mean) > sigmas * error
+    return np.abs(a_mean - b_mean) > sigmas * combined_standard_error(a_std, a_count, b_std, b_count)
 
 
 def align_on_contact(
