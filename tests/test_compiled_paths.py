@@ -244,6 +244,39 @@ def test_non_finite_particles_are_refused_by_name_before_any_loop_runs(name, bad
             )
 
 
+@pytest.mark.parametrize("name", ["y", "speed"])
+@pytest.mark.parametrize("bad", [np.nan, -np.inf])
+def test_a_non_finite_width_position_or_speed_is_refused_by_the_dead_zone(name, bad):
+    p = frame(3, 20, 0.05, beyond=False)
+    p["speed"] = np.zeros(20)
+    p[name][4] = bad
+    with pytest.raises(ValueError, match=f"^{name} must be finite; 1 value"):
+        deadzone.dead_zone_members(
+            p["x"], p["y"], p["z"], p["r"], p["speed"], wall_x=L, width_y=W, rest_speed=0.05, gap=0.001
+        )
+
+
+@pytest.mark.parametrize(
+    "edges", [[0.0], [0.0, 0.0], [0.0, 0.2, 0.1], [0.0, np.nan, 1.0], [0.0, np.inf], [[0.0, 1.0], [2.0, 3.0]]]
+)
+def test_a_grid_is_refused_when_made_from_edges_that_are_not_cells(edges):
+    with pytest.raises(ValueError, match=r"^grid edges must be finite and strictly increasing, at least 2"):
+        coarse.Grid(np.array(edges))
+
+
+def test_a_grid_keeps_its_own_read_only_edges():
+    """The edges are checked once, when the grid is made: no later change of the caller's array reaches it."""
+    edges = np.linspace(0.0, 1.0, 11)
+    grid = coarse.Grid(edges)
+    edges[3] = 5.0
+    assert grid.edges[3] == pytest.approx(0.3)
+    with pytest.raises(ValueError, match="read-only"):
+        grid.edges[0] = -1.0
+    with pytest.raises(ValueError, match="read-only"):
+        grid.widths[0] = 1.0
+    np.testing.assert_allclose(grid.widths, 0.1, rtol=1e-12)
+
+
 def test_a_radius_of_zero_is_refused():
     p = frame(3, 20, 0.05, beyond=False)
     p["r"][0] = 0.0

@@ -40,6 +40,23 @@ _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widt
 
 
 @compiled
+def any_invalid(values, positive):
+    """Whether any of ``values`` is not finite (with ``positive``: not finite and above zero; NaN never is).
+
+    Branch-free, so that the compiler checks several values at once: a third of the time of numpy's
+    ``min`` and ``max`` on one frame's values.
+    """
+    bad = False
+    if positive:
+        for i in range(values.size):
+            bad |= not (0.0 < values[i] < math.inf)
+    else:
+        for i in range(values.size):
+            bad |= not (abs(values[i]) < math.inf)
+    return bad
+
+
+@compiled
 def lucy_cdf(s, width):
     """Cumulative distribution of the Lucy kernel of support ``width`` at offset ``s`` (m) from its centre."""
     u = min(abs(s) / width, 1.0)
@@ -241,9 +258,11 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
     1e-13 of the target, the bracket is 1e-13 m wide (or 4 float spacings, for heights above about
     100 m), or a Newton step is so small (``step**2 < 1e-16 m * r_min``) that the next one would be
     below about 1e-15 m (the cumulative mass bends on the scale of the radii).  The search starts from
-    the root of the cell before, where there is one in the bracket: neighbouring cells have nearly the
-    same base and surface.  A search that has not converged in 100 steps gives NaN, never a height
-    that is not a root (with the halving rule, 100 steps narrow any bracket to its float spacing).
+    the roots of the two cells before, extrapolated (or the root of the cell before), where that lies in
+    the bracket: the base and the surface change smoothly from cell to cell (measured: 3.7 mass
+    evaluations a root instead of 4.0 from the cell before alone).  A search that has not converged in
+    100 steps gives NaN, never a height that is not a root (with the halving rule, 100 steps narrow any
+    bracket to its float spacing).
     """
     cells = total.size
     low_of = np.full(cells, np.inf)
@@ -254,11 +273,13 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             high_of[c] = max(high_of[c], z[k] + r[k])
     small = math.sqrt(1e-3 * HEIGHT_TOLERANCE * r.min()) if r.size else 0.0
     previous = np.full(2, np.nan)
+    before = np.full(2, np.nan)  # the roots of the cell before that
     for g in range(cells):
         if not total[g] > 0:
             base[g] = np.nan
             surface[g] = np.nan
             previous[:] = np.nan
+            before[:] = np.nan
             continue
         bottom, top = np.inf, -np.inf
         for c in range(max(g - reach, 0), min(g + reach + 1, cells)):
@@ -268,7 +289,9 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
         for side in range(2):
             sign = 1.0 if side == 0 else -1.0
             low, high = (bottom, top) if side == 0 else (-top, -bottom)
-            height = previous[side]
+            height = 2.0 * previous[side] - before[side]  # extrapolated from the two cells before
+            if not low < height < high:
+                height = previous[side]
             if not low < height < high:
                 height = low + fraction * (high - low)  # as if the density were uniform in height
             last = older = high - low  # the steps of the last two iterations
@@ -296,6 +319,7 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
                     height = low + last
             if not converged:
                 height = np.nan
+            before[side] = previous[side]
             previous[side] = height
         base[g] = previous[0]
         surface[g] = -previous[1]

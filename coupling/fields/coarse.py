@@ -43,6 +43,7 @@ or its momentum is zero (the ratio is undefined).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -56,19 +57,34 @@ THICKNESS_RULES = ("cumulative", "top")
 BASE_FRACTION = 0.02
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Grid:
-    """Cells along the chute: ``edges[j] <= x < edges[j + 1]``, in m."""
+    """Cells along the chute: ``edges[j] <= x < edges[j + 1]``, in m.
+
+    The edges are checked once, when the grid is made (finite, strictly
+    increasing, at least 2), and kept as a read-only copy, so that every
+    frame converted on the grid can rely on them without checking again.
+    """
 
     edges: np.ndarray
+
+    def __post_init__(self) -> None:
+        edges = np.array(self.edges, dtype=float)  # a copy: the caller's array may change, this one may not
+        if edges.ndim != 1 or edges.size < 2 or not np.all(np.isfinite(edges)) or not np.all(np.diff(edges) > 0):
+            raise ValueError("grid edges must be finite and strictly increasing, at least 2 of them")
+        edges.flags.writeable = False
+        object.__setattr__(self, "edges", edges)
 
     @property
     def centres(self) -> np.ndarray:
         return 0.5 * (self.edges[1:] + self.edges[:-1])
 
-    @property
+    @functools.cached_property
     def widths(self) -> np.ndarray:
-        return np.diff(self.edges)
+        """Cell lengths, m (read-only)."""
+        widths = np.diff(self.edges)
+        widths.flags.writeable = False
+        return widths
 
     @property
     def size(self) -> int:
@@ -163,10 +179,7 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
         A value is not finite (or not positive), naming ``name`` and the first such value.
     """
     values = np.ascontiguousarray(values, dtype=float)
-    if values.size == 0:
-        return values
-    low, high = values.min(), values.max()  # NaN if any is NaN: two reductions, no temporary array
-    if np.isfinite(low) and np.isfinite(high) and (low > 0 or not positive):
+    if not loops.any_invalid(values.reshape(-1), positive):  # contiguous: a view
         return values
     bad = ~np.isfinite(values) | (values <= 0 if positive else False)
     rule = "finite and positive" if positive else "finite"
@@ -201,12 +214,6 @@ def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ())
                 f"{name} has {values.size} values and {names[0]} {out[0].size}: give one value a particle for each"
             )
     return out
-
-
-def _checked_grid(grid: Grid) -> None:
-    edges = grid.edges
-    if edges.size < 2 or not np.all(np.isfinite(edges)) or not np.all(np.diff(edges) > 0):
-        raise ValueError("grid edges must be finite and strictly increasing, at least 2 of them")
 
 
 @dataclass(frozen=True)
@@ -258,7 +265,6 @@ class _SortedFrame:
 
 def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, int, int]:
     """Kernel code, support radius (m), window length and reach (cells) of a kernel on a grid."""
-    _checked_grid(grid)
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {', '.join(KERNELS)}; got {kernel!r}")
     if kernel == "heaviside":

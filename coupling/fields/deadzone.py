@@ -66,60 +66,81 @@ def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit
 
 
 @compiled
-def _wall_cluster(x, y, z, r, touching_wall, period, gap):
-    """Mask of the particles connected to the wall through contacts (``r_i + r_j + gap``), periodic in y if
-    ``period > 0``.
+def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
+    """Mark in ``members`` the particles at rest (``speed < rest_speed``) connected to the wall through contacts
+    (``r_i + r_j + gap``) with other particles at rest, periodic in y if ``period > 0``.
 
-    The particles are sorted into cells at least ``2 r_max + gap`` wide; each cell is compared with
+    The particles at rest are sorted into cells at least ``2 r_max + gap`` wide; each cell is compared with
     itself and with the 13 neighbours of a half shell (so each pair of cells once), which lie in 5 runs
     of consecutive cells in memory, the periodic image taken by shifting a run's y; each run is found once
     a cell and compared with each of the cell's particles.  A union-find
     forest (the smaller tree joined under the larger) joins the touching pairs, with one node (the
-    last) for the wall.
+    last) for the wall, which a particle touches when ``x + r >= wall_x - gap``.
     """
-    count = x.size
-    reach = 2.0 * r.max() + gap
-    low = np.array([x.min(), y.min(), z.min()])
-    extent = np.array([x.max() - low[0], y.max() - low[1], z.max() - low[2]])
+    rest = np.empty(x.size, dtype=np.int64)
+    count = 0
+    on_wall = False
+    for i in range(x.size):  # without a branch: whether a particle is at rest is a coin toss
+        at_rest = speed[i] < rest_speed
+        rest[count] = i
+        count += at_rest
+        on_wall |= at_rest & (x[i] + r[i] >= wall_x - gap)
+    if not on_wall:  # nothing at rest against the wall: no dead zone
+        return
+    low_x = low_y = low_z = np.inf
+    high_x = high_y = high_z = -np.inf
+    r_max = 0.0
+    for k in range(count):
+        i = rest[k]
+        low_x, high_x = min(low_x, x[i]), max(high_x, x[i])
+        low_y, high_y = min(low_y, y[i]), max(high_y, y[i])
+        low_z, high_z = min(low_z, z[i]), max(high_z, z[i])
+        r_max = max(r_max, r[i])
+    reach = 2.0 * r_max + gap
     size = reach
     while True:  # cells no smaller than the reach, and not many more than the particles
-        shape = np.array([int(extent[d] / size) + 1 for d in range(3)])
-        if period > 0:
-            shape[1] = max(1, int(period / size))
-        if float(shape[0]) * float(shape[1]) * float(shape[2]) <= 8.0 * count + 64.0:  # in float: no overflow
+        nx = int((high_x - low_x) / size) + 1
+        ny = max(1, int(period / size)) if period > 0 else int((high_y - low_y) / size) + 1
+        nz = int((high_z - low_z) / size) + 1
+        if float(nx) * float(ny) * float(nz) <= 8.0 * count + 64.0:  # in float: no overflow
             break
         size *= 2.0
-    nx, ny, nz = shape[0], shape[1], shape[2]
     cell_y = period / ny if period > 0 else size
+    y0 = 0.0 if period > 0 else low_y
     key = np.empty(count, dtype=np.int64)
-    wrapped = y - period * np.floor(y / period) if period > 0 else y
-    for i in range(count):
-        cx = min(int((x[i] - low[0]) / size), nx - 1)
-        cy = min(int((wrapped[i] - (0.0 if period > 0 else low[1])) / cell_y), ny - 1)
-        cz = min(int((z[i] - low[2]) / size), nz - 1)
-        key[i] = (cx * ny + cy) * nz + cz
+    wrapped = np.empty(count)
+    for k in range(count):
+        i = rest[k]
+        wrapped[k] = y[i] - period * math.floor(y[i] / period) if period > 0 else y[i]
+        cx = min(int((x[i] - low_x) / size), nx - 1)
+        cy = min(int((wrapped[k] - y0) / cell_y), ny - 1)
+        cz = min(int((z[i] - low_z) / size), nz - 1)
+        key[k] = (cx * ny + cy) * nz + cz
     cells = nx * ny * nz
     start = np.zeros(cells + 1, dtype=np.int64)
-    for i in range(count):
-        start[key[i] + 1] += 1
+    for k in range(count):
+        start[key[k] + 1] += 1
     for c in range(cells):
         start[c + 1] += start[c]
-    order = np.empty(count, dtype=np.int64)  # the particles by cell, and their coordinates in that order
-    fill = start[:cells].copy()
     largest = 0
     for c in range(cells):
         largest = max(largest, start[c + 1] - start[c])
-    for i in range(count):
-        order[fill[key[i]]] = i
-        fill[key[i]] += 1
-    xs, ys, zs, rs = x[order], wrapped[order], z[order], r[order]
-    parent = np.arange(count + 1)  # a union-find forest over the sorted particles, the wall last
-    weight = np.ones(count + 1, dtype=np.int64)  # the size of each tree, at its root
+    order = np.empty(count, dtype=np.int64)  # the particles at rest by cell (their places in ``rest``)
+    fill = start[:cells].copy()
+    for k in range(count):
+        order[fill[key[k]]] = k
+        fill[key[k]] += 1
+    xs, ys, zs, rs = np.empty(count), np.empty(count), np.empty(count), np.empty(count)  # in that order
     wall = count
+    parent = np.arange(count + 1)  # a union-find forest over the sorted particles, the wall last
+    for at in range(count):
+        k = order[at]
+        i = rest[k]
+        xs[at], ys[at], zs[at], rs[at] = x[i], wrapped[k], z[i], r[i]
+        if x[i] + r[i] >= wall_x - gap:  # each particle still its own root
+            parent[at] = wall
+    weight = np.ones(count + 1, dtype=np.int64)  # the size of each tree, at its root
     weight[wall] = count + 1  # the wall's tree stays the larger, so that it keeps its root
-    for i in range(count):
-        if touching_wall[order[i]]:
-            parent[_find(parent, i)] = wall
     hit = np.empty(3 * largest + 1, dtype=np.int64)
     for c in range(cells):
         if start[c] == start[c + 1]:
@@ -148,10 +169,8 @@ def _wall_cluster(x, y, z, r, touching_wall, period, gap):
             for i in range(start[c], start[c + 1]):
                 _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, weight, hit)
     root = _find(parent, wall)
-    out = np.zeros(count, dtype=np.bool_)
-    for i in range(count):
-        out[order[i]] = _find(parent, i) == root
-    return out
+    for at in range(count):
+        members[rest[order[at]]] = _find(parent, at) == root
 
 
 def dead_zone_members(
@@ -192,14 +211,9 @@ def dead_zone_members(
         raise ValueError(f"gap must be finite and >= 0; got {gap!r}")
     if width_y is not None and not (math.isfinite(width_y) and width_y > 0):
         raise ValueError(f"width_y must be finite and positive, or None; got {width_y!r}")
-    rest = np.flatnonzero(speed < rest_speed)
-    members = np.zeros(np.size(x), dtype=bool)
-    on_wall = x[rest] + r[rest] >= wall_x - gap
-    if not np.any(on_wall):  # nothing at rest against the wall: no dead zone
-        return members
-    xr, yr, zr, rr = (np.ascontiguousarray(a[rest]) for a in (x, y, z, r))
+    members = np.zeros(x.size, dtype=bool)
     period = float(width_y) if width_y is not None else 0.0
-    members[rest[_wall_cluster(xr, yr, zr, rr, on_wall, period, float(gap))]] = True
+    _wall_cluster(x, y, z, r, speed, float(rest_speed), float(wall_x), period, float(gap), members)
     return members
 
 
