@@ -323,3 +323,22 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             previous[side] = height
         base[g] = previous[0]
         surface[g] = -previous[1]
+
+
+@compiled
+def cell_fields(mass, momentum, volume, flux, thickness, area, out):
+    """The depth-averaged fields of each cell from its weighted sums, by the rules of :mod:`coupling.fields.coarse`.
+
+    ``mass``, ``momentum``, ``volume``, ``flux``: the weighted sums per cell; ``thickness`` (m) and ``area``
+    (the cell's bed area, m2) per cell.  Fills the rows of ``out`` (``(7, cells)``) with the mass, momentum,
+    solid volume and momentum flux per unit bed area, the velocity (NaN without mass), the volume fraction
+    (0 where the thickness is 0, NaN where it is NaN) and the momentum shape factor ``flux * mass /
+    momentum**2``, as a product of two ratios so that it cannot underflow (NaN without mass or momentum).
+    """
+    for c in range(mass.size):
+        m, p, v, f = mass[c] / area[c], momentum[c] / area[c], volume[c] / area[c], flux[c] / area[c]
+        h = thickness[c]
+        out[0, c], out[1, c], out[2, c], out[3, c] = m, p, v, f
+        out[4, c] = p / m if m > 0 else np.nan
+        out[5, c] = v / h if h > 0 else (np.nan if math.isnan(h) else 0.0)
+        out[6, c] = (f / p) * (m / p) if m > 0 and p != 0 else np.nan

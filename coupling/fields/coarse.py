@@ -464,25 +464,6 @@ def cell_thickness(
     return _sorted_frame(x, z, r, mass, zero, grid, "heaviside", 0.0, work).thickness("cumulative")
 
 
-def shape_factor(mass: np.ndarray, momentum: np.ndarray, flux: np.ndarray) -> np.ndarray:
-    """Momentum shape factor ``flux * mass / momentum**2`` (see the module docstring); NaN where undefined.
-
-    Parameters
-    ----------
-    mass, momentum, flux : ndarray
-        Sums (or integrals) of ``m``, ``m u`` and ``m u**2`` over the same region.
-
-    Returns
-    -------
-    ndarray
-        beta, NaN where the mass or the momentum is zero.
-    """
-    mass, momentum, flux = (np.asarray(a, dtype=float) for a in (mass, momentum, flux))
-    defined = (mass > 0) & (momentum != 0)
-    safe = np.where(defined, momentum, 1.0)
-    return np.where(defined, (flux / safe) * (mass / safe), np.nan)  # as a product of ratios: no underflow
-
-
 @dataclass(frozen=True)
 class Fields:
     """Depth-averaged fields of one frame on a grid (per unit bed area unless stated).
@@ -567,12 +548,9 @@ def depth_averaged_fields(
         raise ValueError(f"thickness rule must be one of {', '.join(THICKNESS_RULES)}; got {rule!r}")
     work = workspace or Workspace()
     frame = _sorted_frame(x, z, radius, mass, vx, grid, kernel, kernel_width, work)
-    n = grid.size
-    area = grid.widths * width_y
-    mass_pa, momentum_pa, volume_pa, flux_pa = (a / area for a in frame.sums)
     h = frame.thickness(rule)
-    carried = mass_pa > 0
-    u = np.divide(momentum_pa, mass_pa, out=np.full(n, np.nan), where=carried)
-    phi = np.divide(volume_pa, h, out=np.where(np.isnan(h), np.nan, 0.0), where=h > 0)
-    beta = shape_factor(mass_pa, momentum_pa, flux_pa)
+    cells = np.empty((7, grid.size))
+    mass_sum, momentum_sum, volume_sum, flux_sum = frame.sums
+    loops.cell_fields(mass_sum, momentum_sum, volume_sum, flux_sum, h, grid.widths * width_y, cells)
+    mass_pa, momentum_pa, volume_pa, flux_pa, u, phi, beta = cells
     return Fields(mass_pa, momentum_pa, volume_pa, h, u, phi, flux_pa, beta)
