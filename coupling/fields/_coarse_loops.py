@@ -106,7 +106,7 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
     z_low = z.min()
     span = z.max() - z_low
     nbins = 4 * count + 16
-    step = max(0.5 * r.min(), span / (nbins - 1))
+    step = span / (nbins - 1)
     if not step > 0:
         step = 1.0
     nbins = min(nbins, int(span / step) + 2)
