@@ -213,17 +213,17 @@ def cell_tops(z, r, first, window, span, tops):
 
 
 @compiled
-def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack):
+def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, back, ahead, slack):
     """Weighted sphere mass of cell ``g`` below ``height``, and its slope; heights times ``sign``.
 
-    Reads the height-ordered runs of the cells within ``reach`` cells of ``g``, from the bottom
+    Reads the height-ordered runs of the cells from ``back`` cells before ``g`` to ``ahead`` after it, from the bottom
     (``sign`` 1) or from the top with heights mirrored (``sign`` -1), each up to the first sphere whose
     centre lies ``slack`` beyond the height (it, and all after it, start beyond the height).
     """
     below = 0.0
     slope = 0.0
     cells = cell_start.size - 1
-    for c in range(max(g - reach, 0), min(g + reach + 1, cells)):
+    for c in range(max(g - back, 0), min(g + ahead + 1, cells)):
         a, b = cell_start[c], cell_start[c + 1]
         for i in range(b - a):
             k = a + i if sign > 0 else b - 1 - i
@@ -246,13 +246,15 @@ def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach
 
 
 @compiled
-def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack, total, fraction, base, surface):
+def layer_heights_sorted(z, r, m, first, window, span, cell_start, slack, total, fraction, base, surface):
     """Heights of each cell's base and surface, where ``fraction`` and ``1 - fraction`` of its mass lie below.
 
     The particles are sorted (:func:`sort_particles`, with ``slack``) and weighted (:func:`kernel_pass`,
-    ``total`` the weighted mass per cell); ``reach`` is the farthest, in cells, that a particle's window
-    reaches from its own cell.  Fills ``base`` and ``surface`` (NaN without mass).  Each root is found by
-    Newton steps kept inside a bracket (the extent of the spheres within reach, shrinking), with a
+    ``total`` the weighted mass per cell).  The mass of a cell is read from the cells whose particles can
+    weigh in it: as far before and after it as the windows of this frame's particles reach from their own
+    cells to their last and first positive weights.  Fills ``base`` and ``surface`` (NaN without mass).
+    Each root is found by Newton steps kept inside a bracket (the extent of the spheres within reach,
+    shrinking), with a
     bisection step wherever Newton would leave it or would not halve the step of two iterations before
     (Numerical Recipes' ``rtsafe`` rule, so that Newton cannot creep), until the mass misses by at most
     1e-13 of the target, the bracket is 1e-13 m wide (or 4 float spacings, for heights above about
@@ -267,10 +269,16 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
     cells = total.size
     low_of = np.full(cells, np.inf)
     high_of = np.full(cells, -np.inf)
+    back = ahead = 0  # the farthest a window reaches after and before its particle's cell, in cells
     for c in range(cells):
         for k in range(cell_start[c], cell_start[c + 1]):
             low_of[c] = min(low_of[c], z[k] - r[k])
             high_of[c] = max(high_of[c], z[k] + r[k])
+            last = span - 1
+            while last > 0 and not window[span * k + last] > 0.0:
+                last -= 1
+            back = max(back, first[k] + last - c)
+            ahead = max(ahead, c - first[k])
     small = math.sqrt(1e-3 * HEIGHT_TOLERANCE * r.min()) if r.size else 0.0
     previous = np.full(2, np.nan)
     before = np.full(2, np.nan)  # the roots of the cell before that
@@ -282,7 +290,7 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             before[:] = np.nan
             continue
         bottom, top = np.inf, -np.inf
-        for c in range(max(g - reach, 0), min(g + reach + 1, cells)):
+        for c in range(max(g - back, 0), min(g + ahead + 1, cells)):
             bottom = min(bottom, low_of[c])
             top = max(top, high_of[c])
         target = fraction * total[g]
@@ -297,7 +305,9 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, reach, slack,
             last = older = high - low  # the steps of the last two iterations
             converged = False
             for _ in range(MAX_STEPS):
-                below, slope = _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, reach, slack)
+                below, slope = _mass_below(
+                    height, g, sign, z, r, m, first, window, span, cell_start, back, ahead, slack
+                )
                 miss = target - below
                 tolerance = max(HEIGHT_TOLERANCE, 4.0 * EPSILON * max(abs(low), abs(high)))
                 if abs(miss) <= MASS_TOLERANCE * target or high - low <= tolerance:

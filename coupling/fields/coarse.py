@@ -227,7 +227,6 @@ class _SortedFrame:
     window: np.ndarray
     span: int
     cell_start: np.ndarray
-    reach: int
     slack: float
     sums: tuple[np.ndarray, ...]  # weighted mass, momentum, volume, momentum flux per cell
 
@@ -243,7 +242,6 @@ class _SortedFrame:
             self.window,
             self.span,
             self.cell_start,
-            self.reach,
             self.slack,
             self.sums[0],
             BASE_FRACTION,
@@ -263,24 +261,24 @@ class _SortedFrame:
         return np.where(self.sums[0] > 0, h, 0.0)
 
 
-def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, int, int]:
-    """Kernel code, support radius (m), window length and reach (cells) of a kernel on a grid."""
+def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, int]:
+    """Kernel code, support radius (m) and window length (cells) of a kernel on a grid."""
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {', '.join(KERNELS)}; got {kernel!r}")
     if kernel == "heaviside":
-        return 0, 0.0, 1, 0
+        return 0, 0.0, 1
     lo, hi = grid.edges[0], grid.edges[-1]
     reach = support_radius(kernel, width)
     if not 0 < reach <= 0.5 * (hi - lo):
         raise ValueError(f"kernel support {reach:g} m must be positive and at most half the grid length {hi - lo:g} m")
     cells = math.ceil(reach / grid.widths.min())
     code = loops.LUCY if kernel == "lucy" else loops.GAUSSIAN
-    return code, reach, 2 * cells + 2, cells + 1
+    return code, reach, 2 * cells + 2
 
 
 def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: Workspace) -> _SortedFrame:
     """Sort, weight and sum one frame's particles (see :mod:`coupling.fields._coarse_loops`)."""
-    code, support, span, reach = _kernel_setup(grid, kernel, width)
+    code, support, span = _kernel_setup(grid, kernel, width)
     x, z, r, m, vx = checked_particles({"x": x, "z": z, "radius": r, "mass": m, "vx": vx}, positive=("radius",))
     count, cells = x.size, grid.size
     order = work.array("order", count, np.int64)
@@ -308,7 +306,7 @@ def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: W
     loops.kernel_pass(
         xs, ms, vs, sphere_volume(rs), grid.edges, code, float(width), support, span, first, window, cdf, sums
     )
-    return _SortedFrame(zs, rs, ms, first, window, span, cell_start, reach, slack, sums)
+    return _SortedFrame(zs, rs, ms, first, window, span, cell_start, slack, sums)
 
 
 def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -336,7 +334,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     weight : ndarray of float
     """
     x = checked_values("x", x)
-    code, support, span, _reach = _kernel_setup(grid, kernel, width)
+    code, support, span = _kernel_setup(grid, kernel, width)
     first = np.empty(x.size, dtype=np.int64)
     window = np.empty(x.size * span)
     ones = np.ones(x.size)

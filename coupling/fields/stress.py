@@ -120,7 +120,7 @@ def contact_stress(
     ValueError
         A non-finite value, a bad kernel or grid, or arrays of mismatched shapes, in one line.
     """
-    code, support, _span, _reach = _kernel_setup(grid, kernel, kernel_width)
+    code, support, _span = _kernel_setup(grid, kernel, kernel_width)
     x0 = checked_values("contact position x", x0)
     branch = checked_values("branch", branch).reshape(-1, 2) if np.size(branch) else np.empty((0, 2))
     force = checked_values("contact force", force).reshape(-1, 2) if np.size(force) else np.empty((0, 2))
@@ -184,7 +184,7 @@ def kinetic_stress(
     sigma_xx, sigma_zz, sigma_xz : ndarray
         Per cell.
     """
-    code, support, span, _reach = _kernel_setup(grid, kernel, kernel_width)
+    code, support, span = _kernel_setup(grid, kernel, kernel_width)
     if not (layer > 0 and math.isfinite(layer)):
         raise ValueError(f"layer must be a positive length; got {layer!r}")
     x, z, mass, vx, vz = checked_particles({"x": x, "z": z, "mass": mass, "vx": vx, "vz": vz})
