@@ -56,7 +56,7 @@ def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
     d50, g = scene.d50, scene.geometry
     width = settings.width * d50
     period = g.width if g.lateral == "periodic" else None  # as the conversion does
-    grid = coarse.uniform_grid(0.0, g.chute_length, settings.spacing * d50)
+    grid = settings.grid(scene)
     fields = coarse.depth_averaged_fields if compiled else reference.depth_averaged_fields
     members = deadzone.dead_zone_members if compiled else reference.dead_zone_members
     work = {"workspace": coarse.Workspace()} if compiled else {}

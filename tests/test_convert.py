@@ -7,6 +7,7 @@ import shutil
 import numpy as np
 import pytest
 import xarray as xr
+from compiled_loads import loads_of_conversion
 
 from coupling.cli import main
 from coupling.dem.casedir import CaseDirectory
@@ -155,3 +156,15 @@ def test_cases_open_along_case_with_the_swept_parameters(tmp_path):
     assert set(ds.coords) >= {"case", "case_id", "slope_deg", "time", "x"}
     assert json.loads(str(ds.scene[1].values))["geometry"]["slope_deg"] == 35.0
     assert ds.thickness.dims == ("case", "time", "x")
+
+
+@pytest.mark.slow
+def test_the_loader_leaves_a_conversion_nothing_to_load(impact):
+    """A campaign loads the compiled loops while LIGGGHTS runs: the conversion after it must load none."""
+    _scene, case, result = impact
+    assert result.ok, result.reason
+    loads = loads_of_conversion(case)
+    assert loads["added"] == {}
+    for loop in ("sort_particles", "kernel_pass", "layer_heights_sorted", "cell_fields", "any_invalid"):
+        assert loads["loaded"][f"coupling.fields._coarse_loops.{loop}"] >= 1
+    assert loads["loaded"]["coupling.fields.deadzone._wall_cluster"] == 1

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from compiled_loads import loads_of_conversion
 
 from coupling.dem.deck import write_case
 from coupling.dem.runner import run_case
@@ -96,3 +97,11 @@ def test_a_stress_case_holds_every_declared_variable(impact_stress):
     assert ds.attrs["stress_time_s"] < ds.attrs["conversion_time_s"]
     assert np.all(np.isnan(ds.k1.values[ds.h1.values == 0]))  # no flow in the window: no k1
     assert np.isfinite(ds.k2.values[-1]) and 0.1 < float(ds.k2.values[-1]) < 10.0
+
+
+def test_the_loader_leaves_a_stress_conversion_only_the_contact_dumps_parser_to_load(impact_stress):
+    _scene, case = impact_stress
+    loads = loads_of_conversion(case)
+    assert set(loads["added"]) <= {"coupling.fields._text_loops.parse_rows"}
+    for loop in ("contact_pass", "kinetic_pass"):
+        assert loads["loaded"][f"coupling.fields._stress_loops.{loop}"] >= 1

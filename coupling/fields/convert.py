@@ -29,11 +29,13 @@ from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import thermo_series
-from coupling.dem.scene import Scene
+from coupling.dem.scene import Geometry, Scene
 from coupling.fields.coarse import (
     FIELD_VARIABLES,
     KERNELS,
     THICKNESS_RULES,
+    Fields,
+    Grid,
     Workspace,
     depth_averaged_fields,
     sphere_volume,
@@ -42,7 +44,7 @@ from coupling.fields.coarse import (
 )
 from coupling.fields.contacts import contact_segments, iter_contact_frames
 from coupling.fields.deadzone import dead_zone_measures, dead_zone_members, wall_runup
-from coupling.fields.dump import iter_frames
+from coupling.fields.dump import Frame, iter_frames
 from coupling.fields.incoming import ANCHORS, dead_zone_pressure_coefficient, incoming_flow, jump_measures, jump_toe
 from coupling.fields.stress import LAYER, contact_stress, earth_pressure_coefficient, kinetic_stress
 from coupling.fields.variables import attrs_of
@@ -96,6 +98,11 @@ class Conversion:
                 f"conversion.width = {self.width:g} d50 makes the {self.kernel} kernel reach beyond half the chute "
                 f"({half:g} m); at most {widest:.3g} d50 for this scene"
             )
+
+    def grid(self, scene: Scene) -> Grid:
+        """The cells of the scene's chute, from its top (x = 0) to the wall."""
+        spacing = self.width if self.kernel == "heaviside" else self.spacing
+        return uniform_grid(0.0, scene.geometry.chute_length, spacing * scene.d50)
 
 
 def conversion_from_dict(data: dict | None) -> Conversion:
@@ -159,6 +166,105 @@ def _force_series(case: CaseDirectory, record: dict, dt: float) -> xr.Dataset:
     return xr.Dataset(out, coords={"force_time": t})
 
 
+def _frame_fields(
+    p: dict[str, np.ndarray], grid: Grid, g: Geometry, settings: Conversion, d50: float, work: Workspace
+) -> tuple[Fields, dict[str, float]]:
+    """One frame's depth-averaged fields and impact diagnostics (``p``: :func:`_particle_arrays`)."""
+    wall = g.chute_length
+    f = depth_averaged_fields(
+        p["x"],
+        p["z"],
+        p["r"],
+        p["m"],
+        p["vx"],
+        grid=grid,
+        width_y=g.width,
+        kernel=settings.kernel,
+        kernel_width=settings.width * d50,
+        rule=settings.thickness_rule,
+        workspace=work,
+    )
+    runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50, workspace=work)
+    members = dead_zone_members(
+        p["x"],
+        p["y"],
+        p["z"],
+        p["r"],
+        p["speed"],
+        wall_x=wall,
+        width_y=g.width if g.lateral == "periodic" else None,
+        rest_speed=settings.rest_speed,
+        gap=settings.contact_gap * d50,
+    )
+    dz = dead_zone_measures(
+        p["x"], p["z"], p["r"], p["m"], members, grid=grid, wall_x=wall, width_y=g.width, runup=runup, workspace=work
+    )
+    scalars = {
+        "runup": runup,
+        "dead_zone_length": dz["length"],
+        "dead_zone_area": dz["area"],
+        "dead_zone_mass": dz["mass"],
+        "dead_zone_volume_fraction": dz["volume_fraction"],
+        "dead_zone_shape_coefficient": dz["shape_coefficient"],
+        "bore_position": wall - dz["length"],
+        "particle_count": float(p["x"].size),
+        "total_mass": float(p["m"].sum()),
+    }
+    return f, scalars
+
+
+def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> float:
+    """Load the compiled loops of a conversion into this process; the seconds it took.
+
+    A process's first conversion pays for this otherwise: numba's own start-up and the load of each
+    loop from its cache (0.2-0.4 s measured; the first use after an installation compiles them,
+    about 10 s).  Converts one synthetic frame of the scene (27 spheres of its d50 at rest against
+    the wall, on the conversion's grid) by the calls of :func:`convert_case`, and its stress when the
+    scene dumps the contacts (all but the contact dumps' text parser).  A campaign calls this while
+    LIGGGHTS runs its first case (:func:`coupling.campaign.process.process_case`).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene whose cases will be converted.
+    settings : Conversion, optional
+        As for :func:`convert_case`.
+
+    Returns
+    -------
+    float
+        Wall-clock seconds.
+    """
+    started = time.perf_counter()
+    settings = settings or Conversion()
+    settings.check_scene(scene)
+    d50, g = scene.d50, scene.geometry
+    i = np.arange(27)
+    zero = np.zeros(27)
+    columns = {
+        "x": g.chute_length - (i % 3 + 0.5) * d50,
+        "y": (i // 3 % 3 + 0.5) * min(d50, g.width / 3.0),
+        "z": (i // 9 + 0.5) * d50,
+        "radius": np.full(27, 0.5 * d50),
+        "vx": zero.copy(),
+        "vy": zero.copy(),
+        "vz": zero.copy(),
+    }
+    p = _particle_arrays(Frame(0, np.zeros((3, 2)), columns, 0), scene, "the compiled loops' test frame")
+    grid = settings.grid(scene)
+    _frame_fields(p, grid, g, settings, d50, Workspace())
+    if scene.outputs.stress:
+        kernel: dict[str, Any] = {
+            "grid": grid,
+            "width_y": g.width,
+            "kernel": settings.kernel,
+            "kernel_width": settings.width * d50,
+        }
+        contact_stress(p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), **kernel)
+        kinetic_stress(p["x"], p["z"], p["m"], p["vx"], p["vz"], layer=LAYER * d50, workspace=Workspace(), **kernel)
+    return time.perf_counter() - started
+
+
 def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr.Dataset:
     """Depth-averaged fields, impact diagnostics and wall force of a finished case.
 
@@ -203,11 +309,8 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
     d50 = scene.d50
     g = scene.geometry
-    wall = g.chute_length
     kernel_width = settings.width * d50
-    spacing = kernel_width if settings.kernel == "heaviside" else settings.spacing * d50
-    grid = uniform_grid(0.0, wall, spacing)
-    periodic = g.width if g.lateral == "periodic" else None
+    grid = settings.grid(scene)
     dt = record["timestep"]
     cos_a = math.cos(math.radians(g.slope_deg))
 
@@ -234,54 +337,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                 f"{where} (step {frame.step}) does not follow the frame before it: frames repeated or out of order"
             )
         p = _particle_arrays(frame, scene, where)
-        f = depth_averaged_fields(
-            p["x"],
-            p["z"],
-            p["r"],
-            p["m"],
-            p["vx"],
-            grid=grid,
-            width_y=g.width,
-            kernel=settings.kernel,
-            kernel_width=kernel_width,
-            rule=settings.thickness_rule,
-            workspace=work,
-        )
-        runup = wall_runup(p["x"], p["z"], p["r"], p["m"], wall_x=wall, slab=d50, workspace=work)
-        members = dead_zone_members(
-            p["x"],
-            p["y"],
-            p["z"],
-            p["r"],
-            p["speed"],
-            wall_x=wall,
-            width_y=periodic,
-            rest_speed=settings.rest_speed,
-            gap=settings.contact_gap * d50,
-        )
-        dz = dead_zone_measures(
-            p["x"],
-            p["z"],
-            p["r"],
-            p["m"],
-            members,
-            grid=grid,
-            wall_x=wall,
-            width_y=g.width,
-            runup=runup,
-            workspace=work,
-        )
-        scalars = {
-            "runup": runup,
-            "dead_zone_length": dz["length"],
-            "dead_zone_area": dz["area"],
-            "dead_zone_mass": dz["mass"],
-            "dead_zone_volume_fraction": dz["volume_fraction"],
-            "dead_zone_shape_coefficient": dz["shape_coefficient"],
-            "bore_position": wall - dz["length"],
-            "particle_count": float(frame.count),
-            "total_mass": float(p["m"].sum()),
-        }
+        f, scalars = _frame_fields(p, grid, g, settings, d50, work)
         if stressed:
             contacts = next(contact_frames, None)
             if contacts is None or contacts.step != frame.step:
