@@ -1,6 +1,7 @@
 """Campaigns: validation, expansion, and real two-rank runs that fail, get killed and resume."""
 
 import json
+import logging
 import os
 import re
 import signal
@@ -14,14 +15,17 @@ import pytest
 import xarray as xr
 
 from coupling.atomic import is_temporary
+from coupling.campaign import process
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
 from coupling.dem.deck import write_case
 from coupling.dem.liggghts_log import latest_simulated_time
 from coupling.dem.runner import child_environment
+from coupling.dem.scene import load_scene
+from coupling.fields.convert import Conversion
 from coupling.records import ConfigError
 
-from conftest import ROOT
+from conftest import IMPACT, ROOT
 
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
 WALLIMPACT = [sys.executable, "-m", "coupling.cli"]
@@ -227,3 +231,14 @@ def test_a_swept_value_named_like_a_force_measure_assembles(tmp_path):
     with xr.open_dataset(tmp_path / "out" / "campaign.nc") as ds:
         np.testing.assert_array_equal(np.sort(ds.settle_time.values), [0.05, 0.1])
         assert ds.dem_settle_time.dims == ("case", "packing") and np.all(np.isfinite(ds.dem_peak))
+
+
+def test_a_process_loads_the_compiled_loops_once_in_a_thread_and_a_failure_there_is_only_logged(caplog):
+    scene = load_scene(IMPACT)
+    first = process._loading_loops(scene, Conversion())
+    assert process._loading_loops(scene, Conversion(kernel="gaussian")) is first  # once a process
+    first.join(process.LOADING_WAIT)
+    assert not first.is_alive()
+    with caplog.at_level(logging.DEBUG, logger="coupling.campaign.process"):
+        process._load_quietly(scene, Conversion(width=100.0))  # a kernel reaching beyond half the chute
+    assert "loading the conversion's compiled loops failed: ConfigError: conversion.width = 100" in caplog.text

@@ -17,6 +17,7 @@ from __future__ import annotations
 import datetime
 import logging
 import socket
+import threading
 import time
 import uuid
 from collections.abc import Callable
@@ -28,9 +29,35 @@ from coupling.atomic import atomic_output
 from coupling.campaign.config import Campaign, Case
 from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import run_case
-from coupling.fields.convert import convert_case, write_fields
+from coupling.dem.scene import Scene
+from coupling.fields.convert import Conversion, convert_case, load_compiled_loops, write_fields
 
 log = logging.getLogger(__name__)
+
+#: Seconds a case waits, after its LIGGGHTS run, for the compiled loops still loading (a first use
+#: after an installation compiles them: about 10 s).
+LOADING_WAIT = 120.0
+_loading: list[threading.Thread] = []  # the one thread of this process that loads the compiled loops
+
+
+def _loading_loops(scene: Scene, conversion: Conversion) -> threading.Thread:
+    """The thread that loads the conversion's compiled loops, started by the first case of the process.
+
+    It runs while that case's LIGGGHTS run goes on (the process only waits for it), so that the
+    0.2-0.4 s a process's first conversion would spend loading them overlap the run.
+    """
+    if not _loading:
+        thread = threading.Thread(target=_load_quietly, args=(scene, conversion), name="compiled loops", daemon=True)
+        thread.start()
+        _loading.append(thread)
+    return _loading[0]
+
+
+def _load_quietly(scene: Scene, conversion: Conversion) -> None:
+    try:
+        log.debug("the conversion's compiled loops loaded in %.2f s", load_compiled_loops(scene, conversion))
+    except Exception as err:  # the case's own conversion meets the same problem, and reports it with its case
+        log.debug("loading the conversion's compiled loops failed: %s: %s", type(err).__name__, err)
 
 
 def finished_status(campaign: Campaign, case: Case) -> dict | None:
@@ -115,7 +142,9 @@ def process_case(
         if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
             write_case(case.scene, directory.path, overwrite=True)
         timings["deck_s"] = time.perf_counter() - t
+        loading = _loading_loops(case.scene, campaign.conversion)
         result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
+        loading.join(LOADING_WAIT)
         version = result.liggghts_version
         timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
         if not result.ok:
