@@ -97,22 +97,26 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
     scratch.
     """
     cells = edges.size - 1
-    for p in range(x.size):
-        key[p] = cell_of(edges, x[p])
     count = z.size
     cell_start[:] = 0
     if count == 0:
         return 0.0
-    z_low = z.min()
-    span = z.max() - z_low
+    z_low, z_high, r_max = np.inf, -np.inf, 0.0
+    for p in range(count):  # each particle's cell, and the extent of the heights, in one pass
+        key[p] = cell_of(edges, x[p])
+        z_low = min(z_low, z[p])
+        z_high = max(z_high, z[p])
+        r_max = max(r_max, r[p])
+    span = z_high - z_low
     nbins = 4 * count + 16
     step = span / (nbins - 1)
     if not step > 0:
         step = 1.0
     nbins = min(nbins, int(span / step) + 2)
+    per_step = 1.0 / step  # any rounding of the bins is within the slack's second step
     bins[: nbins + 1] = 0
     for p in range(count):  # first by height bin ...
-        which[p] = min(int((z[p] - z_low) / step), nbins - 1)
+        which[p] = min(int((z[p] - z_low) * per_step), nbins - 1)
         bins[which[p] + 1] += 1
     for b in range(nbins):
         bins[b + 1] += bins[b]
@@ -137,7 +141,7 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
         sorted_values[2, i] = r[p]
         sorted_values[3, i] = m[p]
         sorted_values[4, i] = vx[p]
-    return r.max() + 2.0 * step
+    return r_max + 2.0 * step
 
 
 @compiled
