@@ -5,8 +5,8 @@ Runs the same set of equal cases (by default the slope study's scene,
 of flow, at several packing seeds) first on one rank (``wallimpact run``: the cases one after the other),
 then on two (``mpirun -np 2 wallimpact run``: side by side), and prints the
 efficiency T1 / (2 T2), and, from the cases' recorded timings, the package's
-own time per case (deck, conversion, model, bookkeeping) as a fraction of the
-LIGGGHTS time.
+own time per case (deck, conversion, model, bookkeeping: the case's time less
+its LIGGGHTS run) as a fraction of the LIGGGHTS CPU time, and of its wall time.
 
 Usage: ``python benchmarks/bench_campaign.py [--cases 4] [--duration 2.0] [--scene campaigns/scenes/slope_study.toml]``
 """
@@ -49,6 +49,28 @@ def run(ranks: int, path: Path, output: Path) -> float:
     return elapsed
 
 
+def package_share(label: str, out: Path) -> None:
+    """Print the package's own time per case of a finished campaign against the LIGGGHTS time, and its parts."""
+    timings = [d.read_json(d.STATUS)["timings"] for d in map(CaseDirectory, (out / "cases").iterdir())]
+    own = [t["total_s"] - t["dem_wall_s"] for t in timings]  # deck, conversion, model, records
+    of_wall = [o / t["dem_wall_s"] for o, t in zip(own, timings, strict=True)]
+    of_cpu = [o / t["dem_cpu_s"] for o, t in zip(own, timings, strict=True)]
+    print(
+        f"{label}: LIGGGHTS {statistics.median(t['dem_wall_s'] for t in timings):.1f} s wall, "
+        f"{statistics.median(t['dem_cpu_s'] for t in timings):.1f} s CPU per case (medians); package "
+        f"{statistics.median(own):.3f} s per case = {100 * statistics.median(of_cpu):.1f} % of the LIGGGHTS CPU "
+        f"time (range {100 * min(of_cpu):.1f}-{100 * max(of_cpu):.1f} %), "
+        f"{100 * statistics.median(of_wall):.1f} % of its wall time"
+    )
+    parts = {part: statistics.median(t.get(f"{part}_s", 0.0) for t in timings) for part in ("deck", "convert", "model")}
+    rest = statistics.median(o - sum(t.get(f"{p}_s", 0.0) for p in parts) for o, t in zip(own, timings, strict=True))
+    print(
+        "  per case (medians): "
+        + ", ".join(f"{k} {v:.3f} s" for k, v in parts.items())
+        + f", the rest (the wait for the compiled loops, records) {rest:.3f} s"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=4, help="number of equal cases (even)")
@@ -63,17 +85,8 @@ def main() -> None:
     print(f"1 rank : {t1:7.1f} s")
     print(f"2 ranks: {t2:7.1f} s")
     print(f"speed-up {t1 / t2:.2f}, parallel efficiency T1 / (2 T2) = {100 * t1 / (2 * t2):.0f} %")
-    for label, out in (("1 rank", tmp / "one"), ("2 ranks", tmp / "two")):
-        shares, dem = [], []
-        for directory in map(CaseDirectory, (out / "cases").iterdir()):
-            t = directory.read_json(directory.STATUS)["timings"]
-            own = t["total_s"] - t["dem_wall_s"]  # deck, conversion, model, records
-            shares.append(own / t["dem_wall_s"])
-            dem.append(t["dem_wall_s"])
-        print(
-            f"{label}: LIGGGHTS {statistics.median(dem):.1f} s per case (median); package overhead "
-            f"{100 * statistics.median(shares):.1f} % of it (range {100 * min(shares):.1f}-{100 * max(shares):.1f} %)"
-        )
+    package_share("1 rank", tmp / "one")
+    package_share("2 ranks", tmp / "two")
 
 
 if __name__ == "__main__":
