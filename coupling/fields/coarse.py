@@ -357,19 +357,23 @@ def _group_frame(group, groups: int, z, r, weight, work: Workspace) -> _SortedFr
     group = np.ascontiguousarray(np.asarray(group)[keep], dtype=np.int64)
     if group.size and not (group.min() >= 0 and group.max() < groups):
         raise ValueError(f"groups must lie in [0, {groups}); got {group.min()} to {group.max()}")
-    # a grid whose cell j is group j, and contributions placed at the cells' centres
-    grid = Grid(np.arange(groups + 1, dtype=float))
-    return _sorted_frame(
+    return _sorted_frame(  # contributions placed at the centres of the cells that are the groups
         group + 0.5,
         z[keep],
         r[keep],
         weight[keep],
         np.zeros(group.size),
-        grid,
+        _group_grid(groups),
         "heaviside",
         1.0,
         work,
     )
+
+
+@functools.lru_cache(maxsize=16)
+def _group_grid(groups: int) -> Grid:
+    """A grid whose cell ``j`` is group ``j`` (made once per number of groups: a grid checks its edges)."""
+    return Grid(np.arange(groups + 1, dtype=float))
 
 
 def layer_heights(

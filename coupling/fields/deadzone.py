@@ -237,14 +237,14 @@ def dead_zone_measures(
     """
     if not members.any():
         return {"length": 0.0, "area": 0.0, "mass": 0.0, "volume_fraction": np.nan, "shape_coefficient": np.nan}
-    xm, zm, rm = x[members], z[members], r[members]
-    area = float(np.sum(cell_thickness(xm, zm, rm, mass[members], grid, workspace) * grid.widths))
+    xm, zm, rm, mm = x[members], z[members], r[members], mass[members]
+    area = float(np.sum(cell_thickness(xm, zm, rm, mm, grid, workspace) * grid.widths))
     length = float(wall_x - np.min(xm - rm))
     volume = float(np.sum(sphere_volume(rm)))
     return {
         "length": length,
         "area": area,
-        "mass": float(mass[members].sum()),
+        "mass": float(mm.sum()),
         "volume_fraction": volume / (area * width_y) if area > 0 else np.nan,
         "shape_coefficient": area / (length * runup) if length > 0 and runup > 0 else np.nan,
     }
