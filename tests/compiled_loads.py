@@ -6,9 +6,12 @@ signature each time it loads or compiles one).
 """
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SCRIPT = """
 import json, sys
@@ -37,6 +40,9 @@ print(json.dumps({"loaded": before, "added": {k: after[k] - before[k] for k in a
 
 def loads_of_conversion(case: Path) -> dict[str, dict[str, int]]:
     """The signatures each dispatcher holds after the loader (``loaded``) and those the conversion added."""
-    done = subprocess.run([sys.executable, "-c", SCRIPT, str(case)], capture_output=True, text=True, timeout=600)
+    env = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}  # this tree
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(case)], capture_output=True, text=True, timeout=600, env=env
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     return json.loads(done.stdout.splitlines()[-1])

@@ -233,7 +233,8 @@ def test_a_swept_value_named_like_a_force_measure_assembles(tmp_path):
         assert ds.dem_settle_time.dims == ("case", "packing") and np.all(np.isfinite(ds.dem_peak))
 
 
-def test_a_process_loads_the_compiled_loops_once_in_a_thread_and_a_failure_there_is_only_logged(caplog):
+def test_a_process_loads_the_compiled_loops_once_in_a_thread_and_a_failure_there_is_only_logged(caplog, monkeypatch):
+    monkeypatch.setattr(process, "_loading", [])  # this test's thread is not the one of the test process
     scene = load_scene(IMPACT)
     first = process._loading_loops(scene, Conversion())
     assert process._loading_loops(scene, Conversion(kernel="gaussian")) is first  # once a process

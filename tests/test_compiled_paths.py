@@ -277,6 +277,22 @@ def test_a_grid_keeps_its_own_read_only_edges():
     np.testing.assert_allclose(grid.widths, 0.1, rtol=1e-12)
 
 
+@pytest.mark.parametrize("spread", [0.0, 1e-310, 1e-300, 5e-298])
+def test_heights_spread_by_next_to_nothing_sort_into_one_bin_and_give_the_reference_fields(spread):
+    """Height bins of span / (4 n) would be subnormal, and 1 / step infinite: no index may come of that."""
+    n = 1000
+    x = np.linspace(0.05, 0.95, n)
+    z = np.where(np.arange(n) % 2 == 0, 0.0, spread)  # at 0: a spread this small is no rounding away
+    r, m, vx = np.full(n, 0.005), np.ones(n), np.linspace(-1.0, 1.0, n)
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    kwargs = {"grid": grid, "width_y": W, "kernel": "lucy", "kernel_width": 0.03}
+    new = coarse.depth_averaged_fields(x, z, r, m, vx, **kwargs)
+    old = ref.depth_averaged_fields(x, z, r, m, vx, **kwargs)
+    assert np.sum(new.mass) * 0.01 * W == pytest.approx(n, rel=1e-12)
+    for name in ("mass", "momentum", "thickness"):
+        np.testing.assert_allclose(getattr(new, name), getattr(old, name), rtol=1e-12, atol=1e-15, err_msg=name)
+
+
 def test_a_radius_of_zero_is_refused():
     p = frame(3, 20, 0.05, beyond=False)
     p["r"][0] = 0.0

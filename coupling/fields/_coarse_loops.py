@@ -110,13 +110,14 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
     span = z_high - z_low
     nbins = 4 * count + 16
     step = span / (nbins - 1)
-    if not step > 0:
-        step = 1.0
+    if not step >= 1e-300:  # (all but) one height: one bin holds every particle (narrower, 1 / step overflows)
+        step = span if span > 0 else 1.0
     nbins = min(nbins, int(span / step) + 2)
     per_step = 1.0 / step  # any rounding of the bins is within the slack's second step
     bins[: nbins + 1] = 0
     for p in range(count):  # first by height bin ...
-        which[p] = min(int((z[p] - z_low) * per_step), nbins - 1)
+        b = (z[p] - z_low) * per_step
+        which[p] = int(b) if b < nbins - 1 else nbins - 1  # never an index from NaN or inf (1 / step = inf)
         bins[which[p] + 1] += 1
     for b in range(nbins):
         bins[b + 1] += bins[b]
@@ -256,7 +257,7 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, slack, total,
     The particles are sorted (:func:`sort_particles`, with ``slack``) and weighted (:func:`kernel_pass`,
     ``total`` the weighted mass per cell).  The mass of a cell is read from the cells whose particles can
     weigh in it: as far before and after it as the windows of this frame's particles reach from their own
-    cells to their last and first positive weights.  Fills ``base`` and ``surface`` (NaN without mass).
+    cells (to their last positive weight, and to their first cell).  Fills ``base`` and ``surface`` (NaN without mass).
     Each root is found by Newton steps kept inside a bracket (the extent of the spheres within reach,
     shrinking), with a
     bisection step wherever Newton would leave it or would not halve the step of two iterations before
