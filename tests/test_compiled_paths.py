@@ -293,6 +293,18 @@ def test_heights_spread_by_next_to_nothing_sort_into_one_bin_and_give_the_refere
         np.testing.assert_allclose(getattr(new, name), getattr(old, name), rtol=1e-12, atol=1e-15, err_msg=name)
 
 
+@pytest.mark.parametrize("radius", [1e-20, 1e-200, 1e-310])
+@pytest.mark.parametrize("period", [W, None])
+def test_radii_next_to_nothing_against_the_spread_leave_only_the_wall_s_own_particle_in_the_dead_zone(radius, period):
+    """The dead zone's cells start at the contact reach: 1 m over 2e-20 m is more cells than an int64 counts."""
+    n = 100
+    x, y, z = np.linspace(0.0, L, n), np.linspace(0.0, W, n), np.linspace(0.0, 0.5, n)
+    members = deadzone.dead_zone_members(
+        x, y, z, np.full(n, radius), np.zeros(n), wall_x=L, width_y=period, rest_speed=0.05, gap=0.0
+    )
+    assert np.flatnonzero(members).tolist() == [n - 1]  # at the wall, touching nothing else
+
+
 def test_a_radius_of_zero_is_refused():
     p = frame(3, 20, 0.05, beyond=False)
     p["r"][0] = 0.0

@@ -99,12 +99,13 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     reach = 2.0 * r_max + gap
     size = reach
     while True:  # cells no smaller than the reach, and not many more than the particles
-        nx = int((high_x - low_x) / size) + 1
-        ny = max(1, int(period / size)) if period > 0 else int((high_y - low_y) / size) + 1
-        nz = int((high_z - low_z) / size) + 1
-        if float(nx) * float(ny) * float(nz) <= 8.0 * count + 64.0:  # in float: no overflow
+        tx, tz = (high_x - low_x) / size, (high_z - low_z) / size
+        ty = period / size if period > 0 else (high_y - low_y) / size
+        if (tx + 1.0) * (ty + 1.0) * (tz + 1.0) <= 8.0 * count + 64.0:  # counted in float: no integer overflows
             break
         size *= 2.0
+    nx, nz = int(tx) + 1, int(tz) + 1
+    ny = max(1, int(ty)) if period > 0 else int(ty) + 1
     cell_y = period / ny if period > 0 else size
     y0 = 0.0 if period > 0 else low_y
     key = np.empty(count, dtype=np.int64)
