@@ -317,9 +317,12 @@ class Scene:
         lies in the box, by each clump's centre.  Spheres are held to
         :data:`INSERT_PACKING_MAX`, which one pass places.
         """
-        if self.particles.shape == "sphere":
-            return False
-        return (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing()
+        return self.particles.shape != "sphere" and self._one_pass_short()
+
+    def _one_pass_short(self, width_parts: int = 1) -> bool:
+        """Whether one insert/pack pass on ``width_parts`` subdomains is expected to place less than
+        ``1 - INSERTION_SHORTFALL`` of the release (clumps: :meth:`one_pass_packing`)."""
+        return (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing(width_parts)
 
     def one_pass_packing(self, width_parts: int = 1) -> float:
         """Solid volume fraction of the release box that one insert/pack pass places of these clumps:
@@ -391,7 +394,7 @@ class Scene:
             self.particles.shape != "sphere"
             and parts > 1
             and not self.insertion_waves()
-            and (1.0 - INSERTION_SHORTFALL) * self.release_packing() > self.one_pass_packing(parts)
+            and self._one_pass_short(parts)
         ):
             raise ValueError(
                 f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box, but "

@@ -213,6 +213,29 @@ def _frame_fields(
     return f, scalars
 
 
+def _frame_stress(
+    p: dict[str, np.ndarray],
+    x0: np.ndarray,
+    branch: np.ndarray,
+    force: np.ndarray,
+    grid: Grid,
+    g: Geometry,
+    settings: Conversion,
+    d50: float,
+    work: Workspace,
+) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """One frame's contact and kinetic stress per cell (``x0, branch, force``: its contacts' segments)."""
+    kernel: dict[str, Any] = {
+        "grid": grid,
+        "width_y": g.width,
+        "kernel": settings.kernel,
+        "kernel_width": settings.width * d50,
+    }
+    contact = contact_stress(x0, branch, force, **kernel)
+    kinetic = kinetic_stress(p["x"], p["z"], p["m"], p["vx"], p["vz"], layer=LAYER * d50, workspace=work, **kernel)
+    return contact, kinetic
+
+
 def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> float:
     """Load the compiled loops of a conversion into this process; the seconds it took.
 
@@ -254,14 +277,7 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
     grid = settings.grid(scene)
     _frame_fields(p, grid, g, settings, d50, Workspace())
     if scene.outputs.stress:
-        kernel: dict[str, Any] = {
-            "grid": grid,
-            "width_y": g.width,
-            "kernel": settings.kernel,
-            "kernel_width": settings.width * d50,
-        }
-        contact_stress(p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), **kernel)
-        kinetic_stress(p["x"], p["z"], p["m"], p["vx"], p["vz"], layer=LAYER * d50, workspace=Workspace(), **kernel)
+        _frame_stress(p, p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), grid, g, settings, d50, Workspace())
     return time.perf_counter() - started
 
 
@@ -319,12 +335,6 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise ValueError(f"{case_dir}: the kinetic stress needs the dump's vz: add 'velocity' to outputs.fields")
     contact_frames = iter_contact_frames(case.path) if stressed else iter(())
     stress_seconds = 0.0
-    stress_kernel: dict[str, Any] = {
-        "grid": grid,
-        "width_y": g.width,
-        "kernel": settings.kernel,
-        "kernel_width": kernel_width,
-    }
 
     work = Workspace()  # scratch memory for every frame
     started = time.perf_counter()
@@ -346,11 +356,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                     f"{case / case.PAIR_CONTACTS}: frame {index} {found}, the particle dump's {frame.step}"
                 )
             tick = time.perf_counter()
-            x0, branch, contact_force = contact_segments(contacts)
-            contact = contact_stress(x0, branch, contact_force, **stress_kernel)
-            kinetic = kinetic_stress(
-                p["x"], p["z"], p["m"], p["vx"], p["vz"], layer=LAYER * d50, workspace=work, **stress_kernel
-            )
+            contact, kinetic = _frame_stress(p, *contact_segments(contacts), grid, g, settings, d50, work)
             stress_seconds += time.perf_counter() - tick
             for i, component in enumerate(("xx", "zz", "xz")):
                 frames_out[f"sigma_{component}"].append(contact[i] + kinetic[i])

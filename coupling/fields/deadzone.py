@@ -36,6 +36,12 @@ def _find(parent, i):
 
 
 @inlined
+def _touches_wall(x, r, wall_x, gap):
+    """Whether a particle at ``x`` of radius ``r`` touches the wall at ``wall_x`` (contact tolerance ``gap``)."""
+    return x + r >= wall_x - gap
+
+
+@inlined
 def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit):
     """Join particle ``i`` with those of ``first:last`` that touch it (their y shifted by ``shift``).
 
@@ -84,7 +90,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
         at_rest = speed[i] < rest_speed
         rest[count] = i
         count += at_rest
-        on_wall |= at_rest & (x[i] + r[i] >= wall_x - gap)
+        on_wall |= at_rest & _touches_wall(x[i], r[i], wall_x, gap)
     if not on_wall:  # nothing at rest against the wall: no dead zone
         return
     low_x = low_y = low_z = np.inf
@@ -138,7 +144,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
         k = order[at]
         i = rest[k]
         xs[at], ys[at], zs[at], rs[at] = x[i], wrapped[k], z[i], r[i]
-        if x[i] + r[i] >= wall_x - gap:  # each particle still its own root
+        if _touches_wall(x[i], r[i], wall_x, gap):  # each particle still its own root
             parent[at] = wall
     weight = np.ones(count + 1, dtype=np.int64)  # the size of each tree, at its root
     weight[wall] = count + 1  # the wall's tree stays the larger, so that it keeps its root
