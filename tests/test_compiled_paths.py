@@ -26,6 +26,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from coupling.fields import _coarse_loops as loops
 from coupling.fields import coarse, deadzone
 
 from reference import numpy_fields as ref
@@ -104,6 +105,17 @@ def assert_roots(height, fraction, group, groups, z, r, w):
 def test_kernel_weights_equal_the_reference(kernel, width, particles):
     grid = coarse.uniform_grid(0.0, L, width if kernel == "heaviside" else 0.01)
     count = particles["x"].size
+    new = dense_weights(*coarse.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    old = dense_weights(*ref.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    np.testing.assert_allclose(new, old, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(("kernel", "width"), KERNELS)
+@pytest.mark.parametrize("count", [loops.BLOCK - 1, loops.BLOCK, loops.BLOCK + 1, 2 * loops.BLOCK + 3])
+def test_kernel_weights_equal_the_reference_across_the_blocks_of_the_pass(kernel, width, count):
+    """The pass weights its particles a block at a time: frames just below, at and above a block's size."""
+    particles = frame(seed=count, count=count, depth=0.05, beyond=True)
+    grid = coarse.uniform_grid(0.0, L, width if kernel == "heaviside" else 0.01)
     new = dense_weights(*coarse.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
     old = dense_weights(*ref.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
     np.testing.assert_allclose(new, old, rtol=0, atol=1e-15)

@@ -37,6 +37,7 @@ MASS_TOLERANCE = 1e-13  # relative, on the cumulative mass
 HEIGHT_TOLERANCE = 1e-13  # m, or 4 float spacings at the height where those are wider
 EPSILON = float(np.finfo(float).eps)
 _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
+BLOCK = 256  # particles weighted together: their distributions fill (span + 1) * 2 kB, 22 kB for a 10-cell window
 
 
 @compiled
@@ -146,62 +147,99 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
 
 
 @compiled
-def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window, cdf, sums):
+def _lucy_rows(x, first, edges, width, rows):
+    """The Lucy distributions of particles ``x`` (clipped to the grid) at the edges of their windows, a row an edge.
+
+    ``rows[j * BLOCK + i]`` is that of particle ``i`` at edge ``min(first[i] + j, n)``.  The edges are
+    gathered into the row first and the distribution evaluated over the row after: a loop without
+    indirect loads, which the compiler runs several particles a vector instruction.
+    """
+    n = edges.size - 1
+    lo, hi = edges[0], edges[n]
+    count = x.size
+    for j in range(rows.size // BLOCK):
+        row = rows[j * BLOCK : j * BLOCK + count]
+        for i in range(count):
+            row[i] = edges[min(first[i] + j, n)]
+        for i in range(count):
+            row[i] = lucy_cdf(row[i] - min(max(x[i], lo), hi), width)
+
+
+@compiled
+def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window, sums):
     """Kernel weights of each particle over the cells it reaches, and their weighted sums per cell.
 
     Particle ``p`` gives ``window[span * p + j]`` of itself to cell ``first[p] + j``, ``0 <= j < span``
     (zero beyond its reach; its mirror images at the grid ends folded into the cells they fall in, each
     share kept only where positive).  ``code`` 0 (heaviside): the particle is wholly in the cell of its
-    centre.  ``cdf`` (``span + 1``) is scratch.  ``sums`` is ``(mass, momentum, volume, momentum flux)``
-    per cell, zeroed, to which the weighted sums of ``m``, ``m vx``, ``volume`` and ``m vx**2`` are added.
+    centre.  ``sums`` is ``(mass, momentum, volume, momentum flux)`` per cell, zeroed, to which the
+    weighted sums of ``m``, ``m vx``, ``volume`` and ``m vx**2`` are added.  The particles are weighted
+    ``BLOCK`` at a time; the Lucy kernel's distributions at the edges of a block are evaluated first,
+    together (:func:`_lucy_rows`), the Gaussian's (an ``erf`` each, not vectorised) one particle at a time
+    over the edges it reaches.
     """
     mass, momentum, solid, flux = sums
     n = edges.size - 1
     lo, hi = edges[0], edges[n]
-    for p in range(x.size):
-        base = span * p
-        if code == 0:
-            a = cell_of(edges, x[p])
-            cells = 1
-            window[base] = 1.0
-        else:
-            xc = min(max(x[p], lo), hi)
-            a = 0 if xc - reach < lo else cell_of(edges, xc - reach)
-            cells = min(n if xc + reach >= hi else cell_of(edges, xc + reach) + 1, a + span) - a
-            for image in range(3):
-                if image == 0:
-                    centre = xc
-                elif image == 1:
-                    if not xc - reach < lo:
-                        continue
-                    centre = 2.0 * lo - xc
-                else:
-                    if not xc + reach > hi:
-                        continue
-                    centre = 2.0 * hi - xc
-                if code == LUCY:
-                    for j in range(cells + 1):
-                        cdf[j] = lucy_cdf(edges[a + j] - centre, width)
-                else:
-                    for j in range(cells + 1):
-                        cdf[j] = gaussian_cdf(edges[a + j] - centre, width)
-                if image == 0:
-                    for j in range(cells):
-                        window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
-                else:
+    reached = np.empty(BLOCK, dtype=np.int64)  # cells each particle of a block reaches
+    rows = np.empty((span + 1) * BLOCK)
+    cdf = np.empty(span + 1)
+    for start in range(0, x.size, BLOCK):
+        stop = min(start + BLOCK, x.size)
+        for p in range(start, stop):
+            if code == 0:
+                first[p] = cell_of(edges, x[p])
+                reached[p - start] = 1
+            else:
+                xc = min(max(x[p], lo), hi)
+                a = 0 if xc - reach < lo else cell_of(edges, xc - reach)
+                reached[p - start] = min(n if xc + reach >= hi else cell_of(edges, xc + reach) + 1, a + span) - a
+                first[p] = a
+        if code == LUCY:
+            _lucy_rows(x[start:stop], first[start:stop], edges, width, rows)
+        for p in range(start, stop):
+            base = span * p
+            a = first[p]
+            cells = reached[p - start]
+            if code == 0:
+                window[base] = 1.0
+            elif code == LUCY:
+                for j in range(cells):
+                    window[base + j] = max(rows[(j + 1) * BLOCK + p - start] - rows[j * BLOCK + p - start], 0.0)
+            else:
+                for j in range(cells + 1):
+                    cdf[j] = gaussian_cdf(edges[a + j] - min(max(x[p], lo), hi), width)
+                for j in range(cells):
+                    window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
+            if code != 0:
+                xc = min(max(x[p], lo), hi)
+                for image in range(2):  # the mirror images at the two ends, folded back
+                    if image == 0:
+                        if not xc - reach < lo:
+                            continue
+                        centre = 2.0 * lo - xc
+                    else:
+                        if not xc + reach > hi:
+                            continue
+                        centre = 2.0 * hi - xc
+                    if code == LUCY:
+                        for j in range(cells + 1):
+                            cdf[j] = lucy_cdf(edges[a + j] - centre, width)
+                    else:
+                        for j in range(cells + 1):
+                            cdf[j] = gaussian_cdf(edges[a + j] - centre, width)
                     for j in range(cells):
                         window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
-        for j in range(cells, span):
-            window[base + j] = 0.0
-        first[p] = a
-        mp, mv, vp = m[p], m[p] * vx[p], volume[p]
-        mvv = mv * vx[p]
-        for j in range(cells):
-            w = window[base + j]
-            mass[a + j] += w * mp
-            momentum[a + j] += w * mv
-            solid[a + j] += w * vp
-            flux[a + j] += w * mvv
+            for j in range(cells, span):
+                window[base + j] = 0.0
+            mp, mv, vp = m[p], m[p] * vx[p], volume[p]
+            mvv = mv * vx[p]
+            for j in range(cells):
+                w = window[base + j]
+                mass[a + j] += w * mp
+                momentum[a + j] += w * mv
+                solid[a + j] += w * vp
+                flux[a + j] += w * mvv
 
 
 @compiled

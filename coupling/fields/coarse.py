@@ -302,10 +302,7 @@ def _sorted_frame(x, z, r, m, vx, grid: Grid, kernel: str, width: float, work: W
     first = work.array("first", count, np.int64)
     window = work.array("window", count * span)
     sums = tuple(np.zeros(cells) for _ in range(4))
-    cdf = work.array("cdf", span + 1)
-    loops.kernel_pass(
-        xs, ms, vs, sphere_volume(rs), grid.edges, code, float(width), support, span, first, window, cdf, sums
-    )
+    loops.kernel_pass(xs, ms, vs, sphere_volume(rs), grid.edges, code, float(width), support, span, first, window, sums)
     return _SortedFrame(zs, rs, ms, first, window, span, cell_start, slack, sums)
 
 
@@ -339,9 +336,7 @@ def kernel_weights(x: np.ndarray, grid: Grid, kernel: str, width: float) -> tupl
     window = np.empty(x.size * span)
     ones = np.ones(x.size)
     sums = tuple(np.zeros(grid.size) for _ in range(4))
-    loops.kernel_pass(
-        x, ones, ones, ones, grid.edges, code, float(width), support, span, first, window, np.empty(span + 1), sums
-    )
+    loops.kernel_pass(x, ones, ones, ones, grid.edges, code, float(width), support, span, first, window, sums)
     particle = np.repeat(np.arange(x.size), span)
     cell = (first[:, None] + np.arange(span)).ravel()
     keep = window > 0

@@ -206,7 +206,6 @@ def kinetic_stress(
         span,
         first,
         window,
-        work.array("cdf", span + 1),
         scratch,
     )
     layers = int(min(max(float(z.max()) / layer, 0.0), 1e6)) + 1 if count else 1
