@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from coupling.fields._jit import compiled
+from coupling.fields._jit import U, compiled
 
 LUCY, GAUSSIAN = 1, 2  # kernel codes (0: heaviside)
 MAX_STEPS = 100  # of a root search
@@ -79,9 +79,9 @@ def cell_of(edges, x):
     """
     n = edges.size - 1
     j = int(min(max((x - edges[0]) * (n / (edges[n] - edges[0])), 0.0), n - 1.0))
-    while j > 0 and edges[j] > x:
+    while j > 0 and edges[U(j)] > x:
         j -= 1
-    while j < n - 1 and edges[j + 1] <= x:
+    while j < n - 1 and edges[U(j + 1)] <= x:
         j += 1
     return j
 
@@ -137,12 +137,12 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
         bins[key[p]] += 1
     order[:count] = which[:count]
     for i in range(count):
-        p = order[i]
-        sorted_values[0, i] = x[p]
-        sorted_values[1, i] = z[p]
-        sorted_values[2, i] = r[p]
-        sorted_values[3, i] = m[p]
-        sorted_values[4, i] = vx[p]
+        q = U(order[i])
+        sorted_values[0, i] = x[q]
+        sorted_values[1, i] = z[q]
+        sorted_values[2, i] = r[q]
+        sorted_values[3, i] = m[q]
+        sorted_values[4, i] = vx[q]
     return r_max + 2.0 * step
 
 
@@ -160,7 +160,7 @@ def _lucy_rows(x, first, edges, width, rows):
     for j in range(rows.size // BLOCK):
         row = rows[j * BLOCK : j * BLOCK + count]
         for i in range(count):
-            row[i] = edges[min(first[i] + j, n)]
+            row[i] = edges[U(min(first[i] + j, n))]
         for i in range(count):
             row[i] = lucy_cdf(row[i] - min(max(x[i], lo), hi), width)
 
@@ -205,7 +205,9 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
                 window[base] = 1.0
             elif code == LUCY:
                 for j in range(cells):
-                    window[base + j] = max(rows[(j + 1) * BLOCK + p - start] - rows[j * BLOCK + p - start], 0.0)
+                    window[U(base + j)] = max(
+                        rows[U((j + 1) * BLOCK + p - start)] - rows[U(j * BLOCK + p - start)], 0.0
+                    )
             else:
                 for j in range(cells + 1):
                     cdf[j] = gaussian_cdf(edges[a + j] - min(max(x[p], lo), hi), width)
@@ -231,15 +233,16 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
                     for j in range(cells):
                         window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
             for j in range(cells, span):
-                window[base + j] = 0.0
+                window[U(base + j)] = 0.0
             mp, mv, vp = m[p], m[p] * vx[p], volume[p]
             mvv = mv * vx[p]
             for j in range(cells):
-                w = window[base + j]
-                mass[a + j] += w * mp
-                momentum[a + j] += w * mv
-                solid[a + j] += w * vp
-                flux[a + j] += w * mvv
+                w = window[U(base + j)]
+                c = U(a + j)
+                mass[c] += w * mp
+                momentum[c] += w * mv
+                solid[c] += w * vp
+                flux[c] += w * mvv
 
 
 @compiled
@@ -267,24 +270,26 @@ def _mass_below(height, g, sign, z, r, m, first, window, span, cell_start, back,
     slope = 0.0
     cells = cell_start.size - 1
     for c in range(max(g - back, 0), min(g + ahead + 1, cells)):
-        a, b = cell_start[c], cell_start[c + 1]
+        a, b = cell_start[U(c)], cell_start[U(c + 1)]
         for i in range(b - a):
-            k = a + i if sign > 0 else b - 1 - i
+            ks = a + i if sign > 0 else b - 1 - i
+            k = U(ks)
             centre = sign * z[k]
             if centre - slack >= height:
                 break
             j = g - first[k]
             if j < 0 or j >= span:
                 continue
-            w = window[span * k + j] * m[k]
+            w = window[U(span * ks + j)] * m[k]
             if not w > 0.0:
                 continue
-            zeta = (height - centre) / r[k]
+            rk = r[k]
+            zeta = (height - centre) / rk
             if zeta >= 1.0:
                 below += w
             elif zeta > -1.0:
                 below += w * 0.25 * (zeta + 1.0) ** 2 * (2.0 - zeta)
-                slope += w * 0.75 * (1.0 - zeta * zeta) / r[k]
+                slope += w * 0.75 * (1.0 - zeta * zeta) / rk
     return below, slope
 
 

@@ -22,16 +22,16 @@ import math
 
 import numpy as np
 
-from coupling.fields._jit import compiled, inlined
+from coupling.fields._jit import U, compiled, inlined
 from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_particles, sphere_volume, thickness
 
 
 @inlined
 def _find(parent, i):
     """Root of ``i`` in a union-find forest, halving the path on the way."""
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
+    while parent[U(i)] != i:
+        parent[U(i)] = parent[U(parent[U(i)])]
+        i = parent[U(i)]
     return i
 
 
@@ -47,28 +47,29 @@ def _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, size, hit
 
     The touching candidates' indices are written to ``hit`` first (without a branch), then joined.
     """
-    xi, yi, zi, ri = xs[i], ys[i] - shift, zs[i], rs[i] + gap
+    xi, yi, zi, ri = xs[U(i)], ys[U(i)] - shift, zs[U(i)], rs[U(i)] + gap
     n = 0
-    for j in range(first, last):  # the contacts first ...
+    for k in range(last - first):  # the contacts first ...
+        j = U(first + k)
         dx = xs[j] - xi
         dy = ys[j] - yi
         dz = zs[j] - zi
         contact = rs[j] + ri
-        hit[n] = j
+        hit[U(n)] = first + k
         n += dx * dx + dy * dy + dz * dz <= contact * contact
     if n == 0:
         return
     root = _find(parent, i)
     for k in range(n):  # ... then the joins, the smaller tree under the larger
         j = hit[k]
-        if parent[j] == root:
+        if parent[U(j)] == root:
             continue
         other = _find(parent, j)
         if other != root:
-            if size[root] < size[other]:
+            if size[U(root)] < size[U(other)]:
                 root, other = other, root
-            parent[other] = root
-            size[root] += size[other]
+            parent[U(other)] = root
+            size[U(root)] += size[U(other)]
 
 
 @compiled
@@ -88,7 +89,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     on_wall = False
     for i in range(x.size):  # without a branch: whether a particle is at rest is a coin toss
         at_rest = speed[i] < rest_speed
-        rest[count] = i
+        rest[U(count)] = i
         count += at_rest
         on_wall |= at_rest & _touches_wall(x[i], r[i], wall_x, gap)
     if not on_wall:  # nothing at rest against the wall: no dead zone
@@ -97,11 +98,11 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     high_x = high_y = high_z = -np.inf
     r_max = 0.0
     for k in range(count):
-        i = rest[k]
-        low_x, high_x = min(low_x, x[i]), max(high_x, x[i])
-        low_y, high_y = min(low_y, y[i]), max(high_y, y[i])
-        low_z, high_z = min(low_z, z[i]), max(high_z, z[i])
-        r_max = max(r_max, r[i])
+        q = U(rest[k])
+        low_x, high_x = min(low_x, x[q]), max(high_x, x[q])
+        low_y, high_y = min(low_y, y[q]), max(high_y, y[q])
+        low_z, high_z = min(low_z, z[q]), max(high_z, z[q])
+        r_max = max(r_max, r[q])
     reach = 2.0 * r_max + gap
     size = reach
     while True:  # cells no smaller than the reach, and not many more than the particles
@@ -117,16 +118,16 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     key = np.empty(count, dtype=np.int64)
     wrapped = np.empty(count)
     for k in range(count):
-        i = rest[k]
-        wrapped[k] = y[i] - period * math.floor(y[i] / period) if period > 0 else y[i]
-        cx = min(int((x[i] - low_x) / size), nx - 1)
+        q = U(rest[k])
+        wrapped[k] = y[q] - period * math.floor(y[q] / period) if period > 0 else y[q]
+        cx = min(int((x[q] - low_x) / size), nx - 1)
         cy = min(int((wrapped[k] - y0) / cell_y), ny - 1)
-        cz = min(int((z[i] - low_z) / size), nz - 1)
+        cz = min(int((z[q] - low_z) / size), nz - 1)
         key[k] = (cx * ny + cy) * nz + cz
     cells = nx * ny * nz
     start = np.zeros(cells + 1, dtype=np.int64)
     for k in range(count):
-        start[key[k] + 1] += 1
+        start[U(key[k] + 1)] += 1
     for c in range(cells):
         start[c + 1] += start[c]
     largest = 0
@@ -135,16 +136,17 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     order = np.empty(count, dtype=np.int64)  # the particles at rest by cell (their places in ``rest``)
     fill = start[:cells].copy()
     for k in range(count):
-        order[fill[key[k]]] = k
-        fill[key[k]] += 1
+        cell = U(key[k])
+        order[U(fill[cell])] = k
+        fill[cell] += 1
     xs, ys, zs, rs = np.empty(count), np.empty(count), np.empty(count), np.empty(count)  # in that order
     wall = count
     parent = np.arange(count + 1)  # a union-find forest over the sorted particles, the wall last
     for at in range(count):
-        k = order[at]
-        i = rest[k]
-        xs[at], ys[at], zs[at], rs[at] = x[i], wrapped[k], z[i], r[i]
-        if _touches_wall(x[i], r[i], wall_x, gap):  # each particle still its own root
+        place = U(order[at])
+        q = U(rest[place])
+        xs[at], ys[at], zs[at], rs[at] = x[q], wrapped[place], z[q], r[q]
+        if _touches_wall(x[q], r[q], wall_x, gap):  # each particle still its own root
             parent[at] = wall
     weight = np.ones(count + 1, dtype=np.int64)  # the size of each tree, at its root
     weight[wall] = count + 1  # the wall's tree stays the larger, so that it keeps its root
@@ -177,7 +179,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
                 _join_touching(i, first, last, shift, xs, ys, zs, rs, gap, parent, weight, hit)
     root = _find(parent, wall)
     for at in range(count):
-        members[rest[order[at]]] = _find(parent, at) == root
+        members[U(rest[U(order[at])])] = _find(parent, at) == root
 
 
 def dead_zone_members(
