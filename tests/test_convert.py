@@ -165,6 +165,6 @@ def test_the_loader_leaves_a_conversion_nothing_to_load(impact):
     assert result.ok, result.reason
     loads = loads_of_conversion(case)
     assert loads["added"] == {}
-    for loop in ("sort_particles", "kernel_pass", "layer_heights_sorted", "cell_fields", "any_invalid"):
+    for loop in ("sort_particles", "kernel_pass", "layer_heights_sorted", "cell_fields", "any_invalid_of"):
         assert loads["loaded"][f"coupling.fields._coarse_loops.{loop}"] >= 1
     assert loads["loaded"]["coupling.fields.deadzone._wall_cluster"] == 1

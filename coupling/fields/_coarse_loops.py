@@ -58,6 +58,17 @@ def any_invalid(values, positive):
 
 
 @compiled
+def any_invalid_of(arrays, positive):
+    """Whether any of the ``arrays`` (a tuple) holds a value that :func:`any_invalid` refuses, ``positive[k]`` its
+    rule for ``arrays[k]``: one call for a frame's values, where a call from Python costs as much as checking
+    a few thousand values."""
+    for k in range(len(arrays)):
+        if any_invalid(arrays[k], positive[k]):
+            return True
+    return False
+
+
+@compiled
 def lucy_cdf(s, width):
     """Cumulative distribution of the Lucy kernel of support ``width`` at offset ``s`` (m) from its centre."""
     u = min(abs(s) / width, 1.0)

@@ -206,8 +206,11 @@ def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ())
     ValueError
         A value is not finite (or not positive), or an array's length differs from the first's.
     """
-    out = [checked_values(name, a, positive=name in positive) for name, a in arrays.items()]
     names = list(arrays)
+    out = [np.ascontiguousarray(a, dtype=float) for a in arrays.values()]
+    if loops.any_invalid_of(tuple(a.reshape(-1) for a in out), tuple(name in positive for name in names)):
+        for name, values in zip(names, out, strict=True):  # the first that is refused, by its rule
+            checked_values(name, values, positive=name in positive)
     for name, values in zip(names[1:], out[1:], strict=True):
         if values.size != out[0].size:
             raise ValueError(
