@@ -117,12 +117,14 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     y0 = 0.0 if period > 0 else low_y
     key = np.empty(count, dtype=np.int64)
     wrapped = np.empty(count)
+    per_size, per_cell_y = 1.0 / size, 1.0 / cell_y
     for k in range(count):
         q = U(rest[k])
-        wrapped[k] = y[q] - period * math.floor(y[q] / period) if period > 0 else y[q]
-        cx = min(int((x[q] - low_x) / size), nx - 1)
-        cy = min(int((wrapped[k] - y0) / cell_y), ny - 1)
-        cz = min(int((z[q] - low_z) / size), nz - 1)
+        inside = not period > 0 or 0.0 <= y[q] < period  # as a periodic run writes them: no division
+        wrapped[k] = y[q] if inside else y[q] - period * math.floor(y[q] / period)
+        cx = min(int((x[q] - low_x) * per_size), nx - 1)
+        cy = min(int((wrapped[k] - y0) * per_cell_y), ny - 1)
+        cz = min(int((z[q] - low_z) * per_size), nz - 1)
         key[k] = (cx * ny + cy) * nz + cz
     cells = nx * ny * nz
     start = np.zeros(cells + 1, dtype=np.int64)
