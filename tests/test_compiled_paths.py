@@ -262,7 +262,7 @@ def test_a_non_finite_width_position_or_speed_is_refused_by_the_dead_zone(name, 
     p = frame(3, 20, 0.05, beyond=False)
     p["speed"] = np.zeros(20)
     p[name][4] = bad
-    with pytest.raises(ValueError, match=f"^{name} must be finite; 1 value"):
+    with pytest.raises(ValueError, match=rf"^{name} must be finite \(magnitude at most 1e\+300\); 1 value"):
         deadzone.dead_zone_members(
             p["x"], p["y"], p["z"], p["r"], p["speed"], wall_x=L, width_y=W, rest_speed=0.05, gap=0.001
         )
@@ -320,7 +320,7 @@ def test_radii_next_to_nothing_against_the_spread_leave_only_the_wall_s_own_part
 def test_a_radius_of_zero_is_refused():
     p = frame(3, 20, 0.05, beyond=False)
     p["r"][0] = 0.0
-    with pytest.raises(ValueError, match=r"^radius must be finite and positive; 1 value"):
+    with pytest.raises(ValueError, match=r"^radius must be finite and positive \(magnitude at most 1e\+300\); 1 value"):
         coarse.thickness(np.zeros(20, int), 1, p["z"], p["r"], p["m"])
     with pytest.raises(ValueError, match=r"^radius must be finite and positive"):
         deadzone.dead_zone_members(
@@ -346,3 +346,100 @@ def test_particle_arrays_of_different_lengths_are_refused_naming_the_array(short
             )
     with pytest.raises(ValueError, match=r"^group has 50 values and weight 40"):
         coarse.layer_heights(np.zeros(50, dtype=int), 1, p["z"][:40], p["r"][:40], p["m"][:40])
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.37, 1e6])
+@pytest.mark.parametrize(
+    ("radius", "gap"), [(0.0043, 0.0), (0.007, 1e-4), (0.0065, 1e-4), (0.005, 0.0), (0.0061, 3e-5)]
+)
+@pytest.mark.parametrize("count", [4, 5, 11, 40])
+def test_a_row_of_spheres_touching_at_exactly_the_contact_distance_is_joined_as_the_contact_test_decides(
+    offset, radius, gap, count
+):
+    """Spheres in a row along x, centres one contact distance apart, the last against the wall.
+
+    The cells of the contact graph must be wide enough, rounding included, that no touching pair lies two
+    cells apart: each sphere is in the dead zone exactly when every pair from it to the wall passes the
+    loop's own contact test, ``dx**2 <= (r + (r + gap))**2`` (here evaluated by numpy, in the same order).
+    """
+    x = offset + np.arange(count) * (2.0 * radius + gap)
+    zero = np.zeros(count)
+    r = np.full(count, radius)
+    touching = (x[1:] - x[:-1]) ** 2 <= (r[1:] + (r[:-1] + gap)) ** 2
+    expected = np.zeros(count, dtype=bool)
+    expected[-1] = True
+    for k in range(count - 2, -1, -1):
+        expected[k] = expected[k + 1] and touching[k]
+    for period in (None, 0.1):
+        members = deadzone.dead_zone_members(
+            x, zero + 0.05, zero, r, zero, wall_x=x[-1] + radius, width_y=period, rest_speed=0.1, gap=gap
+        )
+        np.testing.assert_array_equal(members, expected)
+
+
+def test_values_beyond_the_largest_are_refused_by_name_and_a_grid_must_have_a_finite_length():
+    """Positions of 1e301 m are finite but their differences overflow: the loops would index arrays by them."""
+    p = frame(3, 20, 0.05, beyond=False)
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    for name, label in (("x", "x"), ("z", "z"), ("m", "mass"), ("r", "radius")):
+        q = {k: v.copy() for k, v in p.items()}
+        q[name][2] = 1e301
+        with pytest.raises(ValueError, match=rf"^{label} must be finite.* \(magnitude at most 1e\+300\); 1 value"):
+            coarse.depth_averaged_fields(
+                q["x"], q["z"], q["r"], q["m"], q["vx"], grid=grid, width_y=W, kernel="lucy", kernel_width=0.03
+            )
+    q = {k: v.copy() for k, v in p.items()}
+    q["y"][0] = -1e301
+    with pytest.raises(ValueError, match=r"^y must be finite \(magnitude at most 1e\+300\); 1 value"):
+        deadzone.dead_zone_members(
+            q["x"], q["y"], q["z"], q["r"], np.zeros(20), wall_x=L, width_y=W, rest_speed=1.0, gap=0.0
+        )
+    with pytest.raises(ValueError, match=r"^grid edges must be finite .* over a finite length"):
+        coarse.Grid(np.array([-1e308, 0.0, 1e308]))
+
+
+def test_read_only_and_writable_arrays_mixed_give_the_answers_of_writable_ones():
+    """Arrays from np.load(mmap_mode='r') or xarray are read-only: the one compiled check takes them with the rest."""
+    p = frame(5, 300, 0.05, beyond=True)
+    speed = np.where(np.arange(300) % 3 == 0, 1.0, 0.0)
+    grid = coarse.uniform_grid(0.0, L, 0.01)
+    frozen = {k: v.copy() for k, v in p.items()}
+    for k in ("x", "r"):
+        frozen[k].flags.writeable = False
+    kwargs = {"grid": grid, "width_y": W, "kernel": "lucy", "kernel_width": 0.03}
+    for q in (p, frozen):
+        fields = coarse.depth_averaged_fields(q["x"], q["z"], q["r"], q["m"], q["vx"], **kwargs)
+        members = deadzone.dead_zone_members(
+            q["x"], q["y"], q["z"], q["r"], speed, wall_x=L, width_y=W, rest_speed=0.5, gap=0.001
+        )
+        if q is p:
+            first_fields, first_members = fields, members
+    np.testing.assert_array_equal(fields.mass, first_fields.mass)
+    np.testing.assert_array_equal(fields.thickness, first_fields.thickness)
+    np.testing.assert_array_equal(members, first_members)
+
+
+@pytest.mark.parametrize("turns", [0.0, 3.0, -7.0, 1e6, 1e15, -1e19])
+def test_widths_far_outside_the_period_wrap_exactly_as_the_reference_does(turns):
+    """y many periods away is brought into the period by numpy's exact rule, never to a cell outside it."""
+    rng = np.random.default_rng(11)
+    n, width = 400, 0.04
+    r = rng.uniform(0.004, 0.008, n)
+    x, z = rng.uniform(0.3, 0.505, n), rng.uniform(0.0, 0.2, n)
+    y = rng.uniform(0.0, width, n) + turns * width
+    kwargs = {"wall_x": 0.5, "width_y": width, "rest_speed": 0.05, "gap": 0.001}
+    new = deadzone.dead_zone_members(x, y, z, r, np.zeros(n), **kwargs)
+    old = ref.dead_zone_members(x, y, z, r, np.zeros(n), **kwargs)
+    np.testing.assert_array_equal(new, old)
+
+
+@pytest.mark.parametrize(("kernel", "width"), [("lucy", 0.03), ("lucy", 0.11), ("gaussian", 0.012)])
+@pytest.mark.parametrize("count", [1, 300])
+def test_kernel_weights_on_a_grid_with_one_tiny_cell_equal_the_reference(kernel, width, count):
+    """One cell of 1e-4 m makes the window 600 cells long: the pass evaluates only the edges a block reaches."""
+    edges = np.sort(np.concatenate([np.linspace(0.0, L, 101), [0.5 + 1e-4]]))
+    grid = coarse.Grid(edges)
+    particles = frame(seed=count, count=count, depth=0.05, beyond=True)
+    new = dense_weights(*coarse.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    old = dense_weights(*ref.kernel_weights(particles["x"], grid, kernel, width), count, grid.size)
+    np.testing.assert_allclose(new, old, rtol=0, atol=1e-15)

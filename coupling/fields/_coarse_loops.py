@@ -2,7 +2,7 @@
 
 One frame is coarse-grained in three passes over its particles, each linear in
 their number, writing into scratch arrays that the caller reuses from frame to
-frame:
+frame (the kernel pass adds a block's worth of its own):
 
 1. :func:`sort_particles`: the particles in order of their cell, and within a
    cell in ascending order of height to within a tolerance (a counting sort
@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from coupling.fields._jit import U, compiled
+from coupling.fields._jit import U, compiled, inlined
 
 LUCY, GAUSSIAN = 1, 2  # kernel codes (0: heaviside)
 MAX_STEPS = 100  # of a root search
@@ -38,22 +38,25 @@ HEIGHT_TOLERANCE = 1e-13  # m, or 4 float spacings at the height where those are
 EPSILON = float(np.finfo(float).eps)
 _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
 BLOCK = 256  # particles weighted together: their distributions fill (span + 1) * 2 kB, 22 kB for a 10-cell window
+LARGEST = 1e300  # the largest particle value in magnitude: sums and differences of two stay finite
 
 
 @compiled
 def any_invalid(values, positive):
-    """Whether any of ``values`` is not finite (with ``positive``: not finite and above zero; NaN never is).
+    """Whether any of ``values`` is not finite or beyond ``LARGEST`` in magnitude (with ``positive``: or not above
+    zero; NaN never passes).
 
     Branch-free, so that the compiler checks several values at once: a third of the time of numpy's
-    ``min`` and ``max`` on one frame's values.
+    ``min`` and ``max`` on one frame's values.  Values beyond ``LARGEST`` are refused with the infinite ones:
+    the loops take differences of positions and sums of radii, which must not overflow.
     """
     bad = False
     if positive:
         for i in range(values.size):
-            bad |= not (0.0 < values[i] < math.inf)
+            bad |= not (0.0 < values[i] <= LARGEST)
     else:
         for i in range(values.size):
-            bad |= not (abs(values[i]) < math.inf)
+            bad |= not (abs(values[i]) <= LARGEST)
     return bad
 
 
@@ -157,23 +160,28 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
     return r_max + 2.0 * step
 
 
-@compiled
-def _lucy_rows(x, first, edges, width, rows):
-    """The Lucy distributions of particles ``x`` (clipped to the grid) at the edges of their windows, a row an edge.
+@inlined
+def kernel_centre(x, lo, hi):
+    """The centre of the kernel of a particle at ``x`` on a grid from ``lo`` to ``hi``: ``x`` clipped to the grid."""
+    return min(max(x, lo), hi)
 
-    ``rows[j * BLOCK + i]`` is that of particle ``i`` at edge ``min(first[i] + j, n)``.  The edges are
+
+@compiled
+def _lucy_rows(x, first, edges, width, rows, stride, count):
+    """The Lucy distributions of particles ``x`` at the first ``count`` edges of their windows, a row an edge.
+
+    ``rows[j * stride + i]`` is that of particle ``i`` at edge ``min(first[i] + j, n)``.  The edges are
     gathered into the row first and the distribution evaluated over the row after: a loop without
     indirect loads, which the compiler runs several particles a vector instruction.
     """
     n = edges.size - 1
     lo, hi = edges[0], edges[n]
-    count = x.size
-    for j in range(rows.size // BLOCK):
-        row = rows[j * BLOCK : j * BLOCK + count]
-        for i in range(count):
+    for j in range(count):
+        row = rows[j * stride : j * stride + x.size]
+        for i in range(x.size):
             row[i] = edges[U(min(first[i] + j, n))]
-        for i in range(count):
-            row[i] = lucy_cdf(row[i] - min(max(x[i], lo), hi), width)
+        for i in range(x.size):
+            row[i] = lucy_cdf(row[i] - kernel_centre(x[i], lo, hi), width)
 
 
 @compiled
@@ -185,15 +193,17 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
     share kept only where positive).  ``code`` 0 (heaviside): the particle is wholly in the cell of its
     centre.  ``sums`` is ``(mass, momentum, volume, momentum flux)`` per cell, zeroed, to which the
     weighted sums of ``m``, ``m vx``, ``volume`` and ``m vx**2`` are added.  The particles are weighted
-    ``BLOCK`` at a time; the Lucy kernel's distributions at the edges of a block are evaluated first,
-    together (:func:`_lucy_rows`), the Gaussian's (an ``erf`` each, not vectorised) one particle at a time
-    over the edges it reaches.
+    ``BLOCK`` at a time; the Lucy kernel's distributions at the edges of a block (as many as its particles
+    reach) are evaluated first, together (:func:`_lucy_rows`, into ``(span + 1) * min(BLOCK, count)``
+    floats of scratch), the Gaussian's (an ``erf`` each, not vectorised) one particle at a time over the
+    edges it reaches.
     """
     mass, momentum, solid, flux = sums
     n = edges.size - 1
     lo, hi = edges[0], edges[n]
-    reached = np.empty(BLOCK, dtype=np.int64)  # cells each particle of a block reaches
-    rows = np.empty((span + 1) * BLOCK)
+    stride = min(BLOCK, x.size)
+    reached = np.empty(stride, dtype=np.int64)  # cells each particle of a block reaches
+    rows = np.empty((span + 1) * stride if code == LUCY else 0)
     cdf = np.empty(span + 1)
     for start in range(0, x.size, BLOCK):
         stop = min(start + BLOCK, x.size)
@@ -202,12 +212,12 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
                 first[p] = cell_of(edges, x[p])
                 reached[p - start] = 1
             else:
-                xc = min(max(x[p], lo), hi)
+                xc = kernel_centre(x[p], lo, hi)
                 a = 0 if xc - reach < lo else cell_of(edges, xc - reach)
                 reached[p - start] = min(n if xc + reach >= hi else cell_of(edges, xc + reach) + 1, a + span) - a
                 first[p] = a
         if code == LUCY:
-            _lucy_rows(x[start:stop], first[start:stop], edges, width, rows)
+            _lucy_rows(x[start:stop], first[start:stop], edges, width, rows, stride, reached[: stop - start].max() + 1)
         for p in range(start, stop):
             base = span * p
             a = first[p]
@@ -217,15 +227,15 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
             elif code == LUCY:
                 for j in range(cells):
                     window[U(base + j)] = max(
-                        rows[U((j + 1) * BLOCK + p - start)] - rows[U(j * BLOCK + p - start)], 0.0
+                        rows[U((j + 1) * stride + p - start)] - rows[U(j * stride + p - start)], 0.0
                     )
             else:
                 for j in range(cells + 1):
-                    cdf[j] = gaussian_cdf(edges[a + j] - min(max(x[p], lo), hi), width)
+                    cdf[j] = gaussian_cdf(edges[a + j] - kernel_centre(x[p], lo, hi), width)
                 for j in range(cells):
                     window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
             if code != 0:
-                xc = min(max(x[p], lo), hi)
+                xc = kernel_centre(x[p], lo, hi)
                 for image in range(2):  # the mirror images at the two ends, folded back
                     if image == 0:
                         if not xc - reach < lo:

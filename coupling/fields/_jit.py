@@ -14,11 +14,13 @@ dead-zone graph: its helpers inlined, together with the joins read from a list
 of the contacts instead of a mask, 1.3-1.4x faster).
 
 ``U`` (numpy's ``uint64``) types an index that numba cannot prove
-non-negative: one read from an array, or computed from one.  Numba then leaves
-out its handling of negative indices (Python's wraparound: a compare and a
-select on every access, which also keeps the compiler from simplifying the
-loop).  Every index so typed is non-negative by construction; none is ever
-bounds-checked, as before.  Measured on the loops, each against itself
+non-negative: one read from an array, or a sum of such an index and a loop
+counter.  Numba then leaves out its handling of negative indices (Python's
+wraparound: a compare and a select on every access, which also keeps the
+compiler from simplifying the loop).  Every index so typed is non-negative and
+in range by construction, for every input the checks let through (finite
+particle values at most 1e300 in magnitude, a grid of finite length); none is
+ever bounds-checked, as before.  Measured on the loops, each against itself
 without: kernel pass 1.33-1.34x, thickness 0.99-1.29x, dead zone 1.12-1.17x,
 the gathers of the sort 1.08-1.11x.  Not everywhere: the sort's counting
 passes ran 1.2-1.4x slower so, and keep numba's indices.

@@ -70,8 +70,12 @@ class Grid:
 
     def __post_init__(self) -> None:
         edges = np.array(self.edges, dtype=float)  # a copy: the caller's array may change, this one may not
-        if edges.ndim != 1 or edges.size < 2 or not np.all(np.isfinite(edges)) or not np.all(np.diff(edges) > 0):
-            raise ValueError("grid edges must be finite and strictly increasing, at least 2 of them")
+        with np.errstate(over="ignore"):  # a length beyond the floats is refused, not warned of
+            cells = edges.ndim == 1 and edges.size >= 2 and bool(np.all(np.diff(edges) > 0))
+            if not (cells and edges[-1] - edges[0] < np.inf):
+                raise ValueError(
+                    "grid edges must be finite and strictly increasing, at least 2 of them, over a finite length"
+                )
         edges.flags.writeable = False
         object.__setattr__(self, "edges", edges)
 
@@ -176,14 +180,25 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
     Raises
     ------
     ValueError
-        A value is not finite (or not positive), naming ``name`` and the first such value.
+        A value is not finite or beyond ``LARGEST`` (1e300) in magnitude (or not positive), naming ``name``
+        and the first such value.
     """
     values = np.ascontiguousarray(values, dtype=float)
     if not loops.any_invalid(values.reshape(-1), positive):  # contiguous: a view
         return values
-    bad = ~np.isfinite(values) | (values <= 0 if positive else False)
+    bad = ~(np.abs(values) <= loops.LARGEST) | (values <= 0 if positive else False)
     rule = "finite and positive" if positive else "finite"
-    raise ValueError(f"{name} must be {rule}; {int(bad.sum())} value(s) are not (first: {values[bad][0]!r})")
+    raise ValueError(
+        f"{name} must be {rule} (magnitude at most {loops.LARGEST:g}); "
+        f"{int(bad.sum())} value(s) are not (first: {values[bad][0]!r})"
+    )
+
+
+def _read_only(values: np.ndarray) -> np.ndarray:
+    """A flat read-only view of contiguous ``values``: every array of a tuple one type, whatever the caller's were."""
+    view = values.reshape(-1)
+    view.flags.writeable = False
+    return view
 
 
 def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ()) -> list[np.ndarray]:
@@ -208,7 +223,7 @@ def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ())
     """
     names = list(arrays)
     out = [np.ascontiguousarray(a, dtype=float) for a in arrays.values()]
-    if loops.any_invalid_of(tuple(a.reshape(-1) for a in out), tuple(name in positive for name in names)):
+    if loops.any_invalid_of(tuple(_read_only(a) for a in out), tuple(name in positive for name in names)):
         for name, values in zip(names, out, strict=True):  # the first that is refused, by its rule
             checked_values(name, values, positive=name in positive)
     for name, values in zip(names[1:], out[1:], strict=True):

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from coupling.fields._coarse_loops import EPSILON
 from coupling.fields._jit import U, compiled, inlined
 from coupling.fields.coarse import Grid, Workspace, cell_thickness, checked_particles, sphere_volume, thickness
 
@@ -33,6 +34,15 @@ def _find(parent, i):
         parent[U(i)] = parent[U(parent[U(i)])]
         i = parent[U(i)]
     return i
+
+
+@inlined
+def _wrapped(y, period):
+    """``y`` brought into ``[0, period)`` exactly (numpy's ``mod``), without a division where it lies there already."""
+    if 0.0 <= y < period:  # as a periodic run writes them
+        return y
+    rest = y % period  # fmod, exact, then moved into [0, period] as Python and numpy do
+    return rest if rest < period else 0.0
 
 
 @inlined
@@ -77,7 +87,8 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     """Mark in ``members`` the particles at rest (``speed < rest_speed``) connected to the wall through contacts
     (``r_i + r_j + gap``) with other particles at rest, periodic in y if ``period > 0``.
 
-    The particles at rest are sorted into cells at least ``2 r_max + gap`` wide; each cell is compared with
+    The particles at rest are sorted into cells wider than ``2 r_max + gap`` by a margin for rounding (so that
+    two particles that the contact test finds touching are never two cells apart); each cell is compared with
     itself and with the 13 neighbours of a half shell (so each pair of cells once), which lie in 5 runs
     of consecutive cells in memory, the periodic image taken by shifting a run's y; each run is found once
     a cell and compared with each of the cell's particles.  A union-find
@@ -103,9 +114,9 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
         low_y, high_y = min(low_y, y[q]), max(high_y, y[q])
         low_z, high_z = min(low_z, z[q]), max(high_z, z[q])
         r_max = max(r_max, r[q])
-    reach = 2.0 * r_max + gap
-    size = reach
-    while True:  # cells no smaller than the reach, and not many more than the particles
+    extent = max(high_x - low_x, high_z - low_z, period if period > 0 else high_y - low_y)
+    size = (2.0 * r_max + gap) * (1.0 + 1e-12) + 8.0 * EPSILON * extent  # the reach, and the rounding of the cells
+    while True:  # cells no smaller than that, and not many more than the particles
         tx, tz = (high_x - low_x) / size, (high_z - low_z) / size
         ty = period / size if period > 0 else (high_y - low_y) / size
         if (tx + 1.0) * (ty + 1.0) * (tz + 1.0) <= 8.0 * count + 64.0:  # counted in float: no integer overflows
@@ -120,8 +131,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     per_size, per_cell_y = 1.0 / size, 1.0 / cell_y
     for k in range(count):
         q = U(rest[k])
-        inside = not period > 0 or 0.0 <= y[q] < period  # as a periodic run writes them: no division
-        wrapped[k] = y[q] if inside else y[q] - period * math.floor(y[q] / period)
+        wrapped[k] = _wrapped(y[q], period) if period > 0 else y[q]
         cx = min(int((x[q] - low_x) * per_size), nx - 1)
         cy = min(int((wrapped[k] - y0) * per_cell_y), ny - 1)
         cz = min(int((z[q] - low_z) * per_size), nz - 1)
