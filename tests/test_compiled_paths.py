@@ -396,6 +396,38 @@ def test_values_beyond_the_largest_are_refused_by_name_and_a_grid_must_have_a_fi
         )
     with pytest.raises(ValueError, match=r"^grid edges must be finite .* over a finite length"):
         coarse.Grid(np.array([-1e308, 0.0, 1e308]))
+    for edges in ([0.0, 1e-320], [0.0, 1e-310, 2e-310], [np.inf, np.inf]):  # cells per metre beyond the floats
+        with pytest.raises(ValueError, match=r"^grid edges must be finite .* cells of more than 1e-308 m"):
+            coarse.Grid(np.array(edges))
+    with pytest.raises(ValueError, match=r"^x must be one-dimensional, one value a particle; got shape \(1, 20\)"):
+        deadzone.dead_zone_members(
+            p["x"][None, :], p["y"], p["z"], p["r"], np.zeros(20), wall_x=L, width_y=W, rest_speed=1.0, gap=0.0
+        )
+
+
+@pytest.mark.parametrize(("radius", "period"), [(5e-324, None), (5e-324, 1e-310), (1e-3, 5e-324), (1e-310, 5e-324)])
+def test_radii_and_periods_below_the_normal_floats_keep_the_dead_zone_cells_in_range(radius, period):
+    """Cells that narrow would make 1 / size infinite, and a cell index from inf or NaN: they are widened."""
+    n = 50
+    x = np.linspace(0.0, 1e-300, n)
+    members = deadzone.dead_zone_members(
+        x,
+        np.zeros(n),
+        np.zeros(n),
+        np.full(n, radius),
+        np.zeros(n),
+        wall_x=1e-300,
+        width_y=period,
+        rest_speed=1.0,
+        gap=0.0,
+    )
+    # the loop's own rule (on one line along x; y wraps to 0 in any period), squares underflowing as they do there
+    brute = (x[:, None] - x[None, :]) ** 2 <= (radius + radius) ** 2
+    on_wall = x + radius >= 1e-300
+    reach = on_wall.copy()
+    for _ in range(n):
+        reach |= (brute & reach[None, :]).any(axis=1)
+    np.testing.assert_array_equal(members, reach)
 
 
 def test_read_only_and_writable_arrays_mixed_give_the_answers_of_writable_ones():

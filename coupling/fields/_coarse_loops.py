@@ -38,7 +38,9 @@ HEIGHT_TOLERANCE = 1e-13  # m, or 4 float spacings at the height where those are
 EPSILON = float(np.finfo(float).eps)
 _GAUSS_CUT = math.erf(3.0 / math.sqrt(2.0))  # the Gaussian's mass within 3 widths
 BLOCK = 256  # particles weighted together: their distributions fill (span + 1) * 2 kB, 22 kB for a 10-cell window
-LARGEST = 1e300  # the largest particle value in magnitude: sums and differences of two stay finite
+# The largest particle value in magnitude: sums and differences of two stay finite.  No index depends on a square
+# (the dead zone's contact test squares lengths, which overflow beyond 1e154 and vanish below 1e-154).
+LARGEST = 1e300
 
 
 @compiled

@@ -70,11 +70,13 @@ class Grid:
 
     def __post_init__(self) -> None:
         edges = np.array(self.edges, dtype=float)  # a copy: the caller's array may change, this one may not
-        with np.errstate(over="ignore"):  # a length beyond the floats is refused, not warned of
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # such grids are refused, not warned of
             cells = edges.ndim == 1 and edges.size >= 2 and bool(np.all(np.diff(edges) > 0))
-            if not (cells and edges[-1] - edges[0] < np.inf):
+            # a length beyond the floats, or cells so short that their count per metre is (cell_of's first guess)
+            if not (cells and (edges.size - 1) / (edges[-1] - edges[0]) < np.inf and edges[-1] - edges[0] < np.inf):
                 raise ValueError(
                     "grid edges must be finite and strictly increasing, at least 2 of them, over a finite length"
+                    " with cells of more than 1e-308 m on average"
                 )
         edges.flags.writeable = False
         object.__setattr__(self, "edges", edges)
@@ -226,6 +228,9 @@ def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ())
     if loops.any_invalid_of(tuple(_read_only(a) for a in out), tuple(name in positive for name in names)):
         for name, values in zip(names, out, strict=True):  # the first that is refused, by its rule
             checked_values(name, values, positive=name in positive)
+    for name, values in zip(names, out, strict=True):
+        if values.ndim != 1:
+            raise ValueError(f"{name} must be one-dimensional, one value a particle; got shape {values.shape}")
     for name, values in zip(names[1:], out[1:], strict=True):
         if values.size != out[0].size:
             raise ValueError(

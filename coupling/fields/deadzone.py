@@ -116,6 +116,7 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
         r_max = max(r_max, r[q])
     extent = max(high_x - low_x, high_z - low_z, period if period > 0 else high_y - low_y)
     size = (2.0 * r_max + gap) * (1.0 + 1e-12) + 8.0 * EPSILON * extent  # the reach, and the rounding of the cells
+    size = max(size, 1e-300)  # wider is always right; narrower than this, 1 / size would overflow
     while True:  # cells no smaller than that, and not many more than the particles
         tx, tz = (high_x - low_x) / size, (high_z - low_z) / size
         ty = period / size if period > 0 else (high_y - low_y) / size
@@ -128,7 +129,8 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     y0 = 0.0 if period > 0 else low_y
     key = np.empty(count, dtype=np.int64)
     wrapped = np.empty(count)
-    per_size, per_cell_y = 1.0 / size, 1.0 / cell_y
+    per_size = 1.0 / size
+    per_cell_y = 1.0 / cell_y if ny > 1 else 0.0  # one column across a period (perhaps below 1e-300): all in it
     for k in range(count):
         q = U(rest[k])
         wrapped[k] = _wrapped(y[q], period) if period > 0 else y[q]
