@@ -38,10 +38,20 @@ def _find(parent, i):
 
 @inlined
 def _wrapped(y, period):
-    """``y`` brought into ``[0, period)`` exactly (numpy's ``mod``), without a division where it lies there already."""
-    if 0.0 <= y < period:  # as a periodic run writes them
+    """``y`` brought into ``[0, period)`` exactly as numpy's ``mod`` does, without a division within a period of it.
+
+    A periodic run writes y in the period, or just outside it where a particle crossed since the last
+    re-neighbouring: there numpy's rule is ``y + period`` below and ``y - period`` above (exact, by
+    Sterbenz's lemma); further away, ``y % period`` (an exact fmod, then moved into ``[0, period]``).
+    """
+    if 0.0 <= y < period:
         return y
-    rest = y % period  # fmod, exact, then moved into [0, period] as Python and numpy do
+    if -period <= y < 0.0:
+        rest = y + period
+    elif period <= y < 2.0 * period:
+        rest = y - period
+    else:
+        rest = y % period
     return rest if rest < period else 0.0
 
 
