@@ -141,13 +141,38 @@ def test_rerunning_skips_finished_cases(faulty):
 
 
 def every_file_is_whole(out: Path):
+    """Every record and dataset a reader can find is whole; a killed writer's temporaries are its own, not them."""
     for path in out.rglob("*.json"):
-        json.loads(path.read_text())
+        if not is_temporary(path):
+            json.loads(path.read_text())
     for line in (out / "ledger.jsonl").read_text().splitlines() if (out / "ledger.jsonl").exists() else []:
         json.loads(line)
     for path in out.rglob("*.nc"):
-        with xr.open_dataset(path) as ds:
-            ds.load()
+        if not is_temporary(path):
+            with xr.open_dataset(path) as ds:
+                ds.load()
+
+
+def running_in_group(group: int) -> list[int]:
+    """Processes of process group ``group`` that still run (zombies, which run nothing, left out; Linux /proc)."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (comm)": state, ppid, pgrp, ...
+        except OSError:  # gone while listed
+            continue
+        if int(fields[2]) == group and fields[0] != "Z":
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+def wait_until_gone(group: int, seconds: float = 30.0) -> None:
+    """Wait until no process of process group ``group`` runs (a killed rank may finish its system call first)."""
+    deadline = time.monotonic() + seconds  # a limit on waiting, not a measured time
+    while running_in_group(group):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"processes {running_in_group(group)} of group {group} run {seconds} s after SIGKILL")
+        time.sleep(0.05)
 
 
 @pytest.mark.slow
@@ -171,6 +196,7 @@ def test_a_killed_campaign_resumes_and_finishes(tmp_path):
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)  # one case finished, another in the middle of its run
     proc.wait()
+    wait_until_gone(proc.pid)
     finished = len(list(out.glob("cases/*/status.json")))
     assert 1 <= finished < 6
     every_file_is_whole(out)
