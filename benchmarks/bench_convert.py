@@ -54,8 +54,7 @@ from reference import numpy_fields as reference  # noqa: E402  (the frozen numpy
 def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
     """Seconds to compute every frame's fields and dead zone, by the compiled or the numpy path."""
     d50, g = scene.d50, scene.geometry
-    width = settings.width * d50
-    period = g.width if g.lateral == "periodic" else None  # as the conversion does
+    width = settings.kernel_width(scene)
     grid = settings.grid(scene)
     fields = coarse.depth_averaged_fields if compiled else reference.depth_averaged_fields
     members = deadzone.dead_zone_members if compiled else reference.dead_zone_members
@@ -70,7 +69,7 @@ def hot_paths(frames, scene, settings: Conversion, compiled: bool) -> float:
             r,
             speed,
             wall_x=g.chute_length,
-            width_y=period,
+            width_y=g.period,
             rest_speed=settings.rest_speed,
             gap=settings.contact_gap * d50,
         )

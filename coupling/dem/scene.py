@@ -92,6 +92,11 @@ class Geometry:
         low_open=True,
     )
 
+    @property
+    def period(self) -> float | None:
+        """The period of the width, m: the width of a periodic slab, None between side walls."""
+        return self.width if self.lateral == "periodic" else None
+
 
 @dataclass(frozen=True)
 class Release:

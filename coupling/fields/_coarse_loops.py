@@ -187,6 +187,26 @@ def _lucy_rows(x, first, edges, width, rows, stride, count):
 
 
 @compiled
+def kernel_cdf(s, code, width):
+    """Cumulative distribution at offset ``s`` (m) of the kernel ``code`` (heaviside: a step at 0)."""
+    if code == 0:
+        return 1.0 if s > 0.0 else 0.0
+    if code == LUCY:
+        return lucy_cdf(s, width)
+    return gaussian_cdf(s, width)
+
+
+@inlined
+def _add_shares(window, base, cells, edges, a, centre, code, width, cdf):
+    """Add to ``window[base:base + cells]`` the shares of cells ``a ...`` of a kernel centred at ``centre``,
+    each kept only where positive (``cdf``: scratch of ``cells + 1``)."""
+    for j in range(cells + 1):
+        cdf[j] = kernel_cdf(edges[a + j] - centre, code, width)
+    for j in range(cells):
+        window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
+
+
+@compiled
 def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window, sums):
     """Kernel weights of each particle over the cells it reaches, and their weighted sums per cell.
 
@@ -226,35 +246,20 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
             cells = reached[p - start]
             if code == 0:
                 window[base] = 1.0
-            elif code == LUCY:
-                for j in range(cells):
-                    window[U(base + j)] = max(
-                        rows[U((j + 1) * stride + p - start)] - rows[U(j * stride + p - start)], 0.0
-                    )
             else:
-                for j in range(cells + 1):
-                    cdf[j] = gaussian_cdf(edges[a + j] - kernel_centre(x[p], lo, hi), width)
-                for j in range(cells):
-                    window[base + j] = max(cdf[j + 1] - cdf[j], 0.0)
-            if code != 0:
                 xc = kernel_centre(x[p], lo, hi)
-                for image in range(2):  # the mirror images at the two ends, folded back
-                    if image == 0:
-                        if not xc - reach < lo:
-                            continue
-                        centre = 2.0 * lo - xc
-                    else:
-                        if not xc + reach > hi:
-                            continue
-                        centre = 2.0 * hi - xc
-                    if code == LUCY:
-                        for j in range(cells + 1):
-                            cdf[j] = lucy_cdf(edges[a + j] - centre, width)
-                    else:
-                        for j in range(cells + 1):
-                            cdf[j] = gaussian_cdf(edges[a + j] - centre, width)
+                if code == LUCY:
                     for j in range(cells):
-                        window[base + j] += max(cdf[j + 1] - cdf[j], 0.0)
+                        window[U(base + j)] = max(
+                            rows[U((j + 1) * stride + p - start)] - rows[U(j * stride + p - start)], 0.0
+                        )
+                else:
+                    window[base : base + cells] = 0.0
+                    _add_shares(window, base, cells, edges, a, xc, code, width, cdf)
+                if xc - reach < lo:  # the mirror images at the two ends, folded back
+                    _add_shares(window, base, cells, edges, a, 2.0 * lo - xc, code, width, cdf)
+                if xc + reach > hi:
+                    _add_shares(window, base, cells, edges, a, 2.0 * hi - xc, code, width, cdf)
             for j in range(cells, span):
                 window[U(base + j)] = 0.0
             mp, mv, vp = m[p], m[p] * vx[p], volume[p]

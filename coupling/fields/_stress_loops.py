@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from coupling.fields._coarse_loops import _GAUSS_CUT, LUCY, cell_of, gaussian_cdf, lucy_cdf
+from coupling.fields._coarse_loops import _GAUSS_CUT, LUCY, cell_of, kernel_cdf
 from coupling.fields._jit import compiled
 
 #: Branch projections shorter than this many kernel widths take the midpoint weight.
@@ -44,19 +44,10 @@ def _h(s, code, width):
 
 
 @compiled
-def _cdf(s, code, width):
-    if code == 0:
-        return 1.0 if s > 0.0 else 0.0
-    if code == LUCY:
-        return lucy_cdf(s, width)
-    return gaussian_cdf(s, width)
-
-
-@compiled
 def segment_cdf(e, x0, b, code, width, scale):
     """Mean over ``x`` in the segment ``[x0, x0 + b]`` of ``F(e - x)`` (``scale``: the kernel width, m)."""
     if abs(b) < SHORT_BRANCH * scale:
-        return _cdf(e - (x0 + 0.5 * b), code, width)
+        return kernel_cdf(e - (x0 + 0.5 * b), code, width)
     return 0.5 + (_h(e - x0, code, width) - _h(e - x0 - b, code, width)) / b
 
 

@@ -20,7 +20,6 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -29,7 +28,7 @@ from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import thermo_series
-from coupling.dem.scene import Geometry, Scene
+from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
     FIELD_VARIABLES,
     KERNELS,
@@ -92,12 +91,16 @@ class Conversion:
             The kernel reaches beyond half the chute.
         """
         half = 0.5 * scene.geometry.chute_length
-        if support_radius(self.kernel, self.width * scene.d50) > half:
+        if support_radius(self.kernel, self.kernel_width(scene)) > half:
             widest = half / support_radius(self.kernel, scene.d50)
             raise ConfigError(
                 f"conversion.width = {self.width:g} d50 makes the {self.kernel} kernel reach beyond half the chute "
                 f"({half:g} m); at most {widest:.3g} d50 for this scene"
             )
+
+    def kernel_width(self, scene: Scene) -> float:
+        """The kernel width in the scene, m."""
+        return self.width * scene.d50
 
     def grid(self, scene: Scene) -> Grid:
         """The cells of the scene's chute, from its top (x = 0) to the wall."""
@@ -167,9 +170,10 @@ def _force_series(case: CaseDirectory, record: dict, dt: float) -> xr.Dataset:
 
 
 def _frame_fields(
-    p: dict[str, np.ndarray], grid: Grid, g: Geometry, settings: Conversion, d50: float, work: Workspace
+    p: dict[str, np.ndarray], scene: Scene, grid: Grid, settings: Conversion, work: Workspace
 ) -> tuple[Fields, dict[str, float]]:
     """One frame's depth-averaged fields and impact diagnostics (``p``: :func:`_particle_arrays`)."""
+    d50, g = scene.d50, scene.geometry
     wall = g.chute_length
     f = depth_averaged_fields(
         p["x"],
@@ -180,7 +184,7 @@ def _frame_fields(
         grid=grid,
         width_y=g.width,
         kernel=settings.kernel,
-        kernel_width=settings.width * d50,
+        kernel_width=settings.kernel_width(scene),
         rule=settings.thickness_rule,
         workspace=work,
     )
@@ -192,7 +196,7 @@ def _frame_fields(
         p["r"],
         p["speed"],
         wall_x=wall,
-        width_y=g.width if g.lateral == "periodic" else None,
+        width_y=g.period,
         rest_speed=settings.rest_speed,
         gap=settings.contact_gap * d50,
     )
@@ -218,21 +222,23 @@ def _frame_stress(
     x0: np.ndarray,
     branch: np.ndarray,
     force: np.ndarray,
+    scene: Scene,
     grid: Grid,
-    g: Geometry,
     settings: Conversion,
-    d50: float,
     work: Workspace,
 ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
     """One frame's contact and kinetic stress per cell (``x0, branch, force``: its contacts' segments)."""
-    kernel: dict[str, Any] = {
-        "grid": grid,
-        "width_y": g.width,
-        "kernel": settings.kernel,
-        "kernel_width": settings.width * d50,
-    }
-    contact = contact_stress(x0, branch, force, **kernel)
-    kinetic = kinetic_stress(p["x"], p["z"], p["m"], p["vx"], p["vz"], layer=LAYER * d50, workspace=work, **kernel)
+    width_y, kernel, kernel_width = scene.geometry.width, settings.kernel, settings.kernel_width(scene)
+    contact = contact_stress(x0, branch, force, grid=grid, width_y=width_y, kernel=kernel, kernel_width=kernel_width)
+    kinetic = kinetic_stress(
+        *(p[k] for k in ("x", "z", "m", "vx", "vz")),
+        grid=grid,
+        width_y=width_y,
+        kernel=kernel,
+        kernel_width=kernel_width,
+        layer=LAYER * scene.d50,
+        workspace=work,
+    )
     return contact, kinetic
 
 
@@ -275,9 +281,9 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
     }
     p = _particle_arrays(Frame(0, np.zeros((3, 2)), columns, 0), scene, "the compiled loops' test frame")
     grid = settings.grid(scene)
-    _frame_fields(p, grid, g, settings, d50, Workspace())
+    _frame_fields(p, scene, grid, settings, Workspace())
     if scene.outputs.stress:
-        _frame_stress(p, p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), grid, g, settings, d50, Workspace())
+        _frame_stress(p, p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), scene, grid, settings, Workspace())
     return time.perf_counter() - started
 
 
@@ -325,7 +331,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
     d50 = scene.d50
     g = scene.geometry
-    kernel_width = settings.width * d50
+    kernel_width = settings.kernel_width(scene)
     grid = settings.grid(scene)
     dt = record["timestep"]
     cos_a = math.cos(math.radians(g.slope_deg))
@@ -347,7 +353,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                 f"{where} (step {frame.step}) does not follow the frame before it: frames repeated or out of order"
             )
         p = _particle_arrays(frame, scene, where)
-        f, scalars = _frame_fields(p, grid, g, settings, d50, work)
+        f, scalars = _frame_fields(p, scene, grid, settings, work)
         if stressed:
             contacts = next(contact_frames, None)
             if contacts is None or contacts.step != frame.step:
@@ -356,7 +362,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                     f"{case / case.PAIR_CONTACTS}: frame {index} {found}, the particle dump's {frame.step}"
                 )
             tick = time.perf_counter()
-            contact, kinetic = _frame_stress(p, *contact_segments(contacts), grid, g, settings, d50, work)
+            contact, kinetic = _frame_stress(p, *contact_segments(contacts), scene, grid, settings, work)
             stress_seconds += time.perf_counter() - tick
             for i, component in enumerate(("xx", "zz", "xz")):
                 frames_out[f"sigma_{component}"].append(contact[i] + kinetic[i])
