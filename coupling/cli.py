@@ -183,8 +183,11 @@ def _design(args: argparse.Namespace) -> None:
 
 def _scene_keys(args: argparse.Namespace) -> None:
     from coupling.dem.scene import Scene
-    from coupling.records import describe
+    from coupling.records import describe, describe_markdown
 
+    if args.markdown:
+        print(describe_markdown(Scene, "Scene keys"), end="")
+        return
     rows = describe(Scene)
     width = max(len(r[0]) for r in rows)
     for name, unit, default, doc in rows:
@@ -286,6 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--extrapolate", action="store_true", help="allow a Froude number outside the fitted range")
     design.set_defaults(func=_design)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
+    keys.add_argument("--markdown", action="store_true", help="print the keys as a markdown table (docs/scene-keys.md)")
     keys.set_defaults(func=_scene_keys)
     return parser
 

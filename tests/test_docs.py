@@ -1,0 +1,47 @@
+"""The user's page and the reference pages: links resolve inside the repository, generated pages match the code."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from coupling.dem.scene import Scene
+from coupling.records import describe_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _relative_links(page: Path) -> list[str]:
+    text = re.sub(r"```.*?```", "", page.read_text(), flags=re.S)  # code blocks hold commands, not links
+    return [t for t in LINK.findall(text) if not re.match(r"[a-z]+:", t) and not t.startswith("#")]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_resolves_inside_the_repository(page):
+    for target in _relative_links(page):
+        path = (page.parent / target.split("#")[0]).resolve()
+        assert path.is_relative_to(ROOT), f"{page.name} links outside the repository: {target}"
+        assert path.exists(), f"{page.name} links to a missing file: {target}"
+
+
+def test_the_link_check_sees_a_broken_link(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("[a](missing.md) [b](https://example.org) ```\n[c](also_missing.md)\n```")
+    assert _relative_links(page) == ["missing.md"]
+
+
+def test_readme_is_a_users_page():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 250
+    for section in ("## Two commands", "## What the demo writes", "## Recipes"):
+        assert section in text
+    assert "../shared" not in text and "field notes" not in text.lower()
+    assert "EPJ Web of Conferences" in text  # the seed paper cited in full
+
+
+def test_the_scene_reference_is_the_one_the_code_generates():
+    assert (ROOT / "docs" / "scene-keys.md").read_text() == describe_markdown(Scene, "Scene keys"), (
+        "docs/scene-keys.md is stale: regenerate it with `wallimpact scene-keys --markdown > docs/scene-keys.md`"
+    )
