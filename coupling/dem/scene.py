@@ -11,7 +11,6 @@ units, defaults and meaning).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -678,6 +677,3 @@ def load_scene(path: str | Path) -> Scene:
         return scene_from_dict(data)
     except ConfigError as err:
         raise ConfigError(f"{path}: {err}") from None
-
-
-SECTIONS = tuple(f.name for f in dataclasses.fields(Scene))

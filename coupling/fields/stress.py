@@ -35,7 +35,6 @@ NaN where the cell holds no mass or :math:`\sigma_{zz} \le 0`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,41 +44,6 @@ from coupling.fields.coarse import Grid, Workspace, _kernel_setup, checked_parti
 
 #: Height of the layers over which the kinetic part's mean velocity is taken, in d50.
 LAYER = 1.0
-
-
-@dataclass(frozen=True)
-class Stress:
-    """Depth-integrated stress of one frame per cell, N/m (compression positive).
-
-    Attributes
-    ----------
-    contact_xx, contact_zz, contact_xz : ndarray
-        Contact part.
-    kinetic_xx, kinetic_zz, kinetic_xz : ndarray
-        Kinetic part (fluctuations about each layer's mean velocity).
-    """
-
-    contact_xx: np.ndarray
-    contact_zz: np.ndarray
-    contact_xz: np.ndarray
-    kinetic_xx: np.ndarray
-    kinetic_zz: np.ndarray
-    kinetic_xz: np.ndarray
-
-    @property
-    def xx(self) -> np.ndarray:
-        """Total sigma_xx."""
-        return self.contact_xx + self.kinetic_xx
-
-    @property
-    def zz(self) -> np.ndarray:
-        """Total sigma_zz."""
-        return self.contact_zz + self.kinetic_zz
-
-    @property
-    def xz(self) -> np.ndarray:
-        """Total sigma_xz."""
-        return self.contact_xz + self.kinetic_xz
 
 
 def contact_stress(
