@@ -288,7 +288,7 @@ def meshes(scene: Scene) -> list[MeshSpec]:
                 (Rectangle((0.0, width, 0.0), (length, 0.0, 0.0), (0.0, 0.0, height)),),
             ),
         ]
-    if r.settle_time > 0:
+    if r.settle_time > 0 and r.gate == "shared":
         x_gate = r.start + r.length
         out.append(
             MeshSpec(
@@ -457,6 +457,18 @@ def fragments(scene: Scene) -> list[Fragment]:
         )
     )
     out.append(_walls(scene, [m.name for m in mesh_list]))
+    if r.settle_time > 0 and r.gate == "own":
+        out.append(
+            Fragment(
+                "gate_plane.j2",
+                {
+                    "contact_model": _contact_model(scene),
+                    "wall_type": integer(types.wall),
+                    "x_gate": number(r.start + r.length),
+                    "settings": _model_settings(scene),
+                },
+            )
+        )
     classes = scene.diameters()
     if clumps:
         out.append(
@@ -523,7 +535,9 @@ def fragments(scene: Scene) -> list[Fragment]:
             },
         )
     )
-    if r.settle_time > 0:
+    if r.settle_time > 0 and r.gate == "own":
+        out.append(Fragment("settle_plane.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
+    elif r.settle_time > 0:
         out.append(Fragment("settle.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
         out.append(_walls(scene, contact_meshes(scene)))
     if r.velocity != 0:

@@ -120,6 +120,15 @@ class Release:
         low=0.0,
         high=100.0,
     )
+    gate: str = param(
+        "shared",
+        unit="",
+        doc="how the gate is held: 'shared' (a mesh in the one wall fix, re-created when the gate opens, which resets "
+        "every bed and wall contact's tangential history; the cases run so far) or 'own' (a plane in a wall fix of "
+        "its own, whose opening removes only the gate's contacts)",
+        choices=("shared", "own"),
+        neutral=True,
+    )
 
 
 @dataclass(frozen=True)
@@ -524,6 +533,8 @@ def _check_consistency(scene: Scene) -> None:
         raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
     if p.shape != "sphere" and r.mass is None:
         raise ConfigError("release.mass is required for clumps (release.particles counts spheres only)")
+    if r.gate == "own" and r.settle_time == 0:
+        raise ConfigError("release.gate = 'own' needs a gate: release.settle_time must be above 0")
     if r.start + r.length > g.chute_length - p.d_max:
         raise ConfigError(
             f"release.start + release.length must end at least d_max before the wall "
