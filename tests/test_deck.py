@@ -405,6 +405,34 @@ def test_linear_clumps_are_stiff_as_their_members_and_damped_with_the_whole_clum
     assert deck_record(s)["critical_time_rule"].endswith("with one member sphere's mass per clump")
 
 
+@pytest.mark.parametrize("shape", ["dimer", "trimer", "tetrahedron"])
+def test_linear_clumps_with_member_damping_damp_each_contact_with_the_member_spheres_mass(shape):
+    """contacts.clump_damping = 'member' (YADE's convention): every pair's dashpot from the members' masses;
+    the stiffness, the time step and every other line of the deck as with the whole clump's mass."""
+    body = make(contacts=LINEAR, particles={"shape": shape}, release={"mass": 5.0})
+    s = body.replace(contacts={"clump_damping": "member"})
+    deck, types = render_deck(s), atom_types(s)
+    gamma, kn = pair_matrix(deck, "m_gamman"), pair_matrix(deck, "m_kn")
+    radii = [CLUMPS[shape][0][3] * d for d, _ in s.diameters()]
+    members = [2500 * 4 / 3 * np.pi * r**3 for r in radii]
+    for i, (r, m) in enumerate(zip(radii, members)):
+        a = types.classes[i] - 1
+        assert kn[a, types.bed - 1] == pytest.approx(1e7 * r, rel=1e-11)  # the member's stiffness, as before
+        for j, m2 in enumerate(members):
+            b = types.classes[j] - 1
+            zeta = gamma[a, b] / (2 * np.sqrt(m * m2 / (m + m2) * kn[a, b]))
+            assert rebound(zeta).restitution == pytest.approx(0.5, abs=1e-10)
+        for plane in (types.bed, types.wall):
+            zeta = gamma[a, plane - 1] / (2 * np.sqrt(m * kn[a, plane - 1]))
+            assert rebound(zeta).restitution == pytest.approx(0.5, abs=1e-10)
+    # n members: the whole clump's dashpot is sqrt(n) times the member's on every pair (equal members)
+    body_gamma = pair_matrix(render_deck(body), "m_gamman")
+    np.testing.assert_allclose(body_gamma, np.sqrt(len(CLUMPS[shape])) * gamma, rtol=1e-10)  # 12 digits
+    assert s.timestep() == body.timestep()
+    differ = [a for a, b in zip(render_deck(body).splitlines(), deck.splitlines()) if a != b]
+    assert [line.split()[1] for line in differ] == ["wallimpact", "m_gamman"]  # the case id and the dashpots
+
+
 @pytest.mark.parametrize("shape", ["sphere", "dimer", "tetrahedron"])
 def test_the_neighbour_skin_is_measured_on_the_largest_sphere_that_touches(shape):
     s = make(particles={"shape": shape}, release={"mass": 5.0}, numerics={"skin": 0.4})

@@ -91,6 +91,13 @@ def test_a_hertz_scene_keeps_its_identity_and_a_linear_one_gets_its_own():
         (LINEAR | {"stiffness_ratio": 0.0}, {}, r"contacts.stiffness_ratio must lie in"),
         (LINEAR | {"law": "hooke"}, {}, r"contacts.law"),
         (
+            {"clump_damping": "member"},
+            {"particles": {"shape": "dimer"}},
+            r"contacts.clump_damping = 'member' applies to contacts.law = 'linear' only",
+        ),
+        (LINEAR | {"clump_damping": "member"}, {}, r"contacts.clump_damping = 'member' applies to clumps only"),
+        (LINEAR | {"clump_damping": "members"}, {"particles": {"shape": "dimer"}}, r"contacts.clump_damping must be"),
+        (
             LINEAR | {"particle_wall": {"restitution": 0.1}},
             {},
             r"contacts.particle_wall.restitution must be at least e\^-2 = 0.1353",
@@ -248,7 +255,15 @@ def test_a_neutral_field_at_its_default_keeps_the_identity_of_cases_made_before_
     del before["outputs"]["stress"]  # the mapping of the scene before these fields were added
     del before["contacts"]["law"], before["contacts"]["stiffness_ratio"]
     del before["release"]["gate"]
+    del before["contacts"]["clump_damping"]
     assert scene.case_id() == canonical_hash(before)
+    # a linear clump scene made before contacts.clump_damping existed keeps its identity at "body"
+    dimers = scene.replace(particles={"shape": "dimer"}, contacts={"law": "linear", "stiffness_ratio": 0.25})
+    before = to_mapping(dimers)
+    del before["outputs"]["stress"], before["release"]["gate"], before["contacts"]["clump_damping"]
+    assert dimers.case_id() == canonical_hash(before)
+    assert dimers.replace(contacts={"clump_damping": "body"}).case_id() == dimers.case_id()
+    assert dimers.replace(contacts={"clump_damping": "member"}).case_id() != dimers.case_id()
     assert scene.replace(release={"gate": "own"}).case_id() != scene.case_id()
     assert scene.replace(outputs={"stress": True}).case_id() != scene.case_id()
     assert scene.replace(contacts={"law": "linear", "stiffness_ratio": 0.5}).case_id() != scene.case_id()

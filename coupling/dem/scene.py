@@ -142,7 +142,8 @@ class Particles:
     shape: str = param(
         "sphere",
         unit="",
-        doc="sphere, or a clump of spheres (LIGGGHTS multisphere; its contacts are damped with the whole clump's mass)",
+        doc="sphere, or a clump of spheres (LIGGGHTS multisphere; its contacts are damped with the whole clump's mass, "
+        "or with the linear law as contacts.clump_damping says)",
         choices=("sphere", *CLUMPS),
     )
 
@@ -192,6 +193,15 @@ class Contacts:
         low=0.0,
         high=1.0,
         low_open=True,
+        neutral=True,
+    )
+    clump_damping: str = param(
+        "body",
+        unit="",
+        doc="linear law on clumps: the mass a contact of a clump's member sphere is damped with, 'body' (the whole "
+        "clump's, as LIGGGHTS' multisphere does for the Hertz law; the cases run so far) or 'member' (the member "
+        "sphere's own, as YADE, the seed's engine, does)",
+        choices=("body", "member"),
         neutral=True,
     )
 
@@ -453,7 +463,7 @@ class Scene:
             out.append((r, sphere * (len(members) if mass == "body" else 1)))
         return out
 
-    def linear_pairs(self, mass: str = "body") -> dict[tuple[int, int | str], LinearPair]:
+    def linear_pairs(self, mass: str | None = None) -> dict[tuple[int, int | str], LinearPair]:
         """The linear law's pairs: size class ``i`` (index into :meth:`diameters`) with each body it can touch.
 
         Keys ``(i, j)`` for another size class ``j >= i``, ``(i, "bed")`` and
@@ -461,14 +471,16 @@ class Scene:
         gate), and ``(i, "grain")`` for the fixed grains of a rough bed.  Only
         defined with ``contacts.law = "linear"`` only (ValueError otherwise).
         The stiffness comes from the touching spheres' radii, the mass from
-        :meth:`contact_bodies` with ``mass`` (``"body"``: the damping's;
-        ``"member"``: the time step's, for clumps).
+        :meth:`contact_bodies` with ``mass``: by default
+        ``contacts.clump_damping``, the damping the deck writes (``"body"``
+        unless the scene asks for ``"member"``); ``"member"`` is also the time
+        step's (:meth:`critical_time`).  For spheres both are the same.
         """
         m, c = self.materials, self.contacts
         ratio = c.stiffness_ratio
         if c.law != "linear" or ratio is None:
             raise ValueError(f"linear pairs need contacts.law = 'linear'; this scene's law is {c.law!r}")
-        spheres = self.contact_bodies(mass)
+        spheres = self.contact_bodies(c.clump_damping if mass is None else mass)
         e_p = m.particle.youngs_modulus
         out: dict[tuple[int, int | str], LinearPair] = {}
         for i, (r, body) in enumerate(spheres):
@@ -631,7 +643,17 @@ def _check_law(scene: Scene) -> None:
     if c.law == "hertz":
         if c.stiffness_ratio is not None:
             raise ConfigError("contacts.stiffness_ratio applies to contacts.law = 'linear' only; leave it out")
+        if c.clump_damping != "body":
+            raise ConfigError(
+                f"contacts.clump_damping = {c.clump_damping!r} applies to contacts.law = 'linear' only (with the "
+                f"Hertz law LIGGGHTS damps a clump's contacts with the whole clump's mass); leave it out"
+            )
         return
+    if c.clump_damping != "body" and scene.particles.shape == "sphere":
+        raise ConfigError(
+            f"contacts.clump_damping = {c.clump_damping!r} applies to clumps only (particles.shape is 'sphere', "
+            f"whose contacts have one mass); leave it out"
+        )
     if c.stiffness_ratio is None:
         raise ConfigError("contacts.stiffness_ratio (k_t / k_n) is required with contacts.law = 'linear'")
     for name in ("particle_particle", "particle_bed", "particle_wall"):
