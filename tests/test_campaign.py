@@ -1,5 +1,6 @@
 """Campaigns: validation, expansion, and real two-rank runs that fail, get killed and resume."""
 
+import dataclasses
 import json
 import logging
 import os
@@ -68,6 +69,19 @@ def test_bad_campaigns_fail_at_once_with_one_line(tmp_path, capsys, sweep, campa
     assert main(["-q", "run", str(path)]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_the_member_damping_seed_fidelity_campaign_differs_from_seed_fidelity_in_the_clump_damping_only():
+    body = load_campaign(ROOT / "campaigns" / "seed_fidelity.toml")
+    member = load_campaign(ROOT / "campaigns" / "seed_fidelity_member.toml")
+    assert len(member.cases) == len(body.cases) == 9  # 3 slopes, 3 packings
+    assert member.output != body.output
+    assert (member.conversion, member.model) == (body.conversion, body.model)
+    assert dataclasses.replace(member.settings, output=body.settings.output) == body.settings
+    for b, m in zip(body.cases, member.cases, strict=True):
+        assert m.packing == b.packing and m.scene.contacts.clump_damping == "member"
+        assert m.scene.replace(contacts={"clump_damping": "body"}) == b.scene
+        assert m.scene.timestep() == b.scene.timestep() and m.case_id != b.case_id
 
 
 def test_ranks_per_case_larger_than_the_job_fails_before_any_case(tmp_path, capsys):
