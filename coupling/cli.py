@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import sys
 from pathlib import Path
@@ -97,6 +98,14 @@ def _report(campaign, outcomes: dict) -> list[int]:
         log.error("%s", err)
         failed = failed or [-1]
     return failed
+
+
+def _status(args: argparse.Namespace) -> None:
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.status import campaign_status, format_status
+
+    report = campaign_status(load_campaign(args.campaign, output=args.output))
+    print(json.dumps(report, indent=2) if args.json else format_status(report))
 
 
 def _study(args: argparse.Namespace) -> None:
@@ -224,6 +233,19 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
     run.add_argument("--wait", action="store_true", help="wait for another run of the same output to end")
     run.set_defaults(func=_run)
+    status = sub.add_parser(
+        "status",
+        help="a campaign's state without running it: each case finished, failed, stale or queued, its cost so far "
+        "and left",
+        description="The state of every case of a campaign (finished; failed, with the reason; stale, with why; "
+        "queued), the ledger's measured cost so far and the estimated core-seconds left.  Runs nothing, writes "
+        "nothing, takes no lock: it may be asked while the campaign runs.",
+        epilog="example: wallimpact status campaigns/smoke.toml -o results/smoke --json",
+    )
+    status.add_argument("campaign", help="campaign TOML, e.g. campaigns/smoke.toml")
+    status.add_argument("-o", "--output", help="results directory (default: campaign.output)")
+    status.add_argument("--json", action="store_true", help="print the state as JSON (for scripts)")
+    status.set_defaults(func=_status)
     study = sub.add_parser("study", help="analyse finished ladder and slope campaigns: figures, tables, study.md")
     study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")
     study.add_argument("--ladder-output", help="its results directory (default: its campaign.output)")

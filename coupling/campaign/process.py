@@ -63,31 +63,55 @@ def _load_quietly(scene: Scene, conversion: Conversion) -> None:
 def finished_status(campaign: Campaign, case: Case) -> dict | None:
     """The recorded status of a case if it is finished (see the module docstring), else None.
 
-    A status that cannot be trusted (its scene no longer hashes to the
-    directory's name, or a successful case lacks its fields or model file) is
+    A status that cannot be trusted (:func:`recorded_status` says why) is
     reported in the log, and the case counts as unfinished.
+    """
+    status, problem = recorded_status(campaign, case)
+    if problem is not None:
+        log.warning("case %s: %s; it will be run again", campaign.directory(case).path, problem)
+    return status
+
+
+def recorded_status(campaign: Campaign, case: Case) -> tuple[dict | None, str | None]:
+    """A case's recorded status if it is to be trusted, else why not: the one rule of a finished case.
+
+    Returns
+    -------
+    (dict, None)
+        The case is finished (successfully or not): its ``status.json``.
+    (None, None)
+        No status is recorded: the case is to run.
+    (None, str)
+        A status is recorded but cannot be trusted (damaged, of another case
+        or of other conversion and model settings, its scene no longer hashes
+        to the directory's name, a result file missing or changed): the
+        reason, in words; the case is to run again.
     """
     directory = campaign.directory(case)
     try:
         status = directory.read_json(directory.STATUS, missing_ok=True)
-    except (ValueError, OSError):  # damaged, or the case's folder is not a folder: not finished
-        status = None
-    if not isinstance(status, dict):
-        return None
-    if status.get("status") not in ("success", "failure", "timeout") or not isinstance(status.get("outputs", {}), dict):
-        log.warning("case %s: %s is damaged; it will be run again", directory.path, directory.STATUS)
-        return None
-    if status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
-        return None
+    except (ValueError, OSError) as err:  # damaged, or the case's folder is not a folder: not finished
+        return None, f"{directory.STATUS} cannot be read ({err})"
+    if status is None:
+        return None, None
+    if (
+        not isinstance(status, dict)
+        or status.get("status") not in ("success", "failure", "timeout")
+        or not isinstance(status.get("outputs", {}), dict)
+    ):
+        return None, f"{directory.STATUS} is damaged"
+    if status.get("case_id") != case.case_id:
+        return None, f"{directory.STATUS} records another case ({status.get('case_id')!r})"
+    if status.get("settings") != campaign.settings_key():
+        return None, "its status was recorded with other [conversion] or [model] settings"
     problem = case_problem(directory.path, expected_id=case.case_id)
     if problem is None and status.get("status") == "success":
         outputs = status.get("outputs") or {}
         required = {directory.RUN, directory.FIELDS, directory.MODEL}
         problem = directory.changed(outputs) if required <= set(outputs) else "its status lists no result files"
     if problem is not None:
-        log.warning("case %s: %s; it will be run again", directory.path, problem)
-        return None
-    return status
+        return None, problem
+    return status, None
 
 
 def ensemble(campaign: Campaign) -> Ensemble:

@@ -27,9 +27,10 @@ from typing import Any, NoReturn, Protocol
 from mpi4py import MPI
 
 from coupling.campaign.config import Campaign
-from coupling.campaign.ledger import append_ledger, ledger_entry, ledger_path, recover_ledger
+from coupling.campaign.ledger import append_ledger, ledger_entry, ledger_path, read_ledger, recover_ledger
 from coupling.campaign.output import claim, locked, remove_stale_temporaries
 from coupling.campaign.process import Outcome, finished_status, process_case
+from coupling.campaign.status import cost_per_particle_step, measured_runs, wall_seconds_left
 from coupling.dem.liggghts_log import latest_simulated_time
 
 log = logging.getLogger(__name__)
@@ -158,23 +159,37 @@ class MPIChannel:
 
 @dataclass
 class Dispatcher:
-    """World rank 0: the queue, the ledger, the progress line."""
+    """World rank 0: the queue, the ledger, the progress line.
+
+    Its time left follows :mod:`coupling.campaign.status`: the measured
+    core-seconds per particle-step of the campaign's finished runs (those in
+    the ledger before this run, ``measured``, and this run's), or, before any
+    has finished, of the running cases so far; ``groups`` is the job's number
+    of groups.  ``clock`` gives seconds (monotonic).
+    """
 
     campaign: Campaign
     channel: Channel
     queue: list[int]
     skipped: int
     run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
-    started: float = field(default_factory=time.monotonic)
     running: dict[int, int] = field(default_factory=dict)  # leader rank -> case index
     outcomes: dict[int, Outcome] = field(default_factory=dict)
-    cost_done: float = 0.0
     stopped: int = 0
     interval: float = 10.0
+    groups: int = 1
+    measured: list[tuple[float, float]] = field(default_factory=list)  # (core-s, particle-steps) of finished runs
+    clock: Callable[[], float] = time.monotonic
+    since: dict[int, float] = field(default_factory=dict)  # leader rank -> clock when its case was handed out
     _last_line: float = -1e9
 
     def next_case(self) -> int | None:
         return self.queue.pop(0) if self.queue else None
+
+    def start(self, leader: int, index: int) -> None:
+        """Record that ``leader`` runs the case ``index`` from now on."""
+        self.running[leader] = index
+        self.since[leader] = self.clock()
 
     def serve(self) -> None:
         """Answer every pending request of the other leaders."""
@@ -186,14 +201,15 @@ class Dispatcher:
             if index is None:
                 self.stopped += 1
             else:
-                self.running[source] = index
+                self.start(source, index)
         self.report()
 
     def finish(self, index: int, outcome: Outcome) -> None:
         case = self.campaign.cases[index]
         self.outcomes[index] = outcome
-        self.cost_done += case.estimated_cost()
-        append_ledger(ledger_path(self.campaign), ledger_entry(self.campaign, case, outcome, self.run_id))
+        entry = ledger_entry(self.campaign, case, outcome, self.run_id)
+        self.measured += measured_runs(self.campaign, [entry])
+        append_ledger(ledger_path(self.campaign), entry)
         level = logging.INFO if outcome.status == "success" else logging.WARNING
         log.log(
             level,
@@ -206,22 +222,25 @@ class Dispatcher:
         )
 
     def report(self, force: bool = False) -> None:
-        now = time.monotonic()
+        now = self.clock()
         if not force and now - self._last_line < self.interval:
             return
         self._last_line = now
         cases = self.campaign.cases
-        left = sum(cases[i].estimated_cost() for i in self.queue)
-        parts = []
+        rpc = self.campaign.settings.ranks_per_case
+        todo = [(cases[i], 0.0) for i in self.queue]
+        parts, so_far = [], []
         for leader, index in sorted(self.running.items()):
             case = cases[index]
             directory = self.campaign.directory(case)
             simulated = latest_simulated_time(directory / directory.SCREEN)  # line-buffered; the log is not
             end = case.scene.numerics.duration
-            left += case.estimated_cost() * max(0.0, 1.0 - simulated / end)
+            todo.append((case, simulated / end))
+            so_far.append(((now - self.since.get(leader, now)) * rpc, case.estimated_cost() * simulated / end))
             parts.append(f"{case.case_id[:8]} on rank {leader}: {simulated:.2f}/{end:g} s")
-        rate = self.cost_done / (now - self.started)
-        eta = f"{left / rate:.0f} s" if rate > 0 else "unknown"
+        rate = cost_per_particle_step(self.measured) or cost_per_particle_step(so_far)
+        left = wall_seconds_left(todo, rate, self.groups, rpc)
+        eta = "unknown" if left is None else f"{left:.0f} s"
         failed = sum(o.status != "success" for o in self.outcomes.values())
         log.info(
             "%s: %d/%d done (%d failed), %d running, %d queued, %d finished before; time left %s%s",
@@ -311,6 +330,7 @@ def run_campaign(
                     log.info(
                         "%s: %d finished run(s) added to the ledger after an interruption", campaign.name, recovered
                     )
+                dispatcher.measured = measured_runs(campaign, read_ledger(ledger_path(campaign)))
             except (ValueError, OSError) as err:
                 failure = str(err)
         failure = _share(comm, failure)
@@ -347,8 +367,9 @@ def _dispatch(campaign: Campaign, comm: MPI.Comm, dispatcher: Dispatcher, leader
         except BaseException as err:  # never charged to the running case: the job ends
             abort_job(comm, err)
 
+    dispatcher.groups = others + 1
     while (index := dispatcher.next_case()) is not None:
-        dispatcher.running[0] = index
+        dispatcher.start(0, index)
         outcome = process_case(campaign, campaign.cases[index], ranks=rpc, group=group, progress=tick)
         dispatcher.running.pop(0)
         dispatcher.finish(index, outcome)
