@@ -156,18 +156,37 @@ def _study(args: argparse.Namespace) -> None:
 
 
 def _design(args: argparse.Namespace) -> None:
-    from coupling.analysis.design import check_design_inputs, design_forces, load_coefficients
+    from coupling.analysis.design import CASE_RANGES, check_design_inputs, design_forces, load_coefficients, recommend
 
     given = {"h": args.h, "u": args.u, "phi": args.phi, "slope": args.slope, "width": args.width}
-    given |= {"m_tot": args.m_tot, "rho_p": args.rho_p, "phi_dz": args.phi_dz, "mu_dz": args.mu_dz, "c_dz": args.c_dz}
+    given |= {"m_tot": args.m_tot, "d50": args.d50, "rho_p": args.rho_p, "phi_dz": args.phi_dz}
+    given |= {"mu_dz": args.mu_dz, "c_dz": args.c_dz}
     check_design_inputs(given)
     fit = load_coefficients(args.coefficients)
     out = design_forces(**given, fit=fit, extrapolate=args.extrapolate)
-    low, high = fit["froude_range"]
+    best = recommend(out, fit)
+    flags = {"h/d50": "--d50", "released mass": "--m-tot"}
+    warnings = [f"{phrase} lies outside the DEM cases behind the coefficients" for phrase in out["outside"]]
+    warnings += [f"{name} not checked against the DEM cases (give {flags[name]})" for name in out["unchecked"]]
+    for warning in warnings:
+        print(f"wallimpact design: warning: {warning}", file=sys.stderr)
+    if args.json:
+        forces = {k: (None if isinstance(v, float) and v != v else v) for k, v in out.items()}  # NaN: not computed
+        ranges = {key: fit[key] for key in CASE_RANGES}
+        report = {"recommended": best, "inputs": given, "forces": forces, "case_ranges": ranges, "warnings": warnings}
+        print(json.dumps(report, indent=2))
+        return
     spread = 100 * out["scatter"]
+    rho = args.rho_p * args.phi
+    low, high = fit["froude_range"]
     lines = [
+        best["line"],
         f"arriving flow: h = {args.h:g} m, u = {args.u:g} m/s, phi = {args.phi:g}, Fr = {out['froude']:.3f}"
-        f" (fitted range {low:.2f}-{high:.2f}{'' if out['in_fit_range'] else ', EXTRAPOLATED'})",
+        f" (the DEM cases' {low:.2f}-{high:.2f}{'' if out['in_fit_range'] else '; EXTRAPOLATED'})",
+        f"fitted law F = rho h w (alpha u^2 + kappa g cos h) = {rho:g} kg/m3 x {args.h:g} m x {args.width:g} m x "
+        f"({fit['alpha']:.3f} x ({args.u:g} m/s)^2 + {fit['kappa']:.3f} x {out['g_cos_h']:.4g} m2/s2)"
+        f" = {out['law']:.4g} N +- {spread:.0f} % (scatter of the DEM cases), that is C_d(Fr) = {out['c_d']:.3f} "
+        f"+- {out['c_d_se']:.3f}, k(Fr) = {out['k']:.2f} +- {out['k_se']:.2f} (fit s.e.)",
         f"shock model (phi_dz {args.phi_dz:g}, mu_dz {args.mu_dz:g}, c_dz {args.c_dz:g}, h_plus 0): "
         f"jump force F_s = {out['jump_force']:.4g} N",
     ]
@@ -176,16 +195,11 @@ def _design(args: argparse.Namespace) -> None:
             f"shock model, {args.m_tot:g} kg arriving steadily: peak {out['model_peak']:.4g} N, "
             f"residual {out['model_residual']:.4g} N"
         )
-    else:
-        lines.append("shock model peak and residual: give --m-tot (the peak grows with the released mass)")
     lines += [
         f"hydrodynamic C_d rho u^2 h w, C_d = {fit['c_d_constant']:.3f} (mean of the DEM cases, which scatter by "
         f"{100 * fit['c_d_constant_scatter']:.0f} %): F = {out['hydrodynamic']:.4g} N",
         f"hydrostatic k/2 rho g cos h^2 w, k = {fit['k_constant']:.2f} (mean of the DEM cases, which scatter by "
         f"{100 * fit['k_constant_scatter']:.0f} %): F = {out['hydrostatic']:.4g} N",
-        f"fitted law alpha u^2 + kappa g cos h (alpha {fit['alpha']:.3f}, kappa {fit['kappa']:.3f}): "
-        f"F = {out['law']:.4g} N +- {spread:.0f} % (scatter of the DEM cases), that is C_d(Fr) = {out['c_d']:.3f} "
-        f"+- {out['c_d_se']:.3f}, k(Fr) = {out['k']:.2f} +- {out['k_se']:.2f} (fit s.e.)",
     ]
     print("\n".join(lines))
 
@@ -300,12 +314,19 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         design.add_argument(flag, type=float, required=True, help=text)
     design.add_argument("--m-tot", type=float, help="released mass, kg (for the model's peak and residual)")
+    design.add_argument("--d50", type=float, help="median grain diameter, m (to check h/d50 against the DEM cases)")
     design.add_argument("--rho-p", type=float, default=2500.0, help="particle density, kg/m3 (default 2500)")
     design.add_argument("--phi-dz", type=float, default=0.6, help="dead-zone volume fraction (default 0.6)")
     design.add_argument("--mu-dz", type=float, default=0.4, help="dead-zone bed friction coefficient (default 0.4)")
     design.add_argument("--c-dz", type=float, default=0.5, help="dead-zone shape coefficient (default 0.5)")
     design.add_argument("--coefficients", help="a design fit (design_coefficients.json; default: the package's)")
-    design.add_argument("--extrapolate", action="store_true", help="allow a Froude number outside the fitted range")
+    design.add_argument(
+        "--extrapolate",
+        action="store_true",
+        help="allow a flow outside the DEM cases behind the coefficients (Froude number, h, h/d50, released mass, "
+        "width): warned of instead of refused",
+    )
+    design.add_argument("--json", action="store_true", help="print the recommendation and every force as JSON")
     design.set_defaults(func=_design)
     keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
     keys.set_defaults(func=_scene_keys)

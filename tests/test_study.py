@@ -161,6 +161,8 @@ def test_the_design_report_fits_the_coefficients_of_every_case(campaigns):
         assert row["dem_c_d"] * rho_h_w * row["u"] ** 2 == pytest.approx(row["dem_peak_running_mean"], rel=1e-12)
     middle = fitted_coefficients(fit, 0.5 * (low + high))
     assert np.isfinite(middle["c_d"]) and middle["c_d_se"] > 0
-    out = design_forces(0.05, 2.0, 0.5, 40.0, 0.1, m_tot=3.0, fit=fit)
-    assert all(np.isfinite(v) for v in out.values())
+    assert 0 < fit["h_range"][0] <= fit["h_range"][1] and 1.5 < fit["mass_range"][0] <= fit["mass_range"][1] < 2.5
+    out = design_forces(0.05, 2.0, 0.5, 40.0, 0.1, m_tot=3.0, fit=fit, extrapolate=True)
+    assert all(np.isfinite(v) for v in out.values() if isinstance(v, float))
+    assert any(phrase.startswith("released mass = 3 kg (the cases' ") for phrase in out["outside"])
     assert (tmp / "design" / "design.png").stat().st_size > 10_000

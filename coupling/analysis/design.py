@@ -170,6 +170,7 @@ def case_row(member: Member, ensemble: Ensemble) -> dict:
         "runup_max_m": float(fields.runup.max()),
         "rho_p": scene.particles.density,
         "width_m": g.width,
+        "d50_m": scene.d50,
         "dem_peak": float(measures.peak),
         "dem_peak_running_mean": peak,
         "dem_residual": float(measures.residual),
@@ -197,8 +198,9 @@ def fit_design(rows: list[dict]) -> dict:
     -------
     dict
         ``alpha, kappa`` with standard errors and covariance, the relative
-        scatter of the cases about the fit, the Froude range and the number of
-        cases used (those with a defined arriving flow).
+        scatter of the cases about the fit, the Froude range, the ranges of
+        :func:`case_ranges` and the number of cases used (those with a defined
+        arriving flow).
 
     Raises
     ------
@@ -234,6 +236,7 @@ def fit_design(rows: list[dict]) -> dict:
         "covariance": covariance.tolist(),
         "relative_scatter": float(np.std(ratio, ddof=1)),
         "froude_range": [float(min(froude)), float(max(froude))],
+        **case_ranges(group_rows(used)),
         "cases": len(used),
         "campaigns": sorted({r["campaign"] for r in used}),
         "arriving_flow": f"{SEED_WINDOW:g} d50 window upstream of the jump's toe, mean over the rise",
@@ -241,8 +244,121 @@ def fit_design(rows: list[dict]) -> dict:
     }
 
 
+#: The ranges of the DEM cases behind a fit, checked against a design's flow: key -> (quantity, unit, its
+#: row in :func:`group_rows`).  ``froude_range`` is the cases' own; the others are those of their settings'
+#: packing means (:func:`case_ranges`).
+CASE_RANGES = {
+    "froude_range": ("Fr", "", "froude"),
+    "h_range": ("h", "m", "h"),
+    "h_d50_range": ("h/d50", "", None),
+    "mass_range": ("released mass", "kg", "mass_kg"),
+    "width_range": ("width", "m", "width_m"),
+}
+#: Largest magnitude accepted for a coefficient of a fit (C_d, k, alpha, kappa are of order 1-100).
+COEFFICIENT_LIMIT = 1e6
+
+
+def case_ranges(groups: list[dict]) -> dict[str, list[float]]:
+    """The ranges of h, h/d50, released mass and width over the settings behind a fit (their packing means).
+
+    Parameters
+    ----------
+    groups : list of dict
+        :func:`group_rows` of the cases of the fit (``h``, ``d50_m``, ``mass_kg``, ``width_m``), or the rows of
+        a study's ``design_rows.md`` with those columns.
+
+    Returns
+    -------
+    dict
+        ``h_range, h_d50_range, mass_range, width_range``: ``[low, high]`` each.
+    """
+    values: dict[str, list[float]] = {key: [] for key in CASE_RANGES if key != "froude_range"}
+    for g in groups:
+        values["h_range"].append(float(g["h"]))
+        values["h_d50_range"].append(float(g["h"]) / float(g["d50_m"]))
+        values["mass_range"].append(float(g["mass_kg"]))
+        values["width_range"].append(float(g["width_m"]))
+    return {key: [min(v), max(v)] for key, v in values.items()}
+
+
+def _number(source: object, key: str, value: object, low: float, high: float) -> float:
+    """``value`` as a float in ``[low, high]``, else a one-line error naming the file and the key."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
+        raise ValueError(f"{source}: {key} must be a finite number in [{low:g}, {high:g}]; got {value!r}")
+    return float(value)
+
+
+def _pair(source: object, key: str, value: object, low: float, high: float) -> list[float]:
+    """``[low, high]`` of two numbers in the interval, ordered, else a one-line error naming the file and key."""
+    if not isinstance(value, list) or len(value) != 2:
+        raise ValueError(f"{source}: {key} must be a list [low, high] of two numbers; got {value!r}")
+    pair = [_number(source, f"{key}[{i}]", v, low, high) for i, v in enumerate(value)]
+    if pair[0] > pair[1]:
+        raise ValueError(f"{source}: {key} must be [low, high] with low <= high; got {value!r}")
+    return pair
+
+
+def check_fit(data: object, source: object) -> dict:
+    """A design fit's values checked, each a one-line error naming ``source`` and the key.
+
+    Every coefficient is a finite number within :data:`COEFFICIENT_LIMIT`
+    (``c_d_constant``, ``k_constant`` positive; scatters non-negative), the
+    law's force ``alpha Fr^2 + kappa`` is positive over the Froude range, the
+    covariance is a 2 x 2 matrix of finite numbers, symmetric and positive
+    semi-definite (to a relative 1e-9), and every range of :data:`CASE_RANGES` is ``[low, high]``
+    of positive finite numbers.
+
+    Parameters
+    ----------
+    data : object
+        The parsed file.
+    source : object
+        What to name in a message (the file).
+
+    Returns
+    -------
+    dict
+        ``data``, checked.
+
+    Raises
+    ------
+    ValueError
+        The first problem found.
+    """
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: not a design fit (a JSON object)")
+    needed = ("alpha", "kappa", "covariance", "relative_scatter", *CASE_RANGES, "c_d_constant", "k_constant")
+    needed += ("c_d_constant_scatter", "k_constant_scatter", "cases")
+    missing = [k for k in needed if k not in data]
+    if missing:
+        raise ValueError(f"{source}: not a design fit (lacks {', '.join(missing)})")
+    limit = COEFFICIENT_LIMIT
+    alpha = _number(source, "alpha", data["alpha"], -limit, limit)
+    kappa = _number(source, "kappa", data["kappa"], -limit, limit)
+    for key in ("c_d_constant", "k_constant"):
+        if _number(source, key, data[key], 0.0, limit) == 0.0:
+            raise ValueError(f"{source}: {key} must be positive; got 0")
+    for key in ("relative_scatter", "c_d_constant_scatter", "k_constant_scatter"):
+        _number(source, key, data[key], 0.0, limit)
+    if isinstance(data["cases"], bool) or not isinstance(data["cases"], int) or data["cases"] < 3:
+        raise ValueError(f"{source}: cases must be a whole number of at least 3; got {data['cases']!r}")
+    ranges = {key: _pair(source, key, data[key], 1e-300, 1e300) for key in CASE_RANGES}
+    if any(alpha * froude**2 + kappa <= 0 for froude in ranges["froude_range"]):
+        raise ValueError(f"{source}: alpha Fr^2 + kappa must be positive over froude_range (the law's force)")
+    cov = data["covariance"]
+    if not isinstance(cov, list) or len(cov) != 2 or any(not isinstance(row, list) or len(row) != 2 for row in cov):
+        raise ValueError(f"{source}: covariance must be a 2 x 2 matrix [[a, b], [b, c]]; got {cov!r}")
+    (a, b), (b2, c) = (
+        [_number(source, f"covariance[{i}][{j}]", cov[i][j], -limit, limit) for j in (0, 1)] for i in (0, 1)
+    )
+    scale = math.sqrt(abs(a * c))  # symmetric to rounding, as a computed covariance is
+    if a < 0 or c < 0 or abs(b - b2) > 1e-9 * scale or b * b2 > a * c * (1 + 1e-9):
+        raise ValueError(f"{source}: covariance must be symmetric and positive semi-definite; got {cov!r}")
+    return data
+
+
 def load_coefficients(path: str | Path | None = None) -> dict:
-    """The fitted design coefficients: the package's (:data:`COEFFICIENTS_FILE`) or those of ``path``.
+    """The fitted design coefficients: the package's (:data:`COEFFICIENTS_FILE`) or those of ``path``, checked.
 
     Parameters
     ----------
@@ -257,18 +373,14 @@ def load_coefficients(path: str | Path | None = None) -> dict:
     Raises
     ------
     ValueError
-        The file is missing or not a fit (one line naming it).
+        The file is missing, not a fit, or a value of it is out of range (:func:`check_fit`; one line naming it).
     """
     source = Path(path) if path is not None else resources.files("coupling.analysis") / COEFFICIENTS_FILE
     try:
         data = json.loads(source.read_text())
-    except (OSError, json.JSONDecodeError) as err:
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{source}: not a readable design fit ({err})") from None
-    needed = ("alpha", "kappa", "covariance", "relative_scatter", "froude_range", "c_d_constant", "k_constant")
-    missing = [k for k in needed if k not in data]
-    if missing:
-        raise ValueError(f"{source}: not a design fit (lacks {', '.join(missing)})")
-    return data
+    return check_fit(data, source)
 
 
 def fitted_coefficients(fit: dict, froude: float) -> dict[str, float]:
@@ -292,9 +404,9 @@ def fitted_coefficients(fit: dict, froude: float) -> dict[str, float]:
     grad_k = np.array([2.0 * f2, 2.0])  # k = 2 (alpha Fr^2 + kappa)
     return {
         "c_d": fit["alpha"] + fit["kappa"] / f2,
-        "c_d_se": float(math.sqrt(grad_c @ cov @ grad_c)),
+        "c_d_se": float(math.sqrt(max(grad_c @ cov @ grad_c, 0.0))),  # >= 0 but for rounding
         "k": 2.0 * (fit["alpha"] * f2 + fit["kappa"]),
-        "k_se": float(math.sqrt(grad_k @ cov @ grad_k)),
+        "k_se": float(math.sqrt(max(grad_k @ cov @ grad_k, 0.0))),
     }
 
 
@@ -329,24 +441,28 @@ def write_coefficients(fit: dict, path: Path) -> Path:
     return path
 
 
-#: Accepted ranges of the design command's inputs: name -> (low, high, unit); every bound is inclusive but h, u,
-#: width, m_tot, rho_p and c_dz (> 0).
+#: Accepted ranges of the design command's inputs: name -> (low, high, unit); every bound is inclusive but the
+#: slope's (> 0, < 90).  The lower bounds keep every product of the inputs (flux, force, the arrival time of the
+#: mass) a normal floating-point number; a flow outside the DEM cases is refused or warned of apart
+#: (:func:`outside_cases`).
 DESIGN_INPUTS = {
-    "h": (0.0, 100.0, "m"),
-    "u": (0.0, 100.0, "m/s"),
-    "phi": (0.0, 0.74, ""),
+    "h": (1e-4, 100.0, "m"),
+    "u": (1e-4, 100.0, "m/s"),
+    "phi": (1e-3, 0.74, ""),
     "slope": (0.0, 90.0, "degrees"),
-    "width": (0.0, 1e4, "m"),
-    "m_tot": (0.0, 1e12, "kg"),
+    "width": (1e-3, 1e4, "m"),
+    "m_tot": (1e-3, 1e12, "kg"),
     "rho_p": (1.0, 3e4, "kg/m3"),
-    "phi_dz": (0.0, 0.74, ""),
+    "phi_dz": (1e-3, 0.74, ""),
     "mu_dz": (0.0, 10.0, ""),
-    "c_dz": (0.0, 1.0, ""),
+    "c_dz": (1e-3, 1.0, ""),
+    "d50": (1e-6, 10.0, "m"),
 }
-_OPEN_LOW = {"h", "u", "phi", "slope", "width", "m_tot", "phi_dz", "c_dz"}
-_OPEN_HIGH = {"slope"}
+_OPEN = {"slope"}
 #: Samples of the steady arriving flow given to the shock model, over 1.5 times its duration.
 DESIGN_SAMPLES = 600
+#: The recommended force covers the fitted law's scatter band to this many relative sds of the DEM cases.
+BAND_SDS = 1.0
 
 
 def check_design_inputs(values: dict[str, float | None]) -> None:
@@ -361,15 +477,43 @@ def check_design_inputs(values: dict[str, float | None]) -> None:
         if value is None:
             continue
         low, high, unit = DESIGN_INPUTS[name]
-        left = "(" if name in _OPEN_LOW else "["
-        right = ")" if name in _OPEN_HIGH else "]"
-        bad = not math.isfinite(value) or value < low or value > high
-        bad |= (name in _OPEN_LOW and value == low) or (name in _OPEN_HIGH and value == high)
+        bad = not math.isfinite(value) or value < low or value > high or (name in _OPEN and value in (low, high))
         if bad:
+            left, right = ("(", ")") if name in _OPEN else ("[", "]")
             where = f"{left}{low:g}, {high:g}{right}" + (f" {unit}" if unit else "")
             raise ValueError(f"{name} must lie in {where}; got {value!r}")
-    if values["phi_dz"] is not None and values["phi"] is not None and values["phi"] > values["phi_dz"]:
-        raise ValueError(f"phi must not exceed phi_dz ({values['phi_dz']:g}): the flow compacts into the dead zone")
+    phi, phi_dz = values.get("phi"), values.get("phi_dz")
+    if phi is not None and phi_dz is not None and phi > phi_dz:
+        raise ValueError(f"phi must not exceed phi_dz ({phi_dz:g}): the flow compacts into the dead zone")
+
+
+def outside_cases(fit: dict, quantities: dict[str, float | None]) -> tuple[list[str], list[str]]:
+    """Which quantities of a design's flow lie outside the DEM cases behind ``fit`` (:data:`CASE_RANGES`).
+
+    Parameters
+    ----------
+    fit : dict
+        A checked fit (:func:`check_fit`).
+    quantities : dict
+        Value of each key of :data:`CASE_RANGES` (None: not given).
+
+    Returns
+    -------
+    (list of str, list of str)
+        A phrase per quantity outside its range (``"h = 0.5 m (the cases' 0.065-0.213 m)"``), and the quantities
+        that could not be checked.
+    """
+    outside, unchecked = [], []
+    for key, (name, unit, _) in CASE_RANGES.items():
+        value = quantities[key]
+        if value is None:
+            unchecked.append(name)
+            continue
+        low, high = fit[key]
+        if not low <= value <= high:
+            unit = f" {unit}" if unit else ""
+            outside.append(f"{name} = {value:.3g}{unit} (the cases' {low:.3g}-{high:.3g}{unit})")
+    return outside, unchecked
 
 
 def design_forces(
@@ -380,13 +524,14 @@ def design_forces(
     width: float,
     *,
     m_tot: float | None = None,
+    d50: float | None = None,
     rho_p: float = 2500.0,
     phi_dz: float = 0.6,
     mu_dz: float = 0.4,
     c_dz: float = 0.5,
     fit: dict | None = None,
     extrapolate: bool = False,
-) -> dict[str, float]:
+) -> dict:
     """The wall forces of an arriving flow: the shock model's and the two design formulas with the fitted coefficients.
 
     The shock model is fed a steady flow ``h, u, phi`` for as long as the
@@ -406,73 +551,143 @@ def design_forces(
         Slope (degrees) and wall width (m).
     m_tot : float, optional
         Released mass, kg.
+    d50 : float, optional
+        Median grain diameter, m (to check ``h / d50`` against the DEM cases).
     rho_p, phi_dz, mu_dz, c_dz : float
         Particle density, dead-zone volume fraction, dead-zone bed friction and shape coefficient.
     fit : dict, optional
-        The design fit; by default the package's (:func:`load_coefficients`).
+        The design fit; by default the package's (:func:`load_coefficients`); checked (:func:`check_fit`).
     extrapolate : bool
-        Allow a Froude number outside the fit's range.
+        Allow a flow outside the DEM cases behind the fit (:func:`outside_cases`).
 
     Returns
     -------
     dict
         ``froude, jump_force, model_peak, model_residual`` (NaN without ``m_tot``), ``hydrodynamic,
         hydrostatic`` (constant coefficients) and ``law`` (N), the law's ``c_d, c_d_se, k, k_se`` and
-        ``scatter`` (relative), ``in_fit_range`` (1.0 or 0.0).
+        ``scatter`` (relative), ``g_cos_h`` (m2/s2, the law's hydrostatic factor), ``in_fit_range`` (1.0 or
+        0.0: every quantity checked lies within the cases); ``outside`` and ``unchecked`` (lists of phrases,
+        :func:`outside_cases`).
 
     Raises
     ------
     ValueError
-        An input out of range (:func:`check_design_inputs`), or a Froude
-        number outside the fit's range (unless ``extrapolate``) or without a
-        finite square, before any model runs.
+        An input out of range (:func:`check_design_inputs`), a fit that fails :func:`check_fit`, or a flow
+        outside the DEM cases (unless ``extrapolate``), before any model runs.
     """
-    values = {"h": h, "u": u, "phi": phi, "slope": slope, "width": width, "m_tot": m_tot}
+    values = {"h": h, "u": u, "phi": phi, "slope": slope, "width": width, "m_tot": m_tot, "d50": d50}
     values |= {"rho_p": rho_p, "phi_dz": phi_dz, "mu_dz": mu_dz, "c_dz": c_dz}
     check_design_inputs(values)
-    fit = fit or load_coefficients()
+    fit = load_coefficients() if fit is None else check_fit(fit, "the design fit")
     g_cos = GRAVITY * math.cos(math.radians(slope))
     froude = u / math.sqrt(g_cos * h)
-    low, high = fit["froude_range"]
-    if not low <= froude <= high and not extrapolate:
+    quantities = {"froude_range": froude, "h_range": h, "h_d50_range": None if d50 is None else h / d50}
+    quantities |= {"mass_range": m_tot, "width_range": width}
+    outside, unchecked = outside_cases(fit, quantities)
+    if outside and not extrapolate:
         raise ValueError(
-            f"the arriving flow's Froude number {froude:.3g} is outside the fitted range {low:.2f}-{high:.2f}; "
-            "pass --extrapolate to use the coefficients beyond it"
+            f"the flow lies outside the DEM cases behind the coefficients: {'; '.join(outside)}; "
+            "pass --extrapolate to use them beyond"
         )
-    if not (math.isfinite(froude * froude) and froude * froude > 0.0):
-        raise ValueError(f"the arriving flow's Froude number {froude:.3g} has no finite square: no coefficient there")
     bore = solve_bore(h, u, phi, phi2=phi_dz, slope_deg=slope, rho_p=rho_p, width=width)
-    out = {"froude": froude, "jump_force": float(bore.force), "model_peak": math.nan, "model_residual": math.nan}
+    out: dict = {"froude": froude, "jump_force": float(bore.force), "model_peak": math.nan, "model_residual": math.nan}
     if m_tot is not None:
-        duration = m_tot / (rho_p * phi * h * u * width)
-        time = np.linspace(0.0, 1.5 * duration, DESIGN_SAMPLES + 1)
-        arriving = time <= duration
-        incoming = xr.Dataset(
-            {
-                "h1": ("time", np.where(arriving, h, 0.0)),
-                "u1": ("time", np.full(time.size, u)),
-                "phi1": ("time", np.where(arriving, phi, 0.0)),
-            },
-            coords={"time": time},
+        out["model_peak"], out["model_residual"] = _model_peak(
+            h, u, phi, slope, width, m_tot, rho_p, phi_dz, mu_dz, c_dz
         )
-        model = wall_force_history(
-            incoming,
-            phi_dz=phi_dz,
-            mu_dz=mu_dz,
-            c_dz=c_dz,
-            h_plus=0.0,
-            m_tot=m_tot,
-            slope_deg=slope,
-            rho_p=rho_p,
-            width=width,
-        )
-        out["model_peak"] = float(model.force_wall.max())
-        out["model_residual"] = float(model.force_wall[-1])
     rho = rho_p * phi
     out["hydrodynamic"] = float(hydrodynamic_force(h, u, rho, width=width, c_d=fit["c_d_constant"]))
     out["hydrostatic"] = float(hydrostatic_force(h, rho, slope_deg=slope, width=width, k=fit["k_constant"]))
     out |= fitted_coefficients(fit, froude)
+    out["g_cos_h"] = g_cos * h
     out["law"] = rho * h * width * (fit["alpha"] * u * u + fit["kappa"] * g_cos * h)
     out["scatter"] = fit["relative_scatter"]
-    out["in_fit_range"] = float(low <= froude <= high)
+    out["in_fit_range"] = float(not outside)
+    out["outside"], out["unchecked"] = outside, unchecked
     return out
+
+
+def _model_peak(
+    h: float,
+    u: float,
+    phi: float,
+    slope: float,
+    width: float,
+    m_tot: float,
+    rho_p: float,
+    phi_dz: float,
+    mu_dz: float,
+    c_dz: float,
+) -> tuple[float, float]:
+    """The shock model's peak and residual wall force for ``m_tot`` arriving steadily (:func:`design_forces`)."""
+    duration = m_tot / (rho_p * phi * h * u * width)
+    time = np.linspace(0.0, 1.5 * duration, DESIGN_SAMPLES + 1)
+    arriving = time <= duration
+    incoming = xr.Dataset(
+        {
+            "h1": ("time", np.where(arriving, h, 0.0)),
+            "u1": ("time", np.full(time.size, u)),
+            "phi1": ("time", np.where(arriving, phi, 0.0)),
+        },
+        coords={"time": time},
+    )
+    model = wall_force_history(
+        incoming,
+        phi_dz=phi_dz,
+        mu_dz=mu_dz,
+        c_dz=c_dz,
+        h_plus=0.0,
+        m_tot=m_tot,
+        slope_deg=slope,
+        rho_p=rho_p,
+        width=width,
+    )
+    return float(model.force_wall.max()), float(model.force_wall[-1])
+
+
+def recommend(out: dict, fit: dict) -> dict:
+    """The recommended design force of :func:`design_forces`'s result, and its basis in words.
+
+    The fitted law's force times ``1 + BAND_SDS x scatter`` (the upper edge of
+    the DEM cases' scatter about the law, :data:`BAND_SDS`) beside the shock
+    model's peak for the released mass (or, without it, the model's jump force
+    ``F_s``, below its peak): the larger is the safer choice and is recommended.
+    The law holds the DEM's peaks of the cases behind the fit, whatever their
+    mass; the model's peak grows with the released mass (the dead zone's
+    weight), so it governs for a mass that piles up against the wall.
+
+    Parameters
+    ----------
+    out : dict
+        :func:`design_forces`'s result.
+    fit : dict
+        The fit it used.
+
+    Returns
+    -------
+    dict
+        ``force`` (N), ``basis`` (``"law"``, ``"model_peak"`` or ``"jump_force"``), ``law_band`` (N) and
+        ``line``, the sentence that says it.
+    """
+    band = out["law"] * (1.0 + BAND_SDS * out["scatter"])
+    has_peak = math.isfinite(out["model_peak"])
+    model, model_name = (out["model_peak"], "model_peak") if has_peak else (out["jump_force"], "jump_force")
+    words = "the shock model's peak" if has_peak else "the shock model's jump force F_s"
+    law = (
+        f"the fitted law plus {BAND_SDS:g} sd of the scatter of its {fit['cases']} DEM cases "
+        f"({out['law']:.4g} N + {100 * BAND_SDS * out['scatter']:.0f} %)"
+    )
+    if band >= model:
+        basis, force = "law", band
+        line = f"design force {force:.4g} N: {law}; {words} is {model:.4g} N, lower: the law is the safer choice"
+    else:
+        basis, force = model_name, model
+        why = "the released mass piles up against the wall" if has_peak else "the jump of the arriving flow alone"
+        line = (
+            f"design force {force:.4g} N: {words}; {law} is {band:.4g} N, lower: the model is the safer choice ({why})"
+        )
+    if not has_peak:
+        line += "; give --m-tot for the model's peak, which grows with the mass"
+    if out["outside"]:
+        line += f"; EXTRAPOLATED beyond the DEM cases in {', '.join(p.split(' = ')[0] for p in out['outside'])}"
+    return {"force": force, "basis": basis, "law_band": band, "line": line}
