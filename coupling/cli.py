@@ -196,10 +196,10 @@ def _design(args: argparse.Namespace) -> None:
             f"residual {out['model_residual']:.4g} N"
         )
     lines += [
-        f"hydrodynamic C_d rho u^2 h w, C_d = {fit['c_d_constant']:.3f} (mean of the DEM cases, which scatter by "
-        f"{100 * fit['c_d_constant_scatter']:.0f} %): F = {out['hydrodynamic']:.4g} N",
-        f"hydrostatic k/2 rho g cos h^2 w, k = {fit['k_constant']:.2f} (mean of the DEM cases, which scatter by "
-        f"{100 * fit['k_constant_scatter']:.0f} %): F = {out['hydrostatic']:.4g} N",
+        f"for comparison, hydrodynamic C_d rho u^2 h w, C_d = {fit['c_d_constant']:.3f} (mean of the DEM cases, "
+        f"which scatter by {100 * fit['c_d_constant_scatter']:.0f} %): F = {out['hydrodynamic']:.4g} N",
+        f"for comparison, hydrostatic k/2 rho g cos h^2 w, k = {fit['k_constant']:.2f} (mean of the DEM cases, "
+        f"which scatter by {100 * fit['k_constant_scatter']:.0f} %): F = {out['hydrostatic']:.4g} N",
     ]
     print("\n".join(lines))
 
@@ -302,8 +302,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.set_defaults(func=_study)
     design = sub.add_parser(
         "design",
-        help="the wall force of an arriving flow: the shock model beside the hydrostatic and hydrodynamic formulas "
-        "with the project's fitted coefficients",
+        help="the design force of a wall for an arriving flow: the recommendation first, then the fitted law, the "
+        "shock model and the hydrostatic and hydrodynamic formulas with the project's coefficients",
+        description="The recommended design force of a wall for an arriving flow, and its basis: the larger of the "
+        "fitted law plus its scatter band and the shock model's peak (docs/design.md).  A flow outside the DEM "
+        "cases behind the coefficients (Froude number, h, h/d50, released mass, width) is refused unless "
+        "--extrapolate.",
+        epilog="example: wallimpact design --h 0.1 --u 3 --phi 0.5 --slope 40 --width 0.2 --m-tot 40 --d50 0.01875",
     )
     for flag, text in (
         ("--h", "thickness of the arriving flow normal to the bed, m"),
