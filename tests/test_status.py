@@ -155,6 +155,18 @@ def test_a_damaged_ledger_is_one_line_naming_it(mixed, capsys):
     assert err.count("\n") == 1
 
 
+def test_status_of_an_output_that_is_a_file_is_one_line(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(f'[campaign]\nbase_scene = "{TINY}"\noutput = "out"\n')
+    (tmp_path / "out").write_text("mine")
+    assert main(["status", str(path)]) == 2
+    assert (
+        capsys.readouterr().err
+        == f"wallimpact status: error: campaign.output {tmp_path / 'out'} is a file, not a campaign's directory\n"
+    )
+    assert (tmp_path / "out").read_text() == "mine"
+
+
 class FakeChannel:
     def __init__(self):
         self.pending = deque()

@@ -168,8 +168,10 @@ def campaign_status(campaign: Campaign) -> dict:
     Raises
     ------
     ValueError
-        The ledger is damaged (one line naming it).
+        The output is a file, or the ledger is damaged (one line naming it).
     """
+    if campaign.output.exists() and not campaign.output.is_dir():
+        raise ValueError(f"campaign.output {campaign.output} is a file, not a campaign's directory")
     states = [case_state(campaign, case) for case in campaign.cases]
     entries = read_ledger(ledger_path(campaign))
     rpc = campaign.settings.ranks_per_case
