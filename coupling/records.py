@@ -213,12 +213,24 @@ def identity_mapping(record: Any) -> dict[str, Any]:
     for field in dataclasses.fields(record):
         value = getattr(record, field.name)
         if dataclasses.is_dataclass(value):
-            out[field.name] = identity_mapping(value)
+            section = identity_mapping(value)
+            if section or not _all_neutral(value):  # a section of neutral fields at their defaults is left out
+                out[field.name] = section
         elif field.metadata.get("neutral") and value == field.default:
             continue
         else:
             out[field.name] = list(value) if isinstance(value, tuple) else value
     return out
+
+
+def _all_neutral(record: Any) -> bool:
+    """Whether every leaf of a record is declared neutral."""
+    return all(
+        _all_neutral(getattr(record, f.name))
+        if dataclasses.is_dataclass(getattr(record, f.name))
+        else f.metadata.get("neutral")
+        for f in dataclasses.fields(record)
+    )
 
 
 def describe(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:

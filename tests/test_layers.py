@@ -8,7 +8,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Layers of ``coupling`` from the bottom up; a module may import its own layer and those below it.
-LAYERS = ["base", "dem", "fields", "analysis", "campaign", "cli"]
+LAYERS = ["base", "dem", "fields", "depthavg", "analysis", "campaign", "cli"]
+#: The depth-averaged tier is an engine beside the DEM: of the DEM layer it may read the scene only (it calls no
+#: LIGGGHTS, writes no deck), and of the fields layer it writes what the DEM's conversion writes.
+DEPTHAVG_FROM_DEM = {"coupling.dem.scene"}
 #: The modules of shockmodel that the layers upstream of the model may use (constants and variable tables).
 SHOCKMODEL_LEAVES = {"shockmodel.constants", "shockmodel.variables"}
 
@@ -61,6 +64,11 @@ def test_coupling_imports_point_down_the_flow_only(path):
                 f"{path.relative_to(ROOT)}:{line}: {module_name(path)} ({LAYERS[mine]}) imports {name} ({layer}), "
                 f"which is above it"
             )
+        if LAYERS[mine] == "depthavg" and layer == "dem":
+            assert name in DEPTHAVG_FROM_DEM, (
+                f"{path.relative_to(ROOT)}:{line}: the depth-averaged tier reads only {sorted(DEPTHAVG_FROM_DEM)} "
+                f"of the DEM layer, not {name}"
+            )
         if name.split(".")[0] == "shockmodel" and LAYERS[mine] in ("base", "dem", "fields"):
             assert name in SHOCKMODEL_LEAVES, (
                 f"{path.relative_to(ROOT)}:{line}: {LAYERS[mine]} is upstream of the model; "
@@ -81,3 +89,5 @@ def test_the_checker_sees_a_wrong_import(tmp_path):
     bad.write_text("def f():\n    from coupling.campaign.config import load_campaign\n")
     assert (2, "coupling.campaign.config") in imports(bad)
     assert LAYERS.index(layer_of("coupling.campaign.config")) > LAYERS.index(layer_of("coupling.fields.convert"))
+    assert LAYERS.index(layer_of("coupling.depthavg.tier")) > LAYERS.index(layer_of("coupling.fields.convert"))
+    assert LAYERS.index(layer_of("coupling.depthavg.tier")) < LAYERS.index(layer_of("coupling.analysis.study"))

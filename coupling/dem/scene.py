@@ -17,7 +17,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coupling.dem.contact import LEAST_RESTITUTION, LinearPair, linear_pair
-from coupling.records import ConfigError, canonical_hash, from_mapping, identity_mapping, load_toml, param, to_mapping
+from coupling.records import (
+    ConfigError,
+    canonical_hash,
+    flatten_keys,
+    from_mapping,
+    identity_mapping,
+    load_toml,
+    param,
+    to_mapping,
+)
 from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction at which insert/pack reliably places the released
@@ -44,6 +53,32 @@ MAX_INSERTION_WAVES = 10
 #: beyond them a run does not fit a machine of this project's size, and LIGGGHTS would only fail late.
 MAX_PARTICLES = 10_000_000
 MAX_BED_GRAINS = 10_000_000
+
+#: The tiers that can simulate a scene (``numerics.engine``).
+ENGINES = ("dem", "depth_averaged")
+#: Keys that the depth-averaged tier does not read: a depth-averaged scene must leave them at their defaults
+#: (:func:`carried_to_engine` drops them when a campaign moves a scene to that tier).  Every key of these
+#: sections, and these keys of the others.
+DEM_ONLY_SECTIONS = ("materials", "contacts", "bed")
+DEM_ONLY_KEYS = (
+    "geometry.lateral",
+    "geometry.wall_height",
+    "release.height",
+    "release.settle_time",
+    "particles.classes",
+    "particles.shape",
+    "numerics.timestep_fraction",
+    "numerics.skin",
+    "numerics.processors",
+    "numerics.end",
+    "numerics.arrest_speed",
+    "numerics.arrest_check",
+    "numerics.seed",
+    "outputs.fields",
+    "outputs.bed_force",
+    "outputs.stress",
+    "outputs.thermo_interval",
+)
 
 #: Shapes of clumps of spheres (relative sphere centres and radii, in units of
 #: the clump's bounding diameter).  "sphere" is a single sphere.
@@ -251,6 +286,76 @@ class Numerics:
         0.05, unit="s", doc="interval between arrest checks", low=0.0, high=100.0, low_open=True
     )
     seed: int = param(1, unit="1", doc="random seed of the packing (insertion)", low=1, high=2**31 - 1000)
+    engine: str = param(
+        "dem",
+        unit="",
+        doc="the tier that simulates the scene: dem (LIGGGHTS) or depth_averaged (the Savage-Hutter solver of "
+        "coupling.depthavg, keys of [depth_averaged]; no LIGGGHTS)",
+        choices=ENGINES,
+        neutral=True,
+    )
+
+
+@dataclass(frozen=True)
+class DepthAveraged:
+    """The depth-averaged tier's own keys (``numerics.engine = "depth_averaged"``); every one neutral."""
+
+    mu_b: float = param(
+        0.4,
+        unit="1",
+        doc="depth-averaged tier: Coulomb bed friction coefficient mu_b",
+        low=0.0,
+        high=10.0,
+        neutral=True,
+    )
+    earth_pressure: str = param(
+        "constant",
+        unit="",
+        doc="depth-averaged tier: earth-pressure coefficient: constant (depth_averaged.k) or savage_hutter "
+        "(active where the flow stretches, passive where it is compressed, from depth_averaged.internal_friction_deg)",
+        choices=("constant", "savage_hutter"),
+        neutral=True,
+    )
+    k: float = param(
+        1.0,
+        unit="1",
+        doc="depth-averaged tier: constant earth-pressure coefficient",
+        low=0.0,
+        high=100.0,
+        low_open=True,
+        neutral=True,
+    )
+    internal_friction_deg: float = param(
+        35.0,
+        unit="degree",
+        doc="depth-averaged tier: internal friction angle of the Savage-Hutter coefficients (at least atan(mu_b))",
+        low=0.0,
+        high=89.0,
+        low_open=True,
+        neutral=True,
+    )
+    volume_fraction: float = param(
+        0.6,
+        unit="1",
+        doc="depth-averaged tier: solid volume fraction of the layer (constant); the release's thickness is "
+        "release.mass over density, width, release.length and this",
+        low=0.0,
+        high=0.74,
+        low_open=True,
+        neutral=True,
+    )
+    cells: int = param(
+        200, unit="1", doc="depth-averaged tier: cells along the chute", low=10, high=1_000_000, neutral=True
+    )
+    cfl: float = param(
+        0.45,
+        unit="1",
+        doc="depth-averaged tier: time step over the cell's crossing time by the fastest wave (<= 0.5 keeps h >= 0)",
+        low=0.0,
+        high=0.5,
+        low_open=True,
+        neutral=True,
+    )
 
 
 @dataclass(frozen=True)
@@ -285,6 +390,7 @@ class Scene:
     bed: Bed
     numerics: Numerics
     outputs: Outputs
+    depth_averaged: DepthAveraged
 
     @property
     def d50(self) -> float:
@@ -516,8 +622,94 @@ class Scene:
         return scene_from_dict(data)
 
 
+def foreign_keys(scene: Scene) -> list[str]:
+    """The dotted keys that the scene's tier does not read but that are set away from their defaults."""
+    data, defaults = flatten_keys(to_mapping(scene)), flatten_keys(to_mapping(_default_scene()))
+    if scene.numerics.engine == "dem":
+        unread = [key for key in data if key.startswith("depth_averaged.")]
+    else:
+        unread = [key for key in data if key.split(".")[0] in DEM_ONLY_SECTIONS or key in DEM_ONLY_KEYS]
+    return [key for key in unread if data[key] != defaults[key]]
+
+
+def _default_scene() -> Scene:
+    """The scene of every default (a mass release, which the defaults themselves leave out), unchecked."""
+    return from_mapping(Scene, {"release": {"mass": 1.0}})
+
+
+def carried_to_engine(data: dict, engine: str) -> dict:
+    """A scene mapping moved to the tier ``engine``: the keys that tier does not read left out (they take defaults).
+
+    A campaign that sweeps ``numerics.engine`` over a DEM base scene uses it,
+    so that a depth-averaged case is identified by what decides it only.
+    """
+    if engine not in ENGINES:
+        raise ConfigError(f"numerics.engine must be one of {', '.join(map(repr, ENGINES))}; got {engine!r}")
+    if engine == "dem":
+        out = {k: v for k, v in data.items() if k != "depth_averaged"}
+    else:
+        out = {k: v for k, v in data.items() if k not in DEM_ONLY_SECTIONS}
+        for key in DEM_ONLY_KEYS:
+            section, leaf = key.split(".")
+            if isinstance(out.get(section), dict):
+                out[section] = {k: v for k, v in out[section].items() if k != leaf}
+    out["numerics"] = {**out.get("numerics", {}), "engine": engine}
+    return out
+
+
+def _check_depth_averaged(scene: Scene) -> None:
+    """The rules of a depth-averaged scene; one-line errors naming the field."""
+    g, r, p, n, o, da = (
+        scene.geometry,
+        scene.release,
+        scene.particles,
+        scene.numerics,
+        scene.outputs,
+        scene.depth_averaged,
+    )
+    if p.d_min > p.d_max:
+        raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")
+    if (r.mass is None) == (r.particles is None):
+        raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
+    if r.start + r.length > g.chute_length:
+        raise ConfigError(
+            f"release.start + release.length must end before the wall (<= {g.chute_length:g} m); got "
+            f"{r.start + r.length:g}"
+        )
+    cell = g.chute_length / da.cells
+    if r.length < cell:
+        raise ConfigError(f"release.length must be at least one cell ({cell:g} m: geometry.chute_length / cells)")
+    if o.dump_interval == 0 or o.dump_interval > n.duration:
+        raise ConfigError(f"outputs.dump_interval must lie in (0, {n.duration:g}] s (numerics.duration) here")
+    if o.force_interval > n.duration:
+        raise ConfigError(f"outputs.force_interval must not exceed numerics.duration ({n.duration:g} s)")
+    if da.earth_pressure == "savage_hutter" and math.tan(math.radians(da.internal_friction_deg)) < da.mu_b:
+        raise ConfigError(
+            f"depth_averaged.internal_friction_deg must be at least atan(depth_averaged.mu_b) = "
+            f"{math.degrees(math.atan(da.mu_b)):.4g} degrees with earth_pressure = 'savage_hutter'"
+        )
+    for name, value in (("outputs.dump_interval", o.dump_interval), ("outputs.force_interval", o.force_interval)):
+        if n.duration / value > 1e6:
+            raise ConfigError(f"{name} makes {n.duration / value:.3g} records; at most 1e6 are allowed")
+
+
+def _check_engine(scene: Scene) -> None:
+    """A key the scene's tier does not read must stay at its default; one line naming it."""
+    unread = foreign_keys(scene)
+    if unread:
+        other = "depth_averaged" if scene.numerics.engine == "dem" else "dem"
+        raise ConfigError(
+            f"{unread[0]} means nothing to numerics.engine = {scene.numerics.engine!r} (it is read by "
+            f"engine = {other!r} only); leave it out"
+        )
+
+
 def _check_consistency(scene: Scene) -> None:
     """Cross-field rules; one-line errors naming the field."""
+    _check_engine(scene)
+    if scene.numerics.engine == "depth_averaged":
+        _check_depth_averaged(scene)
+        return
     g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
     if p.d_min > p.d_max:
         raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")

@@ -1,0 +1,288 @@
+"""A shock-capturing finite-volume solver of the Savage-Hutter equations along a chute, batched over scenes.
+
+The layer (thickness ``h`` normal to the bed, depth-averaged velocity ``u``
+along it, constant volume fraction) obeys, in the frame of the bed (x
+downslope),
+
+    d_t h + d_x (h u) = 0
+    d_t (h u) + d_x (h u^2 + k g cos(a) h^2 / 2) = g h sin(a) - mu_b g h cos(a) sign(u)
+
+(Savage & Hutter 1989, momentum shape factor 1).  The scheme:
+
+* **HLL fluxes** (Harten, Lax & van Leer; Einfeldt's wave speeds
+  ``u -+ sqrt(k g cos(a) h)``), first order, explicit, with the time step of
+  :attr:`Numerics.cfl` times the cell over the fastest wave.  With
+  ``cfl <= 0.5`` the update keeps ``h >= 0`` (positivity at the wet-dry
+  front); cells thinner than :data:`DRY` times the batch's reference thickness
+  carry no momentum (their mass is kept).
+* **Coulomb friction as a threshold** (the treatment of Mangeney et al. 2003):
+  after the flux and gravity update, a cell whose momentum is smaller than the
+  friction impulse ``dt mu_b g cos(a) h`` stops within the step; otherwise the
+  impulse is taken off its momentum.  Friction never reverses the flow.
+* **A layer at rest stays at rest**: between two cells that both carry no
+  momentum the mass flux is zero (HLL's numerical diffusion would otherwise
+  flatten a deposit held by friction) and the momentum flux is the mean of
+  their pressures; a cell whose net pressure and gravity force stays below
+  the friction threshold keeps zero momentum, so a deposit is exactly steady.
+* **Walls** reflect (a ghost cell of equal thickness and opposite momentum).
+  The wall force per unit width is the HLL momentum flux through the wall
+  face: depth-integrated pressure plus the momentum flux that the wall
+  removes.  The upper end is a wall too, or a uniform inflow (for tests).
+* **Earth pressure**: a constant ``k``, or Savage-Hutter's active and passive
+  coefficients (``k_act`` where the flow stretches, ``d_x u >= 0``, ``k_pass``
+  where it is compressed).
+
+Every array has a leading batch axis (one row per scene); each scene keeps
+its own clock and time step, so a batch of scenes runs in one loop of numpy
+operations on ``(batch, cells)`` arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Cells thinner than this share of the batch's reference thickness are dry: no momentum (their mass is kept).
+DRY = 1e-9
+#: Most time steps of one run (a scene that needs more is refused before it starts, by the caller's estimate).
+MAX_STEPS = 50_000_000
+
+
+def earth_pressure_coefficients(internal_friction_deg: np.ndarray, bed_friction: np.ndarray) -> np.ndarray:
+    """Savage-Hutter's active and passive earth-pressure coefficients.
+
+    ``k_act/pass = 2 (1 -+ sqrt(1 - cos^2(phi) (1 + tan^2(delta)))) / cos^2(phi) - 1``, with ``phi`` the
+    internal and ``delta = atan(mu_b)`` the bed friction angle (Savage & Hutter 1989, eq. 3.6); it needs
+    ``phi >= delta``.
+
+    Parameters
+    ----------
+    internal_friction_deg : array_like
+        Internal friction angle, degrees.
+    bed_friction : array_like
+        Bed friction coefficient mu_b = tan(delta).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(2, ...)``: ``k_act``, ``k_pass``.
+
+    Examples
+    --------
+    >>> [round(float(k), 6) for k in earth_pressure_coefficients(30.0, 0.0)]
+    [0.333333, 3.0]
+    """
+    cos2 = np.cos(np.radians(internal_friction_deg)) ** 2
+    mu = np.asarray(bed_friction, dtype=float)
+    root = np.sqrt(np.maximum(1.0 - cos2 * (1.0 + mu**2), 0.0))
+    return np.stack([2.0 * (1.0 - root) / cos2 - 1.0, 2.0 * (1.0 + root) / cos2 - 1.0])
+
+
+@dataclass(frozen=True)
+class Batch:
+    """The parameters of a batch of ``B`` runs (arrays of shape ``(B,)``) and its common cell count.
+
+    ``k_active`` and ``k_passive`` are equal (to ``k``) for a constant earth pressure.
+    ``inflow_h`` and ``inflow_u`` set a uniform inflow at the upper end where
+    ``inflow_h > 0``; elsewhere the upper end is a wall.  ``frame_interval`` and
+    ``force_interval`` are the times between recorded frames and between wall-force
+    samples (each one the mean over its interval); ``duration`` the end time.
+    """
+
+    cells: int
+    length: np.ndarray
+    slope_deg: np.ndarray
+    mu_b: np.ndarray
+    k_active: np.ndarray
+    k_passive: np.ndarray
+    cfl: np.ndarray
+    duration: np.ndarray
+    frame_interval: np.ndarray
+    force_interval: np.ndarray
+    gravity: float
+    inflow_h: np.ndarray
+    inflow_u: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(self.length.size)
+
+    def column(self, name: str) -> np.ndarray:
+        """A parameter as a float64 column ``(B, 1)`` that broadcasts against ``(B, cells)`` arrays."""
+        return np.asarray(getattr(self, name), dtype=float).reshape(-1, 1)
+
+
+@dataclass(frozen=True)
+class Result:
+    """The recorded history of a batch.
+
+    ``frame_time`` ``(B, F)``, ``h`` and ``u`` ``(B, F, cells)`` at the frames
+    (NaN beyond a run's last frame); ``force_time`` ``(B, S)`` and
+    ``wall_force`` ``(B, S)``: the mean over each force interval of the wall
+    face's momentum flux per unit width and bulk density, m3 s-2 (NaN beyond a
+    run's last sample); ``steps`` ``(B,)`` the time steps each run took.
+    """
+
+    frame_time: np.ndarray
+    h: np.ndarray
+    u: np.ndarray
+    force_time: np.ndarray
+    wall_force: np.ndarray
+    steps: np.ndarray
+
+
+def _velocity(h: np.ndarray, m: np.ndarray, dry: np.ndarray) -> np.ndarray:
+    return np.divide(m, h, out=np.zeros_like(m), where=h > dry)
+
+
+def _earth_pressure(batch: Batch, u: np.ndarray, u_left: np.ndarray) -> np.ndarray:
+    """k per cell: active where the flow stretches (d_x u >= 0, centred difference), passive where compressed."""
+    k_act, k_pass = batch.column("k_active"), batch.column("k_passive")
+    if np.array_equal(k_act, k_pass):
+        return np.broadcast_to(k_act, u.shape)
+    padded = np.concatenate([u_left, u, -u[:, -1:]], axis=1)
+    return np.where(padded[:, 2:] - padded[:, :-2] >= 0.0, k_act, k_pass)
+
+
+def hll_fluxes(
+    h: np.ndarray, m: np.ndarray, k: np.ndarray, g_cos: np.ndarray, left: tuple, dry: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass and momentum fluxes through every face ``(B, cells + 1)``, and the fastest wave of each run.
+
+    ``left`` is the ghost state ``(h, m, k)`` beyond the upper end; the lower
+    end is a reflecting wall.  Between two cells without momentum the mass flux
+    is zero and the momentum flux the mean of their pressures (the rest rule of
+    the module docstring).
+    """
+    h_l = np.concatenate([left[0], h], axis=1)
+    m_l = np.concatenate([left[1], m], axis=1)
+    k_l = np.concatenate([left[2], k], axis=1)
+    h_r = np.concatenate([h, h[:, -1:]], axis=1)
+    m_r = np.concatenate([m, -m[:, -1:]], axis=1)
+    k_r = np.concatenate([k, k[:, -1:]], axis=1)
+    u_l, u_r = _velocity(h_l, m_l, dry), _velocity(h_r, m_r, dry)
+    c_l, c_r = np.sqrt(k_l * g_cos * h_l), np.sqrt(k_r * g_cos * h_r)
+    p_l, p_r = 0.5 * k_l * g_cos * h_l**2, 0.5 * k_r * g_cos * h_r**2
+    f_l = (m_l, m_l * u_l + p_l)
+    f_r = (m_r, m_r * u_r + p_r)
+    s_l = np.minimum(np.minimum(u_l - c_l, u_r - c_r), 0.0)
+    s_r = np.maximum(np.maximum(u_l + c_l, u_r + c_r), 0.0)
+    span = s_r - s_l
+    wet = span > 0
+    safe = np.where(wet, span, 1.0)
+    fluxes = []
+    for fl, fr, ql, qr in zip(f_l, f_r, (h_l, m_l), (h_r, m_r)):
+        flux = (s_r * fl - s_l * fr + s_l * s_r * (qr - ql)) / safe
+        fluxes.append(np.where(wet, flux, 0.0))
+    rest = (m_l == 0.0) & (m_r == 0.0)
+    mass = np.where(rest, 0.0, fluxes[0])
+    momentum = np.where(rest, 0.5 * (p_l + p_r), fluxes[1])
+    return mass, momentum, np.maximum(-s_l, s_r).max(axis=1, keepdims=True)
+
+
+def _friction(m_star: np.ndarray, impulse: np.ndarray) -> np.ndarray:
+    """Coulomb friction as a threshold: stop within the step, or take the impulse off; never reverse."""
+    return np.where(np.abs(m_star) <= impulse, 0.0, m_star - np.copysign(impulse, m_star))
+
+
+def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
+    """Integrate a batch from its initial state and record its frames and wall force.
+
+    Parameters
+    ----------
+    batch : Batch
+        The runs' parameters.
+    h0, u0 : numpy.ndarray
+        Initial thickness (m) and velocity (m/s) per cell, ``(B, cells)``.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ValueError
+        Initial states of the wrong shape, negative or non-finite.
+    """
+    shape = (batch.size, batch.cells)
+    if h0.shape != shape or u0.shape != shape:
+        raise ValueError(f"initial h and u must have shape {shape}; got {h0.shape} and {u0.shape}")
+    if not (np.all(np.isfinite(h0)) and np.all(np.isfinite(u0)) and np.all(h0 >= 0)):
+        raise ValueError("initial h must be finite and >= 0, and initial u finite")
+    g = batch.gravity
+    slope = np.radians(batch.column("slope_deg"))
+    g_cos, g_sin = g * np.cos(slope), g * np.sin(slope)
+    dx = batch.column("length") / batch.cells
+    mu, cfl, end = batch.column("mu_b"), batch.column("cfl"), batch.column("duration")
+    frame_dt, force_dt = batch.column("frame_interval"), batch.column("force_interval")
+    inflow = batch.column("inflow_h") > 0
+    in_h, in_m = batch.column("inflow_h"), batch.column("inflow_h") * batch.column("inflow_u")
+    reference = np.maximum(h0.max(axis=1, keepdims=True), in_h)
+    dry = DRY * np.where(reference > 0, reference, 1.0)
+
+    n_frames = int(np.max(np.floor(end / frame_dt + 1e-9))) + 1
+    n_forces = int(np.max(np.floor(end / force_dt + 1e-9)))
+    frames_h = np.full((batch.size, n_frames, batch.cells), np.nan)
+    frames_u = np.full_like(frames_h, np.nan)
+    frame_time = np.full((batch.size, n_frames), np.nan)
+    forces = np.full((batch.size, max(n_forces, 1)), np.nan)
+    force_time = np.full_like(forces, np.nan)
+    rows = np.arange(batch.size)
+
+    h = h0.astype(float).copy()
+    m = np.where(h > dry, h * u0, 0.0)
+    t = np.zeros((batch.size, 1))
+    frame = np.zeros(batch.size, dtype=np.int64)
+    sample = np.zeros(batch.size, dtype=np.int64)
+    impulse_sum = np.zeros((batch.size, 1))
+    steps = np.zeros(batch.size, dtype=np.int64)
+
+    def record_frames(mask: np.ndarray) -> None:
+        which = rows[mask]
+        frames_h[which, frame[which]] = h[which]
+        frames_u[which, frame[which]] = _velocity(h[which], m[which], dry[which])
+        frame_time[which, frame[which]] = t[which, 0]
+        frame[which] += 1
+
+    record_frames(np.ones(batch.size, dtype=bool))
+    active = (t < end)[:, 0]
+    while active.any():
+        next_frame = frame[:, None] * frame_dt  # the n-th frame and sample times, never a running sum
+        next_force = (sample[:, None] + 1) * force_dt
+        u = _velocity(h, m, dry)
+        u_ghost = np.where(inflow, batch.column("inflow_u"), -u[:, :1])
+        k = _earth_pressure(batch, u, u_ghost)
+        left = (np.where(inflow, in_h, h[:, :1]), np.where(inflow, in_m, -m[:, :1]), k[:, :1])
+        mass_flux, momentum_flux, fastest = hll_fluxes(h, m, k, g_cos, left, dry)
+        stable = np.where(fastest > 0, cfl * dx / np.where(fastest > 0, fastest, 1.0), np.inf)
+        event = np.minimum(np.minimum(next_frame, next_force), end)
+        event = np.where(end - event < 1e-9 * np.minimum(frame_dt, force_dt), end, event)  # no sliver of a step
+        reached = active[:, None] & (stable >= event - t)
+        dt = np.where(active[:, None], np.minimum(stable, event - t), 0.0)
+        h_new = h - dt / dx * (mass_flux[:, 1:] - mass_flux[:, :-1])
+        m_star = m - dt / dx * (momentum_flux[:, 1:] - momentum_flux[:, :-1]) + dt * g_sin * h_new
+        m = np.where(h_new > dry, _friction(m_star, dt * mu * g_cos * h_new), 0.0)
+        h = h_new
+        impulse_sum += dt * momentum_flux[:, -1:]
+        t = np.where(reached, event, t + dt)
+        steps += active
+        if np.any(steps > MAX_STEPS):
+            raise ValueError(f"a run needs more than {MAX_STEPS} time steps; coarsen depth_averaged.cells")
+        at_force = (reached & (event >= next_force - 1e-9 * force_dt))[:, 0]
+        if at_force.any():
+            which = rows[at_force]
+            forces[which, sample[which]] = impulse_sum[which, 0] / force_dt[which, 0]
+            force_time[which, sample[which]] = t[which, 0]
+            sample[which] += 1
+            impulse_sum[which] = 0.0
+        at_frame = (reached & (event >= next_frame - 1e-9 * frame_dt))[:, 0]
+        if at_frame.any():
+            record_frames(at_frame)
+        active = (t < end)[:, 0]
+    return Result(frame_time, frames_h, frames_u, force_time, forces, steps)
+
+
+def cell_centres(length: float, cells: int) -> np.ndarray:
+    """Centres of ``cells`` equal cells on ``[0, length]``, m."""
+    return (np.arange(cells) + 0.5) * (length / cells)
