@@ -105,7 +105,7 @@ def smooth_wave(cells):
 
 
 def test_observed_order_on_a_smooth_wave_is_one():
-    fine_x, fine = smooth_wave(3200)
+    _, fine = smooth_wave(3200)
     errors = []
     for cells in (100, 200, 400, 800):
         _, h = smooth_wave(cells)
@@ -198,15 +198,15 @@ def test_bore_reflected_from_a_uniform_inflow_matches_solve_bore(h1, u1, slope_d
 
 
 def deposit(cells=200, duration=3.0, slope_deg=20.0, mu_b=0.5):
-    """A release on [2, 3] m of a 4 m chute whose friction stops it against the wall."""
+    """A release on [2, 3] m of a 4 m chute, thrown at 2 m/s, whose friction stops it against the wall."""
     x = cell_centres(4.0, cells)
     start = np.where((x > 2.0) & (x < 3.0), 0.1, 0.0)[None]
     b = batch(cells, slope_deg=slope_deg, mu_b=mu_b, duration=duration, frame_interval=0.5, force_interval=0.5)
-    return x, b, run(b, start, np.full_like(start, 2.0))
+    return run(b, start, np.full_like(start, 2.0))
 
 
 def test_a_deposit_against_the_wall_stays_at_rest_with_a_static_load():
-    x, b, result = deposit()
+    result = deposit()
     h, u = result.h[0], result.u[0]
     assert np.all(u[-2:] == 0.0)  # stopped by 2.5 s, and every cell still at rest at 3 s
     np.testing.assert_array_equal(h[-1], h[-2])  # exactly steady: the rest rule moves no mass

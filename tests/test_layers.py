@@ -9,9 +9,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Layers of ``coupling`` from the bottom up; a module may import its own layer and those below it.
 LAYERS = ["base", "dem", "fields", "depthavg", "analysis", "campaign", "cli"]
-#: The depth-averaged tier is an engine beside the DEM: of the DEM layer it may read the scene only (it calls no
-#: LIGGGHTS, writes no deck), and of the fields layer it writes what the DEM's conversion writes.
-DEPTHAVG_FROM_DEM = {"coupling.dem.scene"}
+#: The depth-averaged tier is an engine beside the DEM: of the DEM layer it may read the scene and the case folder only
+#: (it calls no LIGGGHTS, writes no deck), and of the fields layer it writes what the DEM's conversion writes.
+DEPTHAVG_FROM_DEM = {"coupling.dem.scene", "coupling.dem.casedir"}
 #: The modules of shockmodel that the layers upstream of the model may use (constants and variable tables).
 SHOCKMODEL_LEAVES = {"shockmodel.constants", "shockmodel.variables"}
 

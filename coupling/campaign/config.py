@@ -35,7 +35,7 @@ from pathlib import Path
 
 from coupling.analysis.model_on_dem import ModelSettings
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.scene import Scene, load_scene, scene_from_dict
+from coupling.dem.scene import Scene, carried_to_engine, load_scene, scene_from_dict
 from coupling.fields.convert import Conversion, conversion_from_dict
 from coupling.records import ConfigError, canonical_hash, flatten_keys, from_mapping, load_toml, param
 
@@ -69,8 +69,11 @@ class Case:
         return self.scene.case_id()
 
     def estimated_cost(self) -> float:
-        """Particle-steps of the run (a relative cost, used to start long cases first)."""
+        """Particle-steps of the run (a relative cost, used to start long cases first); 0 on the depth-averaged
+        tier (seconds), which then runs last."""
         s = self.scene
+        if s.numerics.engine == "depth_averaged":
+            return 0.0
         steps = (s.numerics.duration + s.release.settle_time) / s.timestep()
         return s.released_count() * steps
 
@@ -123,15 +126,19 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
 
 
 def _apply(base: dict, point: tuple[tuple[str, object], ...], path: Path) -> dict:
-    data = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    """The base scene with a sweep point's values; a point that sets ``numerics.engine`` moves the base scene to
+    that tier first (:func:`coupling.dem.scene.carried_to_engine`: the keys the tier does not read are dropped)."""
     valid = flatten_keys(base)
+    engine = dict(point).get("numerics.engine")
+    start = carried_to_engine(base, engine) if isinstance(engine, str) else base
+    data = {k: dict(v) if isinstance(v, dict) else v for k, v in start.items()}
     for key, value in point:
         if key not in valid:
             raise ConfigError(f"{path}: sweep over {key!r}, which is not a scene field (see wallimpact scene-keys)")
         *sections, leaf = key.split(".")
         node = data
         for section in sections:
-            node[section] = dict(node[section])
+            node[section] = dict(node.get(section, {}))
             node = node[section]
         node[leaf] = value
     return data
@@ -192,6 +199,11 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
             for packing in range(1, settings.packings + 1):
                 data = _apply(base, point, path)
                 if settings.packings > 1:
+                    if data["numerics"].get("engine") == "depth_averaged":
+                        raise ConfigError(
+                            "campaign.packings must be 1 with a depth-averaged case (numerics.engine = "
+                            "'depth_averaged' is deterministic: it has no packing)"
+                        )
                     data["numerics"] = {**data["numerics"], "seed": packing}
                 try:
                     scene = scene_from_dict(data)

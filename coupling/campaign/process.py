@@ -30,6 +30,9 @@ from coupling.campaign.config import Campaign, Case
 from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import Scene
+from coupling.depthavg.case import case_problem as depth_averaged_problem
+from coupling.depthavg.case import run_case as run_depth_averaged
+from coupling.depthavg.tier import ENGINE_VERSION
 from coupling.fields.convert import Conversion, convert_case, load_compiled_loops, write_fields
 
 log = logging.getLogger(__name__)
@@ -79,7 +82,7 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
         return None
     if status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
         return None
-    problem = case_problem(directory.path, expected_id=case.case_id)
+    problem = _identity_problem(case, directory.path)
     if problem is None and status.get("status") == "success":
         outputs = status.get("outputs") or {}
         required = {directory.RUN, directory.FIELDS, directory.MODEL}
@@ -88,6 +91,13 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
         log.warning("case %s: %s; it will be run again", directory.path, problem)
         return None
     return status
+
+
+def _identity_problem(case: Case, path) -> str | None:
+    """What makes a case folder differ from its case (the tier's own rule), or None."""
+    if case.scene.numerics.engine == "depth_averaged":
+        return depth_averaged_problem(path, case.case_id)
+    return case_problem(path, expected_id=case.case_id)
 
 
 def ensemble(campaign: Campaign) -> Ensemble:
@@ -138,23 +148,28 @@ def process_case(
     started = time.perf_counter()
     version = ""
     try:
-        t = time.perf_counter()
-        if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
-            write_case(case.scene, directory.path, overwrite=True)
-        timings["deck_s"] = time.perf_counter() - t
-        loading = _loading_loops(case.scene, campaign.conversion)
-        result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
-        loading.join(LOADING_WAIT)
-        version = result.liggghts_version
-        timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
-        if not result.ok:
-            return _record(
-                campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version), started, group
-            )
-        t = time.perf_counter()
-        fields = convert_case(directory.path, campaign.conversion)
-        write_fields(fields, directory / directory.FIELDS)
-        timings["convert_s"] = time.perf_counter() - t
+        if case.scene.numerics.engine == "depth_averaged":  # no deck, no LIGGGHTS
+            t = time.perf_counter()
+            fields = run_depth_averaged(case.scene, directory.path, campaign.conversion)
+            version = ENGINE_VERSION
+            timings["depth_averaged_s"] = time.perf_counter() - t
+        else:
+            t = time.perf_counter()
+            if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
+                write_case(case.scene, directory.path, overwrite=True)
+            timings["deck_s"] = time.perf_counter() - t
+            loading = _loading_loops(case.scene, campaign.conversion)
+            result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
+            loading.join(LOADING_WAIT)
+            version = result.liggghts_version
+            timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
+            if not result.ok:
+                outcome = Outcome(case.case_id, result.status, result.reason, timings, version)
+                return _record(campaign, case, outcome, started, group)
+            t = time.perf_counter()
+            fields = convert_case(directory.path, campaign.conversion)
+            write_fields(fields, directory / directory.FIELDS)
+            timings["convert_s"] = time.perf_counter() - t
         t = time.perf_counter()
         model = model_on_dem(fields, case.scene, campaign.model)
         with atomic_output(directory / directory.MODEL) as tmp:

@@ -42,6 +42,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Cells thinner than this share of the batch's reference thickness are dry: no momentum (their mass is kept).
 DRY = 1e-9
@@ -49,7 +50,7 @@ DRY = 1e-9
 MAX_STEPS = 50_000_000
 
 
-def earth_pressure_coefficients(internal_friction_deg: np.ndarray, bed_friction: np.ndarray) -> np.ndarray:
+def earth_pressure_coefficients(internal_friction_deg: ArrayLike, bed_friction: ArrayLike) -> np.ndarray:
     """Savage-Hutter's active and passive earth-pressure coefficients.
 
     ``k_act/pass = 2 (1 -+ sqrt(1 - cos^2(phi) (1 + tan^2(delta)))) / cos^2(phi) - 1``, with ``phi`` the

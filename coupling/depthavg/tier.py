@@ -213,7 +213,7 @@ def fields_dataset(
     }
     ds = xr.Dataset(variables, coords=axes, attrs=attrs)
     measured = {"toe_position": jump_toe(ds).variable}
-    measured |= {name: array.variable for name, array in jump_measures(ds).data_vars.items()}
+    measured |= {str(name): array.variable for name, array in jump_measures(ds).data_vars.items()}
     for window, suffix in ((conversion.window, ""), (None, "_section")):
         upstream = incoming_flow(ds, window, conversion.anchor)
         measured |= {f"{name}{suffix}": array.variable for name, array in upstream.data_vars.items()}
