@@ -44,7 +44,7 @@ def test_fields_exist_and_conserve_mass(smoke):
 
 def test_only_swept_parameters_become_case_coordinates(smoke):
     _, ds = smoke
-    assert json.loads(ds.attrs["swept_coordinates"]) == ["slope_deg"]
+    assert json.loads(ds.attrs["swept_coordinates"]) == ["slope_deg", "engine"]
     assert ds.thermo_time.dims == ("thermo_time",) and ds.kinetic_energy.dims == ("case", "thermo_time")
     assert bool((ds.thermo_time.diff("thermo_time") > 0).all())  # the progress times, not one value per case
 
@@ -77,3 +77,19 @@ def test_incoming_flow_over_any_window_is_recomputed_from_the_fields(smoke):
                     np.testing.assert_allclose(again[name], fields[name + suffix], rtol=1e-12, atol=1e-14)
             wide = incoming_flow(fields, 30.0)
             assert bool(((wide.h1 > 0) >= (fields.h1 > 0)).all())  # a wider window sees flow whenever 15 d50 does
+
+
+def test_the_depth_averaged_cases_ran_without_liggghts(smoke):
+    out, ds = smoke
+    campaign = load_campaign(SMOKE, output=out)
+    tier = [c for c in campaign.cases if c.scene.numerics.engine == "depth_averaged"]
+    assert len(tier) == 2 and sorted(ds.engine.values) == ["dem", "dem", "depth_averaged", "depth_averaged"]
+    for case in tier:
+        folder = campaign.directory(case).path
+        status = json.loads((folder / "status.json").read_text())
+        assert status["status"] == "success" and status["timings"]["depth_averaged_s"] < 60
+        assert not (folder / "in.liggghts").exists() and not (folder / "log.liggghts").exists()
+    for slope in (35.0, 45.0):
+        pair = ds.where(ds.slope_deg == slope, drop=True)
+        assert set(pair.engine.values) == {"dem", "depth_averaged"}
+        assert np.all(pair.dem_peak > 0)  # both tiers load the wall at each slope

@@ -625,11 +625,18 @@ class Scene:
 def foreign_keys(scene: Scene) -> list[str]:
     """The dotted keys that the scene's tier does not read but that are set away from their defaults."""
     data, defaults = flatten_keys(to_mapping(scene)), flatten_keys(to_mapping(_default_scene()))
-    if scene.numerics.engine == "dem":
-        unread = [key for key in data if key.startswith("depth_averaged.")]
-    else:
-        unread = [key for key in data if key.split(".")[0] in DEM_ONLY_SECTIONS or key in DEM_ONLY_KEYS]
-    return [key for key in unread if data[key] != defaults[key]]
+    return [key for key in data if not tier_reads(scene.numerics.engine, key) and data[key] != defaults[key]]
+
+
+def tier_reads(engine: str, key: str) -> bool:
+    """Whether the tier ``engine`` reads the dotted scene key ``key``.
+
+    >>> tier_reads("dem", "depth_averaged.mu_b"), tier_reads("depth_averaged", "contacts.law")
+    (False, False)
+    """
+    if engine == "dem":
+        return not key.startswith("depth_averaged.")
+    return key.split(".")[0] not in DEM_ONLY_SECTIONS and key not in DEM_ONLY_KEYS
 
 
 def _default_scene() -> Scene:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from coupling.dem.scene import tier_reads
 from coupling.records import flatten_keys
 
 
@@ -19,13 +20,20 @@ def swept_parameters(scenes: list[dict]) -> dict[str, list]:
     """
     flat = [flatten_keys(s) for s in scenes]
     keys = sorted({k for f in flat for k in f})
-    differing = [k for k in keys if len({json.dumps(f.get(k), sort_keys=True) for f in flat}) > 1]
+    differing = [k for k in keys if len(_read_values(flat, k)) > 1]
     leaves = [k.rsplit(".", 1)[-1] for k in differing]
     out = {}
     for key, leaf in zip(differing, leaves):
         name = leaf if leaves.count(leaf) == 1 else key.replace(".", "_")
         out[name] = [f.get(key) for f in flat]
     return out
+
+
+def _read_values(flat: list[dict], key: str) -> set[str]:
+    """The distinct values of ``key`` among the scenes whose tier reads it (a key of one tier, such as a contact's
+    friction, is not swept by a campaign that also runs the other tier)."""
+    engines = [f.get("numerics.engine", "dem") for f in flat]
+    return {json.dumps(f.get(key), sort_keys=True) for f, e in zip(flat, engines) if tier_reads(e, key)}
 
 
 def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
