@@ -278,3 +278,19 @@ def test_savage_hutter_coefficients():
     assert k_act == pytest.approx(2 * (1 - root) / math.cos(phi) ** 2 - 1, rel=1e-12)
     assert k_pass == pytest.approx(2 * (1 + root) / math.cos(phi) ** 2 - 1, rel=1e-12)
     assert k_act < 1 < k_pass
+
+
+def test_a_savage_hutter_dam_break_spreads_with_the_active_coefficient():
+    # the dam break stretches everywhere (d_x u >= 0): Mangeney's solution with k = k_act, not with k_pass
+    k_act, k_pass = earth_pressure_coefficients(35.0, 0.4)
+    x = cell_centres(4.0, 400)
+    start = np.where(x < 2.0, 0.1, 0.0)[None]
+    b = batch(400, duration=0.5, frame_interval=0.5, k_active=k_act, k_passive=k_pass)
+    h = run(b, start, np.zeros_like(start)).h[0, -1]
+    a = G * (math.sin(math.radians(30.0)) - 0.4 * math.cos(math.radians(30.0)))
+    moving = x - 2.0 - 0.5 * a * 0.25 > -1.0
+    errors = {}
+    for k in (k_act, k_pass):
+        exact, _ = dam_break_exact(x, 0.5, 30.0, 0.4, 0.1, 2.0, k=k)
+        errors[k] = np.abs(h - exact)[moving].sum() / exact[moving].sum()
+    assert errors[k_act] < 0.02 < errors[k_pass]

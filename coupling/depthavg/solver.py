@@ -29,8 +29,8 @@ downslope),
   face: depth-integrated pressure plus the momentum flux that the wall
   removes.  The upper end is a wall too, or a uniform inflow (for tests).
 * **Earth pressure**: a constant ``k``, or Savage-Hutter's active and passive
-  coefficients (``k_act`` where the flow stretches, ``d_x u >= 0``, ``k_pass``
-  where it is compressed).
+  coefficients (``k_act`` where the flow stretches, ``d_x u >= 0`` between wet
+  cells, ``k_pass`` where it is compressed).
 
 Every array has a leading batch axis (one row per scene); each scene keeps
 its own clock and time step, so a batch of scenes runs in one loop of numpy
@@ -137,13 +137,22 @@ def _velocity(h: np.ndarray, m: np.ndarray, dry: np.ndarray) -> np.ndarray:
     return np.divide(m, h, out=np.zeros_like(m), where=h > dry)
 
 
-def _earth_pressure(batch: Batch, u: np.ndarray, u_left: np.ndarray) -> np.ndarray:
-    """k per cell: active where the flow stretches (d_x u >= 0, centred difference), passive where compressed."""
+def _earth_pressure(batch: Batch, u: np.ndarray, u_left: np.ndarray, wet: np.ndarray) -> np.ndarray:
+    """k per cell: active where the flow stretches (``d_x u >= 0``), passive where it is compressed.
+
+    ``d_x u`` is taken between wet cells only (one-sided at a front: a dry neighbour has no velocity), and a
+    difference within 1e-9 of the run's fastest speed counts as none (a uniform layer is not compressed by
+    round-off).
+    """
     k_act, k_pass = batch.column("k_active"), batch.column("k_passive")
     if np.array_equal(k_act, k_pass):
         return np.broadcast_to(k_act, u.shape)
     padded = np.concatenate([u_left, u, -u[:, -1:]], axis=1)
-    return np.where(padded[:, 2:] - padded[:, :-2] >= 0.0, k_act, k_pass)
+    wet_padded = np.concatenate([np.ones_like(wet[:, :1]), wet, np.ones_like(wet[:, :1])], axis=1)
+    right = np.where(wet_padded[:, 2:], padded[:, 2:] - u, 0.0)
+    left = np.where(wet_padded[:, :-2], u - padded[:, :-2], 0.0)
+    tolerance = 1e-9 * np.abs(padded).max(axis=1, keepdims=True)
+    return np.where(right + left >= -tolerance, k_act, k_pass)
 
 
 def hll_fluxes(
@@ -253,7 +262,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
         next_force = (sample[:, None] + 1) * force_dt
         u = _velocity(h, m, dry)
         u_ghost = np.where(inflow, batch.column("inflow_u"), -u[:, :1])
-        k = _earth_pressure(batch, u, u_ghost)
+        k = _earth_pressure(batch, u, u_ghost, h > dry)
         left = (np.where(inflow, in_h, h[:, :1]), np.where(inflow, in_m, -m[:, :1]), k[:, :1])
         mass_flux, momentum_flux, fastest = hll_fluxes(h, m, k, g_cos, left, dry)
         stable = np.where(fastest > 0, cfl * dx / np.where(fastest > 0, fastest, 1.0), np.inf)

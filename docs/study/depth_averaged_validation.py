@@ -1,0 +1,111 @@
+"""Print the validation table of docs/study/depth_averaged.md: the depth-averaged tier against the DEM slope study.
+
+Reads ``results/slopes/campaign.nc`` (7 slopes x 3 packings, read only), moves each
+case's scene to the depth-averaged tier (:func:`coupling.dem.scene.carried_to_engine`)
+and runs it with two bed frictions: mu_b = 0.4, the DEM's particle-bed friction
+(calibrated on nothing), and mu_b fitted to the DEM's mean residual wall force at
+40 degrees alone (bisection, one slope), then transferred to the other six.  Every
+quantity is measured with the same rule on both tiers: the wall-force measures of
+:func:`coupling.analysis.measures.force_measures` (peak of the 0.05 s running mean,
+surge mean, impulse, residual; the first contact is the front's arrival at the
+wall), and ``h1``, ``u1`` averaged over the frames where the incoming window
+carries flow.  A tier value is "in" when it lies in the DEM's 95 % interval over
+its packings (t = 4.303 for 3 packings).
+
+Usage: ``python docs/study/depth_averaged_validation.py [results/slopes/campaign.nc]``
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from coupling.analysis.measures import force_measures
+from coupling.dem.scene import carried_to_engine, scene_from_dict
+from coupling.depthavg.tier import simulate
+
+CAMPAIGN = Path(__file__).resolve().parents[3] / "results" / "slopes" / "campaign.nc"
+MEASURES = ("contact_time", "peak_running_mean", "surge_mean", "impulse", "residual")
+T_95 = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776}
+
+
+def tier_scenes(ds: xr.Dataset, mu_b: float) -> list:
+    """The campaign's cases on the depth-averaged tier with bed friction ``mu_b``."""
+    scenes = []
+    for i in range(ds.sizes["case"]):
+        scene = json.loads(str(ds.scene.isel(case=i, packing=0).values))
+        data = carried_to_engine(scene, "depth_averaged")
+        data["depth_averaged"] = {"mu_b": mu_b}
+        scenes.append(scene_from_dict(data))
+    return scenes
+
+
+def incoming(h1: xr.DataArray, u1: xr.DataArray) -> tuple[float, float]:
+    """Mean h1 and u1 over the frames where the incoming window carries flow."""
+    carried = (h1 > 0) & np.isfinite(u1)
+    return float(h1.where(carried).mean()), float(u1.where(carried).mean())
+
+
+def tier_values(fields: xr.Dataset) -> dict[str, float]:
+    m = force_measures(fields.force_wall, dim="force_time")
+    out = {name: float(m[name]) for name in MEASURES}
+    out["h1"], out["u1"] = incoming(fields.h1, fields.u1)
+    return out
+
+
+def dem_values(ds: xr.Dataset, i: int) -> dict[str, np.ndarray]:
+    one = ds.isel(case=i)
+    out = {name: one[f"dem_{name}"].values for name in MEASURES}
+    pairs = [incoming(one.h1.isel(packing=p), one.u1.isel(packing=p)) for p in range(ds.sizes["packing"])]
+    out["h1"], out["u1"] = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+    return out
+
+
+def fit_mu(ds: xr.Dataset, case: int) -> float:
+    """mu_b whose residual wall force matches the DEM's mean at one case (bisection; the residual falls with mu_b)."""
+    target = float(np.nanmean(ds.dem_residual.isel(case=case)))
+    low, high = 0.0, 1.5
+    for _ in range(12):
+        mid = 0.5 * (low + high)
+        fields = simulate([tier_scenes(ds.isel(case=[case]), mid)[0]])[0]
+        low, high = (mid, high) if tier_values(fields)["residual"] > target else (low, mid)
+    return 0.5 * (low + high)
+
+
+def main() -> None:
+    path = Path(sys.argv[1]) if len(sys.argv) > 1 else CAMPAIGN
+    with xr.open_dataset(path) as ds:
+        ds = ds.load()
+    slopes = ds.slope_deg.values
+    fit_case = int(np.argmin(np.abs(slopes - 40.0)))
+    fitted = fit_mu(ds, fit_case)
+    print(f"mu_b fitted to the DEM's mean residual at {slopes[fit_case]:g} degrees: {fitted:.4f}\n")
+    packings = ds.sizes["packing"]
+    header = "| mu_b | slope | " + " | ".join(f"{n}: tier / DEM mean +- 95 %" for n in (*MEASURES, "h1", "u1")) + " |"
+    print(header)
+    print("|" + "---|" * (2 + len(MEASURES) + 2))
+    inside: dict[str, list[int]] = {}
+    for label, mu in (("0.4 (DEM bed)", 0.4), (f"{fitted:.3f} (fit, 40 deg)", fitted)):
+        runs = simulate(tier_scenes(ds, mu))
+        for i, fields in enumerate(runs):
+            tier, dem = tier_values(fields), dem_values(ds, i)
+            cells = []
+            for name in (*MEASURES, "h1", "u1"):
+                values = dem[name][np.isfinite(dem[name])]
+                mean = values.mean()
+                half = T_95[values.size] * values.std(ddof=1) / np.sqrt(values.size) if values.size > 1 else np.nan
+                ok = abs(tier[name] - mean) <= half
+                inside.setdefault(f"{label} {name}", []).append(int(ok))
+                cells.append(f"{tier[name]:.3g} / {mean:.3g} +- {half:.2g}{' in' if ok else ''}")
+            print(f"| {label} | {slopes[i]:g} | " + " | ".join(cells) + " |")
+    print(f"\nIn the DEM's 95 % interval over {packings} packings (of {len(slopes)} slopes):\n")
+    for key, flags in inside.items():
+        print(f"- {key}: {sum(flags)}")
+
+
+if __name__ == "__main__":
+    main()
