@@ -247,6 +247,7 @@ def test_a_neutral_field_at_its_default_keeps_the_identity_of_cases_made_before_
     before = to_mapping(scene)
     del before["outputs"]["stress"]  # the mapping of the scene before these fields were added
     del before["contacts"]["law"], before["contacts"]["stiffness_ratio"]
+    del before["numerics"]["engine"], before["depth_averaged"]  # the depth-averaged tier's, all neutral
     assert scene.case_id() == canonical_hash(before)
     assert scene.replace(outputs={"stress": True}).case_id() != scene.case_id()
     assert scene.replace(contacts={"law": "linear", "stiffness_ratio": 0.5}).case_id() != scene.case_id()

@@ -2,9 +2,11 @@
 
 Reads ``results/slopes/campaign.nc`` (7 slopes x 3 packings, read only), moves each
 case's scene to the depth-averaged tier (:func:`coupling.dem.scene.carried_to_engine`)
-and runs it with two bed frictions: mu_b = 0.4, the DEM's particle-bed friction
-(calibrated on nothing), and mu_b fitted to the DEM's mean residual wall force at
-40 degrees alone (bisection, one slope), then transferred to the other six.  Every
+and runs it twice: a priori (mu_b = 0.4, the DEM's particle-bed friction, and the
+tier's default volume fraction 0.6: calibrated on nothing), and calibrated on the
+40 degree DEM alone (the volume fraction: the DEM's mean phi1 over its incoming
+window; mu_b: bisection to the DEM's mean impulse on the wall), then transferred
+to the other six slopes.  Every
 quantity is measured with the same rule on both tiers: the wall-force measures of
 :func:`coupling.analysis.measures.force_measures` (peak of the 0.05 s running mean,
 surge mean, impulse, residual; the first contact is the front's arrival at the
@@ -33,13 +35,13 @@ MEASURES = ("contact_time", "peak_running_mean", "surge_mean", "impulse", "resid
 T_95 = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776}
 
 
-def tier_scenes(ds: xr.Dataset, mu_b: float) -> list:
-    """The campaign's cases on the depth-averaged tier with bed friction ``mu_b``."""
+def tier_scenes(ds: xr.Dataset, mu_b: float, phi: float) -> list:
+    """The campaign's cases on the depth-averaged tier with bed friction ``mu_b`` and volume fraction ``phi``."""
     scenes = []
     for i in range(ds.sizes["case"]):
         scene = json.loads(str(ds.scene.isel(case=i, packing=0).values))
         data = carried_to_engine(scene, "depth_averaged")
-        data["depth_averaged"] = {"mu_b": mu_b}
+        data["depth_averaged"] = {"mu_b": mu_b, "volume_fraction": phi}
         scenes.append(scene_from_dict(data))
     return scenes
 
@@ -65,14 +67,14 @@ def dem_values(ds: xr.Dataset, i: int) -> dict[str, np.ndarray]:
     return out
 
 
-def fit_mu(ds: xr.Dataset, case: int) -> float:
-    """mu_b whose residual wall force matches the DEM's mean at one case (bisection; the residual falls with mu_b)."""
-    target = float(np.nanmean(ds.dem_residual.isel(case=case)))
+def fit_mu(ds: xr.Dataset, case: int, phi: float) -> float:
+    """mu_b whose impulse on the wall matches the DEM's mean at one case (bisection: the impulse falls with mu_b)."""
+    target = float(np.nanmean(ds.dem_impulse.isel(case=case)))
     low, high = 0.0, 1.5
     for _ in range(12):
         mid = 0.5 * (low + high)
-        fields = simulate([tier_scenes(ds.isel(case=[case]), mid)[0]])[0]
-        low, high = (mid, high) if tier_values(fields)["residual"] > target else (low, mid)
+        fields = simulate(tier_scenes(ds.isel(case=[case]), mid, phi))[0]
+        low, high = (mid, high) if tier_values(fields)["impulse"] > target else (low, mid)
     return 0.5 * (low + high)
 
 
@@ -82,15 +84,19 @@ def main() -> None:
         ds = ds.load()
     slopes = ds.slope_deg.values
     fit_case = int(np.argmin(np.abs(slopes - 40.0)))
-    fitted = fit_mu(ds, fit_case)
-    print(f"mu_b fitted to the DEM's mean residual at {slopes[fit_case]:g} degrees: {fitted:.4f}\n")
+    one = ds.isel(case=fit_case)
+    phi = float(one.phi1.where(one.h1 > 0).mean())
+    fitted = fit_mu(ds, fit_case, phi)
+    print(
+        f"calibrated at {slopes[fit_case]:g} degrees: volume fraction {phi:.4f} (DEM phi1), mu_b {fitted:.4f} (impulse)\n"
+    )
     packings = ds.sizes["packing"]
-    header = "| mu_b | slope | " + " | ".join(f"{n}: tier / DEM mean +- 95 %" for n in (*MEASURES, "h1", "u1")) + " |"
+    header = "| tier | slope | " + " | ".join(f"{n}: tier / DEM mean +- 95 %" for n in (*MEASURES, "h1", "u1")) + " |"
     print(header)
     print("|" + "---|" * (2 + len(MEASURES) + 2))
     inside: dict[str, list[int]] = {}
-    for label, mu in (("0.4 (DEM bed)", 0.4), (f"{fitted:.3f} (fit, 40 deg)", fitted)):
-        runs = simulate(tier_scenes(ds, mu))
+    for label, mu, volume in (("a priori", 0.4, 0.6), ("calibrated at 40", fitted, phi)):
+        runs = simulate(tier_scenes(ds, mu, volume))
         for i, fields in enumerate(runs):
             tier, dem = tier_values(fields), dem_values(ds, i)
             cells = []
