@@ -88,7 +88,8 @@ def main() -> None:
     phi = float(one.phi1.where(one.h1 > 0).mean())
     fitted = fit_mu(ds, fit_case, phi)
     print(
-        f"calibrated at {slopes[fit_case]:g} degrees: volume fraction {phi:.4f} (DEM phi1), mu_b {fitted:.4f} (impulse)\n"
+        f"calibrated at {slopes[fit_case]:g} degrees: volume fraction {phi:.4f} (DEM phi1), "
+        f"mu_b {fitted:.4f} (impulse)\n"
     )
     packings = ds.sizes["packing"]
     header = "| tier | slope | " + " | ".join(f"{n}: tier / DEM mean +- 95 %" for n in (*MEASURES, "h1", "u1")) + " |"
