@@ -36,8 +36,9 @@ def test_fields_exist_and_conserve_mass(smoke):
     for i in range(ds.sizes["case"]):
         one = ds.isel(case=i)
         scene = json.loads(str(one.scene.values))
-        area = float(one.x.diff("x").mean()) * scene["geometry"]["width"]
-        mass = (one.mass_per_area * area).sum("x").dropna("time", how="all")
+        own = one.mass_per_area.dropna("x", how="all").dropna("time", how="all")  # the case's own grid (the tiers'
+        area = float(own.x.diff("x").mean()) * scene["geometry"]["width"]  # cells differ)
+        mass = (own * area).sum("x")
         np.testing.assert_allclose(mass, scene["release"]["mass"], rtol=0.02)  # released within quantisation
         np.testing.assert_allclose(mass, one.total_mass.dropna("time"), rtol=1e-9)
 
@@ -55,7 +56,11 @@ def test_wall_force_has_a_positive_peak_and_the_model_ran_on_the_dem_inflow(smok
         one = ds.isel(case=i)
         slope = math.radians(float(one.slope_deg))
         weight = float(one.total_mass.max()) * GRAVITY * math.sin(slope)
-        assert float(one.dem_peak) > weight  # the impact overshoots the static load
+        if str(one.engine.values) == "dem":
+            assert float(one.dem_peak) > weight  # the impact overshoots the static load
+        else:  # the tier's peak falls short of the DEM's (docs/study/depth_averaged.md), not of what friction leaves
+            mu_b = json.loads(str(one.scene.values))["depth_averaged"]["mu_b"]
+            assert float(one.dem_peak) > weight - float(one.total_mass.max()) * GRAVITY * mu_b * math.cos(slope)
         assert float(one.model_peak) > 0
         assert np.all(np.isfinite(one.model_force_wall.dropna("time")))
         carried = one.h1.dropna("time") > 0
