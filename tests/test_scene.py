@@ -256,11 +256,13 @@ def test_a_neutral_field_at_its_default_keeps_the_identity_of_cases_made_before_
     del before["contacts"]["law"], before["contacts"]["stiffness_ratio"]
     del before["release"]["gate"]
     del before["contacts"]["clump_damping"]
+    del before["numerics"]["engine"], before["depth_averaged"]  # the depth-averaged tier's, all neutral
     assert scene.case_id() == canonical_hash(before)
     # a linear clump scene made before contacts.clump_damping existed keeps its identity at "body"
     dimers = scene.replace(particles={"shape": "dimer"}, contacts={"law": "linear", "stiffness_ratio": 0.25})
     before = to_mapping(dimers)
     del before["outputs"]["stress"], before["release"]["gate"], before["contacts"]["clump_damping"]
+    del before["numerics"]["engine"], before["depth_averaged"]
     assert dimers.case_id() == canonical_hash(before)
     assert dimers.replace(contacts={"clump_damping": "body"}).case_id() == dimers.case_id()
     assert dimers.replace(contacts={"clump_damping": "member"}).case_id() != dimers.case_id()
