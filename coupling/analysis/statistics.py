@@ -1,0 +1,325 @@
+"""The study's statistics: packing means with their 95 % intervals, one rule for "resolved", three-valued verdicts.
+
+A DEM result is one random packing, so every comparison of the study is a
+comparison of packing means over a few packings (often 3).  This module is the
+one home of how such means are compared:
+
+* :func:`mean_interval` (and :func:`summary_interval` from a mean, sd and
+  count): the mean of the finite packings with ``mean +- t s / sqrt(n)``, ``t``
+  the Student quantile at ``n - 1`` degrees of freedom, ``n`` the number of
+  *finite* packings (NaN packings are left out, never counted).  With fewer
+  than two finite packings the interval is NaN.
+* :func:`difference_interval`: the difference of two means of independent
+  packings (Welch: the standard error ``sqrt(s_a^2 / n_a + s_b^2 / n_b)``, ``t``
+  at the Welch-Satterthwaite degrees of freedom).  Paired packings (the same
+  packing scored two ways) are the :func:`mean_interval` of their differences.
+* :func:`ratio_interval`: the ratio of two means by Fieller's theorem (paired
+  packings use the covariance of the pairs), never the mean of per-packing
+  ratios.  Where the denominator's mean is itself not resolved from zero the
+  Fieller set is unbounded and the interval is ``(-inf, inf)``.
+* :func:`statistic_interval`: any statistic of several groups' packing means
+  (a correlation across slopes, for example) by a parametric bootstrap over
+  packings: each group's mean is drawn as ``mean + s / sqrt(n) T_{n-1}``, which
+  reproduces the t interval of a single mean exactly, and the interval is the
+  2.5-97.5 percentile range of the statistic over the draws (seeded: the same
+  data give the same interval).
+* :func:`resolved`: **the one rule** -- an interval resolves a quantity from a
+  reference value (zero by default) when it excludes it.
+* :func:`verdict`: a claim ``low < value < high`` reads **holds** when the
+  whole interval lies inside the claimed range, **fails** when it lies wholly
+  outside, and **undecided** otherwise (or when the interval is NaN);
+  :func:`all_hold` combines claims that must hold together (at every slope).
+* :func:`packings_to_decide`: how many packings would make an undecided
+  interval decide, if the mean and sd stayed as measured.
+
+Every decision is at 95 %: a table of twenty decisions errs about once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+#: The confidence of every interval of the study.
+CONFIDENCE = 0.95
+#: The three verdicts of a claim.
+HOLDS, FAILS, UNDECIDED = "holds", "fails", "undecided"
+#: Draws of the parametric bootstrap of :func:`statistic_interval`.
+DRAWS = 4000
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A packing estimate with its interval: ``value`` in ``[low, high]`` from ``count`` finite packings."""
+
+    value: float
+    low: float
+    high: float
+    count: int
+
+    def as_row(self, name: str) -> dict:
+        """Columns ``name``, ``name_low``, ``name_high`` and ``name_packings`` of a table row."""
+        return {name: self.value, f"{name}_low": self.low, f"{name}_high": self.high, f"{name}_packings": self.count}
+
+
+def finite(values: Iterable[float]) -> np.ndarray:
+    """The finite values of a sequence, as a float array (NaN and infinities left out)."""
+    array = np.asarray(list(values), dtype=float).ravel()
+    return array[np.isfinite(array)]
+
+
+def t_quantile(dof: float, confidence: float = CONFIDENCE) -> float:
+    """The two-sided Student quantile at ``dof`` degrees of freedom (NaN below one degree)."""
+    return float(stats.t.ppf(0.5 + confidence / 2, dof)) if dof >= 1 else math.nan
+
+
+def summary_interval(mean: float, sd: float, count: int, confidence: float = CONFIDENCE) -> Estimate:
+    """The t interval of a packing mean from its mean, sample sd and number of finite packings.
+
+    Parameters
+    ----------
+    mean, sd : float
+        The packing mean and sample sd (ddof = 1).
+    count : int
+        The number of finite packings behind them.
+    confidence : float
+        The interval's confidence.
+
+    Returns
+    -------
+    Estimate
+        ``mean +- t s / sqrt(n)``, t at ``n - 1`` degrees of freedom; NaN bounds with fewer than two packings or
+        a NaN sd.
+    """
+    if count < 2 or not (np.isfinite(mean) and np.isfinite(sd)):
+        return Estimate(float(mean), math.nan, math.nan, int(count))
+    half = t_quantile(count - 1, confidence) * sd / math.sqrt(count)
+    return Estimate(float(mean), float(mean - half), float(mean + half), int(count))
+
+
+def mean_interval(values: Iterable[float], confidence: float = CONFIDENCE) -> Estimate:
+    """The mean of the finite packings with its t interval (:func:`summary_interval`).
+
+    Parameters
+    ----------
+    values : iterable of float
+        One value per packing; NaN packings are left out of the mean and of the count.
+    confidence : float
+        The interval's confidence.
+
+    Returns
+    -------
+    Estimate
+        NaN value without a finite packing; NaN bounds with fewer than two.
+    """
+    x = finite(values)
+    if x.size == 0:
+        return Estimate(math.nan, math.nan, math.nan, 0)
+    sd = float(x.std(ddof=1)) if x.size > 1 else math.nan
+    return summary_interval(float(x.mean()), sd, x.size, confidence)
+
+
+def difference_interval(a: Iterable[float], b: Iterable[float], confidence: float = CONFIDENCE) -> Estimate:
+    """The difference ``mean(a) - mean(b)`` of two independent sets of packings, with Welch's interval.
+
+    Parameters
+    ----------
+    a, b : iterable of float
+        One value per packing of each set (NaN left out).
+    confidence : float
+        The interval's confidence.
+
+    Returns
+    -------
+    Estimate
+        ``count`` is the smaller set's; NaN bounds where either set has fewer than two finite packings.
+    """
+    x, y = finite(a), finite(b)
+    value = float(x.mean() - y.mean()) if x.size and y.size else math.nan
+    count = int(min(x.size, y.size))
+    if count < 2:
+        return Estimate(value, math.nan, math.nan, count)
+    va, vb = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    se = math.sqrt(va + vb)
+    if se == 0:
+        return Estimate(value, value, value, count)
+    dof = (va + vb) ** 2 / (va**2 / (x.size - 1) + vb**2 / (y.size - 1))
+    half = t_quantile(dof, confidence) * se
+    return Estimate(value, value - half, value + half, count)
+
+
+def ratio_interval(
+    numerator: Iterable[float], denominator: Iterable[float], paired: bool = True, confidence: float = CONFIDENCE
+) -> Estimate:
+    """The ratio of two packing means, ``mean(a) / mean(b)``, with Fieller's interval.
+
+    With ``va, vb, c`` the variances and covariance of the two means and ``t`` the
+    Student quantile, the set of ``q`` with ``(a - q b)^2 <= t^2 (va - 2 q c + q^2 vb)``
+    is, where ``g = t^2 vb / b^2 < 1``, the interval
+    ``[q0 - g c / vb +- (t / |b|) sqrt(va - 2 q0 c + q0^2 vb - g (va - c^2 / vb))] / (1 - g)``
+    with ``q0 = a / b``; where ``g >= 1`` (the denominator is not resolved from zero)
+    it is unbounded, returned as ``(-inf, inf)``.
+
+    Parameters
+    ----------
+    numerator, denominator : iterable of float
+        One value per packing.  Paired: the same packings, a packing left out
+        where either value is not finite, ``t`` at ``n - 1`` degrees of freedom.
+        Unpaired: independent packings, ``c = 0`` and ``t`` at the smaller count
+        less one (conservative).
+    paired : bool
+        Whether the values are pairs of the same packings.
+    confidence : float
+        The interval's confidence.
+
+    Returns
+    -------
+    Estimate
+        NaN value where the denominator's mean is zero or missing; NaN bounds with fewer than two packings.
+    """
+    a_raw = np.asarray(list(numerator), dtype=float)
+    b_raw = np.asarray(list(denominator), dtype=float)
+    if paired:
+        if a_raw.shape != b_raw.shape:
+            raise ValueError(f"paired ratio: {a_raw.size} numerator and {b_raw.size} denominator packings")
+        keep = np.isfinite(a_raw) & np.isfinite(b_raw)
+        a, b = a_raw[keep], b_raw[keep]
+    else:
+        a, b = finite(a_raw), finite(b_raw)
+    count = int(min(a.size, b.size))
+    if count == 0 or b.mean() == 0:
+        return Estimate(math.nan, math.nan, math.nan, count)
+    a_bar, b_bar = float(a.mean()), float(b.mean())
+    q0 = a_bar / b_bar
+    if count < 2:
+        return Estimate(q0, math.nan, math.nan, count)
+    va, vb = a.var(ddof=1) / a.size, b.var(ddof=1) / b.size
+    c = float(np.cov(a, b, ddof=1)[0, 1]) / count if paired else 0.0
+    t = t_quantile(count - 1, confidence)
+    g = t * t * vb / (b_bar * b_bar)
+    if g >= 1.0:
+        return Estimate(q0, -math.inf, math.inf, count)
+    shift = g * c / vb if vb > 0 else 0.0
+    inner = va - 2 * q0 * c + q0 * q0 * vb - (g * (va - c * c / vb) if vb > 0 else 0.0)
+    half = t / abs(b_bar) * math.sqrt(max(inner, 0.0))
+    return Estimate(q0, (q0 - shift - half) / (1 - g), (q0 - shift + half) / (1 - g), count)
+
+
+def statistic_interval(
+    means: Iterable[float],
+    sds: Iterable[float],
+    counts: Iterable[int],
+    statistic: Callable[[np.ndarray], np.ndarray],
+    confidence: float = CONFIDENCE,
+    draws: int = DRAWS,
+    seed: int = 0,
+) -> Estimate:
+    """A statistic of several groups' packing means, with a parametric bootstrap interval over packings.
+
+    Parameters
+    ----------
+    means, sds, counts : iterable
+        Per group (a slope, say): the packing mean, sample sd and number of finite packings.
+    statistic : callable
+        Maps an array ``(..., groups)`` of group means to the statistic along the last axis (vectorised).
+    confidence : float
+        The interval's confidence.
+    draws : int
+        Bootstrap draws.
+    seed : int
+        The draws' seed (the interval is reproducible).
+
+    Returns
+    -------
+    Estimate
+        The statistic of the measured means, and the percentile interval of its draws (each group's mean drawn as
+        ``mean + s / sqrt(n) T_{n-1}``); NaN bounds if any group has fewer than two packings or a NaN mean or sd.
+        ``count`` is the smallest group's packing count.
+    """
+    m = np.asarray(list(means), dtype=float)
+    s = np.asarray(list(sds), dtype=float)
+    n = np.asarray(list(counts), dtype=int)
+    value = float(statistic(m))
+    smallest = int(n.min()) if n.size else 0
+    if n.size == 0 or smallest < 2 or not (np.all(np.isfinite(m)) and np.all(np.isfinite(s))):
+        return Estimate(value, math.nan, math.nan, smallest)
+    rng = np.random.default_rng(seed)
+    drawn = m + s / np.sqrt(n) * rng.standard_t(n - 1, size=(draws, m.size))
+    values = np.asarray(statistic(drawn), dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size < draws // 2:  # the statistic is undefined on most draws
+        return Estimate(value, math.nan, math.nan, smallest)
+    tail = 100 * (1 - confidence) / 2
+    low, high = np.percentile(values, [tail, 100 - tail])
+    return Estimate(value, float(low), float(high), smallest)
+
+
+def resolved(estimate: Estimate, reference: float = 0.0) -> bool:
+    """The study's one rule: a quantity is resolved from ``reference`` when its interval excludes it."""
+    return bool(estimate.low > reference or estimate.high < reference)
+
+
+def verdict(estimate: Estimate, low: float = -math.inf, high: float = math.inf) -> str:
+    """Whether the claim ``low < value < high`` holds, fails or is undecided at the estimate's confidence.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The claimed quantity with its interval.
+    low, high : float
+        The claimed range (open).
+
+    Returns
+    -------
+    str
+        :data:`HOLDS` where the whole interval is inside the range, :data:`FAILS` where it is wholly outside, else
+        (or with a NaN bound) :data:`UNDECIDED`.
+    """
+    if math.isnan(estimate.low) or math.isnan(estimate.high):
+        return UNDECIDED
+    if low <= estimate.low and estimate.high <= high:
+        return HOLDS
+    if estimate.high <= low or estimate.low >= high:
+        return FAILS
+    return UNDECIDED
+
+
+def all_hold(verdicts: Iterable[str]) -> str:
+    """Claims that must hold together (at every slope): fails if one fails, holds if all hold, else undecided."""
+    given = list(verdicts)
+    if FAILS in given:
+        return FAILS
+    return HOLDS if given and all(v == HOLDS for v in given) else UNDECIDED
+
+
+def packings_to_decide(estimate: Estimate, sd: float, bound: float, most: int = 1000) -> int | None:
+    """The packing count at which an interval of the measured mean and sd would exclude ``bound``.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The measured mean.
+    sd : float
+        Its packings' sample sd.
+    bound : float
+        The value the interval must exclude (a claim's threshold, or zero).
+    most : int
+        The largest count considered.
+
+    Returns
+    -------
+    int or None
+        The smallest ``n`` with ``t_{n-1} sd / sqrt(n) < |mean - bound|`` (assuming mean and sd stay as measured);
+        None where even ``most`` packings would not, or the mean or sd is not finite.
+    """
+    gap = abs(estimate.value - bound)
+    if not (np.isfinite(gap) and np.isfinite(sd)) or gap == 0:
+        return None
+    for n in range(2, most + 1):
+        if t_quantile(n - 1) * sd / math.sqrt(n) < gap:
+            return n
+    return None
