@@ -135,7 +135,9 @@ def test_the_claims_are_retested_on_the_common_slopes_and_the_report_is_written(
     verdicts = claims_at_fidelity(reference, seed, study=reference)  # the study's column filled
     assert len(verdicts) == 5
     for v in verdicts:
-        assert isinstance(v["seed_holds"], bool) and v["changed"] == (v["seed_holds"] != v["reference_holds"])
+        assert v["seed_holds"] in ("holds", "fails", "undecided") and v["packings"] >= 1
+        decided = "undecided" not in (v["seed_holds"], v["reference_holds"])
+        assert v["changed"] == (decided and v["seed_holds"] != v["reference_holds"])
     assert all(v["study_holds"] is None for v in claims_at_fidelity(reference, seed))
     report = write_fidelity(shapes, tmp / "report", seed=seed, reference=reference)
     text = report.read_text()

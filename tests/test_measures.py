@@ -9,7 +9,6 @@ from coupling.analysis.measures import (
     force_measures,
     on_force_samples,
     over_packings,
-    resolved,
     running_mean,
 )
 from coupling.dem.deck import write_case
@@ -62,7 +61,6 @@ def test_statistics_over_packings():
     assert float(s.peak_ci_low) == pytest.approx(2.5 - half, rel=1e-10)
     single = over_packings(xr.DataArray([3.0], dims="packing", name="peak"))
     assert float(single.peak_mean) == 3.0 and np.isnan(float(single.peak_std))
-    assert resolved(10.0, 1.0, 4, 12.5, 1.0, 4) and not resolved(10.0, 1.0, 4, 11.0, 1.0, 4)
 
 
 def test_time_series_statistics_keep_their_time_axis():

@@ -131,7 +131,8 @@ def test_verdicts_are_three_valued():
 
 def test_packings_to_decide_is_the_count_whose_interval_excludes_the_bound():
     e = summary_interval(0.038, 0.024, 3)
-    n = packings_to_decide(e, 0.024, 0.0)
+    n = packings_to_decide(e, 0.0)
     assert n == 5  # t(4) 0.024 / sqrt 5 = 0.0298 < 0.038 < t(3) 0.024 / 2 = 0.0382
     assert resolved(summary_interval(0.038, 0.024, n)) and not resolved(summary_interval(0.038, 0.024, n - 1))
-    assert packings_to_decide(e, 0.024, 0.038) is None and packings_to_decide(e, math.nan, 0.0) is None
+    assert packings_to_decide(e, 0.038) is None and packings_to_decide(summary_interval(1.0, math.nan, 3), 0.0) is None
+    assert packings_to_decide(e, 0.2) == 3  # already decided: the measured count

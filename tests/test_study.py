@@ -87,7 +87,8 @@ def test_the_report_is_written(campaigns):
     for heading in ("Accuracy against cost", "Model against DEM", "Window sensitivity", "The seed's claims"):
         assert heading in text
     claims = json.loads((tmp / "report" / "slopes.json").read_text())["claims"]
-    assert len(claims) == 5 and all(isinstance(c["holds"], bool) for c in claims)
+    assert len(claims) == 5 and all(c["holds"] in ("holds", "fails", "undecided") for c in claims)
+    assert all(c["packings"] >= 1 for c in claims)
     for name in (
         "fig4_force_histories",
         "fig5_peak_residual",

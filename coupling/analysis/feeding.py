@@ -18,6 +18,7 @@ import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import colours, new_figure, save
+from coupling.analysis.statistics import CLAIM_COLUMNS
 from coupling.analysis.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows, write_table
 from coupling.analysis.study_report import claims
 from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
@@ -210,7 +211,7 @@ def write_feeding(slopes: Ensemble, directory: Path) -> Path:
         "\nThe seed's claims under each reading of the window:\n\n",
         write_table(
             verdicts,
-            [("anchor", "anchor", ""), ("claim", "claim", ""), ("measure", "measure", ""), ("holds", "holds", "")],
+            [("anchor", "anchor", ""), *CLAIM_COLUMNS],
             directory / "feeding_claims.md",
         ),
     ]

@@ -10,6 +10,7 @@ from pathlib import Path
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.fidelity import fidelity_rows
 from coupling.analysis.measures import PEAK_WINDOW
+from coupling.analysis.statistics import UNDECIDED
 from coupling.analysis.study import kernel_rows, ladder_rows, members_by_slope, slope_rows, write_table
 from coupling.analysis.study_report import claims, ladder_figure
 
@@ -60,7 +61,8 @@ CLAIM_COLUMNS = [
     ("reference_holds", "holds", ""),
     ("seed_measure", "seed fidelity", ""),
     ("seed_holds", "holds", ""),
-    ("changed", "verdict changes", ""),
+    ("packings", "packings", "d"),
+    ("changed", "verdict changes (both decided)", ""),
 ]
 
 
@@ -85,7 +87,8 @@ def claims_at_fidelity(reference: Ensemble, seed: Ensemble, study: Ensemble | No
     -------
     list of dict
         Per claim: the reference's measure and verdict (``reference_*``) and the seed
-        fidelity's (``seed_*``) at the slopes both ran, whether the verdict changes
+        fidelity's (``seed_*``) at the slopes both ran (holds / fails / undecided at 95 %), the
+        smaller packing count, whether the verdict changes from one decided verdict to the other
         (``changed``), and ``study_holds`` (None without ``study``).
 
     Raises
@@ -107,7 +110,8 @@ def claims_at_fidelity(reference: Ensemble, seed: Ensemble, study: Ensemble | No
             "reference_holds": r["holds"],
             "seed_measure": s["measure"],
             "seed_holds": s["holds"],
-            "changed": s["holds"] != r["holds"],
+            "packings": min(r["packings"], s["packings"]),
+            "changed": UNDECIDED not in (r["holds"], s["holds"]) and s["holds"] != r["holds"],
         }
         for r, a, s in zip(spheres, studied, faithful)
     ]
@@ -156,7 +160,7 @@ def write_fidelity(
         f"Campaign `{shapes.name}`"
         + (f" and the {base.geometry.slope_deg:g} degree cases of `{seed.name}`" if seed is not None else "")
         + f": {base.geometry.slope_deg:g} degrees, forces per unit width; means over packings, sd over "
-        "packings; differences against the sphere rung, resolved beyond two combined standard errors.\n\n",
+        "packings; differences against the sphere rung, resolved where their 95 % Welch interval excludes zero.\n\n",
         write_table(rows, COLUMNS, directory / "fidelity_rows.md"),
     ]
     figure_rows = rows

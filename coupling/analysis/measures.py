@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from scipy import stats
+
+from coupling.analysis.statistics import t_quantile
 
 #: The measures :func:`force_measures` returns, in order.
 MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual", "contact_time", "settle_time")
@@ -181,7 +182,7 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
         n = da.count(dim)
         mean = da.mean(dim)
         std = da.std(dim, ddof=1).where(n > 1)
-        t = xr.apply_ufunc(lambda k: stats.t.ppf(0.5 + confidence / 2, np.maximum(k - 1, 1)), n)
+        t = xr.apply_ufunc(lambda k: t_quantile(max(int(k) - 1, 1), confidence), n, vectorize=True)
         half = (t * std / np.sqrt(n)).where(n > 1)
         attrs = da.attrs
         out[f"{name}_mean"] = mean.assign_attrs(attrs)
@@ -190,16 +191,6 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
         out[f"{name}_ci_high"] = (mean + half).assign_attrs(attrs | {"long_name": f"{confidence:.0%} CI high, {name}"})
         out["count"] = n
     return xr.Dataset(out)
-
-
-def combined_standard_error(a_std, a_count, b_std, b_count):
-    """Standard error of the difference of two packing means, from their sds and packing counts."""
-    return np.sqrt(a_std**2 / a_count + b_std**2 / b_count)
-
-
-def resolved(a_mean, a_std, a_count, b_mean, b_std, b_count, sigmas: float = 2.0):
-    """Whether two packing means differ by more than ``sigmas`` combined standard errors."""
-    return np.abs(a_mean - b_mean) > sigmas * combined_standard_error(a_std, a_count, b_std, b_count)
 
 
 def align_on_contact(

@@ -14,7 +14,6 @@ slope (the model's rise rate within 30 % of the DEM's).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,17 @@ import numpy as np
 from coupling.analysis.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import colours, new_figure, save
+from coupling.analysis.statistics import CLAIM_COLUMNS as _VERDICT_COLUMNS
+from coupling.analysis.statistics import (
+    UNDECIDED,
+    claim_at_every_slope,
+    claim_row,
+    correlation_interval,
+    interval_text,
+    packings_to_decide,
+    summary_interval,
+    verdict,
+)
 from coupling.analysis.study import write_table
 
 #: Published ranges of the hydrodynamic coefficient quoted beside the fit: (low, high, label, citation).
@@ -48,35 +58,46 @@ def runout_claims(groups: list[dict]) -> list[dict]:
     Returns
     -------
     list of dict
-        ``travel_m, mass_kg, claim, measure, holds``.
+        ``travel_m, mass_kg`` and :func:`coupling.analysis.statistics.claim_row` (holds / fails / undecided at 95 %).
     """
     out = []
     for travel, mass in sorted({(g["travel_m"], g["mass_kg"]) for g in groups}):
         mine = sorted(
             (g for g in groups if (g["travel_m"], g["mass_kg"]) == (travel, mass)), key=lambda g: g["slope_deg"]
         )
-        slopes = np.array([g["slope_deg"] for g in mine])
-        l2 = np.array([g["history_l2"] for g in mine])
-        trend = float(np.corrcoef(slopes, l2)[0, 1]) if len(mine) > 2 else math.nan
-        out.append(
-            {
-                "travel_m": travel,
-                "mass_kg": mass,
-                "claim": "agreement improves with slope",
-                "measure": f"correlation of L2 with slope {trend:+.2f}; L2 "
-                + ", ".join(f"{v:.2f} at {s:g}" for s, v in zip(slopes, l2)),
-                "holds": bool(trend < -0.5),
-            }
+        slopes = [g["slope_deg"] for g in mine]
+        trend = correlation_interval(
+            slopes,
+            [g["history_l2"] for g in mine],
+            [g["history_l2_sd"] for g in mine],
+            [g.get("history_l2_n", g["packings"]) for g in mine],
         )
-        rise = np.array([g["rise_rate_ratio"] for g in mine])
+        holds = verdict(trend, high=-0.5)
         out.append(
-            {
-                "travel_m": travel,
-                "mass_kg": mass,
-                "claim": "the early rise is captured at every slope",
-                "measure": "model / DEM rise rate " + ", ".join(f"{v:.2f} at {s:g}" for s, v in zip(slopes, rise)),
-                "holds": bool(np.all((rise > 0.7) & (rise < 1.3))),
-            }
+            {"travel_m": travel, "mass_kg": mass}
+            | claim_row(
+                "agreement improves with slope",
+                f"correlation of L2 with slope {interval_text(trend)} (95 %, bootstrap over packings); L2 "
+                + ", ".join(f"{g['history_l2']:.2f} at {g['slope_deg']:g}" for g in mine),
+                holds,
+                trend.count,
+                packings_to_decide(trend, -0.5) if holds == UNDECIDED else None,
+            )
+        )
+        rise = [
+            summary_interval(g["rise_rate_ratio"], g["rise_rate_ratio_sd"], g.get("rise_rate_ratio_n", g["packings"]))
+            for g in mine
+        ]
+        out.append(
+            {"travel_m": travel, "mass_kg": mass}
+            | claim_at_every_slope(
+                "the early rise is captured at every slope",
+                "model / DEM rise rate within 0.7-1.3",
+                slopes,
+                rise,
+                0.7,
+                1.3,
+            )
         )
     return out
 
@@ -114,9 +135,7 @@ RUNOUT_COLUMNS = [
 CLAIM_COLUMNS = [
     ("travel_m", "travel m", ".1f"),
     ("mass_kg", "mass kg", ".0f"),
-    ("claim", "claim", ""),
-    ("measure", "measure", ""),
-    ("holds", "holds", ""),
+    *_VERDICT_COLUMNS,
 ]
 DESIGN_COLUMNS = [
     ("campaign", "campaign", ""),

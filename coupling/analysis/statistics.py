@@ -296,15 +296,16 @@ def all_hold(verdicts: Iterable[str]) -> str:
     return HOLDS if given and all(v == HOLDS for v in given) else UNDECIDED
 
 
-def packings_to_decide(estimate: Estimate, sd: float, bound: float, most: int = 1000) -> int | None:
-    """The packing count at which an interval of the measured mean and sd would exclude ``bound``.
+def packings_to_decide(estimate: Estimate, bound: float, most: int = 1000) -> int | None:
+    """The packing count at which the estimate's interval would exclude ``bound``, the spread staying as measured.
+
+    The interval's half-width on the side of ``bound`` scales as ``t_{n-1} / sqrt(n)`` from the measured count
+    (exact for a t interval, the leading behaviour of the bootstrap and Fieller intervals).
 
     Parameters
     ----------
     estimate : Estimate
-        The measured mean.
-    sd : float
-        Its packings' sample sd.
+        The measured estimate with its interval.
     bound : float
         The value the interval must exclude (a claim's threshold, or zero).
     most : int
@@ -313,13 +314,127 @@ def packings_to_decide(estimate: Estimate, sd: float, bound: float, most: int = 
     Returns
     -------
     int or None
-        The smallest ``n`` with ``t_{n-1} sd / sqrt(n) < |mean - bound|`` (assuming mean and sd stay as measured);
-        None where even ``most`` packings would not, or the mean or sd is not finite.
+        The smallest such ``n`` (the measured count where it already excludes it); None where even ``most`` would
+        not, where the value sits on the bound, or where the interval is NaN or unbounded.
     """
-    gap = abs(estimate.value - bound)
-    if not (np.isfinite(gap) and np.isfinite(sd)) or gap == 0:
+    gap = estimate.value - bound
+    half = (estimate.value - estimate.low) if gap > 0 else (estimate.high - estimate.value)
+    if not (np.isfinite(gap) and np.isfinite(half)) or gap == 0 or estimate.count < 2:
         return None
-    for n in range(2, most + 1):
-        if t_quantile(n - 1) * sd / math.sqrt(n) < gap:
+    scale = half / (t_quantile(estimate.count - 1) / math.sqrt(estimate.count))
+    for n in range(estimate.count, most + 1):
+        if t_quantile(n - 1) * scale / math.sqrt(n) < abs(gap):
             return n
     return None
+
+
+def correlation_interval(x: Iterable[float], means: Iterable[float], sds: Iterable[float], counts: Iterable[int]):
+    """Pearson's correlation of group means with ``x`` (a trend across slopes), with its bootstrap interval.
+
+    Parameters
+    ----------
+    x : iterable of float
+        The groups' abscissae (slopes).
+    means, sds, counts : iterable
+        Per group: packing mean, sample sd and number of finite packings (:func:`statistic_interval`).
+
+    Returns
+    -------
+    Estimate
+        NaN with fewer than three groups.
+    """
+    xs = np.asarray(list(x), dtype=float)
+    m = list(means)
+    if xs.size < 3:
+        return Estimate(math.nan, math.nan, math.nan, 0)
+    dx = xs - xs.mean()
+
+    def correlation(values: np.ndarray) -> np.ndarray:
+        dy = values - values.mean(-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (dx * dy).sum(-1) / np.sqrt((dx * dx).sum() * (dy * dy).sum(-1))
+
+    return statistic_interval(m, sds, counts, correlation)
+
+
+def interval_text(estimate: Estimate, fmt: str = "+.2f") -> str:
+    """``value [low, high]`` of an estimate, for a table's measure column (``n/a`` bounds where NaN)."""
+    bounds = "n/a" if math.isnan(estimate.low) else f"[{estimate.low:{fmt}}, {estimate.high:{fmt}}]"
+    return f"{estimate.value:{fmt}} {bounds}"
+
+
+#: The columns of a claims table: every verdict states the packings behind it and, if undecided, how many would decide.
+CLAIM_COLUMNS = [
+    ("claim", "claim", ""),
+    ("measure", "measured here (95 % intervals over packings)", ""),
+    ("holds", "verdict", ""),
+    ("packings", "packings", "d"),
+    ("to_decide", "packings to decide", ""),
+]
+
+
+def claim_row(claim: str, measure: str, verdict_: str, packings: int, to_decide: int | None) -> dict:
+    """One claim's table row: the verdict, the smallest packing count behind it, the count that would decide it.
+
+    Parameters
+    ----------
+    claim, measure : str
+        The claim, and what was measured (with its intervals).
+    verdict_ : str
+        :data:`HOLDS`, :data:`FAILS` or :data:`UNDECIDED`.
+    packings : int
+        The smallest finite packing count behind the verdict.
+    to_decide : int or None
+        :func:`packings_to_decide` (used only where undecided; None: not within 1000 packings).
+
+    Returns
+    -------
+    dict
+        ``claim, measure, holds, packings, to_decide``.
+    """
+    return {
+        "claim": claim,
+        "measure": measure,
+        "holds": verdict_,
+        "packings": packings,
+        "to_decide": "" if verdict_ != UNDECIDED else (str(to_decide) if to_decide else "more than 1000, or never"),
+    }
+
+
+def claim_at_every_slope(
+    claim: str, what: str, slopes: Iterable[float], estimates: list[Estimate], low: float, high: float
+) -> dict:
+    """A claim that must hold at every slope: each slope's interval judged, the verdicts combined by :func:`all_hold`.
+
+    Parameters
+    ----------
+    claim, what : str
+        The claim, and the measured quantity with its claimed range in words.
+    slopes : iterable of float
+        The slopes, in the order of ``estimates``.
+    estimates : list of Estimate
+        The quantity at each slope.
+    low, high : float
+        The claimed range.
+
+    Returns
+    -------
+    dict
+        :func:`claim_row`; ``to_decide`` is the largest count an undecided slope needs.
+    """
+    verdicts = [verdict(e, low, high) for e in estimates]
+    needed = [
+        packings_to_decide(e, low if abs(e.value - low) < abs(e.value - high) else high)
+        for e, v in zip(estimates, verdicts)
+        if v == UNDECIDED
+    ]
+    measure = f"{what}: " + "; ".join(
+        f"{interval_text(e)} at {s:g} ({v})" for s, e, v in zip(slopes, estimates, verdicts)
+    )
+    return claim_row(
+        claim,
+        measure,
+        all_hold(verdicts),
+        min(e.count for e in estimates),
+        None if any(n is None for n in needed) else max(needed, default=None),
+    )

@@ -9,7 +9,7 @@ fed with each window upstream of the bore by
 * :func:`ladder_rows` gives, for every rung of the accuracy ladder, its cost
   and the error of its DEM wall force (per unit width) against the finest rung
   of the same knob, with both packing spreads and whether the difference is
-  resolved (more than two combined standard errors).
+  resolved (its 95 % Welch interval excludes zero, :mod:`coupling.analysis.statistics`).
 * :func:`slope_rows` gives, for every slope, DEM and model peak and residual
   force and the normalised L2 error of the whole history, for the packing
   means, with the spreads.
@@ -33,10 +33,10 @@ from coupling.analysis.measures import (
     first_contact,
     force_measures,
     on_force_samples,
-    resolved,
     running_mean,
 )
 from coupling.analysis.model_on_dem import model_on_dem
+from coupling.analysis.statistics import difference_interval, resolved
 from coupling.fields.convert import convert_case
 from coupling.fields.incoming import incoming_flow, jump_toe
 
@@ -162,8 +162,8 @@ def compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
         ``knob``, ``value``, ``packings``, ``dem_wall_s``, ``core_s`` (DEM CPU and
         conversion, medians over packings); per force measure the signed relative
         ``<measure>_error`` of the packing means, both relative sds
-        (``_spread``, ``_finest_spread``) and ``_resolved`` (two combined
-        standard errors); the model's ``model_peak_running_mean_error`` and
+        (``_spread``, ``_finest_spread``) and ``_resolved`` (the Welch
+        interval of the difference excludes zero); the model's ``model_peak_running_mean_error`` and
         ``model_residual_error``; ``history_l2`` of the mean histories and
         ``history_l2_packing_noise`` between the reference's packings.
     """
@@ -179,9 +179,7 @@ def compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
         row[f"{measure}_error"] = float(a.mean() / b.mean() - 1.0)
         row[f"{measure}_spread"] = float(a.std(ddof=1) / a.mean()) if a.size > 1 else float("nan")
         row[f"{measure}_finest_spread"] = float(b.std(ddof=1) / b.mean()) if b.size > 1 else float("nan")
-        row[f"{measure}_resolved"] = bool(
-            resolved(float(a.mean()), float(a.std(ddof=1)), a.size, float(b.mean()), float(b.std(ddof=1)), b.size)
-        )
+        row[f"{measure}_resolved"] = resolved(difference_interval(a.values, b.values))
     for measure in ("peak_running_mean", "residual"):
         a, b = rung.model_measures[measure], finest.model_measures[measure]
         row[f"model_{measure}_error"] = float(a.mean() / b.mean() - 1.0)
@@ -322,6 +320,7 @@ def slope_rows(
             row["dem_spike"] = float((dem_m["peak"] / dem_m["peak_running_mean"]).mean())
             row["history_l2"] = float(np.mean(l2))
             row["history_l2_sd"] = float(np.std(l2, ddof=1)) if len(l2) > 1 else math.nan
+            row["history_l2_n"] = int(np.isfinite(l2).sum())
             row["model_h2_max"] = float(np.mean([float(m.h2.max()) for m in models]))
             fitted = [json.loads(m.attrs["model_parameters"]) for m in models]
             for name in ("phi_dz", "c_dz", "h_plus", "mu_dz"):
@@ -454,11 +453,13 @@ def packing_means(per_case: list[dict[str, float]]) -> dict[str, float]:
     Returns
     -------
     dict
-        ``{name: mean, f"{name}_sd": sd}`` for every name, in first-seen order.
+        ``{name: mean, f"{name}_sd": sd, f"{name}_n": finite packings}`` for every name, in first-seen order.
     """
     out: dict[str, float] = {}
     for name in dict.fromkeys(n for case in per_case for n in case):
-        out[name], out[f"{name}_sd"] = mean_sd([case.get(name, math.nan) for case in per_case])
+        values = [case.get(name, math.nan) for case in per_case]
+        out[name], out[f"{name}_sd"] = mean_sd(values)
+        out[f"{name}_n"] = int(np.isfinite(values).sum())
     return out
 
 

@@ -13,12 +13,24 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save, value_text
 from coupling.analysis.measures import PEAK_WINDOW, running_mean
+from coupling.analysis.statistics import (
+    CLAIM_COLUMNS,
+    UNDECIDED,
+    claim_at_every_slope,
+    claim_row,
+    correlation_interval,
+    interval_text,
+    mean_interval,
+    packings_to_decide,
+    verdict,
+)
 from coupling.analysis.study import (
     SEED_WINDOW,
     TOLERANCE,
     cheapest_within,
     combined_check,
     kernel_rows,
+    l2_error,
     ladder_rows,
     rise_rates,
     rise_window,
@@ -182,68 +194,84 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
 
 
 def claims(rows: list[dict], series: dict) -> list[dict]:
-    """The seed's claims (field notes, section 2) checked against the slope study."""
+    """The seed's claims (field notes, section 2) checked against the slope study at 95 % over packings.
+
+    Each claim reads holds, fails or undecided (:func:`coupling.analysis.statistics.verdict`): the trend with slope
+    by the bootstrap interval of the correlation of the packing-mean L2 errors with slope, the per-slope claims by
+    each slope's t interval over its packings (paired where both scores are of the same packing), combined over
+    the slopes by :func:`coupling.analysis.statistics.all_hold`.  ``packings`` is the smallest finite packing count
+    behind a verdict; ``to_decide`` the count that would decide an undecided one (spread as measured).
+    """
     main = sorted((r for r in rows if r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"])
-    slopes = np.array([r["slope_deg"] for r in main])
-    l2 = np.array([r["history_l2"] for r in main])
-    trend = float(np.corrcoef(slopes, l2)[0, 1]) if len(main) > 2 else math.nan
-    out = [
-        {
-            "claim": "agreement improves with slope (best at the steepest)",
-            "measure": f"correlation of the L2 error with slope: {trend:+.2f}; L2 error {l2[0]:.2f} at "
-            f"{slopes[0]:g} deg, {l2[-1]:.2f} at {slopes[-1]:g} deg",
-            "holds": bool(trend < -0.5),
-        }
-    ]
-    rise, runup = [], []
+    slopes = [r["slope_deg"] for r in main]
+    per_slope: dict[str, list[list[float]]] = {"rise": [], "runup_under": [], "runup_rate": [], "section": []}
     for slope in slopes:
         s = series[slope]
-        for dem, model, h_dz in zip(s["dem"], s["models"][SEED_WINDOW], s["runup"]):
+        rise, under, rate, section = [], [], [], []
+        for dem, model, single, h_dz in zip(s["dem"], s["models"][SEED_WINDOW], s["models"][None], s["runup"]):
             smooth = running_mean(dem, "force_time", PEAK_WINDOW)
             t0, t_peak = rise_window(dem)
             rise.append(
                 rise_rates(model.time, model.force_wall, t0, t_peak) / rise_rates(smooth.force_time, smooth, t0, t_peak)
             )
-            rate_model = rise_rates(model.time, model.h2, t0, t_peak)
-            rate_dem = rise_rates(h_dz.time, h_dz, t0, t_peak)
-            runup.append((float(model.h2.max()) < float(h_dz.max()), rate_model / rate_dem))
-    rises = np.array(rise)
-    out.append(
-        {
-            "claim": "the early rise of F(t) is captured at every slope",
-            "measure": f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's "
-            f"{PEAK_WINDOW:g} s running mean): median {np.nanmedian(rises):.2f}, "
-            f"range {np.nanmin(rises):.2f}-{np.nanmax(rises):.2f}",
-            "holds": bool(np.nanmin(rises) > 0.7 and np.nanmax(rises) < 1.3),
-        }
+            under.append(float(h_dz.max()) - float(model.h2.max()))
+            rate.append(rise_rates(model.time, model.h2, t0, t_peak) / rise_rates(h_dz.time, h_dz, t0, t_peak))
+            section.append(
+                l2_error(single.force_wall.rename(time="force_time"), dem)
+                - l2_error(model.force_wall.rename(time="force_time"), dem)
+            )
+        for key, values in zip(per_slope, (rise, under, rate, section)):
+            per_slope[key].append(values)
+    trend = correlation_interval(
+        slopes,
+        [r["history_l2"] for r in main],
+        [r["history_l2_sd"] for r in main],
+        [r.get("history_l2_n", r["packings"]) for r in main],
     )
-    under = np.mean([u for u, _ in runup])
-    ratio = np.array([r for _, r in runup])
-    out.append(
-        {
-            "claim": "h2 underestimates the run-up h_dz",
-            "measure": f"max h2 < max h_dz in {100 * under:.0f} % of the runs",
-            "holds": bool(under == 1.0),
-        }
-    )
-    out.append(
-        {
-            "claim": "dh2/dt and dh_dz/dt are alike during the rise",
-            "measure": f"ratio of the rise rates: median {np.nanmedian(ratio):.2f}, "
-            f"range {np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f}",
-            "holds": bool(0.7 < np.nanmedian(ratio) < 1.3),
-        }
-    )
-    section = {r["slope_deg"]: r["history_l2"] for r in rows if r["window_d50"] == "section"}
-    worse = [section[r["slope_deg"]] > r["history_l2"] for r in main]
-    out.append(
-        {
-            "claim": "a single section just upstream of the bore does not work; the 15 d50 average does",
-            "measure": f"single-section L2 error above the 15 d50 one at {sum(worse)} of {len(worse)} slopes "
-            f"(median {np.median(list(section.values())):.2f} against {np.median(l2):.2f})",
-            "holds": bool(all(worse)),
-        }
-    )
+    trend_verdict = verdict(trend, high=-0.5)
+    out = [
+        claim_row(
+            "agreement improves with slope (best at the steepest)",
+            f"correlation of the packing-mean L2 error with slope: {interval_text(trend)} (95 %, bootstrap over "
+            "packings); L2 " + ", ".join(f"{r['history_l2']:.2f} at {r['slope_deg']:g}" for r in main),
+            trend_verdict,
+            trend.count,
+            packings_to_decide(trend, -0.5) if trend_verdict == UNDECIDED else None,
+        ),
+        claim_at_every_slope(
+            "the early rise of F(t) is captured at every slope",
+            f"model / DEM rise rate (least-squares slopes from contact to the peak of the DEM's {PEAK_WINDOW:g} s "
+            "running mean) within 0.7-1.3",
+            slopes,
+            [mean_interval(v) for v in per_slope["rise"]],
+            0.7,
+            1.3,
+        ),
+        claim_at_every_slope(
+            "h2 underestimates the run-up h_dz",
+            "max h_dz - max h2 (m) above 0",
+            slopes,
+            [mean_interval(v) for v in per_slope["runup_under"]],
+            0.0,
+            math.inf,
+        ),
+        claim_at_every_slope(
+            "dh2/dt and dh_dz/dt are alike during the rise",
+            "ratio of the rise rates within 0.7-1.3",
+            slopes,
+            [mean_interval(v) for v in per_slope["runup_rate"]],
+            0.7,
+            1.3,
+        ),
+        claim_at_every_slope(
+            "a single section just upstream of the bore does not work; the 15 d50 average does",
+            "single-section L2 error less the 15 d50 one above 0",
+            slopes,
+            [mean_interval(v) for v in per_slope["section"]],
+            0.0,
+            math.inf,
+        ),
+    ]
     return out
 
 
@@ -399,7 +427,7 @@ def write_study(
         parts.append(
             write_table(
                 checked,
-                [("claim", "claim", ""), ("measure", "measured here", ""), ("holds", "holds", "")],
+                CLAIM_COLUMNS,
                 directory / "claims.md",
             )
         )
