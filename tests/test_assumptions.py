@@ -28,7 +28,8 @@ def test_undefined_frames_take_the_seeds_value_and_measured_ones_are_clipped_to_
     np.testing.assert_array_equal(jump["k2"], [1.4, 1.0, 1e-3, 1.1])
     np.testing.assert_array_equal(jump["jump_length"], [0.0, 0.0, 0.15, 0.2])
     np.testing.assert_array_equal(jump["phi_jump"], [0.6, 0.55, 0.6, 0.5])  # never denser than the dead zone
-    assert [int(filled[name].sum()) for name in ("beta1", "k1", "k2", "jump_length")] == [1, 1, 1, 1]
+    # the jump length: NaN, and 0.0 where no jump was found, are both filled
+    assert [int(filled[name].sum()) for name in ("beta1", "k1", "k2", "jump_length")] == [1, 1, 1, 2]
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
@@ -44,3 +45,63 @@ def test_a_variant_the_fields_cannot_measure_is_skipped():
     assert variant_jump("k1_k2", without_stress, phi_dz=0.6) is None
     assert variant_jump("all", without_stress, phi_dz=0.6) is None
     assert variant_jump("seed", without_stress, phi_dz=0.6) == ({}, {})
+
+
+def scored(errors):
+    """Per-packing scores of each variant from its common-base peak errors (the other scores irrelevant here)."""
+    packings = len(next(iter(errors.values())))
+    return [
+        {
+            variant: {
+                "peak_error": e[i],
+                "peak_common_error": e[i],
+                "history_l2": 0.1,
+                "rise_rate_ratio": 1.0,
+                "filled_frames": 0,
+                "rise_frames": 10,
+            }
+            for variant, e in errors.items()
+        }
+        for i in range(packings)
+    ]
+
+
+def decompose(monkeypatch, errors):
+    """:func:`assumption_rows` on synthetic per-packing scores of one slope (no case files read)."""
+    import coupling.analysis.assumptions as assumptions
+
+    per_case = scored(errors)
+    monkeypatch.setattr(assumptions, "members_by_slope", lambda _: {30.0: list(range(len(per_case)))})
+    monkeypatch.setattr(assumptions, "_case_scores", lambda case, *_: per_case[case])
+    return {row["variant"]: row for row in assumptions.assumption_rows(None, anchor="dead_zone")}
+
+
+def test_a_variant_that_widens_a_resolved_gap_is_judged_by_its_own_interval(monkeypatch):
+    # the issue's beta1 at 30 degrees: -0.154 to -0.162, a tight spread: the gap is resolved, beta1 does not close it
+    seed = [-0.150, -0.154, -0.158]
+    rows = decompose(monkeypatch, {"seed": seed, "beta1": [e - 0.008 for e in seed], "jump_length": [0.0] * 3})
+    assert rows["beta1"]["closes"] == "fails" and rows["beta1"]["gap_closed"] == pytest.approx(-0.008 / 0.154)
+    assert rows["jump_length"]["closes"] == "holds"  # closed exactly, in every packing
+
+
+def test_no_share_is_claimed_where_the_seeds_gap_is_within_its_t_interval(monkeypatch):
+    # mean 0.038, sd 0.024 over 3 packings: 2.74 standard errors, inside t(2) = 4.30
+    seed = [0.038 - 0.024, 0.038, 0.038 + 0.024]
+    rows = decompose(monkeypatch, {"seed": seed, "k1_k2": [e - 0.03 for e in seed]})
+    assert rows["k1_k2"]["gap_closed"] == "" and rows["k1_k2"]["closes"] == ""
+    assert rows["k1_k2"]["seed_gap_resolved"] is False
+
+
+def test_the_share_is_the_ratio_of_packing_means_not_the_mean_of_per_packing_ratios(monkeypatch):
+    seed = np.array([-0.2, -0.21, -0.19, -0.2, -0.22, -0.005])  # one packing's seed error near zero
+    gain = np.array([0.1, 0.1, 0.1, 0.1, 0.1, 0.05])
+    rows = decompose(monkeypatch, {"seed": list(seed), "k1_k2": list(seed + gain)})
+    assert rows["k1_k2"]["gap_closed"] == pytest.approx(gain.mean() / -seed.mean())  # 0.54, not 2.08
+    assert rows["k1_k2"]["gap_closed_low"] < rows["k1_k2"]["gap_closed"] < rows["k1_k2"]["gap_closed_high"]
+
+
+def test_frames_where_no_jump_was_found_count_as_filled():
+    measured = {"jump_length": series([0.0, 0.0, 0.0, 0.0, 0.12]), "phi_jump": series([0.0, 0.0, 0.0, 0.0, 0.5])}
+    jump, filled = variant_jump("jump_length", measured, phi_dz=0.61)
+    assert int(filled["jump_length"].sum()) == 4
+    np.testing.assert_array_equal(jump["jump_length"], [0.0, 0.0, 0.0, 0.0, 0.12])

@@ -18,7 +18,8 @@ them together (:data:`VARIANTS`):
   jump is the dead zone's ``mu_dz``.
 
 **Neutral fill.**  Where a measurement is undefined in a frame (no flow in the
-window, no jump found, a stress ratio without normal stress) the frame takes
+window, no jump found -- :func:`coupling.fields.incoming.jump_measures` gives a
+zero length there --, a stress ratio without normal stress) the frame takes
 the neutral value (1, or a zero length): the variant then equals the seed's
 model there.  The number of frames of the rise in which any of the variant's
 parameters was filled is reported.
@@ -32,13 +33,20 @@ score), the history L2 error and the ratio of the model's rise rate to the
 DEM's (least-squares slopes of the force over the DEM's rise).  Means and
 sample sds over packings.
 
-**Decomposition.**  The share of the seed's common-base peak gap that a
-variant closes is ``(e_variant - e_seed) / (0 - e_seed)``, per packing: 1
-closes it, 0 changes nothing, negative widens it, and above 2 the variant
-overshoots by more than the seed fell short; ``interaction`` is the share of
-all together minus the sum of the single shares.  Where the seed's packing
-mean is within two standard errors of zero there is no gap to decompose and
-the shares are not claimed (``gap_resolved`` is false).
+**Decomposition** (statistics: :mod:`coupling.analysis.statistics`, 95 %).
+The share of the seed's common-base peak gap that a variant closes is the
+ratio of packing means ``mean(e_seed - e_variant) / mean(e_seed)`` with its
+paired Fieller interval (never the mean of per-packing ratios, unstable where
+one packing's seed error is near zero): 1 closes it, 0 changes nothing,
+negative widens it, above 2 the variant overshoots by more than the seed fell
+short.  ``interaction`` is the share of all together less the sum of the
+single shares, the same ratio of means.  The seed's gap is resolved where the
+t interval of its packing-mean error excludes zero; elsewhere there is no gap
+to decompose and neither share nor verdict is given.  Each variant's own
+verdict, ``closes``: **holds** where its share's interval contains 1 and
+excludes 0, **fails** where it excludes 1 (too little, or an overshoot),
+**undecided** otherwise.  A variant's own error interval
+(``peak_common_error_low/high``) says whether a gap of its own remains.
 """
 
 from __future__ import annotations
@@ -52,6 +60,15 @@ import xarray as xr
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.model_on_dem import measured_parameters, model_on_dem
+from coupling.analysis.statistics import (
+    FAILS,
+    HOLDS,
+    UNDECIDED,
+    Estimate,
+    mean_interval,
+    ratio_interval,
+    resolved,
+)
 from coupling.analysis.study import (
     SCORES,
     SEED_WINDOW,
@@ -112,6 +129,12 @@ def measured_assumptions(fields: xr.Dataset, inflow: xr.Dataset) -> dict[str, xr
     return out
 
 
+def _undefined(name: str, series: xr.DataArray) -> xr.DataArray:
+    """The frames where a measured parameter is undefined: NaN, and for the jump length also 0 (no jump found)."""
+    missing = series.isnull()
+    return missing | (series <= 0) if name == "jump_length" else missing
+
+
 def _filled(name: str, series: xr.DataArray) -> xr.DataArray:
     low, high = RANGES[name]
     return series.fillna(NEUTRAL[name]).clip(low, high)
@@ -142,7 +165,7 @@ def variant_jump(
     if any(name not in measured for name in names):
         return None
     jump = {name: _filled(name, measured[name]) for name in names}
-    filled = {name: measured[name].isnull() for name in names}
+    filled = {name: _undefined(name, measured[name]) for name in names}
     if "jump_length" in names:
         jump["phi_jump"] = measured["phi_jump"].fillna(phi_dz).clip(1e-6, min(phi_dz, PHI_MAX))
     return jump, filled
@@ -174,6 +197,70 @@ def _case_scores(member: Member, ensemble: Ensemble, anchor: str) -> dict[str, d
     return out
 
 
+def decomposition_rows(slope: float, anchor: str, per_case: list[dict[str, dict]]) -> list[dict]:
+    """The decomposition of one slope's seed gap, variant by variant (module docstring).
+
+    Parameters
+    ----------
+    slope : float
+        The slope, degrees.
+    anchor : str
+        The window's anchor.
+    per_case : list of dict
+        Per packing, variant to its :func:`coupling.analysis.study.model_scores` with ``filled_frames`` and
+        ``rise_frames``.
+
+    Returns
+    -------
+    list of dict
+        One row per variant every packing has: means and sds of :data:`SCORES`, the t interval of
+        ``peak_common_error``, ``seed_gap_resolved``, ``gap_closed`` with its interval and ``closes`` (empty where
+        the seed's gap is not resolved), the filled frames and the finite packing count; the ``all`` row also has
+        ``interaction`` and its interval.
+    """
+    seed = np.array([c["seed"]["peak_common_error"] for c in per_case])
+    seed_gap = resolved(mean_interval(seed))
+    rows: list[dict] = []
+    gains: dict[str, np.ndarray] = {}
+    for variant in VARIANTS:
+        if not all(variant in c for c in per_case):
+            continue
+        row: dict = {"slope_deg": slope, "anchor": anchor, "variant": variant, "packings": len(per_case)}
+        for score in SCORES:
+            row[score], row[f"{score}_sd"] = mean_sd([c[variant][score] for c in per_case])
+        errors = np.array([c[variant]["peak_common_error"] for c in per_case])
+        own = mean_interval(errors)
+        row |= {"peak_common_error_low": own.low, "peak_common_error_high": own.high, "finite_packings": own.count}
+        row["seed_gap_resolved"] = seed_gap
+        gains[variant] = seed - errors
+        if variant != "seed":
+            share = ratio_interval(gains[variant], seed)
+            row |= _share_columns("gap_closed", share, seed_gap)
+            row["closes"] = _closes(share) if seed_gap else ""
+        row["filled_frames"] = sum(c[variant]["filled_frames"] for c in per_case)
+        row["rise_frames"] = sum(c[variant]["rise_frames"] for c in per_case)
+        rows.append(row)
+    singles = [v for v in VARIANTS if v not in ("seed", "all") and v in gains]
+    if "all" in gains and singles:
+        interaction = ratio_interval(gains["all"] - sum(gains[v] for v in singles), seed)
+        rows[-1] |= _share_columns("interaction", interaction, seed_gap)
+    return rows
+
+
+def _share_columns(name: str, share: Estimate, claimed: bool) -> dict:
+    """A share and its interval as table columns; empty where the seed's gap is not resolved (not claimed)."""
+    if not claimed:
+        return {name: "", f"{name}_low": "", f"{name}_high": ""}
+    return {name: share.value, f"{name}_low": share.low, f"{name}_high": share.high}
+
+
+def _closes(share: Estimate) -> str:
+    """Whether a variant closes the seed's gap: its share's interval holds 1 and not 0, excludes 1, or neither."""
+    if not resolved(share, 1.0) and resolved(share, 0.0):
+        return HOLDS
+    return FAILS if resolved(share, 1.0) else UNDECIDED
+
+
 def assumption_rows(slopes: Ensemble, anchor: str | None = None) -> list[dict]:
     """Per slope and variant: the scores over packings, and the share of the seed's gap each variant closes.
 
@@ -188,35 +275,12 @@ def assumption_rows(slopes: Ensemble, anchor: str | None = None) -> list[dict]:
     Returns
     -------
     list of dict
-        One row per slope and available variant: means and sds over packings
-        of :data:`SCORES`, ``gap_closed`` (and sd), ``gap_resolved`` and the
-        filled frames; the ``all`` row also has ``interaction``.
+        :func:`decomposition_rows` of every slope.
     """
     anchor = anchor or slopes.conversion.anchor
     rows: list[dict] = []
     for slope, cases in members_by_slope(slopes).items():
-        per_case = [_case_scores(case, slopes, anchor) for case in cases]
-        seed = np.array([c["seed"]["peak_common_error"] for c in per_case])
-        seed_mean, seed_sd = mean_sd(list(seed))
-        shares: dict[str, np.ndarray] = {}
-        for variant in VARIANTS:
-            if not all(variant in c for c in per_case):
-                continue
-            row: dict = {"slope_deg": slope, "anchor": anchor, "variant": variant, "packings": len(cases)}
-            for score in SCORES:
-                row[score], row[f"{score}_sd"] = mean_sd([c[variant][score] for c in per_case])
-            errors = np.array([c[variant]["peak_common_error"] for c in per_case])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                shares[variant] = np.where(seed != 0, (errors - seed) / -seed, np.nan)
-            row["gap_closed"], row["gap_closed_sd"] = mean_sd(list(shares[variant]))
-            row["gap_resolved"] = bool(np.isfinite(seed_sd) and abs(seed_mean) > 2 * seed_sd / math.sqrt(len(seed)))
-            row["filled_frames"] = sum(c[variant]["filled_frames"] for c in per_case)
-            row["rise_frames"] = sum(c[variant]["rise_frames"] for c in per_case)
-            rows.append(row)
-        singles = [v for v in VARIANTS if v not in ("seed", "all") and v in shares]
-        if "all" in shares and singles:
-            interaction = shares["all"] - sum(shares[v] for v in singles)
-            rows[-1]["interaction"], rows[-1]["interaction_sd"] = mean_sd(list(interaction))
+        rows += decomposition_rows(slope, anchor, [_case_scores(case, slopes, anchor) for case in cases])
     return rows
 
 
@@ -283,14 +347,21 @@ SCORE_COLUMNS = [
     ("peak_error_sd", "sd", ".3f"),
     ("peak_common_error", "peak error (0.05 s, common base)", "+.3f"),
     ("peak_common_error_sd", "sd", ".3f"),
+    ("peak_common_error_low", "95 % low", "+.3f"),
+    ("peak_common_error_high", "95 % high", "+.3f"),
+    ("finite_packings", "packings", "d"),
     ("history_l2", "history L2", ".3f"),
     ("history_l2_sd", "sd", ".3f"),
     ("rise_rate_ratio", "rise-rate ratio", ".2f"),
     ("rise_rate_ratio_sd", "sd", ".2f"),
-    ("gap_closed", "share of the seed's gap closed", "+.2f"),
-    ("gap_closed_sd", "sd", ".2f"),
-    ("gap_resolved", "seed's gap resolved", ""),
+    ("seed_gap_resolved", "seed's gap resolved", ""),
+    ("gap_closed", "share of the seed's gap closed (ratio of means)", "+.2f"),
+    ("gap_closed_low", "95 % low", "+.2f"),
+    ("gap_closed_high", "95 % high", "+.2f"),
+    ("closes", "this variant closes the gap", ""),
     ("interaction", "interaction", "+.2f"),
+    ("interaction_low", "95 % low", "+.2f"),
+    ("interaction_high", "95 % high", "+.2f"),
     ("filled_frames", "rise frames with a filled parameter", "d"),
     ("rise_frames", "", "d"),
 ]
