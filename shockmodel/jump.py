@@ -91,11 +91,40 @@ thrust :math:`F_s = \tfrac12 k_2 \rho_p \phi_2 g h_2^2 \cos\alpha\, w =
 \tfrac12 k_2 \rho_p g \cos\alpha\, w\, \phi_1 (h_1 (\rho + z))^2`, a product
 of positive factors.
 
-**Weak flows.**  Where :math:`\lambda k_1 < k_2` (the downstream pressure
-coefficient outweighs the compaction), the root tends to :math:`s \to 0` as
-:math:`Fr_1 \to 0` and the bore speed grows as :math:`1/u_1`: the jump has to
-carry a finite pressure step with a vanishing inflow.  That is the model's
-answer, returned as it is (finite down to the threshold below).
+**Weak flows: the jump never outruns the downstream characteristic.**  Where
+:math:`\lambda k_1 < k_2` (the downstream pressure coefficient outweighs the
+compaction) the root of the cubic tends to :math:`s \to 0` as :math:`Fr_1 \to
+0` and the Rankine-Hugoniot speed :math:`v_n = -u_1/s` grows as :math:`1/u_1`:
+the jump would carry a finite pressure step with a vanishing inflow, at any
+speed.  Such a jump is not admissible.  Lax's condition for a shock of the
+depth-averaged system (wave speeds :math:`u \pm c`, :math:`c^2 = k g h
+\cos\alpha`) moving upslope into material at rest is :math:`u_1 - c_1 > v_n >
+-c_2`: information in the dead zone travels upslope at :math:`c_2 = \sqrt{k_2 g
+h_2 \cos\alpha}`, and a front faster than that cannot be produced by it.  (The
+seed's bore, and every jump with :math:`\lambda k_1 \ge k_2`, meets it: its
+:math:`|v_n| / c_2` stays below 1 from Fr 1e-8 to 1e3, see the tests.)  Where
+the root gives :math:`|v_n| > c_2`, the front travels at the characteristic
+speed instead, :math:`v_n = -c_2`, and mass still balances across it:
+:math:`\phi_2 h_2 |v_n| = \phi_1 h_1 (u_1 + |v_n|)`, i.e. :math:`h_2 = h_1
+\rho^2 (1 + u_1/|v_n|)`.  With :math:`a = k_2 g h_1 \cos\alpha\,\rho^2`,
+:math:`|v_n|^2 = k_2 g h_2 \cos\alpha` becomes :math:`|v_n|^3 = a |v_n| + a u_1`;
+in :math:`y = |v_n| / \sqrt a` and :math:`r = u_1 / \sqrt a = Fr_1 \rho^{-1}
+k_2^{-1/2}`,
+
+.. math::
+
+    y^3 - y - r = 0 ,
+
+whose one positive root (one sign change) lies in :math:`[1, 1 + r^{1/3}]`,
+:math:`y \approx 1 + r/2` for a weak flow.  So the jump speed is bounded,
+:math:`|v_n| \to \sqrt{k_2 g h_1 \cos\alpha\, \phi_1/\phi_2}` as :math:`u_1 \to
+0`, the compacted incoming layer's characteristic speed, instead of growing
+as :math:`1/u_1`.  The switch is continuous: where the Rankine-Hugoniot root
+meets :math:`|v_n| = c_2` it satisfies both conditions, so both solutions are
+the same jump.  Momentum does not balance across the bounded front (the step
+of thrust it cannot carry is left to the dead zone behind it): its
+:func:`generalised_jump_residuals` momentum residual is not zero there, its mass
+residual is.
 
 Inputs without a bore
 ---------------------
@@ -229,8 +258,20 @@ def _jump_values(h1, u1, phi1, phi2, rho_p, width, g_cos, fr, beta1, k1, k2, len
         vn[held] = (
             -(0.5 * k2[held]) * (((wh + c2[held]) * wh - c1[held]) * sh) * sh * (g_cos[held] * h1[held] / u1[held])
         )
+    fast = -vn > np.sqrt(k2 * g_cos) * np.sqrt(h2)  # outruns the downstream characteristic (NaN: not)
+    if fast.any():
+        h2[fast], vn[fast], thick[fast] = _characteristic_jump(h1[fast], u1[fast], rho[fast], k2[fast], g_cos[fast])
     force = (0.5 * rho_p * width) * k2 * (g_cos * thick) * thick * phi1
     return h2, vn, force
+
+
+def _characteristic_jump(h1, u1, rho, k2, g_cos):
+    """``h2, vn, h2 / rho`` of a jump at the downstream characteristic speed (module docstring, "Weak flows")."""
+    scale = np.sqrt(k2 * g_cos) * (np.sqrt(h1) * rho)  # sqrt(k2 g cos h1 phi1 / phi2)
+    r = u1 / scale
+    y = positive_root(np.zeros_like(r), np.ones_like(r), r)  # y^3 - y - r = 0
+    thick = h1 * rho * (1.0 + r / y)
+    return rho * thick, -scale * y, thick
 
 
 def _no_jump_values(h1, phi1, phi2, rho_p, width, g_cos, k1, k2):

@@ -43,12 +43,22 @@ def solve(h1, u1, phi1, **kw):
     return solve_jump(h1, u1, phi1, phi2=PHI2, rho_p=RHO, width=WIDTH, g=G, **kw)
 
 
-def assert_conserving(h1, u1, phi1, sol, kw, tol=1e-12):
-    mass, momentum = generalised_jump_residuals(h1, u1, phi1, sol, phi2=PHI2, g=G, **kw)
+def on_the_characteristic(sol, kw, tol=1e-12):
+    """Where the jump travels at the downstream characteristic speed c2 = sqrt(k2 g h2 cos) (Lax's bound);
+    asserts that no jump is faster."""
+    c2 = np.sqrt(np.asarray(kw["k2"]) * G * np.cos(np.radians(kw["slope_deg"])) * sol.h2)
+    assert np.all(-sol.vn <= c2 * (1 + tol))
+    return -sol.vn >= c2 * (1 - tol)
+
+
+def assert_conserving(h1, u1, phi1, sol, kw, tol=1e-12, phi2=PHI2):
+    """Mass balances everywhere; momentum wherever the jump is slower than the downstream characteristic."""
+    mass, momentum = generalised_jump_residuals(h1, u1, phi1, sol, phi2=phi2, g=G, **kw)
+    bounded = on_the_characteristic(sol, kw) & np.ones(np.shape(momentum), dtype=bool)
     assert np.max(mass) < tol
-    assert np.max(momentum) < tol
+    assert np.max(momentum, initial=0.0, where=~bounded) < tol
     assert np.all(sol.vn < 0)  # s = lambda x - 1 > 0: the jump moves upslope
-    assert np.all(PHI2 * sol.h2 >= phi1 * h1 * (1 - 1e-15))  # lambda x rounds to 1 where s is below an ulp
+    assert np.all(phi2 * sol.h2 >= phi1 * h1 * (1 - 1e-15))  # lambda x rounds to 1 where s is below an ulp
 
 
 @pytest.mark.parametrize("jump", JUMPS)
@@ -101,9 +111,14 @@ def test_exact_inverse_recovers_the_bore_height(jump, lam, x_excess):
     s = lam * x - 1
     f = (0.5 * k2 * lam * x**2 - q * (1 + x) - 0.5 * k1) * s / (beta1 * s + 1)
     assert f > 0
-    sol = solve(h1, speed(np.sqrt(f), h1, slope), phi1, **jump_kwargs(*jump))
+    u1 = speed(np.sqrt(f), h1, slope)
+    sol = solve(h1, u1, phi1, **jump_kwargs(*jump))
+    if u1 / s > np.sqrt(k2 * G * np.cos(np.radians(slope)) * x * h1):  # faster than c2: not admissible (Lax)
+        assert bool(on_the_characteristic(sol, jump_kwargs(*jump))) and -float(sol.vn) < u1 / s
+        assert PHI2 * float(sol.h2 * -sol.vn) == pytest.approx(phi1 * h1 * (u1 - float(sol.vn)), rel=1e-12)
+        return
     assert float(sol.h2) / h1 == pytest.approx(x, rel=1e-9)
-    assert float(sol.vn) == pytest.approx(-speed(np.sqrt(f), h1, slope) / s, rel=1e-7)
+    assert float(sol.vn) == pytest.approx(-u1 / s, rel=1e-7)
 
 
 def test_neutral_parameters_are_the_seeds_bore_to_rounding():
@@ -142,14 +157,33 @@ def test_more_momentum_flux_raises_and_a_stiffer_dead_zone_lowers_the_bore():
 
 
 @pytest.mark.parametrize(("k1", "k2", "lam"), [(1.0, 1.5, 1.2), (0.3, 1.0, 1.0), (0.5, 2.0, 3.0)])
-def test_weak_flow_against_a_stiffer_dead_zone_keeps_a_finite_pressure_step(k1, k2, lam):
-    # lam k1 < k2: as u1 -> 0 the jump compacts to h2 -> h1/lam and -vn u1 -> (k2/lam - k1) g h1 cos / 2
+def test_weak_flow_against_a_stiffer_dead_zone_is_bounded_by_the_downstream_characteristic(k1, k2, lam):
+    # lam k1 < k2: as u1 -> 0 the jump compacts to h2 -> h1/lam and travels at c2 -> sqrt(k2 g h1 cos / lam),
+    # not at the Rankine-Hugoniot speed (k2/lam - k1) g h1 cos / (2 u1), which grows without bound
     h1, slope = 0.05, 35.0
     u1 = speed(1e-8, h1, slope)
     sol = solve(h1, u1, PHI2 / lam, slope_deg=slope, k1=k1, k2=k2)
-    expected = 0.5 * (k2 / lam - k1) * G * h1 * np.cos(np.radians(slope))
-    assert -float(sol.vn) * u1 == pytest.approx(expected, rel=1e-6)
-    assert float(sol.h2) == pytest.approx(h1 / lam, rel=1e-6)
+    assert -float(sol.vn) == pytest.approx(np.sqrt(k2 * G * h1 * np.cos(np.radians(slope)) / lam), rel=1e-7)
+    assert float(sol.h2) == pytest.approx(h1 / lam, rel=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("k1", "k2", "phi1", "phi2"), [(0.8, 3.0, 0.45, 0.61), (0.3, 1.0, 0.6, 0.6), (0.0, 1e3, 0.1, 0.7)]
+)
+def test_dying_inflow_keeps_the_jump_bounded_and_the_mass_balanced_from_fr_1e_6_to_10(k1, k2, phi1, phi2):
+    # the issue's case first: 40 degrees, k1 = 0.8, k2 = 3 gave vn = -0.75, -4.5, -43, -433 m/s at Fr 3 ... 0.001
+    h1, slope = 0.05, 40.0
+    fr = np.logspace(-6, 1, 701)
+    u1 = speed(fr, h1, slope)
+    kw = {"k1": k1, "k2": k2, "slope_deg": slope}
+    sol = solve_jump(h1, u1, phi1, phi2=phi2, rho_p=RHO, width=WIDTH, g=G, **kw)
+    limit = np.sqrt(k2 * G * h1 * np.cos(np.radians(slope)) * phi1 / phi2)
+    assert np.all(np.isfinite(sol.vn)) and np.all(-sol.vn <= limit * (1 + fr))  # |vn| <= c1 (1 + Fr), never 1/u1
+    mass = phi2 * sol.h2 * -sol.vn - phi1 * h1 * (u1 - sol.vn)  # the dead zone grows by what the jump takes in
+    np.testing.assert_allclose(mass / (phi1 * h1 * (u1 - sol.vn)), 0.0, atol=1e-13)
+    assert_conserving(h1, u1, phi1, sol, kw, phi2=phi2)
+    assert np.all(np.diff(sol.h2) >= 0)  # a stronger inflow never gives a lower bore, across the switch too
+    assert -float(sol.vn[0]) == pytest.approx(limit, rel=1e-6)
 
 
 @pytest.mark.parametrize(("beta1", "k2"), [(1.0, 1.0), (1.5, 0.7), (3.0, 4.0)])
@@ -170,8 +204,7 @@ def test_far_beyond_the_physical_range_the_jump_stays_exact_and_silent(jump, h1)
     u1 = np.minimum(speed(fr, h1, kw["slope_deg"]), 1e100)
     sol = solve(h1, u1, phi1, **kw)
     assert np.all(np.isfinite(sol.force)) and np.all(np.isfinite(sol.vn)) and np.all(sol.vn < 0)
-    mass, momentum = generalised_jump_residuals(h1, u1, phi1, sol, phi2=PHI2, g=G, **kw)
-    assert np.max(mass) < 1e-12 and np.max(momentum) < 1e-12
+    assert_conserving(h1, u1, phi1, sol, kw)
 
 
 def test_a_source_beyond_its_limit_is_nan_by_the_documented_rule():
@@ -306,5 +339,5 @@ def test_a_vanishing_upstream_pressure_against_a_dilute_flow_keeps_its_residuals
     phi1 = 0.5 * 10.0 ** rng.uniform(-6, 0, 20_000)  # lambda up to 1e6
     h1, u1 = 10.0 ** rng.uniform(-6, 1, phi1.size), 10.0 ** rng.uniform(-6, 2, phi1.size)
     sol = solve_jump(h1, u1, phi1, phi2=0.5, slope_deg=35.0, rho_p=RHO, width=WIDTH, k1=0.0, g=G)
-    mass, momentum = generalised_jump_residuals(h1, u1, phi1, sol, phi2=0.5, slope_deg=35.0, k1=0.0, g=G)
-    assert mass.max() < 1e-14 and momentum.max() < 1e-14
+    kw = {"slope_deg": 35.0, "k1": 0.0, "k2": 1.0}
+    assert_conserving(h1, u1, phi1, sol, kw, tol=1e-14, phi2=0.5)
