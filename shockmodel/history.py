@@ -21,6 +21,15 @@ model of the seed paper (section 3.2) is evaluated at every sample:
 zone, area = ``c_dz * l_dz * h_dz``: 1 for a rectangle, 1/2 for a triangle.
 (The seed paper's "c_dz = 2 for a rectangle" matches no area ratio.)
 
+**Frames without a jump.**  A frame whose jump is undefined -- a NaN jump
+parameter in that frame, or an inflow so dilute or thin against a finite jump
+length that the jump's source ratio passes
+:data:`shockmodel.jump.SOURCE_RATIO_MAX` (``phi1 = 1e-120``, ``h1 = 1e-300``) --
+carries no jump, as a frame without mass does: ``h2 = vn = force_jump = 0``
+there, so ``L_s`` does not grow in it and the run-up keeps its earlier maximum,
+and the history goes on from the next defined frame.  The count of such frames
+is the attribute ``frames_without_jump``; no input makes a history NaN.
+
 The engineering formulas of :mod:`shockmodel.formulas` are evaluated on the
 same incoming flow, with the bulk density :math:`\rho_p \phi_1`.
 """
@@ -34,7 +43,7 @@ from shockmodel._arrays import RealLike, as_named, as_real, check_range
 from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
 from shockmodel.constants import GRAVITY
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
-from shockmodel.jump import check_jump_parameters, solve_jump
+from shockmodel.jump import FRICTION_MAX, check_jump_parameters, solve_jump
 from shockmodel.variables import JUMP_PARAMETERS, attrs_of
 
 INCOMING = ("h1", "u1", "phi1")
@@ -106,6 +115,16 @@ def _jump(h1, u1, phi1, p, jump, g):
     return solve_jump(h1, u1, phi1, **flow, **given).to_dataset(), "generalised: " + ", ".join(sorted(jump))
 
 
+def _frames_without_jump(bore: xr.Dataset) -> tuple[xr.Dataset, int]:
+    """The per-frame rule: a frame whose jump is undefined carries no jump (module docstring); how many did."""
+    undefined = bore.vn.isnull() | bore.h2.isnull() | bore.force_jump.isnull()
+    count = int(undefined.sum())
+    if count:
+        for name in ("h2", "vn", "force_jump"):
+            bore[name] = bore[name].where(~undefined, 0.0)
+    return bore, count
+
+
 def wall_force_history(
     incoming: xr.Dataset,
     *,
@@ -144,7 +163,7 @@ def wall_force_history(
     phi_dz : float or xarray.DataArray
         Dead-zone volume fraction, in (0, 0.74].
     mu_dz : float or xarray.DataArray
-        Friction coefficient of the dead zone on the bed, >= 0.
+        Friction coefficient of the dead zone on the bed, in [0, 100].
     c_dz : float or xarray.DataArray
         Dead-zone shape coefficient (area ratio, see the module docstring), in (0, 1].
     h_plus : float or xarray.DataArray
@@ -168,8 +187,7 @@ def wall_force_history(
         (:func:`shockmodel.solve_bore`); where any is given the others take
         their neutral values (1, 1, 1, 0, ``(phi1 + phi_dz)/2``) and
         ``mu_jump`` defaults to ``mu_dz`` (the same bed under the jump).  A
-        NaN in a frame makes that frame's jump NaN, and with it ``L_s`` (an
-        integral over time) and everything built on it from that frame on.
+        NaN in a frame makes that frame one without a jump (module docstring).
 
     Returns
     -------
@@ -177,8 +195,9 @@ def wall_force_history(
         ``h1, u1, phi1, froude, h2, vn, force_jump, shock_distance,
         dead_zone_length, runup, dead_zone_weight, force_wall,
         force_hydrostatic, force_hydrodynamic``, with ``units`` and
-        ``long_name``; the parameters are coordinates, and the attribute
-        ``jump_conditions`` names the jump used.
+        ``long_name``; the parameters are coordinates, the attribute
+        ``jump_conditions`` names the jump used and ``frames_without_jump``
+        counts the frames whose jump was undefined.
 
     Raises
     ------
@@ -203,7 +222,7 @@ def wall_force_history(
     }
     p = {name: _as_parameter(name, value) for name, value in values.items()}
     check_range("phi_dz", p["phi_dz"], 0.0, PHI_MAX)
-    check_range("mu_dz", p["mu_dz"], 0.0, None, low_open=False)
+    check_range("mu_dz", p["mu_dz"], 0.0, FRICTION_MAX, low_open=False)
     check_range("c_dz", p["c_dz"], 0.0, 1.0)
     check_range("h_plus", p["h_plus"], 0.0, None, low_open=False)
     check_range("m_tot", p["m_tot"], 0.0, None)
@@ -218,6 +237,7 @@ def wall_force_history(
     check_jump_parameters(*[jump.get(name, neutral[name]) for name in JUMP_PARAMETERS])
 
     bore, conditions = _jump(h1, u1, phi1, p, jump, g)
+    bore, without = _frames_without_jump(bore)
     shock_distance = np.abs(bore.vn).cumulative_integrate("time")
     highest = _running_max(bore.h2, "time")
     runup = xr.where(highest > 0, highest + p["h_plus"], 0.0)
@@ -252,4 +272,5 @@ def wall_force_history(
     out["time"].attrs = {"units": "s", "long_name": "time", **incoming["time"].attrs}
     out.attrs["title"] = "depth-averaged shock model of a granular impact on a rigid wall"
     out.attrs["jump_conditions"] = conditions
+    out.attrs["frames_without_jump"] = without
     return out.transpose("time", ...)

@@ -172,6 +172,8 @@ COEFFICIENT_MAX = 1e3
 K2_MIN = 1e-3
 #: Longest jump accepted, m.
 LENGTH_MAX = 1e4
+#: Largest Coulomb friction coefficient accepted under the jump (and for the dead zone): tan(89.4 degrees).
+FRICTION_MAX = 100.0
 #: Largest source ratio q (jump volume against the incoming layer) solved; beyond it the jump is NaN.
 SOURCE_RATIO_MAX = 1e100
 #: Most Newton steps; a root still moving after them is returned as NaN (never seen in the tests).
@@ -328,7 +330,7 @@ def check_jump_parameters(
     check_range("k2", k2, K2_MIN, COEFFICIENT_MAX, low_open=False, allow_nan=True)
     check_range("jump_length", jump_length, 0.0, LENGTH_MAX, low_open=False, allow_nan=True)
     check_range("phi_jump", phi_jump, 0.0, PHI_MAX, allow_nan=True)
-    check_range("mu_jump", mu_jump, 0.0, None, low_open=False, allow_nan=True)
+    check_range("mu_jump", mu_jump, 0.0, FRICTION_MAX, low_open=False, allow_nan=True)
 
 
 def _jump_parameters(phi1, phi2, beta1, k1, k2, jump_length, phi_jump, mu_jump) -> dict[str, RealLike]:
@@ -377,8 +379,8 @@ def solve_jump(
         Mean solid volume fraction inside the jump, in (0, 0.74]; by default
         ``(phi1 + phi2) / 2``.
     mu_jump : array_like or xarray.DataArray, optional
-        Coulomb friction coefficient of the bed under the jump, >= 0; needed
-        where ``jump_length > 0``.
+        Coulomb friction coefficient of the bed under the jump, in [0, 100]
+        (:data:`FRICTION_MAX`); needed where ``jump_length > 0``.
     g : float
         Gravitational acceleration, m/s2, > 0.
 

@@ -244,7 +244,9 @@ def test_a_nan_parameter_gives_nan_where_a_jump_forms_only():
         ({"k2": 0.0}, r"^k2 must lie in \[0\.001, 1000\]"),
         ({"k2": np.inf}, r"^k2 must lie in \[0\.001, 1000\]"),
         ({"jump_length": -1.0, "mu_jump": 0.5}, r"^jump_length must lie in \[0, 10000\]"),
-        ({"jump_length": 0.2, "mu_jump": -0.5}, r"^mu_jump must lie in \[0, inf\]"),
+        ({"jump_length": 0.2, "mu_jump": -0.5}, r"^mu_jump must lie in \[0, 100\]"),
+        ({"jump_length": 0.2, "mu_jump": 1e300}, r"^mu_jump must lie in \[0, 100\]"),
+        ({"jump_length": 1e5, "mu_jump": 0.5}, r"^jump_length must lie in \[0, 10000\]"),
         ({"jump_length": 0.2}, r"^mu_jump must be given \(>= 0\) for a jump of finite length"),
         ({"phi_jump": 0.8, "jump_length": 0.2, "mu_jump": 0.5}, r"^phi_jump must lie in \(0, 0\.74\]"),
         ({"beta1": "1"}, r"^beta1 must be a real number"),
@@ -341,3 +343,39 @@ def test_a_vanishing_upstream_pressure_against_a_dilute_flow_keeps_its_residuals
     sol = solve_jump(h1, u1, phi1, phi2=0.5, slope_deg=35.0, rho_p=RHO, width=WIDTH, k1=0.0, g=G)
     kw = {"slope_deg": 35.0, "k1": 0.0, "k2": 1.0}
     assert_conserving(h1, u1, phi1, sol, kw, tol=1e-14, phi2=0.5)
+
+
+def test_dilute_frames_carry_no_jump_and_the_history_goes_on():
+    # the issue: 5 of 50 frames at phi1 = 1e-120 with a jump length made every frame NaN
+    inc = surge(50)
+    dilute = inc.copy(deep=True)
+    dilute["phi1"][10:15] = 1e-120
+    empty = inc.copy(deep=True)
+    empty["phi1"][10:15] = 0.0  # frames without mass: the documented no-jump values
+    a = wall_force_history(dilute, **MODEL, jump_length=0.2)
+    b = wall_force_history(empty, **MODEL, jump_length=0.2)
+    assert a.attrs["frames_without_jump"] == 5 and b.attrs["frames_without_jump"] == 0
+    for name in ("h2", "vn", "force_jump", "shock_distance", "force_wall"):
+        assert bool(np.isfinite(a[name]).all()), name
+        np.testing.assert_array_equal(a[name], b[name])
+
+
+def test_one_undefined_parameter_frame_costs_that_frame_only():
+    inc = surge(50)
+    k1 = xr.DataArray(np.full(50, 0.9), dims="time")
+    gap = k1.copy()
+    gap[20] = np.nan
+    whole = wall_force_history(inc, **MODEL, k1=k1)
+    holed = wall_force_history(inc, **MODEL, k1=gap)
+    assert holed.attrs["frames_without_jump"] == 1 and bool(np.isfinite(holed.force_wall).all())
+    assert float(holed.vn[20]) == 0.0 and float(holed.force_jump[20]) == 0.0
+    for name in ("h2", "force_jump"):  # every other frame's jump is its own, unchanged
+        np.testing.assert_array_equal(np.delete(holed[name].values, 20), np.delete(whole[name].values, 20))
+    # L_s grows by the trapezoids around frame 20 at its zero speed, and in step with the whole history after
+    grown = np.diff(holed.shock_distance.values)
+    np.testing.assert_allclose(np.delete(grown, [19, 20]), np.delete(np.diff(whole.shock_distance.values), [19, 20]))
+
+
+def test_the_dead_zone_friction_has_the_jump_frictions_bound():
+    with pytest.raises(ValueError, match=r"^mu_dz must lie in \[0, 100\]"):
+        wall_force_history(surge(), **(MODEL | {"mu_dz": 1e300}))
