@@ -9,7 +9,8 @@ their ratio, and the worst relative residual of the mass and momentum jump
 conditions for both.  Then the generalised jump (:func:`shockmodel.solve_jump`)
 on the same flows, with random beta1 in [1, 2], k1 and k2 in [0.3, 3] and a
 jump of length 0-20 h1 (friction 0-1.5): its rate, its ratio to
-``solve_bore`` measured in the same run, and its worst residual.
+``solve_bore`` measured in the same run, and its worst residual (momentum
+only where the jump is slower than the downstream characteristic).
 
 Usage: ``python benchmarks/bench_bore.py [--n 10000000] [--baseline 20000] [--repeat 5]``
 """
@@ -109,6 +110,9 @@ def main() -> None:
         *incoming, general_sol, phi2=PHI2, slope_deg=flows["slope"], g=G, **jumps
     )
     finite = np.isfinite(general_sol.h2)
+    # a jump the Lax bound holds at the downstream characteristic balances mass, not momentum (shockmodel.jump)
+    c2 = np.sqrt(jumps["k2"] * G * np.cos(np.radians(flows["slope"])) * general_sol.h2)
+    bounded = -general_sol.vn >= c2 * (1 - 1e-12)
 
     print(
         f"vectorised solve_bore : {ours / 1e6:8.2f} M solutions/s (median of {args.repeat}, "
@@ -123,9 +127,11 @@ def main() -> None:
         f"range {general_rates.min() / 1e6:.2f}-{general_rates.max() / 1e6:.2f}), "
         f"{ours / general:.1f} x the time of solve_bore"
     )
+    free = finite & ~bounded
     print(
-        f"worst relative jump residual, solve_jump : {max(mass[finite].max(), momentum[finite].max()):.2e} "
-        f"({finite.size - finite.sum()} NaN)"
+        f"worst relative jump residual, solve_jump : {max(mass[finite].max(), momentum[free].max()):.2e} "
+        f"({finite.size - finite.sum()} NaN; {int(bounded.sum())} at the downstream characteristic, mass only: "
+        f"{mass[bounded].max(initial=0.0):.2e})"
     )
 
 
