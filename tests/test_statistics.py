@@ -5,12 +5,14 @@ import math
 import numpy as np
 import pytest
 
+from coupling.analysis.runout import runout_claims
 from coupling.analysis.statistics import (
     FAILS,
     HOLDS,
     UNDECIDED,
     Estimate,
     all_hold,
+    claim_at_every_slope,
     difference_interval,
     mean_interval,
     packings_to_decide,
@@ -136,3 +138,25 @@ def test_packings_to_decide_is_the_count_whose_interval_excludes_the_bound():
     assert resolved(summary_interval(0.038, 0.024, n)) and not resolved(summary_interval(0.038, 0.024, n - 1))
     assert packings_to_decide(e, 0.038) is None and packings_to_decide(summary_interval(1.0, math.nan, 3), 0.0) is None
     assert packings_to_decide(e, 0.2) == 3  # already decided: the measured count
+
+
+def test_a_claim_at_every_slope_fails_on_one_failing_slope_and_says_what_would_decide_it():
+    tight, wide = summary_interval(1.0, 0.01, 3), summary_interval(1.25, 0.1, 3)
+    row = claim_at_every_slope("rise", "ratio", [30.0, 40.0], [tight, wide], 0.7, 1.3)
+    assert row["holds"] == UNDECIDED and row["packings"] == 3
+    assert row["to_decide"] == str(packings_to_decide(wide, 1.3))
+    failing = claim_at_every_slope("rise", "ratio", [30.0, 40.0], [tight, summary_interval(2.0, 0.01, 3)], 0.7, 1.3)
+    assert failing["holds"] == FAILS and failing["to_decide"] == ""
+    assert "at 30 (holds)" in row["measure"] and "at 40 (undecided)" in row["measure"]
+
+
+def test_the_runout_claims_read_three_valued_verdicts_from_the_packing_spreads():
+    def group(slope, l2, sd, rise):
+        where = {"travel_m": 1.0, "mass_kg": 20.0, "slope_deg": slope, "packings": 3}
+        return where | {"history_l2": l2, "history_l2_sd": sd, "rise_rate_ratio": rise, "rise_rate_ratio_sd": 0.01}
+
+    groups = [group(s, 0.5 - 0.01 * s, 0.005, 1.0) for s in (30.0, 35.0, 40.0, 45.0)]
+    trend, rise = runout_claims(groups)
+    assert trend["holds"] == HOLDS and rise["holds"] == HOLDS and trend["packings"] == 3
+    noisy = [group(s, 0.5 - 0.01 * s, 0.3, 1.0) for s in (30.0, 35.0, 40.0, 45.0)]
+    assert runout_claims(noisy)[0]["holds"] == UNDECIDED

@@ -436,5 +436,11 @@ def claim_at_every_slope(
         measure,
         all_hold(verdicts),
         min(e.count for e in estimates),
-        None if any(n is None for n in needed) else max(needed, default=None),
+        _largest(needed),
     )
+
+
+def _largest(counts: list[int | None]) -> int | None:
+    """The largest packing count, None if any is None (not within reach) or there is none."""
+    known = [n for n in counts if n is not None]
+    return max(known) if known and len(known) == len(counts) else None
