@@ -13,6 +13,7 @@ from coupling.analysis.statistics import (
     Estimate,
     all_hold,
     claim_at_every_slope,
+    correlation_interval,
     difference_interval,
     mean_interval,
     packings_to_decide,
@@ -160,3 +161,8 @@ def test_the_runout_claims_read_three_valued_verdicts_from_the_packing_spreads()
     assert trend["holds"] == HOLDS and rise["holds"] == HOLDS and trend["packings"] == 3
     noisy = [group(s, 0.5 - 0.01 * s, 0.3, 1.0) for s in (30.0, 35.0, 40.0, 45.0)]
     assert runout_claims(noisy)[0]["holds"] == UNDECIDED
+
+
+def test_a_trend_needs_three_slopes_and_still_states_its_packings():
+    e = correlation_interval([30.0, 40.0], [0.2, 0.1], [0.01, 0.01], [3, 2])
+    assert math.isnan(e.value) and math.isnan(e.low) and e.count == 2 and verdict(e, high=-0.5) == UNDECIDED

@@ -133,9 +133,11 @@ def test_the_assumptions_report_feeds_each_measured_assumption_and_decomposes_th
     by = {(r["slope_deg"], r["variant"]): r for r in rows}
     for slope in (35.0, 45.0):
         seed = by[(slope, "seed")]
-        assert seed["gap_closed"] == 0.0  # the seed closes none of its own gap
+        assert "gap_closed" not in seed and isinstance(seed["seed_gap_resolved"], bool)  # the reference itself
         for variant in ("beta1", "jump_length", "k1_k2", "all"):
             row = by[(slope, variant)]
+            assert row["closes"] in (("holds", "fails", "undecided") if seed["seed_gap_resolved"] else ("",))
+            assert (row["gap_closed"] == "") == (not seed["seed_gap_resolved"])  # a share only of a resolved gap
             assert row["packings"] == 2 and np.isfinite(row["peak_common_error"]) and np.isfinite(row["history_l2"])
             assert row["peak_common_error"] != seed["peak_common_error"]  # the measurement reaches the model
     report = write_assumptions(slopes, tmp / "assumptions")

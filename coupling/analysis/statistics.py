@@ -341,12 +341,13 @@ def correlation_interval(x: Iterable[float], means: Iterable[float], sds: Iterab
     Returns
     -------
     Estimate
-        NaN with fewer than three groups.
+        NaN value and bounds with fewer than three groups (``count``: the smallest group's packings).
     """
     xs = np.asarray(list(x), dtype=float)
     m = list(means)
-    if xs.size < 3:
-        return Estimate(math.nan, math.nan, math.nan, 0)
+    counts = list(counts)
+    if xs.size < 3:  # no trend from two slopes; the count is still the packings behind them
+        return Estimate(math.nan, math.nan, math.nan, min(counts, default=0))
     dx = xs - xs.mean()
 
     def correlation(values: np.ndarray) -> np.ndarray:
