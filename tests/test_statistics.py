@@ -19,6 +19,7 @@ from coupling.analysis.statistics import (
     packings_to_decide,
     ratio_interval,
     resolved,
+    sd_interval,
     statistic_interval,
     summary_interval,
     verdict,
@@ -166,3 +167,11 @@ def test_the_runout_claims_read_three_valued_verdicts_from_the_packing_spreads()
 def test_a_trend_needs_three_slopes_and_still_states_its_packings():
     e = correlation_interval([30.0, 40.0], [0.2, 0.1], [0.01, 0.01], [3, 2])
     assert math.isnan(e.value) and math.isnan(e.low) and e.count == 2 and verdict(e, high=-0.5) == UNDECIDED
+
+
+def test_the_scatter_interval_covers_the_true_sd_95_percent_of_the_time():
+    rng = np.random.default_rng(4)
+    samples = rng.normal(0.0, 0.1, size=(DRAWS, 12))
+    covered = [(e := sd_interval(s)).low <= 0.1 <= e.high for s in samples]
+    assert np.mean(covered) == pytest.approx(0.95, abs=TOLERANCE)
+    assert sd_interval([1.0, 3.0]).value == pytest.approx(math.sqrt(2)) and math.isnan(sd_interval([1.0]).low)

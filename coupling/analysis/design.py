@@ -49,6 +49,7 @@ import xarray as xr
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.measures import first_contact, force_measures, on_force_samples
 from coupling.analysis.model_on_dem import model_on_dem
+from coupling.analysis.statistics import sd_interval
 from coupling.analysis.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from coupling.fields.incoming import incoming_flow
 from shockmodel import hydrodynamic_force, hydrostatic_force, solve_bore, wall_force_history
@@ -197,8 +198,9 @@ def fit_design(rows: list[dict]) -> dict:
     -------
     dict
         ``alpha, kappa`` with standard errors and covariance, the relative
-        scatter of the cases about the fit, the Froude range and the number of
-        cases used (those with a defined arriving flow).
+        scatter of the cases about the fit (with its 95 % chi-square interval,
+        :func:`coupling.analysis.statistics.sd_interval`), the Froude range and
+        the number of cases used (those with a defined arriving flow).
 
     Raises
     ------
@@ -232,7 +234,9 @@ def fit_design(rows: list[dict]) -> dict:
         "alpha_se": float(math.sqrt(covariance[0, 0])),
         "kappa_se": float(math.sqrt(covariance[1, 1])),
         "covariance": covariance.tolist(),
-        "relative_scatter": float(np.std(ratio, ddof=1)),
+        "relative_scatter": (scatter := sd_interval(ratio)).value,
+        "relative_scatter_low": scatter.low,
+        "relative_scatter_high": scatter.high,
         "froude_range": [float(min(froude)), float(max(froude))],
         "cases": len(used),
         "campaigns": sorted({r["campaign"] for r in used}),

@@ -251,7 +251,8 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
         f"{fit['peak']}.\n\n",
         f"Fit `{fit['law']}`: alpha = {fit['alpha']:.3f} +- {fit['alpha_se']:.3f}, kappa = {fit['kappa']:.3f} +- "
         f"{fit['kappa_se']:.3f} (standard errors); the cases scatter about it by {100 * fit['relative_scatter']:.0f} % "
-        f"(sd); fitted on Fr {fit['froude_range'][0]:.2f}-{fit['froude_range'][1]:.2f}.  So C_d(Fr) = alpha + "
+        f"(sd; 95 % {100 * fit['relative_scatter_low']:.0f}-{100 * fit['relative_scatter_high']:.0f} %); "
+        f"fitted on Fr {fit['froude_range'][0]:.2f}-{fit['froude_range'][1]:.2f}.  So C_d(Fr) = alpha + "
         "kappa / Fr^2 and k(Fr) = 2 (alpha Fr^2 + kappa).\n\n",
         write_table(groups, DESIGN_COLUMNS, directory / "design_rows.md"),
         "\nPublished ranges quoted in the figure:\n\n",

@@ -123,6 +123,32 @@ def mean_interval(values: Iterable[float], confidence: float = CONFIDENCE) -> Es
     return summary_interval(float(x.mean()), sd, x.size, confidence)
 
 
+def sd_interval(values: Iterable[float], confidence: float = CONFIDENCE) -> Estimate:
+    """The sample sd of the finite values with its chi-square interval (normal scatter).
+
+    Parameters
+    ----------
+    values : iterable of float
+        The scattered values (NaN left out).
+    confidence : float
+        The interval's confidence.
+
+    Returns
+    -------
+    Estimate
+        ``s`` in ``[s sqrt((n-1) / chi2_high), s sqrt((n-1) / chi2_low)]``, chi-square at ``n - 1`` degrees of
+        freedom; NaN with fewer than two values.
+    """
+    x = finite(values)
+    if x.size < 2:
+        return Estimate(math.nan, math.nan, math.nan, int(x.size))
+    sd, dof = float(x.std(ddof=1)), x.size - 1
+    tail = (1 - confidence) / 2
+    low = sd * math.sqrt(dof / stats.chi2.ppf(1 - tail, dof))
+    high = sd * math.sqrt(dof / stats.chi2.ppf(tail, dof))
+    return Estimate(sd, low, high, int(x.size))
+
+
 def difference_interval(a: Iterable[float], b: Iterable[float], confidence: float = CONFIDENCE) -> Estimate:
     """The difference ``mean(a) - mean(b)`` of two independent sets of packings, with Welch's interval.
 
