@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from memory import conversion_peak_mb  # benchmarks/memory.py, beside this script
 
+from coupling.analysis.figure_style import COST_LABELS, legend_below, letter_panels, plain_log_ticks
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
 from coupling.campaign.config import load_campaign
@@ -149,7 +150,7 @@ def report(rows: list[dict], out: Path) -> str:
             f"| {r['width_m']:g} | {r['ranks']} | {wall_rate(r, 0.5, 1.2):.1f} | {wall_rate(r, 1.2, 2.0):.1f} |"
         )
     text = "\n".join(lines) + "\n"
-    fig, (ax, ax_t) = new_figure((11, 4.4), 1, 2)
+    fig, (ax, ax_t) = new_figure((11, 5.6), 1, 2)
     for ranks, marker in ((1, "o"), (2, "s")):
         mine = [r for r in rows if r["ranks"] == ranks]
         n = [r["particles"] for r in mine]
@@ -160,18 +161,21 @@ def report(rows: list[dict], out: Path) -> str:
                 marker + ("-" if ranks == 1 else "--"),
                 color=colour,
                 mfc="none",
-                label=f"{key} ({ranks} rank{'s' if ranks > 1 else ''})",
+                label=f"{COST_LABELS[key]}, {ranks} rank{'s' if ranks > 1 else ''}",
             )
-    ax.set(xlabel="particles", ylabel="seconds (MB for dump and peak memory)", title="cost against particle count")
-    ax.legend(fontsize="xx-small", ncol=2)
+    ax.set(xlabel="particles", ylabel="seconds, or MB (dump, peak memory)", title="cost against particle count")
+    plain_log_ticks(ax, "x")
+    plain_log_ticks(ax, "y")
+    legend_below(ax, ncol=2)
     for r in rows:
         if r["progress"]:
             sim, wall = zip(*r["progress"])
-            ax_t.plot(sim, wall, label=f"{r['width_m']:g} m, {r['ranks']} rank(s)")
+            ax_t.plot(sim, wall, label=f"width {r['width_m']:g} m, {r['ranks']} rank{'s' if r['ranks'] > 1 else ''}")
     ax_t.set(
         xlabel="simulated time after release (s)", ylabel="LIGGGHTS wall time (s)", title="cost against simulated time"
     )
-    ax_t.legend(fontsize="xx-small")
+    legend_below(ax_t, ncol=2)
+    letter_panels((ax, ax_t))
     save(fig, out / "scaling.png")
     return text
 

@@ -1,24 +1,81 @@
-"""The campaign notebook runs, top to bottom, on the smoke campaign's output."""
+"""The campaign notebook runs, top to bottom, on the smoke campaign's output, and reads it right."""
 
-import os
+import json
+import re
 
 import nbformat
+import numpy as np
 import pytest
 from nbclient import NotebookClient
 
 from conftest import ROOT
 
-pytestmark = pytest.mark.slow  # real LIGGGHTS runs
+NOTEBOOK = ROOT / "notebooks" / "campaign.ipynb"
+
+#: Appended to the notebook by the test: the labels of the figures the notebook drew, as one JSON line.
+PROBE = """
+import json
+def _describe(fig):
+    return [
+        {
+            "title": ax.get_title(), "letter": ax.get_title(loc="left"), "xlabel": ax.get_xlabel(),
+            "ylabel": ax.get_ylabel(), "xlim": list(ax.get_xlim()), "visible": ax.get_visible(),
+            "sharey": [j for j, other in enumerate(fig.axes) if ax.get_shared_y_axes().joined(ax, other)],
+        }
+        for ax in fig.axes
+    ] + [{"suptitle": fig.get_suptitle(), "note": fig.get_supxlabel()}]
+print("PROBE " + json.dumps({n: _describe(f) for n, f in
+      (("fields", fig_fields), ("forces", fig_forces), ("measures", fig_measures), ("share", fig_share))}))
+"""
 
 
-def test_notebook_reproduces_the_figures_from_the_smoke_campaign(smoke, tmp_path, monkeypatch):
-    out, _ = smoke
+def test_the_notebook_forces_no_backend():
+    text = "\n".join(c.source for c in nbformat.read(NOTEBOOK, as_version=4).cells if c.cell_type == "code")
+    assert "matplotlib.use" not in text and "%matplotlib" not in text and "savefig" not in text
+
+
+@pytest.mark.slow  # real LIGGGHTS runs (the smoke campaign)
+def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke, tmp_path, monkeypatch):
+    out, ds = smoke
     monkeypatch.setenv("WALLIMPACT_CAMPAIGN", str(out))
-    monkeypatch.setenv("WALLIMPACT_FIGURES", str(tmp_path))
-    nb = nbformat.read(ROOT / "notebooks" / "campaign.ipynb", as_version=4)
+    monkeypatch.delenv("MPLBACKEND", raising=False)  # the kernel's own (inline) backend
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nb.cells.append(nbformat.v4.new_code_cell(PROBE))
     NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
-    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
-    assert not errors
-    for name in ("forces", "peaks", "runup", "thickness"):
-        assert (tmp_path / f"notebook_{name}.png").stat().st_size > 10_000
-    assert os.environ["WALLIMPACT_CAMPAIGN"] == str(out)
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.output_type == "error"]
+    printed = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert sum("image/png" in o.get("data", {}) for o in outputs) == 4  # every figure shown inline
+
+    # the swept parameters are the campaign's, not every per-case coordinate (thermo_time is a time axis)
+    assert "swept parameters: slope_deg (slope (degrees))\n" in printed
+    assert "campaign smoke: 2 settings, 1 packing(s) each" in printed
+    shares = {float(m[1]): float(m[2]) for m in re.finditer(r"model / DEM peak at slope = (\S+) degrees: (\S+)", printed)}
+    expected = (ds.model_peak / ds.dem_peak).values
+    assert list(shares) == [35.0, 45.0]
+    np.testing.assert_allclose(list(shares.values()), expected, atol=0.005)
+    change = expected[1] - expected[0]
+    assert f"answer: the model's share of the DEM peak changes by {change:+.2f} from the first setting" in printed
+    assert "one packing each, so not resolved" in printed
+
+    figures = json.loads(printed.split("PROBE ", 1)[1])
+    fields = figures["fields"][0]
+    assert fields["xlabel"] == "position along the chute from its upper end (m)"
+    assert fields["ylabel"] == "time since the release (s)"
+    assert fields["title"] == "slope = 35 degrees"
+    assert figures["fields"][1]["ylabel"] == "flow thickness (m)"  # the colour bar
+
+    forces = [p for p in figures["forces"] if "title" in p]
+    assert [p["title"] for p in forces] == ["slope = 35 degrees", "slope = 45 degrees"]
+    assert [p["letter"] for p in forces] == ["(a)", "(b)"]
+    assert forces[0]["sharey"] == [0, 1]
+    assert forces[0]["ylabel"] == "total wall-normal force on the wall F (N)" and forces[1]["ylabel"] == ""
+    assert "sweeping slope, 1 packing(s) each" in figures["forces"][-1]["suptitle"]
+    assert figures["forces"][-1]["note"] == "one packing per setting: no spread is drawn"
+
+    measures = figures["measures"][0]
+    assert measures["xlabel"] == "slope (degrees)"  # a numeric axis: the slopes themselves, not case indices
+    assert measures["xlim"][0] < 35.0 < 45.0 < measures["xlim"][1] < 50.0
+    share = figures["share"][0]
+    assert share["xlabel"] == "slope (degrees)" and share["letter"] == "(a)"
+    assert share["xlim"][0] < 35.0 < 45.0 < share["xlim"][1] < 50.0

@@ -50,6 +50,7 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.ensemble import Ensemble, Member
+from coupling.analysis.figure_style import footnote, legend_below, letter_panels, scene_label, spread_note, symbol
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.model_on_dem import measured_parameters, model_on_dem
 from coupling.analysis.study import (
@@ -339,7 +340,7 @@ def assumptions_figure(rows: list[dict], measured: list[dict], path: Path) -> Pa
     Path
         The figure file.
     """
-    fig, (left, middle, right) = new_figure((14, 4), 1, 3)
+    fig, (left, middle, right) = new_figure((14, 5.6), 1, 3, sharex=True)
     variants = [v for v in VARIANTS if any(r["variant"] == v for r in rows)]
     for colour, variant in zip(colours("viridis", np.arange(len(variants))), variants):
         mine = sorted((r for r in rows if r["variant"] == variant), key=lambda r: r["slope_deg"])
@@ -353,8 +354,9 @@ def assumptions_figure(rows: list[dict], measured: list[dict], path: Path) -> Pa
             label=variant,
         )
     left.axhline(0.0, color="0.5", lw=0.8)
-    left.set(xlabel="slope (deg)", ylabel="model / DEM - 1, 0.05 s peaks", title="peak error by what the model is fed")
-    left.legend(fontsize="small")
+    left.set(xlabel=scene_label("slope_deg"), ylabel="model / DEM $-$ 1, 0.05 s peaks")
+    left.set_title("peak error by what the model is fed")
+    legend_below(left, title="model fed with")
     slopes = [r["slope_deg"] for r in measured]
     for name, marker in (("beta1", "o"), ("k1", "s"), ("k2", "^")):
         if f"{name}_peak" in measured[0]:
@@ -364,11 +366,12 @@ def assumptions_figure(rows: list[dict], measured: list[dict], path: Path) -> Pa
                 yerr=[r[f"{name}_peak_sd"] for r in measured],
                 fmt=f"{marker}-",
                 capsize=3,
-                label=f"{name} at the peak",
+                label=f"{symbol(name)} at the peak",
             )
     middle.axhline(1.0, color="0.5", lw=0.8)
-    middle.set(xlabel="slope (deg)", ylabel="coefficient", title="measured beta1, k1, k2 (1: the seed's)")
-    middle.legend(fontsize="small")
+    middle.set(xlabel=scene_label("slope_deg"), ylabel="coefficient")
+    middle.set_title(r"measured $\beta_1$, $k_1$, $k_2$ (1: the seed's)")
+    legend_below(middle, ncol=3)
     right.errorbar(
         slopes,
         [r["jump_length_peak"] for r in measured],
@@ -376,18 +379,22 @@ def assumptions_figure(rows: list[dict], measured: list[dict], path: Path) -> Pa
         fmt="o-",
         capsize=3,
         color="k",
-        label="jump length l (m)",
+        label="jump length $l$ (m)",
     )
     twin = right.twinx()
-    for name, label, style in (("phi_jump_peak", "phi in the jump", "s--"), ("phi2_peak", "phi_2 at the peak", "^:")):
+    for name, label, style in (
+        ("phi_jump_peak", r"$\phi$ in the jump", "s--"),
+        ("phi2_peak", r"$\phi_2$ at the peak", "^:"),
+    ):
         twin.errorbar(
             slopes, [r[name] for r in measured], yerr=[r[f"{name}_sd"] for r in measured], fmt=style, label=label
         )
-    twin.plot(slopes, [r["phi_dz"] for r in measured], "v-.", color="0.4", label="phi_dz (final, model)")
-    right.set(xlabel="slope (deg)", ylabel="l (m)", title="the jump at the DEM peak")
-    twin.set_ylabel("volume fraction")
-    right.legend(fontsize="small", loc="upper left")
-    twin.legend(fontsize="small", loc="lower right")
+    twin.plot(slopes, [r["phi_dz"] for r in measured], "v-.", color="0.4", label=r"$\phi_{dz}$ (final, model)")
+    right.set(xlabel=scene_label("slope_deg"), ylabel="jump length $l$ (m)", title="the jump at the DEM peak")
+    twin.set_ylabel(r"solid volume fraction $\phi$")
+    legend_below(right, extra=(twin,))
+    letter_panels((left, middle, right))
+    footnote(fig, spread_note([r["packings"] for r in rows], "bars"))
     return save(fig, path)
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
+from coupling.analysis.figure_style import footnote, legend_below, letter_panels, scene_label, spread_note
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows, write_table
 from coupling.analysis.study_report import claims
@@ -149,7 +150,7 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
     Path
         The figure file.
     """
-    fig, (left, right) = new_figure((10, 4), 1, 2)
+    fig, (left, right) = new_figure((10, 5), 1, 2)
     palette = colours("viridis", np.arange(len(ANCHORS)))
     for colour, anchor in zip(palette, ANCHORS):
         mine = sorted(
@@ -172,10 +173,15 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
     )
     right.plot([r["slope_deg"] for r in dem], [r["dem_toe_speed"] for r in dem], "kv:", label="DEM toe")
     left.axhline(0.0, color="0.5", lw=0.8)
-    left.set(xlabel="slope (deg)", ylabel="model / DEM - 1, 0.05 s peaks", title="peak, common time base (15 d50)")
-    right.set(xlabel="slope (deg)", ylabel="speed upslope during the rise (m/s)", title="bore speed")
-    left.legend(fontsize="small")
-    right.legend(fontsize="x-small")
+    left.set(xlabel=scene_label("slope_deg"), ylabel="model / DEM $-$ 1, 0.05 s peaks")
+    left.set_title("peak, common time base (15 $d_{50}$)")
+    right.set(xlabel=scene_label("slope_deg"), ylabel="speed upslope during the rise (m s$^{-1}$)")
+    right.set_title("bore speed")
+    legend_below(left, title="window anchor")
+    legend_below(right)
+    letter_panels((left, right))
+    note = spread_note([r["packings"] for r in rows], "bars")
+    footnote(fig, f"{note}; the bars combine the model's and the DEM's")
     return save(fig, path)
 
 

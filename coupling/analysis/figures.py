@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import json
 import textwrap
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,18 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from coupling.analysis.figure_style import (
+    figure_legend,
+    footnote,
+    label_outer,
+    legend_below,
+    letter_panels,
+    scene_label,
+    scene_name,
+    setting_text,
+    spread_note,
+    variable_label,
+)
 from coupling.atomic import atomic_output
 
 #: Characters per line of a setting's label on a campaign figure (longer labels wrap).
@@ -54,6 +67,70 @@ MEASURE_STYLES = (
 )
 
 
+def band(ax, t, mean, std, colour, width, label):
+    """A mean line with a band of one standard deviation (over packings) where there is one."""
+    ax.plot(t, mean, color=colour, lw=width, label=label)
+    if bool(np.isfinite(std).any()):
+        ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One time series of a history panel: its mean over packings, their sd (NaN: no band), how it is drawn."""
+
+    time: Any
+    mean: Any
+    sd: Any
+    colour: str
+    width: float
+    label: str
+
+
+#: How the DEM's history is drawn beside the model's.
+DEM_COLOUR, MODEL_COLOUR = "0.35", "C3"
+
+
+def history_figure(panels: Sequence[tuple[str, Sequence[Curve]]], ylabel: str, note: str, title: str = "") -> Figure:
+    """Time series against time, one panel per setting, sharing both axes, lettered, one legend under them.
+
+    This is the one "DEM against the model" history figure of the package
+    (the campaign's forces, the study's figures 4 and 6, the notebook's).
+
+    Parameters
+    ----------
+    panels : sequence of (str, sequence of Curve)
+        Each panel's title and its curves.
+    ylabel : str
+        The quantity drawn (the label of the left panels).
+    note : str
+        The footnote: what the bands are (:func:`coupling.analysis.figure_style.spread_note`).
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not written).
+    """
+    n = len(panels)
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = new_figure((3.8 * cols, 3.0 * rows + 1.0), rows, cols, squeeze=False, sharex=True, sharey=True)
+    for ax, (name, curves) in zip(axes.flat, panels):
+        for c in curves:
+            band(ax, c.time, c.mean, c.sd, c.colour, c.width, c.label)
+        ax.set_title(textwrap.fill(name, LABEL_WIDTH), fontsize="medium")
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    label_outer(axes, "time since release (s)", ylabel)
+    letter_panels(axes.flat)
+    figure_legend(fig, axes.flat)
+    footnote(fig, note)
+    if title:
+        fig.suptitle(title, fontsize="medium")
+    return fig
+
+
 def measure_errorbars(ax, x, mean: Callable[[str], Any], sd: Callable[[str], Any], line: str = "", **style) -> None:
     """Peak and residual forces of DEM and model against ``x``, with error bars of their spread over packings.
 
@@ -65,13 +142,6 @@ def measure_errorbars(ax, x, mean: Callable[[str], Any], sd: Callable[[str], Any
         ax.errorbar(
             x, mean(name), yerr=sd(name), fmt=marker + line, color=colour, mfc="none", capsize=3, label=label, **style
         )
-
-
-def band(ax, t, mean, std, colour, width, label):
-    """A mean line with a band of one standard deviation (over packings) where there is one."""
-    ax.plot(t, mean, color=colour, lw=width, label=label)
-    if bool(np.isfinite(std).any()):
-        ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
 
 
 def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
@@ -89,18 +159,23 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     Path
         The file written.
     """
-    fig, (ax_t, ax_s) = new_figure((11, 4.2), 1, 2)
+    fig, (ax_t, ax_s) = new_figure((11, 4.6), 1, 2)
     for colour, slope in zip(colours("viridis_r", ds.slope_deg.values), ds.slope_deg.values):
         one = ds.sel(slope_deg=slope)
-        ax_t.plot(one.time, one.force_wall, color=colour, label=f"{slope:g}°")
-    ax_t.set(xlabel="time since arrival (s)", ylabel="wall force F (N)", title="shock model: wall force")
-    ax_t.legend(title="slope", fontsize="small")
+        ax_t.plot(one.time, one.force_wall, color=colour, label=setting_text("slope_deg", slope))
+    ax_t.set(xlabel="time since arrival (s)", ylabel=variable_label("force_wall", model=True))
+    ax_t.set_title("shock model: wall force")
+    ax_t.legend(fontsize="small")
     ax_s.plot(ds.slope_deg, ds.force_peak, "o-", label="model: peak")
     ax_s.plot(ds.slope_deg, ds.force_residual, "s-", label="model: residual")
-    ax_s.plot(ds.slope_deg, ds.force_hydrostatic.max("time"), "--", label="hydrostatic, peak of $h_1$")
-    ax_s.plot(ds.slope_deg, ds.force_hydrodynamic.max("time"), ":", label="hydrodynamic, peak")
-    ax_s.set(xlabel="slope (degrees)", ylabel="force (N)", title="peak and residual force")
-    ax_s.legend(fontsize="small")
+    k = float(ds.k_hydrostatic) if "k_hydrostatic" in ds else 1.0
+    c_d = float(ds.c_hydrodynamic) if "c_hydrodynamic" in ds else 1.0
+    ax_s.plot(ds.slope_deg, ds.force_hydrostatic.max("time"), "--", label=f"hydrostatic ($k$ = {k:g}), peak of $h_1$")
+    ax_s.plot(ds.slope_deg, ds.force_hydrodynamic.max("time"), ":", label=f"hydrodynamic ($C_d$ = {c_d:g}), peak")
+    ax_s.set(xlabel=scene_label("slope_deg"), ylabel="force (N)")
+    ax_s.set_title("peak and residual force")
+    legend_below(ax_s)
+    letter_panels((ax_t, ax_s))
     return save(fig, path, dpi=120)
 
 
@@ -109,17 +184,27 @@ def value_text(value: Any) -> str:
     return f"{value:g}" if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else str(value)
 
 
+def swept_coordinates(ds: xr.Dataset) -> list[str]:
+    """The coordinates of a campaign Dataset that are swept scene parameters (one value per setting).
+
+    The one record of them is the Dataset's ``swept_coordinates`` attribute
+    (written by :func:`coupling.campaign.assemble.assemble`); a time axis such
+    as ``thermo_time`` is never one.
+    """
+    names = json.loads(ds.attrs.get("swept_coordinates", "[]"))
+    return [n for n in names if n in ds.coords and ds[n].dims == ("case",)]
+
+
 def case_label(ds: xr.Dataset, i: int) -> str:
     """What distinguishes setting ``i`` of a campaign Dataset: its swept values, or its slope and width.
 
     The packing count follows when there is more than one packing.
     """
-    names = json.loads(ds.attrs.get("swept_coordinates", "[]"))
-    parts = [f"{n} = {value_text(ds[n].values[i])}" for n in names if n in ds.coords and ds[n].dims == ("case",)]
+    parts = [setting_text(n, ds[n].values[i]) for n in swept_coordinates(ds)]
     if not parts:  # nothing swept: say what the one setting is
         scene = json.loads(str(np.ravel(ds["scene"].isel(case=i).values)[0]))
         g = scene["geometry"]
-        parts = [f"slope {g['slope_deg']:g}°, width {g['width']:g} m"]
+        parts = [setting_text("slope_deg", g["slope_deg"]) + ", " + setting_text("geometry.width", g["width"])]
     count = int(ds["count"].isel(case=i)) if "count" in ds else 1
     return ", ".join(parts) + (f" ({count} packings)" if count > 1 else "")
 
@@ -128,57 +213,71 @@ def model_label(ds: xr.Dataset) -> str:
     """The shock model's settings as a legend label: its window and where mu_dz comes from."""
     conversion = json.loads(ds.attrs.get("conversion", "{}"))
     model = json.loads(ds.attrs.get("model_settings", "{}"))
-    window = f"{conversion['window']:g} d50 window" if "window" in conversion else "window ?"
+    window = f"{conversion['window']:g} $d_{{50}}$ window" if "window" in conversion else "window ?"
     source = {"bed": "bed friction", "residual": "fit to DEM residual"}.get(model.get("mu_dz", ""), "?")
-    return f"shock model ({window}, mu_dz: {source})"
+    return f"shock model ({window}, $\\mu_{{dz}}$: {source})"
 
 
 def campaign_title(ds: xr.Dataset) -> str:
     """The campaign, what it sweeps and how many packings each setting has."""
-    swept = json.loads(ds.attrs.get("swept", "[]"))
+    swept = [scene_name(k) for k in json.loads(ds.attrs.get("swept", "[]"))]
     return (
         f"campaign {ds.attrs.get('campaign', '?')}: {ds.sizes['case']} setting(s)"
         f"{' sweeping ' + ', '.join(swept) if swept else ''}, {ds.sizes.get('packing', 1)} packing(s) each"
     )
 
 
+def packing_counts(ds: xr.Dataset) -> np.ndarray:
+    """How many packings of each setting of a campaign Dataset finished."""
+    return ds["count"].values if "count" in ds else np.ones(ds.sizes["case"])
+
+
 def campaign_forces_figure(ds: xr.Dataset) -> Figure:
     """Wall force against time, DEM against the shock model, one panel per setting (mean and sd band)."""
-    n = ds.sizes["case"]
-    cols = min(n, 4)
-    rows = -(-n // cols)
-    fig, axes = new_figure((4.2 * cols, 3.2 * rows + 0.4), rows, cols, squeeze=False, sharey=True)
-    for i, ax in enumerate(axes.flat):
-        if i >= n:
-            ax.set_visible(False)
-            continue
+    panels = []
+    for i in range(ds.sizes["case"]):
         one = ds.isel(case=i)
-        band(ax, one.force_time, one.force_wall_mean, one.force_wall_std, "0.4", 0.8, "DEM")
-        band(ax, one.time, one.model_force_wall_mean, one.model_force_wall_std, "C3", 1.6, model_label(ds))
-        ax.set_title(textwrap.fill(case_label(ds, i), LABEL_WIDTH), fontsize="medium")
-        ax.set_xlabel("time since release (s)")
-        if i % cols == 0:
-            ax.set_ylabel("wall force (N)")
-    axes.flat[0].legend(fontsize="small")
-    fig.suptitle(campaign_title(ds), fontsize="medium")
-    return fig
+        curves = (
+            Curve(one.force_time, one.force_wall_mean, one.force_wall_std, DEM_COLOUR, 0.8, "DEM"),
+            Curve(one.time, one.model_force_wall_mean, one.model_force_wall_std, MODEL_COLOUR, 1.6, model_label(ds)),
+        )
+        panels.append((case_label(ds, i), curves))
+    note = spread_note(packing_counts(ds), "bands")
+    return history_figure(panels, variable_label("force_wall", model=True), note, campaign_title(ds))
+
+
+def numeric_sweep(ds: xr.Dataset) -> str | None:
+    """The one swept coordinate of a campaign Dataset when it is its only one and numeric, else None."""
+    names = swept_coordinates(ds)
+    if len(names) == 1 and np.issubdtype(ds[names[0]].dtype, np.number):
+        return names[0]
+    return None
 
 
 def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
-    """Peak and residual force of DEM and model per setting, with their spread over packings."""
+    """Peak and residual force of DEM and model per setting, with their spread over packings.
+
+    A sweep of one numeric parameter is drawn against its values (a numeric
+    axis named by the parameter); any other sweep has one tick per setting.
+    """
     n = ds.sizes["case"]
+    numeric = numeric_sweep(ds)
     labels = [textwrap.fill(case_label(ds, i), LABEL_WIDTH) for i in range(n)]
-    steep = n > 6  # many settings: wider, with the labels upright enough to fit
+    steep = n > 6 and numeric is None  # many settings: wider, with the labels upright enough to fit
     longest = max((len(line) for label in labels for line in label.splitlines()), default=0)
-    lines = max((label.count("\n") + 1 for label in labels), default=1)
-    size = (max(6.0, 0.6 * n + 2.0), 4.4 + (0.07 * longest if steep else 0.0) + 0.2 * lines)
+    lines = max((label.count("\n") + 1 for label in labels), default=1) if numeric is None else 1
+    size = (max(6.0, 0.6 * n + 2.0), 4.8 + (0.07 * longest if steep else 0.0) + 0.2 * lines)
     fig, ax = new_figure(size)
-    x = np.arange(n)
+    x = ds[numeric].values if numeric is not None else np.arange(n)
     measure_errorbars(ax, x, lambda m: ds[f"{m}_mean"], lambda m: ds[f"{m}_std"].fillna(0.0), ms=8)
-    ax.set_xticks(x, labels, rotation=70 if steep else 20, ha="right", fontsize="small")
-    ax.set_ylabel("force (N, mean and sd over packings)")
+    if numeric is not None:
+        ax.set_xlabel(scene_label(numeric))
+    else:
+        ax.set_xticks(x, labels, rotation=70 if steep else 20, ha="right", fontsize="small")
+    ax.set_ylabel("force (N)")
     ax.set_title(f"{campaign_title(ds)}\nmodel: {model_label(ds).removeprefix('shock model ')}", fontsize="small")
-    ax.legend(fontsize="small")
+    legend_below(ax, ncol=4)
+    footnote(fig, spread_note(packing_counts(ds), "bars"))
     return fig
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from coupling.analysis.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
 from coupling.analysis.ensemble import Ensemble
+from coupling.analysis.figure_style import figure_legend, letter_panels, plain_log_ticks
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.study import write_table
 
@@ -155,7 +156,7 @@ def design_figure(rows: list[dict], fit: dict, path: Path) -> Path:
     Path
         The figure file.
     """
-    fig, (left, right) = new_figure((11, 4.2), 1, 2)
+    fig, (left, right) = new_figure((11, 5.4), 1, 2, sharex=True)
     campaigns = sorted({r["campaign"] for r in rows})
     for colour, campaign in zip(colours("viridis", np.arange(len(campaigns) + 1)), campaigns):
         mine = [r for r in rows if r["campaign"] == campaign]
@@ -171,14 +172,19 @@ def design_figure(rows: list[dict], fit: dict, path: Path) -> Path:
     for axis, name in ((left, "c_d"), (right, "k")):
         value = np.array([c[name] for c in curves])
         axis.plot(grid, value, "k-", label="fit")
-        axis.fill_between(grid, value * (1 - scatter), value * (1 + scatter), color="0.8", label="fit +- scatter")
+        axis.fill_between(
+            grid, value * (1 - scatter), value * (1 + scatter), color="0.8", label="fit ± relative scatter"
+        )
     for lo, hi, label, _ in PUBLISHED_C_D:
         left.axhspan(lo, hi, color="tab:orange", alpha=0.25, label=label)
-    left.set(xlabel="Froude number of the arriving flow", ylabel="C_d = F / (rho u^2 h w)", title="hydrodynamic")
-    right.set(xlabel="Froude number of the arriving flow", ylabel="k = 2 F / (rho g cos h^2 w)", title="hydrostatic")
-    left.set_yscale("log")
-    right.set_yscale("log")
-    left.legend(fontsize="x-small")
+    froude = "Froude number $Fr$ of the arriving flow"
+    left.set(xlabel=froude, ylabel=r"$C_d = F \,/\, (\rho u^2 h w)$", title="hydrodynamic")
+    right.set(xlabel=froude, ylabel=r"$k = 2 F \,/\, (\rho g \cos\theta\, h^2 w)$", title="hydrostatic")
+    for axis in (left, right):
+        axis.set_yscale("log")
+        plain_log_ticks(axis, "y")
+    figure_legend(fig, (left, right), ncol=4)
+    letter_panels((left, right))
     return save(fig, path)
 
 

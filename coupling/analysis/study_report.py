@@ -8,10 +8,33 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
+from coupling.analysis.design import load_coefficients
 from coupling.analysis.ensemble import Ensemble
-from coupling.analysis.figures import band, colours, measure_errorbars, new_figure, save, value_text
+from coupling.analysis.figure_style import (
+    COST_LABELS,
+    figure_legend,
+    footnote,
+    legend_below,
+    letter_panels,
+    plain_log_ticks,
+    scene_label,
+    scene_name,
+    setting_text,
+    spread_note,
+    variable_label,
+)
+from coupling.analysis.figures import (
+    DEM_COLOUR,
+    MODEL_COLOUR,
+    Curve,
+    colours,
+    history_figure,
+    measure_errorbars,
+    new_figure,
+    save,
+    value_text,
+)
 from coupling.analysis.measures import PEAK_WINDOW, running_mean
 from coupling.analysis.study import (
     SEED_WINDOW,
@@ -29,11 +52,11 @@ from coupling.analysis.study import (
 log = logging.getLogger(__name__)
 
 
-def _mean_band(ax, t, runs, colour, label, width=1.2):
-    """Mean and band over packings of time series ``runs``, interpolated onto ``t``."""
+def _mean_curve(t, runs, colour, label, width=1.2) -> Curve:
+    """Mean and sd over packings of time series ``runs``, interpolated onto ``t``."""
     stack = np.vstack([np.interp(t, r[r.dims[0]].values, r.values) for r in runs])
     spread = stack.std(0, ddof=1) if len(runs) > 1 else np.full(len(t), np.nan)
-    band(ax, t, stack.mean(0), spread, colour, width, label)
+    return Curve(t, stack.mean(0), spread, colour, width, label)
 
 
 def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread: str, along: str) -> None:
@@ -73,9 +96,7 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
     ax.margins(y=0.12)
     ax.set_xscale("log")
     ax.set_xlim(*span)
-    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    ax.xaxis.set_minor_formatter(NullFormatter())
+    plain_log_ticks(ax, "x")
 
 
 def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
@@ -98,85 +119,93 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
     for ax, knob in zip(axes.flat, knobs):
         mine = [r for r in rows if r["knob"] == knob]
         _knob_panel(ax, mine, chosen.get(knob), "peak_running_mean_error", "peak_running_mean_spread", "core_s")
-        ax.set_title(knob, fontsize=9)
-        ax.set_xlabel("cost per case (core-seconds)")
+        ax.set_title(scene_name(knob), fontsize=9)
+        ax.set_xlabel(COST_LABELS["core_s"])
         ax.set_ylabel(f"{PEAK_WINDOW:g} s peak force error (%)")
     if kernel:
         ax = axes.flat[len(knobs)]
         _knob_panel(ax, kernel, None, "model_peak_error", "model_peak_spread", "value")
-        ax.set_title("conversion.width: the model's peak (conversion s)", fontsize=9)
-        ax.set_xlabel("kernel width (d50)")
+        ax.set_title("coarse-graining width: the model's peak (conversion s)", fontsize=9)
+        ax.set_xlabel("kernel width ($d_{50}$)")
         ax.set_ylabel("model peak force error (%)")
     for ax in list(axes.flat)[panels:]:
         ax.set_visible(False)
-    handles: dict = {}
-    for ax in list(axes.flat)[:panels]:
-        for handle, label in zip(*ax.get_legend_handles_labels()):
-            handles.setdefault(label, handle)
-    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=len(handles), fontsize="small")
+    letter_panels(axes.flat)
+    figure_legend(fig, list(axes.flat)[:panels], ncol=6)
+    footnote(fig, spread_note([r["packings"] for r in rows], "bars"))
     save(fig, path)
 
 
-def _per_slope(series: dict, path: Path, draw, ylabel: str) -> Path:
-    """One panel per slope, drawn by ``draw(ax, series_of_that_slope)``."""
+def _per_slope(series: dict, path: Path, curves, ylabel: str) -> Path:
+    """One panel per slope (:func:`coupling.analysis.figures.history_figure`), its curves ``curves(series)``."""
     slopes = sorted(series)
-    cols = min(len(slopes), 4)
-    nrows = -(-len(slopes) // cols)
-    fig, axes = new_figure((4 * cols, 3 * nrows), nrows, cols, squeeze=False)
-    for ax, slope in zip(axes.flat, slopes):
-        draw(ax, series[slope])
-        ax.set_title(f"{slope:g} degrees")
-        ax.set_xlabel("time since release (s)")
-        ax.set_ylabel(ylabel)
-    for ax in list(axes.flat)[len(slopes) :]:
-        ax.set_visible(False)
-    axes.flat[0].legend(fontsize="x-small")
-    return save(fig, path)
+    panels = [(setting_text("slope_deg", slope), curves(series[slope])) for slope in slopes]
+    counts = [len(series[slope]["dem"]) for slope in slopes]
+    return save(history_figure(panels, ylabel, spread_note(counts, "bands")), path)
 
 
-def _forces(ax, s):
+def _forces(s) -> list[Curve]:
     t = np.arange(0, float(s["dem"][0].force_time[-1]), 0.005)
-    _mean_band(ax, t, s["dem"], "0.35", "DEM", 0.8)
-    _mean_band(ax, t, [m.force_wall for m in s["models"][SEED_WINDOW]], "C3", "model, 15 d50 window", 1.6)
-    _mean_band(ax, t, [m.force_wall for m in s["models"][None]], "C0", "model, single section", 1.0)
+    return [
+        _mean_curve(t, s["dem"], DEM_COLOUR, "DEM", 0.8),
+        _mean_curve(
+            t, [m.force_wall for m in s["models"][SEED_WINDOW]], MODEL_COLOUR, "model, 15 $d_{50}$ window", 1.6
+        ),
+        _mean_curve(t, [m.force_wall for m in s["models"][None]], "C0", "model, single section", 1.0),
+    ]
 
 
-def _heights(ax, s):
+def _heights(s) -> list[Curve]:
     t = np.arange(0, float(s["runup"][0].time[-1]), 0.01)
-    _mean_band(ax, t, s["runup"], "0.35", "DEM run-up h_dz")
-    _mean_band(ax, t, [m.h2 for m in s["models"][SEED_WINDOW]], "C3", "model bore h2")
+    return [
+        _mean_curve(t, s["runup"], DEM_COLOUR, "DEM run-up $h_{dz}$"),
+        _mean_curve(t, [m.h2 for m in s["models"][SEED_WINDOW]], MODEL_COLOUR, "model bore $h_2$"),
+    ]
+
+
+def _design_peaks(models: list, fit: dict) -> tuple[float, float]:
+    """Mean peaks over packings of the two design formulas with the fitted constant coefficients.
+
+    The model evaluates them with its own ``k_hydrostatic`` and
+    ``c_hydrodynamic``; both forces are proportional to their coefficient.
+    """
+    hs = [float(m.force_hydrostatic.max()) * fit["k_constant"] / float(m.k_hydrostatic) for m in models]
+    hd = [float(m.force_hydrodynamic.max()) * fit["c_d_constant"] / float(m.c_hydrodynamic) for m in models]
+    return float(np.mean(hs)), float(np.mean(hd))
 
 
 def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
     """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity."""
     slopes = sorted(series)
     n = len(slopes)
-    paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, "wall force (N)")]
+    force = variable_label("force_wall", model=True)
+    paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, force)]
     # Figure 5: peak and residual against slope
     main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
     x = [r["slope_deg"] for r in main]
-    fig, ax = new_figure((6.5, 4.2))
+    fig, ax = new_figure((6.5, 5.0))
     measure_errorbars(ax, x, lambda m: [r[m] for r in main], lambda m: [r[f"{m}_sd"] for r in main], line="-")
-    hs = [np.mean([float(m.force_hydrostatic.max()) for m in series[s]["models"][SEED_WINDOW]]) for s in slopes]
-    hd = [np.mean([float(m.force_hydrodynamic.max()) for m in series[s]["models"][SEED_WINDOW]]) for s in slopes]
-    ax.plot(slopes, hs, "--", color="C2", label="hydrostatic (k = 1), peak")
-    ax.plot(slopes, hd, ":", color="C1", label="hydrodynamic (C_d = 1), peak")
-    ax.set(xlabel="slope (degrees)", ylabel="force (N)")
-    ax.legend(fontsize="small")
+    fit = load_coefficients()
+    hs, hd = zip(*(_design_peaks(series[s]["models"][SEED_WINDOW], fit) for s in slopes))
+    ax.plot(slopes, hs, "--", color="C2", label=f"hydrostatic, fitted $k$ = {fit['k_constant']:.3g}, peak")
+    ax.plot(slopes, hd, ":", color="C1", label=f"hydrodynamic, fitted $C_d$ = {fit['c_d_constant']:.3g}, peak")
+    ax.set(xlabel=scene_label("slope_deg"), ylabel="force (N)")
+    legend_below(ax, ncol=3)
+    footnote(fig, spread_note([r["packings"] for r in main], "bars"))
     paths.append(save(fig, directory / "fig5_peak_residual.png"))
-    paths.append(_per_slope(series, directory / "fig6_runup_bore.png", _heights, "height (m)"))
+    paths.append(_per_slope(series, directory / "fig6_runup_bore.png", _heights, "height normal to the bed (m)"))
     # window sensitivity
-    fig, ax = new_figure((6.5, 4.2))
+    fig, ax = new_figure((6.5, 4.4))
     windows = sorted({r["window_d50"] for r in rows if r["window_d50"] != "section"})
     for colour, slope in zip(colours("viridis", np.arange(n)), slopes):
         mine = {r["window_d50"]: r for r in rows if r["slope_deg"] == slope}
-        ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=colour, label=f"{slope:g} deg")
+        ax.plot(windows, [mine[w]["history_l2"] for w in windows], "o-", color=colour, label=f"{slope:g}°")
         ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=colour)
     ax.set(
-        xlabel="averaging window upstream of the bore (d50); x at 2: single section",
-        ylabel="normalised L2 error of F(t), model vs DEM",
+        xlabel="averaging window upstream of the bore ($d_{50}$); × at 2: single section",
+        ylabel="normalised $L_2$ error of $F(t)$, model against DEM",
     )
-    ax.legend(fontsize="x-small", ncol=2)
+    legend_below(ax, ncol=4, title=scene_label("slope_deg"))
     paths.append(save(fig, directory / "window_sensitivity.png"))
     return paths
 
