@@ -7,7 +7,13 @@ import sys
 import numpy as np
 import xarray as xr
 
-from coupling.analysis.figures import campaign_forces_figure, campaign_peaks_figure, case_label, plot_campaign
+from coupling.analysis.figures import (
+    campaign_forces_figure,
+    campaign_peaks_figure,
+    case_label,
+    plot_campaign,
+    swept_coordinates,
+)
 
 
 def campaign_dataset(swept: dict[str, list[float]], packings: int, mu_dz: str = "bed") -> xr.Dataset:
@@ -46,28 +52,37 @@ def texts(fig):
     return (
         [fig.get_suptitle()]
         + [ax.get_title() for ax in fig.axes]
-        + [t.get_text() for t in fig.legends]
+        + [t.get_text() for legend in fig.legends for t in legend.get_texts()]
         + [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     )
 
 
 def test_five_packings_at_one_slope_are_named_by_their_setting_not_their_case_ids():
     ds = campaign_dataset({}, packings=5)
-    assert case_label(ds, 0) == "slope 40°, width 0.2 m (5 packings)"
-    shown = " ".join(texts(campaign_forces_figure(ds)))
-    assert "5 packing(s) each" in shown and "slope 40°, width 0.2 m (5 packings)" in shown
+    assert case_label(ds, 0) == "slope = 40 degrees, chute width = 0.2 m (5 packings)"
+    fig = campaign_forces_figure(ds)
+    shown = " ".join(texts(fig)).replace("\n", " ")
+    assert "5 packing(s) each" in shown and "slope = 40 degrees, chute width = 0.2 m (5 packings)" in shown
     assert not any(case_id in shown for case_id in ds.case_id.values.ravel())
-    assert "shock model (15 d50 window, mu_dz: bed friction)" in shown
+    assert "shock model (15 $d_{50}$ window, $\\mu_{dz}$: bed friction)" in shown
+    assert fig.get_supxlabel() == "bands: sd over 5 packings (sample sd, ddof 1)"
 
 
 def test_a_sweep_names_its_axis_in_the_title_and_each_value_in_its_panel():
     ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1, mu_dz="residual")
     fig = campaign_forces_figure(ds)
-    assert "sweeping geometry.slope_deg, 1 packing(s) each" in fig.get_suptitle()
-    assert [ax.get_title() for ax in fig.axes] == ["slope_deg = 35", "slope_deg = 45"]
+    assert "sweeping slope, 1 packing(s) each" in fig.get_suptitle()
+    assert [ax.get_title() for ax in fig.axes] == ["slope = 35 degrees", "slope = 45 degrees"]
+    assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]
+    assert [ax.get_xlabel() for ax in fig.axes] == ["time since release (s)"] * 2
+    assert [ax.get_ylabel() for ax in fig.axes] == ["total wall-normal force on the wall F (N)", ""]
+    assert fig.axes[0].get_shared_y_axes().joined(fig.axes[0], fig.axes[1])
     peaks = campaign_peaks_figure(ds)
-    assert [t.get_text() for t in peaks.axes[0].get_xticklabels()] == ["slope_deg = 35", "slope_deg = 45"]
-    assert "mu_dz: fit to DEM residual" in peaks.axes[0].get_title()
+    assert peaks.axes[0].get_xlabel() == "slope (degrees)"  # one numeric parameter: a numeric axis
+    low, high = peaks.axes[0].get_xlim()
+    assert low < 35.0 < 45.0 < high < 50.0
+    assert "$\\mu_{dz}$: fit to DEM residual" in peaks.axes[0].get_title()
+    assert peaks.get_supxlabel() == "one packing per setting: no spread is drawn"
 
 
 def test_figures_are_written_without_pyplot_or_a_backend_choice(tmp_path):
@@ -89,10 +104,20 @@ def test_importing_the_library_leaves_a_notebooks_backend_alone():
 
 def test_a_sweep_over_a_shape_or_a_law_names_its_values_as_words():
     ds = campaign_dataset({"shape": ["dimer", "tetrahedron"], "slope_deg": [30.0, 55.0]}, packings=3)
-    assert case_label(ds, 1) == "shape = tetrahedron, slope_deg = 55 (3 packings)"
-    assert campaign_forces_figure(ds).axes[0].get_title() == "shape = dimer, slope_deg = 30 (3 packings)"
-    labels = [t.get_text() for t in campaign_peaks_figure(ds).axes[0].get_xticklabels()]
-    assert labels[1].startswith("shape = tetrahedron, slope_deg = 55")
+    assert case_label(ds, 1) == "particle shape = tetrahedron, slope = 55 degrees (3 packings)"
+    assert campaign_forces_figure(ds).axes[0].get_title() == "particle shape = dimer, slope = 30 degrees (3\npackings)"
+    peaks = campaign_peaks_figure(ds)
+    labels = [t.get_text() for t in peaks.axes[0].get_xticklabels()]
+    assert labels[1].startswith("particle shape = tetrahedron, slope = 55")  # two parameters: one tick a setting
+    assert peaks.get_supxlabel() == "bars: sd over 3 packings (sample sd, ddof 1)"
+
+
+def test_the_swept_parameters_are_those_the_campaign_recorded_not_every_per_case_coordinate():
+    ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1)
+    ds.coords["thermo_time"] = ("thermo_time", [0.0, 0.01004])
+    ds.coords["dem_cpu"] = ("case", [30.0, 31.0])  # a per-case coordinate that is not a parameter
+    assert swept_coordinates(ds) == ["slope_deg"]
+    assert [ax.get_title() for ax in campaign_forces_figure(ds).axes] == ["slope = 35 degrees", "slope = 45 degrees"]
 
 
 def test_long_setting_labels_wrap_and_every_figure_is_laid_out(tmp_path):

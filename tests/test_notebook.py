@@ -50,7 +50,8 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     # the swept parameters are the campaign's, not every per-case coordinate (thermo_time is a time axis)
     assert "swept parameters: slope_deg (slope (degrees))\n" in printed
     assert "campaign smoke: 2 settings, 1 packing(s) each" in printed
-    shares = {float(m[1]): float(m[2]) for m in re.finditer(r"model / DEM peak at slope = (\S+) degrees: (\S+)", printed)}
+    found = re.finditer(r"model / DEM peak at slope = (\S+) degrees: (\S+)", printed)
+    shares = {float(m[1]): float(m[2]) for m in found}
     expected = (ds.model_peak / ds.dem_peak).values
     assert list(shares) == [35.0, 45.0]
     np.testing.assert_allclose(list(shares.values()), expected, atol=0.005)

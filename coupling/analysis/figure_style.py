@@ -110,9 +110,13 @@ def scene_key(name: str) -> str | None:
     return matches[0] if len(matches) == 1 else None
 
 
-def first_clause(text: str, parenthesis: bool = True) -> str:
-    """A declared meaning cut before its first explanation (a colon, semicolon, comma, or a parenthesis)."""
-    return re.split(r" \(|: |; |, " if parenthesis else r": |; |, ", text, maxsplit=1)[0]
+def first_clause(text: str) -> str:
+    """A declared meaning without its asides: parentheses dropped, cut before a colon, semicolon or comma.
+
+    >>> first_clause("bore (jump) height, normal to the bed")
+    'bore height'
+    """
+    return re.split(r": |; |, ", re.sub(r" \([^()]*\)", "", text), maxsplit=1)[0]
 
 
 def scene_name(name: str) -> str:
@@ -192,6 +196,14 @@ def footnote(fig: Figure, text: str) -> None:
     fig.supxlabel(text, x=0.0, ha="left", fontsize="small", color="0.3")
 
 
+def plain_number(value: float) -> str:
+    """A tick of a log axis: ``0.05``, ``20``, ``50000``; from a million on, a power of ten (``$10^{6}$``)."""
+    if value >= 1e6:
+        exponent = np.log10(value)
+        return f"$10^{{{exponent:.0f}}}$" if float(exponent).is_integer() else f"{value:.3g}"
+    return f"{value:.0f}" if value >= 1 else f"{value:g}"
+
+
 def plain_log_ticks(ax: Axes, axis: str = "x") -> None:
     """Plain numbers on a log axis (``20``, ``500``), at 1, 2, 5 per decade over two decades or less, else 1.
 
@@ -202,7 +214,7 @@ def plain_log_ticks(ax: Axes, axis: str = "x") -> None:
     subs = (1.0, 2.0, 5.0) if decades <= 2.0 else (1.0,)
     target = ax.xaxis if axis == "x" else ax.yaxis
     target.set_major_locator(LogLocator(subs=subs))
-    target.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    target.set_major_formatter(FuncFormatter(lambda v, _: plain_number(v)))
     target.set_minor_formatter(NullFormatter())
 
 

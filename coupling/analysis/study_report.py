@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from coupling.analysis.design import load_coefficients
 from coupling.analysis.ensemble import Ensemble
@@ -174,25 +175,35 @@ def _design_peaks(models: list, fit: dict) -> tuple[float, float]:
     return float(np.mean(hs)), float(np.mean(hd))
 
 
-def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
-    """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity."""
+def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None) -> Figure:
+    """Figure 5 of the seed: peak and residual force against slope, DEM and model, and the two design formulas.
+
+    The formulas are drawn with the fitted constant coefficients (``fit``, by
+    default the package's :func:`coupling.analysis.design.load_coefficients`),
+    fed with the model's incoming flow; means over packings, bars their sd.
+    """
     slopes = sorted(series)
-    n = len(slopes)
-    force = variable_label("force_wall", model=True)
-    paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, force)]
-    # Figure 5: peak and residual against slope
     main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
     x = [r["slope_deg"] for r in main]
     fig, ax = new_figure((6.5, 5.0))
     measure_errorbars(ax, x, lambda m: [r[m] for r in main], lambda m: [r[f"{m}_sd"] for r in main], line="-")
-    fit = load_coefficients()
+    fit = fit or load_coefficients()
     hs, hd = zip(*(_design_peaks(series[s]["models"][SEED_WINDOW], fit) for s in slopes))
     ax.plot(slopes, hs, "--", color="C2", label=f"hydrostatic, fitted $k$ = {fit['k_constant']:.3g}, peak")
     ax.plot(slopes, hd, ":", color="C1", label=f"hydrodynamic, fitted $C_d$ = {fit['c_d_constant']:.3g}, peak")
     ax.set(xlabel=scene_label("slope_deg"), ylabel="force (N)")
     legend_below(ax, ncol=3)
     footnote(fig, spread_note([r["packings"] for r in main], "bars"))
-    paths.append(save(fig, directory / "fig5_peak_residual.png"))
+    return fig
+
+
+def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
+    """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity."""
+    slopes = sorted(series)
+    n = len(slopes)
+    force = variable_label("force_wall", model=True)
+    paths = [_per_slope(series, directory / "fig4_force_histories.png", _forces, force)]
+    paths.append(save(peak_residual_figure(series, rows), directory / "fig5_peak_residual.png"))
     paths.append(_per_slope(series, directory / "fig6_runup_bore.png", _heights, "height normal to the bed (m)"))
     # window sensitivity
     fig, ax = new_figure((6.5, 4.4))
