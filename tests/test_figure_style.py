@@ -14,6 +14,7 @@ from coupling.analysis import figure_style
 from coupling.analysis.design import load_coefficients
 from coupling.analysis.figure_style import (
     footnote,
+    footnote_of,
     legend_below,
     letter_panels,
     plain_log_ticks,
@@ -126,7 +127,7 @@ def test_a_legend_below_its_panel_covers_no_data_and_a_footnote_sits_under_every
     legend = ax.get_legend()
     assert [t.get_text() for t in legend.get_texts()] == ["one", "two"]
     assert legend.get_window_extent().y1 < ax.get_window_extent().y0  # wholly under the axes
-    assert fig.get_supxlabel() == "bars: sd over 3 packings"
+    assert footnote_of(fig) == "bars: sd over 3 packings"
     assert fig._supxlabel.get_window_extent().y1 <= legend.get_window_extent().y0 + 1
 
 
@@ -141,7 +142,7 @@ def test_history_panels_share_both_axes_and_label_only_the_outer_ones():
     assert [ax.get_ylabel() for ax in visible] == ["wall force (N)", "", "", "", "wall force (N)"]
     # the bottom row: the fifth panel; above the three hidden ones, the second to fourth keep their time label
     assert [ax.get_xlabel() for ax in visible] == [""] + ["time since release (s)"] * 4
-    assert fig.get_supxlabel() == "bands: sd over 3 packings (sample sd, ddof 1)"
+    assert footnote_of(fig) == "bands: sd over 3 packings (sample sd, ddof 1)"
     assert [t.get_text() for t in fig.legends[0].get_texts()] == ["DEM"]
 
 
@@ -178,4 +179,4 @@ def test_figure_5_draws_the_design_formulas_with_the_fitted_coefficients():
     np.testing.assert_allclose(hydrostatic.get_ydata(), fit["k_constant"], rtol=1e-12)  # peak 2 at k = 2
     np.testing.assert_allclose(hydrodynamic.get_ydata(), fit["c_d_constant"], rtol=1e-12)  # peak 0.5 at C_d = 0.5
     assert ax.get_xlabel() == "slope (degrees)"
-    assert fig.get_supxlabel() == "bars: sd over 2 packings (sample sd, ddof 1)"
+    assert footnote_of(fig) == "bars: sd over 2 packings (sample sd, ddof 1)"

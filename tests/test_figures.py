@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import xarray as xr
 
+from coupling.analysis.figure_style import footnote_of
 from coupling.analysis.figures import (
     campaign_forces_figure,
     campaign_peaks_figure,
@@ -62,16 +63,16 @@ def test_five_packings_at_one_slope_are_named_by_their_setting_not_their_case_id
     assert case_label(ds, 0) == "slope = 40 degrees, chute width = 0.2 m (5 packings)"
     fig = campaign_forces_figure(ds)
     shown = " ".join(texts(fig)).replace("\n", " ")
-    assert "5 packing(s) each" in shown and "slope = 40 degrees, chute width = 0.2 m (5 packings)" in shown
+    assert "1 setting, 5 packings each" in shown and "slope = 40 degrees, chute width = 0.2 m (5 packings)" in shown
     assert not any(case_id in shown for case_id in ds.case_id.values.ravel())
     assert "shock model (15 $d_{50}$ window, $\\mu_{dz}$: bed friction)" in shown
-    assert fig.get_supxlabel() == "bands: sd over 5 packings (sample sd, ddof 1)"
+    assert footnote_of(fig) == "bands: sd over 5 packings (sample sd, ddof 1)"
 
 
 def test_a_sweep_names_its_axis_in_the_title_and_each_value_in_its_panel():
     ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1, mu_dz="residual")
     fig = campaign_forces_figure(ds)
-    assert "sweeping slope, 1 packing(s) each" in fig.get_suptitle()
+    assert "2 settings sweeping slope, 1 packing each" in fig.get_suptitle()
     assert [ax.get_title() for ax in fig.axes] == ["slope = 35 degrees", "slope = 45 degrees"]
     assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]
     assert [ax.get_xlabel() for ax in fig.axes] == ["time since release (s)"] * 2
@@ -82,7 +83,7 @@ def test_a_sweep_names_its_axis_in_the_title_and_each_value_in_its_panel():
     low, high = peaks.axes[0].get_xlim()
     assert low < 35.0 < 45.0 < high < 50.0
     assert "$\\mu_{dz}$: fit to DEM residual" in peaks.axes[0].get_title()
-    assert peaks.get_supxlabel() == "one packing per setting: no spread is drawn"
+    assert footnote_of(peaks) == "one packing per setting: no spread is drawn"
 
 
 def test_figures_are_written_without_pyplot_or_a_backend_choice(tmp_path):
@@ -109,7 +110,7 @@ def test_a_sweep_over_a_shape_or_a_law_names_its_values_as_words():
     peaks = campaign_peaks_figure(ds)
     labels = [t.get_text() for t in peaks.axes[0].get_xticklabels()]
     assert labels[1].startswith("particle shape = tetrahedron, slope = 55")  # two parameters: one tick a setting
-    assert peaks.get_supxlabel() == "bars: sd over 3 packings (sample sd, ddof 1)"
+    assert footnote_of(peaks) == "bars: sd over 3 packings (sample sd, ddof 1)"
 
 
 def test_the_swept_parameters_are_those_the_campaign_recorded_not_every_per_case_coordinate():

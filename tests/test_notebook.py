@@ -15,6 +15,7 @@ NOTEBOOK = ROOT / "notebooks" / "campaign.ipynb"
 #: Appended to the notebook by the test: the labels of the figures the notebook drew, as one JSON line.
 PROBE = """
 import json
+from coupling.analysis.figure_style import footnote_of
 def _describe(fig):
     return [
         {
@@ -23,7 +24,7 @@ def _describe(fig):
             "sharey": [j for j, other in enumerate(fig.axes) if ax.get_shared_y_axes().joined(ax, other)],
         }
         for ax in fig.axes
-    ] + [{"suptitle": fig.get_suptitle(), "note": fig.get_supxlabel()}]
+    ] + [{"suptitle": fig.get_suptitle(), "note": footnote_of(fig)}]
 print("PROBE " + json.dumps({n: _describe(f) for n, f in
       (("fields", fig_fields), ("forces", fig_forces), ("measures", fig_measures), ("share", fig_share))}))
 """
@@ -49,7 +50,7 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
 
     # the swept parameters are the campaign's, not every per-case coordinate (thermo_time is a time axis)
     assert "swept parameters: slope_deg (slope (degrees))\n" in printed
-    assert "campaign smoke: 2 settings, 1 packing(s) each" in printed
+    assert "campaign smoke: 2 settings, 1 packing each" in printed
     found = re.finditer(r"model / DEM peak at slope = (\S+) degrees: (\S+)", printed)
     shares = {float(m[1]): float(m[2]) for m in found}
     expected = (ds.model_peak / ds.dem_peak).values
@@ -61,7 +62,7 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
 
     figures = json.loads(printed.split("PROBE ", 1)[1])
     fields = figures["fields"][0]
-    assert fields["xlabel"] == "position along the chute from its upper end (m)"
+    assert fields["xlabel"] == "position along the chute from its upper end $x$ (m)"
     assert fields["ylabel"] == "time since the release (s)"
     assert fields["title"] == "slope = 35 degrees"
     assert figures["fields"][1]["ylabel"] == "flow thickness (m)"  # the colour bar
@@ -71,7 +72,7 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     assert [p["letter"] for p in forces] == ["(a)", "(b)"]
     assert forces[0]["sharey"] == [0, 1]
     assert forces[0]["ylabel"] == "total wall-normal force on the wall F (N)" and forces[1]["ylabel"] == ""
-    assert "sweeping slope, 1 packing(s) each" in figures["forces"][-1]["suptitle"]
+    assert "2 settings sweeping slope, 1 packing each" in figures["forces"][-1]["suptitle"]
     assert figures["forces"][-1]["note"] == "one packing per setting: no spread is drawn"
 
     measures = figures["measures"][0]

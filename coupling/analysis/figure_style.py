@@ -192,8 +192,22 @@ def spread_note(counts: Sequence[int] | np.ndarray, what: str = "bands and bars"
 
 
 def footnote(fig: Figure, text: str) -> None:
-    """Write ``text`` under the figure's panels, left aligned, in the space the layout leaves for it."""
-    fig.supxlabel(text, x=0.0, ha="left", fontsize="small", color="0.3")
+    """Write ``text`` under the figure's panels: as the title of its figure legend if it has one, else on its own.
+
+    Call it after :func:`figure_legend`; :func:`footnote_of` reads it back.
+    """
+    if fig.legends:
+        fig.legends[-1].set_title(text, prop={"size": "small"})
+        fig.legends[-1].get_title().set_color("0.3")
+    else:
+        fig.supxlabel(text, x=0.0, ha="left", fontsize="small", color="0.3")
+
+
+def footnote_of(fig: Figure) -> str:
+    """The footnote :func:`footnote` wrote on a figure ("" if none)."""
+    if fig.legends and fig.legends[-1].get_title().get_text():
+        return fig.legends[-1].get_title().get_text()
+    return fig.get_supxlabel()
 
 
 def plain_number(value: float) -> str:

@@ -221,9 +221,10 @@ def model_label(ds: xr.Dataset) -> str:
 def campaign_title(ds: xr.Dataset) -> str:
     """The campaign, what it sweeps and how many packings each setting has."""
     swept = [scene_name(k) for k in json.loads(ds.attrs.get("swept", "[]"))]
+    settings, packings = ds.sizes["case"], ds.sizes.get("packing", 1)
     return (
-        f"campaign {ds.attrs.get('campaign', '?')}: {ds.sizes['case']} setting(s)"
-        f"{' sweeping ' + ', '.join(swept) if swept else ''}, {ds.sizes.get('packing', 1)} packing(s) each"
+        f"campaign {ds.attrs.get('campaign', '?')}: {settings} setting{'s' if settings > 1 else ''}"
+        f"{' sweeping ' + ', '.join(swept) if swept else ''}, {packings} packing{'s' if packings > 1 else ''} each"
     )
 
 
