@@ -8,7 +8,7 @@ and writes ``docs/study/clump_step.md``: each measure at both steps with its
 packing sd, the difference, and that difference over the combined standard
 error of the two means.
 
-Usage: ``python notebooks/clump_step.py [--out docs/study/clump_step.md]``
+Usage: ``python docs/study/scripts/clump_step.py [--out docs/study/clump_step.md]``
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from coupling.analysis.measures import combined_standard_error
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 MEASURES = [
     ("dem_peak_running_mean", "DEM 0.05 s peak", "N/m"),
     ("dem_surge_mean", "surge mean", "N/m"),
@@ -57,7 +57,7 @@ def main() -> None:
         f"Linear dimers (k_t/k_n 0.25) at 0.25 of the critical time ({len(coarse)} packings, "
         f"`campaigns/seed_fidelity.toml`) and at 0.05 ({len(fine)} packings, `campaigns/clump_step.toml`); "
         f"{a['core_s']:.0f} and {b['core_s']:.0f} core-s a case.  SE: the difference over the combined "
-        "standard error of the two means.  Written by `python notebooks/clump_step.py`.",
+        "standard error of the two means.  Written by `python docs/study/scripts/clump_step.py`.",
         "",
         "| measure | at 0.25 t_c | sd | at 0.05 t_c | sd | difference | SE |",
         "|---|---|---|---|---|---|---|",
