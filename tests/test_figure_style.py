@@ -161,7 +161,7 @@ def _model(peak: float) -> xr.Dataset:
     )
 
 
-def test_figure_5_draws_the_design_formulas_with_the_fitted_coefficients():
+def test_figure_5_draws_the_design_formulas_with_the_fitted_coefficients_not_k_and_c_d_of_1():
     fit = load_coefficients()
     series = {s: {"models": {SEED_WINDOW: [_model(10.0), _model(12.0)]}} for s in (30.0, 40.0)}
     measures = ("dem_peak", "model_peak", "dem_residual", "model_residual")
@@ -174,9 +174,11 @@ def test_figure_5_draws_the_design_formulas_with_the_fitted_coefficients():
     fig = peak_residual_figure(series, rows)
     ax = fig.axes[0]
     lines = {line.get_label(): line for line in ax.get_lines()}
-    hydrostatic = lines[f"hydrostatic, fitted $k$ = {fit['k_constant']:.3g}, peak"]
-    hydrodynamic = lines[f"hydrodynamic, fitted $C_d$ = {fit['c_d_constant']:.3g}, peak"]
-    np.testing.assert_allclose(hydrostatic.get_ydata(), fit["k_constant"], rtol=1e-12)  # peak 2 at k = 2
-    np.testing.assert_allclose(hydrodynamic.get_ydata(), fit["c_d_constant"], rtol=1e-12)  # peak 0.5 at C_d = 0.5
+    law = next(line for label, line in lines.items() if label.startswith("design law, fitted $C_d(Fr)$, $k(Fr)$"))
+    hydrodynamic = lines[f"hydrodynamic, fitted constant $C_d$ = {fit['c_d_constant']:.3g}, peak"]
+    # the model drew both formulas with its own coefficients (k = 2, C_d = 0.5): peaks 2 and 0.5
+    np.testing.assert_allclose(law.get_ydata(), fit["alpha"] + 2 * fit["kappa"], rtol=1e-12)
+    np.testing.assert_allclose(hydrodynamic.get_ydata(), fit["c_d_constant"], rtol=1e-12)
+    assert not any("= 1," in label or "= 1)" in label for label in lines)  # not the unfitted k = C_d = 1
     assert ax.get_xlabel() == "slope (degrees)"
     assert footnote_of(fig) == "bars: sd over 2 packings (sample sd, ddof 1)"

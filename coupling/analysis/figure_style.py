@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from coupling.dem.scene import Scene
@@ -174,7 +175,7 @@ def mathtext(text: str) -> str:
 
 def letter_panels(axes: Iterable[Axes]) -> list[str]:
     """Letter the visible panels (a), (b), ... in reading order, at their top left; return the letters."""
-    letters = []
+    letters: list[str] = []
     for ax in [a for a in axes if a.get_visible()]:
         letter = f"({chr(ord('a') + len(letters))})"
         ax.set_title(letter, loc="left", fontweight="bold", fontsize="medium")
@@ -197,7 +198,7 @@ def footnote(fig: Figure, text: str) -> None:
     Call it after :func:`figure_legend`; :func:`footnote_of` reads it back.
     """
     if fig.legends:
-        fig.legends[-1].set_title(text, prop={"size": "small"})
+        fig.legends[-1].set_title(text, prop=FontProperties(size="small"))
         fig.legends[-1].get_title().set_color("0.3")
     else:
         fig.supxlabel(text, x=0.0, ha="left", fontsize="small", color="0.3")
@@ -259,4 +260,6 @@ def label_outer(axes: np.ndarray, xlabel: str, ylabel: str) -> None:
             continue
         below = [grid[r, col] for r in range(row + 1, grid.shape[0]) if grid[r, col].get_visible()]
         ax.set_xlabel("" if below else xlabel)
+        if not below:  # the last visible panel of its column shows its tick numbers, even above a hidden one
+            ax.xaxis.set_tick_params(labelbottom=True)
         ax.set_ylabel(ylabel if col == 0 else "")

@@ -165,22 +165,35 @@ def _heights(s) -> list[Curve]:
 
 
 def _design_peaks(models: list, fit: dict) -> tuple[float, float]:
-    """Mean peaks over packings of the two design formulas with the fitted constant coefficients.
+    """Mean peaks over packings of the fitted design law and of the hydrodynamic formula with the fitted ``C_d``.
 
-    The model evaluates them with its own ``k_hydrostatic`` and
-    ``c_hydrodynamic``; both forces are proportional to their coefficient.
+    The law is ``F = rho h w (alpha u^2 + kappa g cos(slope) h)``: both
+    formulas with their fitted ``C_d(Fr)`` and ``k(Fr)``
+    (:func:`coupling.analysis.design.fitted_coefficients`) give it.  The model
+    evaluates the formulas with its own ``k_hydrostatic`` and
+    ``c_hydrodynamic``; both forces are proportional to their coefficient, so
+    ``F_law = alpha F_hd / C_d + 2 kappa F_hs / k``.
     """
-    hs = [float(m.force_hydrostatic.max()) * fit["k_constant"] / float(m.k_hydrostatic) for m in models]
-    hd = [float(m.force_hydrodynamic.max()) * fit["c_d_constant"] / float(m.c_hydrodynamic) for m in models]
-    return float(np.mean(hs)), float(np.mean(hd))
+    law, hd = [], []
+    for m in models:
+        dynamic = m.force_hydrodynamic / float(m.c_hydrodynamic)  # rho u^2 h w
+        static = m.force_hydrostatic / float(m.k_hydrostatic)  # rho g cos h^2 w / 2
+        law.append(float((fit["alpha"] * dynamic + 2.0 * fit["kappa"] * static).max()))
+        hd.append(float(dynamic.max()) * fit["c_d_constant"])
+    return float(np.mean(law)), float(np.mean(hd))
 
 
 def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None) -> Figure:
     """Figure 5 of the seed: peak and residual force against slope, DEM and model, and the two design formulas.
 
-    The formulas are drawn with the fitted constant coefficients (``fit``, by
-    default the package's :func:`coupling.analysis.design.load_coefficients`),
-    fed with the model's incoming flow; means over packings, bars their sd.
+    The formulas are drawn with the fitted coefficients (``fit``, by default
+    the package's :func:`coupling.analysis.design.load_coefficients`), fed with
+    the model's incoming flow: the fitted law (the hydrostatic and the
+    hydrodynamic formula with their ``k(Fr)`` and ``C_d(Fr)``) and the
+    hydrodynamic formula with the constant ``C_d``.  The constant ``k`` is not
+    drawn: fed with the incoming flow's peak thickness it gives many times the
+    DEM peak (7-15 times on the slope study).  Means over packings, bars
+    their sd.
     """
     slopes = sorted(series)
     main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
@@ -188,9 +201,10 @@ def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None
     fig, ax = new_figure((6.5, 5.0))
     measure_errorbars(ax, x, lambda m: [r[m] for r in main], lambda m: [r[f"{m}_sd"] for r in main], line="-")
     fit = fit or load_coefficients()
-    hs, hd = zip(*(_design_peaks(series[s]["models"][SEED_WINDOW], fit) for s in slopes))
-    ax.plot(slopes, hs, "--", color="C2", label=f"hydrostatic, fitted $k$ = {fit['k_constant']:.3g}, peak")
-    ax.plot(slopes, hd, ":", color="C1", label=f"hydrodynamic, fitted $C_d$ = {fit['c_d_constant']:.3g}, peak")
+    law, hd = zip(*(_design_peaks(series[s]["models"][SEED_WINDOW], fit) for s in slopes))
+    coefficients = rf"$\alpha$ = {fit['alpha']:.3g}, $\kappa$ = {fit['kappa']:.3g}"
+    ax.plot(slopes, law, "--", color="C2", label=f"design law, fitted $C_d(Fr)$, $k(Fr)$ ({coefficients}), peak")
+    ax.plot(slopes, hd, ":", color="C1", label=f"hydrodynamic, fitted constant $C_d$ = {fit['c_d_constant']:.3g}, peak")
     ax.set(xlabel=scene_label("slope_deg"), ylabel="force (N)")
     legend_below(ax, ncol=3)
     footnote(fig, spread_note([r["packings"] for r in main], "bars"))
@@ -214,8 +228,9 @@ def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]
         ax.plot([2.0], [mine["section"]["history_l2"]], "x", color=colour)
     ax.set(
         xlabel="averaging window upstream of the bore ($d_{50}$); × at 2: single section",
-        ylabel="normalised $L_2$ error of $F(t)$, model against DEM",
+        ylabel="normalised $L_2$ error of $F(t)$",
     )
+    ax.set_title("the model against the DEM, by averaging window")
     legend_below(ax, ncol=4, title=scene_label("slope_deg"))
     paths.append(save(fig, directory / "window_sensitivity.png"))
     return paths
