@@ -162,9 +162,21 @@ def feeding_figure(rows: list[dict], path: Path) -> Path:
             for r in mine
         ]
         left.errorbar(
-            slopes, [r["peak_common_error"] for r in mine], yerr=spread, fmt="o-", color=colour, capsize=3, label=anchor
+            slopes,
+            [r["peak_common_error"] for r in mine],
+            yerr=spread,
+            fmt="o-",
+            color=colour,
+            capsize=3,
+            label=anchor.replace("_", " "),
         )
-        right.plot(slopes, [r["model_bore_speed"] for r in mine], "o-", color=colour, label=f"model L_s, {anchor}")
+        right.plot(
+            slopes,
+            [r["model_bore_speed"] for r in mine],
+            "o-",
+            color=colour,
+            label=f"model $L_s$, {anchor.replace('_', ' ')}",
+        )
     dem = sorted(
         (r for r in rows if r["anchor"] == ANCHORS[0] and r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"]
     )

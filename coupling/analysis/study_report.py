@@ -133,7 +133,8 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
         ax.set_visible(False)
     letter_panels(axes.flat)
     figure_legend(fig, list(axes.flat)[:panels], ncol=6)
-    footnote(fig, spread_note([r["packings"] for r in rows], "bars"))
+    counts = [r["packings"] for r in rows if "packings" in r]  # rows of a shape ladder may not count them
+    footnote(fig, spread_note(counts, "bars") if counts else "bars: sd over packings")
     save(fig, path)
 
 
