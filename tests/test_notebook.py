@@ -64,7 +64,7 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     fields = figures["fields"][0]
     assert fields["xlabel"] == "position along the chute from its upper end $x$ (m)"
     assert fields["ylabel"] == "time since the release (s)"
-    assert fields["title"] == "slope = 35 degrees"
+    assert fields["title"] == "slope = 35 degrees, packing 1 shown"
     assert figures["fields"][1]["ylabel"] == "flow thickness (m)"  # the colour bar
 
     forces = [p for p in figures["forces"] if "title" in p]
@@ -81,3 +81,4 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     share = figures["share"][0]
     assert share["xlabel"] == "slope (degrees)" and share["letter"] == "(a)"
     assert share["xlim"][0] < 35.0 < 45.0 < share["xlim"][1] < 50.0
+    assert figures["share"][-1]["note"] == "one packing per setting: no spread is drawn"

@@ -40,6 +40,7 @@ SHORT_NAMES = {
     "contacts.law": "contact law",
     "contacts.stiffness_ratio": "$k_t / k_n$",
     "geometry.width": "chute width",
+    "geometry.wall_height": "wall height",
 }
 #: Names of the timings a case records (``timings`` of the ledger; no other declaration holds them).
 COST_LABELS = {
