@@ -191,10 +191,12 @@ def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None
     the package's :func:`coupling.analysis.design.load_coefficients`), fed with
     the model's incoming flow: the fitted law (the hydrostatic and the
     hydrodynamic formula with their ``k(Fr)`` and ``C_d(Fr)``) and the
-    hydrodynamic formula with the constant ``C_d``.  The constant ``k`` is not
-    drawn: fed with the incoming flow's peak thickness it gives many times the
-    DEM peak (7-15 times on the slope study).  Means over packings, bars
-    their sd.
+    hydrodynamic formula with the constant ``C_d``, each at its peak over
+    time.  That flow is not the one the coefficients were fitted on (the
+    arriving flow at the toe, averaged over the rise: :mod:`coupling.analysis.design`),
+    so the law lies above the DEM peak here (1.3-2.6 times on the slope
+    study); the constant ``k`` is not drawn, as fed so it gives 7-15 times the
+    DEM peak.  Means over packings, bars their sd.
     """
     slopes = sorted(series)
     main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
