@@ -126,7 +126,7 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
     if kernel:
         ax = axes.flat[len(knobs)]
         _knob_panel(ax, kernel, None, "model_peak_error", "model_peak_spread", "value")
-        ax.set_title("coarse-graining width: the model's peak (conversion s)", fontsize=9)
+        ax.set_title("coarse-graining width (model peak)", fontsize=9)
         ax.set_xlabel("kernel width ($d_{50}$)")
         ax.set_ylabel("model peak force error (%)")
     for ax in list(axes.flat)[panels:]:
