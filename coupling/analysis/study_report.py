@@ -127,7 +127,7 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
         ax = axes.flat[len(knobs)]
         _knob_panel(ax, kernel, None, "model_peak_error", "model_peak_spread", "value")
         ax.set_title("coarse-graining width (model peak)", fontsize=9)
-        ax.set_xlabel("kernel width ($d_{50}$)")
+        ax.set_xlabel("kernel width ($d_{50}$; by each point: conversion s)")
         ax.set_ylabel("model peak force error (%)")
     for ax in list(axes.flat)[panels:]:
         ax.set_visible(False)
