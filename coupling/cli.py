@@ -119,6 +119,15 @@ def _study(args: argparse.Namespace) -> None:
         raise ValueError(f"{', '.join(fidelity_only)} belong to --fidelity: add it")
     if args.fidelity and not args.shapes:
         raise ValueError("--fidelity analyses the shape ladder: give --shapes")
+    if args.variant:
+        from coupling.analysis.variant import write_variant
+
+        if not (args.against and args.knob):
+            raise ValueError("--variant compares with a reference campaign: give --against and --knob")
+        write_variant(
+            ensemble(load_campaign(args.against)), ensemble(load_campaign(args.variant)), args.knob, Path(args.output)
+        )
+        return
     if not (args.ladder or args.slopes or args.check or args.runout or args.shapes):
         raise ValueError("give at least one finished campaign to analyse: --ladder, --slopes, --check or --runout")
     ladder = ensemble(load_campaign(args.ladder, output=args.ladder_output)) if args.ladder else None
@@ -267,6 +276,13 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")
     study.add_argument("--ladder-output", help="its results directory (default: its campaign.output)")
     study.add_argument("--slopes", help="the slope campaign TOML (finished)")
+    study.add_argument(
+        "--variant",
+        help="a finished campaign that changes one scene key (--knob) of finished settings of --against: <name>.md, "
+        "each measure's difference with its 95 %% interval over packings",
+    )
+    study.add_argument("--against", help="the reference campaign TOML of --variant (finished)")
+    study.add_argument("--knob", help="the dotted scene key --variant changes, e.g. release.gate")
     study.add_argument("--slopes-output", help="its results directory (default: its campaign.output)")
     study.add_argument("--check", help="a finished campaign of the combined setting against the finest (ladder_check)")
     study.add_argument(
