@@ -299,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError, RuntimeError) as err:
         if getattr(err, "speaker", True):  # an error every MPI rank raises alike is reported once
             print(f"wallimpact {args.command}: error: {_one_line(err)}", file=sys.stderr)
-        return 2
+        return getattr(err, "exit_status", 2)  # 1: a case's products are not whole (IncompleteDumpError)
 
 
 def _one_line(err: BaseException) -> str:

@@ -12,7 +12,7 @@ import pytest
 
 from coupling.cli import main
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import write_case
+from coupling.dem.deck import CONTACT_DUMPS, dump_frame_steps, write_case
 from coupling.dem.scene import load_scene
 from coupling.fields.convert import convert_case
 
@@ -28,11 +28,17 @@ def frame(step: int, table: np.ndarray) -> bytes:
     return head + struct.pack("<ii", table.shape[1], 1) + struct.pack("<i", flat.size) + flat.tobytes()
 
 
-@pytest.fixture
-def finished(tmp_path):
-    """A case that ran (by hand): 5 frames of 50 particles, a force log, a successful run record."""
-    scene = load_scene(TINY)
-    case = CaseDirectory(write_case(scene, tmp_path / "case"))
+def local_frame(step: int, rows: np.ndarray, labels: list[str]) -> str:
+    """A LIGGGHTS 3.8 text ``dump local`` frame of contacts."""
+    head = f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(rows)}\nITEM: BOX BOUNDS ff pp fm\n"
+    head += "-0.025 0.825\n0 0.1\n-0.025 1.0\nITEM: ENTRIES " + " ".join(labels) + " \n"
+    return head + "".join(" ".join(f"{v:.10e}" for v in row) + " \n" for row in rows)
+
+
+def made_by_hand(directory, scene):
+    """A case of ``scene`` that ran (by hand): every frame its records say, of 50 particles; a force log; a
+    successful run record; with ``outputs.stress``, 3 contacts of each kind a frame."""
+    case = CaseDirectory(write_case(scene, directory))
     record = case.record()
     columns = record["dump_columns"]
     rng = np.random.default_rng(1)
@@ -48,8 +54,11 @@ def finished(tmp_path):
         "radius": np.full(n, 0.008),
     }
     table = np.column_stack([values[c] for c in columns])
-    steps = [record["dump_steps"] * k for k in range(5)]
+    steps = list(dump_frame_steps(scene))
     (case / case.DUMP).write_bytes(b"".join(frame(s, table) for s in steps))
+    for dump in CONTACT_DUMPS if scene.outputs.stress else ():
+        rows = np.column_stack([rng.uniform(0.1, 0.7, 3) if c != "mesh" else np.zeros(3) for c in dump.kept])
+        (case / dump.file).write_text("".join(local_frame(s, rows, dump.labels()) for s in steps))
     force = np.column_stack(
         [np.arange(1, 11) * record["force_steps"], np.linspace(0, 5, 10), np.zeros(10), np.zeros(10)]
     )
@@ -59,10 +68,23 @@ def finished(tmp_path):
     return case, table, steps
 
 
-def test_a_case_made_by_hand_converts(finished):
-    case, _, _ = finished
+@pytest.fixture
+def finished(tmp_path):
+    """A case that ran (by hand): its 36 frames of 50 particles, a force log, a successful run record."""
+    return made_by_hand(tmp_path / "case", load_scene(TINY))
+
+
+@pytest.fixture
+def stressed(tmp_path):
+    """The same with the contact dumps (``outputs.stress``)."""
+    return made_by_hand(tmp_path / "stressed", load_scene(TINY).replace(outputs={"stress": True}))
+
+
+def test_a_case_made_by_hand_converts(finished, stressed):
+    case, _, steps = finished
     ds = convert_case(case.path)
-    assert ds.sizes["time"] == 5
+    assert ds.sizes["time"] == len(steps) == 36
+    assert convert_case(stressed[0].path).sizes["time"] == 36
     np.testing.assert_allclose(ds.total_mass, ds.total_mass[0])
 
 
@@ -79,13 +101,91 @@ def test_a_particle_with_a_nan_position_is_refused_not_dropped(finished, capsys)
     bad[7, 1] = np.nan  # one particle's x
     (case / case.DUMP).write_bytes(b"".join(frame(s, table if i != 3 else bad) for i, s in enumerate(steps)))
     line = convert_error(case, capsys)
-    assert "particles.bin: frame 3" in line and "1 particle(s) with non-finite values" in line
+    assert f"particles.bin: frame 3 (step {steps[3]}): column x must be finite" in line
+    assert "1 value(s) are not (first: nan)" in line
 
 
-def test_repeated_frames_are_refused(finished, capsys):
+@pytest.mark.parametrize("value", [np.inf, -np.inf, 1e200, -1e101])
+def test_a_particle_velocity_beyond_the_limit_is_refused_naming_the_file_frame_and_column(finished, capsys, value):
     case, table, steps = finished
-    (case / case.DUMP).write_bytes(b"".join(frame(s, table) for s in [*steps[:3], steps[2], *steps[3:]]))
-    assert "frame 3" in convert_error(case, capsys) and "does not follow" in convert_error(case, capsys)
+    bad = table.copy()
+    bad[3, case.record()["dump_columns"].index("vz")] = value
+    (case / case.DUMP).write_bytes(b"".join(frame(s, table if i != 5 else bad) for i, s in enumerate(steps)))
+    line = convert_error(case, capsys)
+    assert f"particles.bin: frame 5 (step {steps[5]}): column vz must be finite (magnitude at most 1e+100)" in line
+    assert not (case / case.FIELDS).exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "1e400", "-nan"])
+@pytest.mark.parametrize("dump", CONTACT_DUMPS, ids=lambda d: d.name)
+def test_a_contact_value_that_is_not_finite_is_refused_naming_the_file_frame_and_column(stressed, capsys, value, dump):
+    case, _, steps = stressed
+    path = case / dump.file
+    frames = path.read_text().split("ITEM: TIMESTEP\n")[1:]
+    rows = frames[4].splitlines()
+    first = rows[-3].split()
+    first[dump.kept.index("fz")] = value
+    rows[-3] = " ".join(first) + " "
+    frames[4] = "\n".join(rows) + "\n"
+    path.write_text("".join("ITEM: TIMESTEP\n" + f for f in frames))
+    line = convert_error(case, capsys)
+    assert f"{dump.file}: frame 4 (step {steps[4]}): column fz must be finite (magnitude at most 1e+300)" in line
+
+
+def whole_error(case, capsys) -> str:
+    """The one line of a conversion refused because a dump is not whole (exit status 1), nothing written."""
+    assert main(["-q", "convert", str(case.path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert not (case / case.FIELDS).exists()
+    return err[0]
+
+
+def cut(data: bytes, frames: int, keep: int) -> bytes:
+    """The first ``keep`` of ``frames`` equal-sized frames, and half of the next."""
+    size = len(data) // frames
+    return data[: keep * size + size // 2]
+
+
+@pytest.mark.parametrize(
+    ("damage", "found"),
+    [
+        (lambda d, n: d[: len(d) // n * (n // 2)], "18 frame(s) found, 36 expected"),
+        (lambda d, n: cut(d, n, 10), "10 whole frame(s) found, 36 expected"),
+        (lambda d, n: d[: len(d) - len(d) // n], "35 frame(s) found, 36 expected"),
+        (lambda d, n: d + d[len(d) - len(d) // n :], "37 frame(s) found, 36 expected"),
+        (lambda d, n: d + d[: len(d) // n], "37 frame(s) found, 36 expected"),
+        (lambda d, n: d[: len(d) // n * 3] + d[len(d) // n * 2 :], "37 frame(s) found, 36 expected"),
+        (lambda d, n: d[: len(d) // n * 3] + d[len(d) // n * 4 :], "35 frame(s) found, 36 expected"),
+    ],
+    ids=["half", "cut inside", "last missing", "last repeated", "one more", "middle repeated", "middle missing"],
+)
+def test_a_particle_dump_that_is_not_whole_fails_the_conversion(finished, capsys, damage, found):
+    case, _, steps = finished
+    dump = case / case.DUMP
+    dump.write_bytes(damage(dump.read_bytes(), len(steps)))
+    line = whole_error(case, capsys)
+    assert f"{case / case.DUMP}: " in line and found in line and f"(steps 0 to {steps[-1]} every {steps[1]}" in line
+
+
+@pytest.mark.parametrize(
+    ("damage", "found"),
+    [
+        (lambda frames: frames[:20], "20 frame(s) found, 36 expected"),
+        (lambda frames: [*frames, frames[-1]], "37 frame(s) found, 36 expected"),
+        (lambda frames: [*frames[:-1], frames[-1][: len(frames[-1]) // 2]], "35 whole frame(s) found, 36 expected"),
+        (lambda frames: [*frames[:7], frames[6], *frames[7:]], "37 frame(s) found, 36 expected"),
+    ],
+    ids=["fewer", "last repeated", "last cut", "middle repeated"],
+)
+@pytest.mark.parametrize("dump", CONTACT_DUMPS, ids=lambda d: d.name)
+def test_a_contact_dump_that_is_not_whole_fails_the_conversion(stressed, capsys, dump, damage, found):
+    case, _, _ = stressed
+    path = case / dump.file
+    frames = ["ITEM: TIMESTEP\n" + f for f in path.read_text().split("ITEM: TIMESTEP\n")[1:]]
+    path.write_text("".join(damage(frames)))
+    line = whole_error(case, capsys)
+    assert f"{path}: " in line and found in line
 
 
 @pytest.mark.parametrize(

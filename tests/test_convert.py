@@ -16,7 +16,7 @@ from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene
 from coupling.fields.combine import open_cases
 from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
-from coupling.fields.dump import TruncatedDumpWarning, columns_from_record, iter_frames
+from coupling.fields.dump import columns_from_record, iter_frames
 from coupling.fields.variables import OPTIONAL, VARIABLES
 from coupling.records import ConfigError
 
@@ -118,16 +118,19 @@ def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_truncated_dump_converts_without_its_last_frame(converted, tmp_path):
+def test_a_real_dump_cut_short_is_refused_naming_the_frames_expected_and_found(converted, tmp_path, capsys):
     _, case, _, ds = converted
     copy = tmp_path / "case"
     shutil.copytree(case, copy)
+    (copy / CaseDirectory.FIELDS).unlink()
     dump = copy / "post" / "particles.bin"
     dump.write_bytes(dump.read_bytes()[:-100])
-    with pytest.warns(TruncatedDumpWarning, match=f"frame {ds.sizes['time'] - 1} at byte"):
-        short = convert_case(copy)
-    assert short.sizes["time"] == ds.sizes["time"] - 1
-    np.testing.assert_array_equal(short.thickness, ds.thickness.isel(time=slice(0, -1)))
+    assert main(["-q", "convert", str(copy)]) == 1
+    line = capsys.readouterr().err.strip()
+    n = ds.sizes["time"]
+    assert f"particles.bin: {n - 1} whole frame(s) found, {n} expected" in line and "\n" not in line
+    assert f"frame {n - 1} at byte" in line and "is cut short (incomplete data)" in line
+    assert not (copy / CaseDirectory.FIELDS).exists()
 
 
 def test_settings_are_validated_and_a_failed_run_is_not_converted(tmp_path):

@@ -13,9 +13,10 @@ import xarray as xr
 
 from coupling.analysis.measures import force_measures
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import write_case
+from coupling.dem.deck import dump_frame_steps, write_case
 from coupling.dem.runner import child_environment, run_case
 from coupling.dem.scene import CLUMPS, MAX_INSERTION_WAVES, load_scene
+from coupling.fields.convert import convert_case
 from coupling.fields.dump import columns_from_record, iter_frames
 from shockmodel.constants import GRAVITY as G
 
@@ -209,15 +210,28 @@ def test_every_optional_effect_runs_in_liggghts(tmp_path, changes):
     assert result.simulated_time == pytest.approx(0.03, abs=2 * scene.timestep())
 
 
-def test_a_run_ends_at_arrest(tmp_path):
-    # a pile released at rest against the wall settles at once: the arrest criterion ends the run early
+@pytest.mark.parametrize(
+    ("arrest_speed", "duration"), [(0.05, 5.0), (1e-9, 0.33)], ids=["arrests", "runs whole chunks to the duration"]
+)
+def test_a_run_ends_at_arrest_with_the_frames_its_records_say(tmp_path, arrest_speed, duration):
+    # a pile released at rest against the wall settles at once: the arrest criterion ends the run early; or it never
+    # does, and the run goes on to the end of the chunk the duration falls in (0.35 s); dumps across the chunks'
+    # runs are written once each, at every dump_steps from 0 to the last step
     scene = load_scene(PILE).replace(
-        numerics={"end": "arrest", "duration": 5.0, "arrest_speed": 0.05, "arrest_check": 0.05}
+        numerics={"end": "arrest", "duration": duration, "arrest_speed": arrest_speed, "arrest_check": 0.05},
+        outputs={"dump_interval": 0.02},
     )
-    result = run_case(write_case(scene, tmp_path))
+    case = CaseDirectory(write_case(scene, tmp_path))
+    result = run_case(case.path)
     assert result.ok, result.reason
-    assert result.arrested_step is not None
+    assert (result.arrested_step is not None) == (arrest_speed > 1e-6)
     assert result.simulated_time < 2.0
+    written = [f.step for f in iter_frames(case / case.DUMP, case.record()["dump_columns"])]
+    expected = dump_frame_steps(scene, result.arrested_step)
+    assert written == list(expected)
+    if result.arrested_step is None:
+        assert expected[-1] * scene.timestep() > duration  # frames of the last chunk, beyond the duration
+    assert convert_case(case.path).sizes["time"] == len(written)
 
 
 @pytest.mark.parametrize("ranks", [1, 2])

@@ -615,6 +615,34 @@ def dump_columns(scene: Scene) -> list[str]:
     return [col for f in scene.outputs.fields for col in DUMP_FIELDS[f]]
 
 
+def final_step(scene: Scene, arrested_step: int | None = None) -> int:
+    """The last time step (counted from the release) that the deck of a scene runs to.
+
+    ``numerics.end = "time"``: the record's ``run_steps``.  ``"arrest"``: the
+    step at which the arrest check stopped the run (``arrested_step`` of its
+    run record), or, when it never did, the end of the last arrest chunk
+    (``run_arrest.j2`` runs whole chunks).
+    """
+    dt = scene.timestep()
+    run_steps = _steps(scene.numerics.duration, dt)
+    if scene.numerics.end == "time":
+        return run_steps
+    if arrested_step is not None:
+        return arrested_step
+    chunk = _steps(scene.numerics.arrest_check, dt)
+    return math.ceil(run_steps / chunk) * chunk
+
+
+def dump_frame_steps(scene: Scene, arrested_step: int | None = None) -> range:
+    """The time steps of the frames a successful run of the scene's deck writes into each dump (particles and,
+    with ``outputs.stress``, the contact dumps): every ``dump_steps`` from the release (step 0) to
+    :func:`final_step`, that step included when it falls on one.  Empty without a dump."""
+    if scene.outputs.dump_interval == 0:
+        return range(0)
+    every = _steps(scene.outputs.dump_interval, scene.timestep())
+    return range(0, final_step(scene, arrested_step) + 1, every)
+
+
 def render_deck(scene: Scene) -> str:
     """The complete LIGGGHTS input deck of a scene (deterministic text)."""
     header = (

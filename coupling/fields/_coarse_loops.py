@@ -41,34 +41,38 @@ BLOCK = 256  # particles weighted together: their distributions fill (span + 1) 
 # The largest particle value in magnitude: sums and differences of two stay finite.  No index depends on a square
 # (the dead zone's contact test squares lengths, which overflow beyond 1e154 and vanish below 1e-154).
 LARGEST = 1e300
+# The largest velocity component or speed in magnitude, m s-1: the loops square velocities (momentum flux, kinetic
+# stress, speed) and weight the squares with masses summed over up to 1e7 particles, which stays below LARGEST.
+LARGEST_VELOCITY = 1e100
 
 
 @compiled
-def any_invalid(values, positive):
-    """Whether any of ``values`` is not finite or beyond ``LARGEST`` in magnitude (with ``positive``: or not above
+def any_invalid(values, positive, largest):
+    """Whether any of ``values`` is not finite or beyond ``largest`` in magnitude (with ``positive``: or not above
     zero; NaN never passes).
 
     Branch-free, so that the compiler checks several values at once: a third of the time of numpy's
     ``min`` and ``max`` on one frame's values.  Values beyond ``LARGEST`` are refused with the infinite ones:
-    the loops take differences of positions and sums of radii, which must not overflow.
+    the loops take differences of positions and sums of radii, which must not overflow (velocities are held to
+    ``LARGEST_VELOCITY``: the loops take their squares).
     """
     bad = False
     if positive:
         for i in range(values.size):
-            bad |= not (0.0 < values[i] <= LARGEST)
+            bad |= not (0.0 < values[i] <= largest)
     else:
         for i in range(values.size):
-            bad |= not (abs(values[i]) <= LARGEST)
+            bad |= not (abs(values[i]) <= largest)
     return bad
 
 
 @compiled
-def any_invalid_of(arrays, positive):
-    """Whether any of the ``arrays`` (a tuple) holds a value that :func:`any_invalid` refuses, ``positive[k]`` its
-    rule for ``arrays[k]``: one call for a frame's values, where a call from Python costs as much as checking
-    a few thousand values."""
+def any_invalid_of(arrays, positive, largest):
+    """Whether any of the ``arrays`` (a tuple) holds a value that :func:`any_invalid` refuses, ``positive[k]`` and
+    ``largest[k]`` its rule for ``arrays[k]``: one call for a frame's values, where a call from Python costs as
+    much as checking a few thousand values."""
     for k in range(len(arrays)):
-        if any_invalid(arrays[k], positive[k]):
+        if any_invalid(arrays[k], positive[k], largest[k]):
             return True
     return False
 

@@ -159,6 +159,28 @@ class Workspace:
         return sum(a.nbytes for a in self._arrays.values())
 
 
+#: Names of per-particle values that are velocities (a dump's columns, and the speed), held to
+#: ``LARGEST_VELOCITY`` in magnitude: the loops square them.
+VELOCITIES = ("vx", "vy", "vz", "speed")
+
+
+def value_limit(name: str) -> float:
+    """The largest magnitude a particle value named ``name`` may have: ``LARGEST_VELOCITY`` (1e100 m s-1) for a
+    velocity (:data:`VELOCITIES`), ``LARGEST`` (1e300) for any other."""
+    return loops.LARGEST_VELOCITY if name in VELOCITIES else loops.LARGEST
+
+
+def _refusal(name: str, values: np.ndarray, positive: bool) -> str:
+    """Why ``values`` (some refused by :func:`checked_values`) are refused, naming ``name``."""
+    largest = value_limit(name)
+    bad = ~(np.abs(values) <= largest) | (values <= 0 if positive else False)
+    rule = "finite and positive" if positive else "finite"
+    return (
+        f"{name} must be {rule} (magnitude at most {largest:g}); "
+        f"{int(bad.sum())} value(s) are not (first: {float(values[bad][0])!r})"
+    )
+
+
 def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
     """Particle values as a contiguous float array, refused in one line if any is not finite.
 
@@ -168,7 +190,7 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
     Parameters
     ----------
     name : str
-        What the values are (named in the error).
+        What the values are (named in the error; a velocity, :data:`VELOCITIES`, has its own limit).
     values : array_like
         The values.
     positive : bool
@@ -182,18 +204,13 @@ def checked_values(name: str, values, positive: bool = False) -> np.ndarray:
     Raises
     ------
     ValueError
-        A value is not finite or beyond ``LARGEST`` (1e300) in magnitude (or not positive), naming ``name``
+        A value is not finite or beyond :func:`value_limit` in magnitude (or not positive), naming ``name``
         and the first such value.
     """
     values = np.ascontiguousarray(values, dtype=float)
-    if not loops.any_invalid(values.reshape(-1), positive):  # contiguous: a view
+    if not loops.any_invalid(values.reshape(-1), positive, value_limit(name)):  # contiguous: a view
         return values
-    bad = ~(np.abs(values) <= loops.LARGEST) | (values <= 0 if positive else False)
-    rule = "finite and positive" if positive else "finite"
-    raise ValueError(
-        f"{name} must be {rule} (magnitude at most {loops.LARGEST:g}); "
-        f"{int(bad.sum())} value(s) are not (first: {values[bad][0]!r})"
-    )
+    raise ValueError(_refusal(name, values, positive))
 
 
 def _read_only(values: np.ndarray) -> np.ndarray:
@@ -201,6 +218,33 @@ def _read_only(values: np.ndarray) -> np.ndarray:
     view = values.reshape(-1)
     view.flags.writeable = False
     return view
+
+
+def first_refused(arrays: dict[str, np.ndarray], positive: tuple[str, ...] = ()) -> str | None:
+    """Why the first of ``arrays`` that :func:`checked_values` would refuse is refused, or None if none is.
+
+    One compiled call when every value passes (a frame's columns are checked at
+    once); the arrays must be contiguous float arrays.
+
+    Parameters
+    ----------
+    arrays : dict
+        The values by name (a dump frame's columns, or a function's particle arrays).
+    positive : tuple of str
+        The names whose values must also be above zero (radii).
+
+    Returns
+    -------
+    str or None
+        ``"<name> must be finite ...; 1 value(s) are not (first: ...)"``, or None.
+    """
+    names = list(arrays)
+    views = tuple(_read_only(a) for a in arrays.values())
+    rules = tuple(name in positive for name in names)
+    if not loops.any_invalid_of(views, rules, tuple(value_limit(name) for name in names)):
+        return None
+    name = next(n for n, a in arrays.items() if loops.any_invalid(a.reshape(-1), n in positive, value_limit(n)))
+    return _refusal(name, arrays[name], name in positive)
 
 
 def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ()) -> list[np.ndarray]:
@@ -225,9 +269,9 @@ def checked_particles(arrays: dict[str, object], positive: tuple[str, ...] = ())
     """
     names = list(arrays)
     out = [np.ascontiguousarray(a, dtype=float) for a in arrays.values()]
-    if loops.any_invalid_of(tuple(_read_only(a) for a in out), tuple(name in positive for name in names)):
-        for name, values in zip(names, out, strict=True):  # the first that is refused, by its rule
-            checked_values(name, values, positive=name in positive)
+    problem = first_refused(dict(zip(names, out, strict=True)), positive)
+    if problem is not None:
+        raise ValueError(problem)
     for name, values in zip(names, out, strict=True):
         if values.ndim != 1:
             raise ValueError(f"{name} must be one-dimensional, one value a particle; got shape {values.shape}")

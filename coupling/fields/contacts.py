@@ -10,7 +10,7 @@ as by :mod:`coupling.fields.dump`, naming the file.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import CONTACT_DUMPS, ContactDump
+from coupling.fields.coarse import first_refused
 from coupling.fields.dump import CorruptDumpError, iter_frames
 
 
@@ -50,16 +51,23 @@ def _named(path: Path, frame, dump: ContactDump, columns: list[str], index: int)
         raise CorruptDumpError(
             f"{path}: frame {index} at byte {frame.offset}: columns {list(frame.columns)}, expected {expected}"
         )
-    return {name: frame.columns[label] for name, label in zip(columns, expected)}
+    named = {name: frame.columns[label] for name, label in zip(columns, expected)}
+    problem = first_refused(named)
+    if problem is not None:
+        raise ValueError(f"{path}: frame {index} (step {frame.step}): column {problem}")
+    return named
 
 
-def iter_contact_frames(case_dir: str | Path) -> Iterator[ContactFrame]:
+def iter_contact_frames(case_dir: str | Path, steps: Sequence[int] | None = None) -> Iterator[ContactFrame]:
     """Yield each frame's contacts of a case with ``outputs.stress``, the two dumps read in step.
 
     Parameters
     ----------
     case_dir : str or Path
         The case directory.
+    steps : sequence of int, optional
+        The steps of the frames that were written: each dump must hold exactly
+        these (:func:`coupling.fields.dump.iter_frames`).
 
     Yields
     ------
@@ -68,10 +76,13 @@ def iter_contact_frames(case_dir: str | Path) -> Iterator[ContactFrame]:
     Raises
     ------
     ValueError
-        The scene dumps no contacts, or the two dumps hold different frames
-        (one line naming the file).
+        The scene dumps no contacts, the two dumps hold different frames, or a
+        value is not finite or beyond 1e300 in magnitude (one line naming the
+        file, the frame and its step, and the column).
     CorruptDumpError
-        A malformed frame, or one whose columns are not those of the record.
+        A malformed frame, or one whose columns are not those of the record
+        (:class:`~coupling.fields.dump.IncompleteDumpError`: not the frames of
+        ``steps``).
     """
     case = CaseDirectory(case_dir)
     record = case.record()
@@ -80,8 +91,8 @@ def iter_contact_frames(case_dir: str | Path) -> Iterator[ContactFrame]:
         raise ValueError(f"{case / case.RECORD}: the scene dumps no contacts (outputs.stress = false)")
     pair_dump, wall_dump = (next(c for c in CONTACT_DUMPS if c.name == name) for name in ("pair", "wall"))
     pair_path, wall_path = case / pair_dump.file, case / wall_dump.file
-    walls = iter_frames(wall_path, local=True)
-    for index, pair in enumerate(iter_frames(pair_path, local=True)):
+    walls = iter_frames(wall_path, local=True, steps=steps)
+    for index, pair in enumerate(iter_frames(pair_path, local=True, steps=steps)):
         wall = next(walls, None)
         if wall is None:
             raise ValueError(f"{wall_path}: ends at frame {index}, before {pair_path} (step {pair.step})")

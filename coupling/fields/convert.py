@@ -26,7 +26,7 @@ import xarray as xr
 
 from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import verified_scene
+from coupling.dem.deck import dump_columns, dump_frame_steps, verified_scene
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
 from coupling.fields.coarse import (
@@ -37,6 +37,7 @@ from coupling.fields.coarse import (
     Grid,
     Workspace,
     depth_averaged_fields,
+    first_refused,
     sphere_volume,
     support_radius,
     uniform_grid,
@@ -121,12 +122,9 @@ def _particle_arrays(frame, scene: Scene, where: str) -> dict[str, np.ndarray]:
             f"the dump lacks the column(s) {', '.join(missing)}: add 'position', 'velocity' and "
             f"'radius' to outputs.fields"
         )
-    broken = ~np.all([np.isfinite(values) for values in cols.values()], axis=0) if cols else np.zeros(0, bool)
-    if broken.any():
-        raise ValueError(
-            f"{where} (step {frame.step}): {int(broken.sum())} particle(s) with non-finite values "
-            f"(position, velocity or radius): the run diverged"
-        )
+    problem = first_refused(cols, positive=("radius",))
+    if problem is not None:
+        raise ValueError(f"{where} (step {frame.step}): column {problem}: the run diverged or the dump is damaged")
     r = cols["radius"]
     mass = cols["mass"] if "mass" in cols else scene.particles.density * sphere_volume(r)
     speed = np.sqrt(cols["vx"] ** 2 + cols.get("vy", 0.0) ** 2 + cols.get("vz", 0.0) ** 2)
@@ -269,16 +267,17 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
     settings.check_scene(scene)
     d50, g = scene.d50, scene.geometry
     i = np.arange(27)
-    zero = np.zeros(27)
-    columns = {
+    given = {
         "x": g.chute_length - (i % 3 + 0.5) * d50,
         "y": (i // 3 % 3 + 0.5) * min(d50, g.width / 3.0),
         "z": (i // 9 + 0.5) * d50,
         "radius": np.full(27, 0.5 * d50),
-        "vx": zero.copy(),
-        "vy": zero.copy(),
-        "vz": zero.copy(),
+        "mass": np.full(27, scene.particles.density * sphere_volume(0.5 * d50)),
+        "id": i + 1.0,
+        "type": np.ones(27),
     }
+    # the columns of the scene's dump, so that the frame's check is compiled for as many columns as it will see
+    columns = {name: given.get(name, np.zeros(27)) for name in dump_columns(scene) or ("x", "y", "z", "radius", "vx")}
     p = _particle_arrays(Frame(0, np.zeros((3, 2)), columns, 0), scene, "the compiled loops' test frame")
     grid = settings.grid(scene)
     _frame_fields(p, scene, grid, settings, Workspace())
@@ -339,28 +338,19 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     stressed = bool(record.get("contact_columns"))  # outputs.stress: the contact dumps
     if stressed and "vz" not in record["dump_columns"]:
         raise ValueError(f"{case_dir}: the kinetic stress needs the dump's vz: add 'velocity' to outputs.fields")
-    contact_frames = iter_contact_frames(case.path) if stressed else iter(())
+    steps = dump_frame_steps(scene, run.get("arrested_step"))  # what deck.json and run.json say was written
+    contact_frames = iter_contact_frames(case.path, steps) if stressed else iter(())
     stress_seconds = 0.0
 
     work = Workspace()  # scratch memory for every frame
     started = time.perf_counter()
     last_line = started
     frames_out: dict[str, list] = {k: [] for k in ("time", *FIELD_VARIABLES, *STRESS_FIELDS, "scalars")}
-    for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"])):
-        where = f"{case / case.DUMP}: frame {index}"
-        if frames_out["time"] and frame.step * dt <= frames_out["time"][-1]:
-            raise ValueError(
-                f"{where} (step {frame.step}) does not follow the frame before it: frames repeated or out of order"
-            )
-        p = _particle_arrays(frame, scene, where)
+    for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"], steps=steps)):
+        p = _particle_arrays(frame, scene, f"{case / case.DUMP}: frame {index}")
         f, scalars = _frame_fields(p, scene, grid, settings, work)
         if stressed:
-            contacts = next(contact_frames, None)
-            if contacts is None or contacts.step != frame.step:
-                found = "ends" if contacts is None else f"holds step {contacts.step}"
-                raise ValueError(
-                    f"{case / case.PAIR_CONTACTS}: frame {index} {found}, the particle dump's {frame.step}"
-                )
+            contacts = next(contact_frames)  # of the same step: each dump holds exactly the frames of steps
             tick = time.perf_counter()
             contact, kinetic = _frame_stress(p, *contact_segments(contacts), scene, grid, settings, work)
             stress_seconds += time.perf_counter() - tick
@@ -380,8 +370,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
                 frame.step * dt,
                 scene.numerics.duration,
             )
-    if not frames_out["time"]:
-        raise ValueError(f"{case_dir}: the dump holds no complete frame")
+    next(contact_frames, None)  # a contact dump with frames beyond the particle dump's is refused by its reader
     elapsed = time.perf_counter() - started
     log.info("%s: %d frames converted in %.2f s", case.path, len(frames_out["time"]), elapsed)
 

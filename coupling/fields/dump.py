@@ -14,7 +14,11 @@ of chunks, then per chunk an int32 count and that many float64 values.
 A last frame cut short (a run killed while writing) is dropped with a
 :class:`TruncatedDumpWarning` naming the frame and its byte offset; a frame
 that is malformed while more data follows it raises :class:`CorruptDumpError`
-naming the file and the byte offset.
+naming the file and the byte offset.  Given the steps of the frames that were
+written (``steps``: :func:`coupling.dem.deck.dump_frame_steps`), a dump must
+hold exactly those frames: fewer (a cut frame included), more, or any other
+step (a frame repeated or missing) raise :class:`IncompleteDumpError` naming
+the file and the frame counts expected and found.
 """
 
 from __future__ import annotations
@@ -43,8 +47,20 @@ class CorruptDumpError(ValueError):
     """A dump frame is malformed; the message names the file and byte offset."""
 
 
+class IncompleteDumpError(CorruptDumpError):
+    """A dump does not hold the frames its case's records say were written; the message names the file and the
+    frame counts expected and found.  The command line exits with :attr:`exit_status` (a case's products are not
+    whole: its run failed, not the command's input)."""
+
+    exit_status = 1
+
+
 class TruncatedDumpWarning(UserWarning):
     """The last frame of a dump is incomplete and was dropped."""
+
+
+class _CutShort(Exception):
+    """A frame cut short, in a read that must find every frame (``steps`` given)."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +94,13 @@ def columns_from_record(case_dir: str | Path) -> list[str]:
     return list(CaseDirectory(case_dir).record()["dump_columns"])
 
 
-def iter_frames(path: str | Path, columns: Sequence[str] | None = None, *, local: bool = False) -> Iterator[Frame]:
+def iter_frames(
+    path: str | Path,
+    columns: Sequence[str] | None = None,
+    *,
+    local: bool = False,
+    steps: Sequence[int] | None = None,
+) -> Iterator[Frame]:
     """Yield the frames of a dump file one at a time.
 
     Parameters
@@ -91,6 +113,9 @@ def iter_frames(path: str | Path, columns: Sequence[str] | None = None, *, local
     local : bool
         A text ``dump local`` file (``ITEM: NUMBER OF ENTRIES``, ``ITEM:
         ENTRIES``): its rows are entries (contacts) rather than atoms.
+    steps : sequence of int, optional
+        The steps of the frames that were written, in order: the file must
+        hold exactly these (checked on each frame's header, as it is read).
 
     Yields
     ------
@@ -100,19 +125,70 @@ def iter_frames(path: str | Path, columns: Sequence[str] | None = None, *, local
     ------
     CorruptDumpError
         A malformed frame followed by more data.
+    IncompleteDumpError
+        With ``steps``: a frame of another step, fewer frames (a cut one
+        included) or more.
     """
     path = Path(path)
+    strict = steps is not None
     if local:
-        yield from _text_frames(path, b"ENTRIES")
+        frames = _text_frames(path, b"ENTRIES", strict)
     elif path.suffix == ".bin":
         if not columns:
             raise ValueError(f"{path}: a binary dump has no column names; pass the columns of its deck record")
-        yield from _binary_frames(path, list(columns))
+        frames = _binary_frames(path, list(columns), strict)
     else:
-        yield from _text_frames(path)
+        frames = _text_frames(path, b"ATOMS", strict)
+    yield from frames if steps is None else _whole(path, frames, steps)
 
 
-def _truncated(path: Path, index: int, offset: int, what: str) -> None:
+def _whole(path: Path, frames: Iterator[Frame], steps: Sequence[int]) -> Iterator[Frame]:
+    """The ``frames`` of ``path``, refused unless their steps are exactly ``steps``."""
+    expected = len(steps)
+    written = f"{expected} expected" + (f" ({_steps_said(steps)})" if expected else "")
+    index = 0
+    while True:
+        try:
+            frame = next(frames, None)
+        except _CutShort as cut:
+            raise IncompleteDumpError(f"{path}: {index} whole frame(s) found, {written}: {cut}") from None
+        if frame is None:
+            break
+        if index >= expected or frame.step != steps[index]:
+            more, exact = _count(frames)
+            what = "beyond the last" if index >= expected else f"where step {steps[index]} was written"
+            raise IncompleteDumpError(
+                f"{path}: frame {index} is step {frame.step}, {what} (frames repeated, missing or out of order): "
+                f"{'' if exact else 'at least '}{index + 1 + more} frame(s) found, {written}"
+            )
+        yield frame
+        index += 1
+    if index < expected:
+        raise IncompleteDumpError(
+            f"{path}: {index} frame(s) found, {written}: the dump ends before step {steps[index]}"
+        )
+
+
+def _steps_said(steps: Sequence[int]) -> str:
+    if len(steps) == 1:
+        return f"step {steps[0]}"
+    return f"steps {steps[0]} to {steps[-1]} every {steps[1] - steps[0]}"
+
+
+def _count(frames: Iterator[Frame]) -> tuple[int, bool]:
+    """How many more frames ``frames`` holds, and whether that is exact (not when one is cut or damaged)."""
+    count = 0
+    try:
+        for _ in frames:
+            count += 1
+    except (_CutShort, CorruptDumpError):
+        return count, False
+    return count, True
+
+
+def _truncated(path: Path, index: int, offset: int, what: str, strict: bool) -> None:
+    if strict:
+        raise _CutShort(f"frame {index} at byte {offset} is cut short ({what})")
     warnings.warn(
         f"{path}: frame {index} at byte {offset} is cut short ({what}); it was dropped",
         TruncatedDumpWarning,
@@ -120,7 +196,7 @@ def _truncated(path: Path, index: int, offset: int, what: str) -> None:
     )
 
 
-def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
+def _binary_frames(path: Path, columns: list[str], strict: bool) -> Iterator[Frame]:
     size = path.stat().st_size
     with open(path, "rb") as f:
         index = 0
@@ -130,7 +206,7 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                 return
             head = f.read(_HEAD.size)
             if len(head) < _HEAD.size:
-                _truncated(path, index, offset, "incomplete header")
+                _truncated(path, index, offset, "incomplete header", strict)
                 return
             step, natoms, triclinic, *rest = _HEAD.unpack(head)
             box = np.array(rest[6:12], dtype=float).reshape(3, 2)
@@ -140,11 +216,11 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                     f"(step {step}, atoms {natoms}, triclinic {triclinic})"
                 )
             if triclinic and len(f.read(_TILT.size)) < _TILT.size:
-                _truncated(path, index, offset, "incomplete header")
+                _truncated(path, index, offset, "incomplete header", strict)
                 return
             sizes = f.read(_SIZES.size)
             if len(sizes) < _SIZES.size:
-                _truncated(path, index, offset, "incomplete header")
+                _truncated(path, index, offset, "incomplete header", strict)
                 return
             per_atom, nchunk = _SIZES.unpack(sizes)
             if per_atom != len(columns) or nchunk < 0 or nchunk > max(natoms, 1) * 4096:
@@ -159,7 +235,7 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
             for _ in range(nchunk):
                 raw = f.read(_COUNT.size)
                 if len(raw) < _COUNT.size:
-                    _truncated(path, index, offset, "incomplete chunk")
+                    _truncated(path, index, offset, "incomplete chunk", strict)
                     return
                 (n,) = _COUNT.unpack(raw)
                 if n < 0 or got + n > expected or n % per_atom:
@@ -168,7 +244,7 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
                         f"not fit {natoms} atoms x {per_atom} columns"
                     )
                 if f.readinto(view[8 * got : 8 * (got + n)]) < 8 * n:
-                    _truncated(path, index, offset, "incomplete data")
+                    _truncated(path, index, offset, "incomplete data", strict)
                     return
                 got += n
             if got != expected:
@@ -180,7 +256,7 @@ def _binary_frames(path: Path, columns: list[str]) -> Iterator[Frame]:
             index += 1
 
 
-def _text_frames(path: Path, item: bytes = b"ATOMS") -> Iterator[Frame]:
+def _text_frames(path: Path, item: bytes, strict: bool) -> Iterator[Frame]:
     if path.stat().st_size == 0:
         return
     # raised once the map is closed: an exception's traceback would pin the map's buffer
@@ -212,7 +288,7 @@ def _text_frames(path: Path, item: bytes = b"ATOMS") -> Iterator[Frame]:
         finally:
             del buf
     if cut is not None:
-        _truncated(path, *cut)
+        _truncated(path, *cut, strict)
     if corrupt is not None:
         raise CorruptDumpError(corrupt)
     if other is not None:
