@@ -9,19 +9,21 @@ values out of range.  :func:`to_mapping` gives the canonical mapping back,
 :func:`identity_mapping` the part of it that identifies a record (a field
 declared ``neutral`` is left out at its default, so that adding an effect
 which its default turns off keeps the identity of every existing record),
-:func:`canonical_hash` the one identity of such a mapping, and
-:func:`load_toml` the one way a configuration file is read.
+:func:`canonical_hash` the one identity of such a mapping,
+:func:`load_toml` the one way a configuration file is read, and
+:func:`limit_text` the one way a limit is printed in a message.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import decimal
 import hashlib
 import json
 import math
 import tomllib
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -80,11 +82,60 @@ def param(
     return dataclasses.field(default=default, metadata=meta)
 
 
+def limit_text(value: float, *, upper: bool, digits: int = 6, accepted: Callable[[float], bool] | None = None) -> str:
+    """A computed limit as a message prints it: rounded to the allowed side, so that the number printed, typed back,
+    is accepted.
+
+    ``value`` is rounded to ``digits`` significant digits down for an upper limit ("at most"), up for a lower one
+    ("at least"): as a float, the printed number is then no further out than ``value`` (rounding to the nearest
+    float keeps the order).  A check that computes with the typed value (``accepted``, given it, says whether it
+    passes) can still refuse the limit itself by a rounding: the printed number then moves inward one unit of its
+    last digit at a time until ``accepted`` says yes (at most 10 times).
+
+    Parameters
+    ----------
+    value : float
+        The limit.
+    upper : bool
+        An upper limit (values up to it are allowed), else a lower one.
+    digits : int
+        Significant digits.
+    accepted : callable, optional
+        Whether a value passes the check whose limit this is.
+
+    Returns
+    -------
+    str
+        The number, as ``%g`` would print it.
+
+    Examples
+    --------
+    >>> limit_text(7.9999999, upper=True)  # %g prints 8
+    '7.99999'
+    >>> limit_text(math.exp(-2), upper=False, digits=4)  # 0.1353352...: %.4g prints 0.1353
+    '0.1354'
+    >>> d50 = 0.5 * (0.0125 + 0.025)  # 0.018750000000000003, and 8 * d50 is 0.15000000000000002
+    >>> limit_text(8.0, upper=True, accepted=lambda w: w * d50 <= 0.15)
+    '7.99999'
+    """
+    nearest = f"{value:.{digits}g}"
+    if not math.isfinite(value) or (float(nearest) == value and (accepted is None or accepted(value))):
+        return nearest  # the limit itself, printed exactly
+    exact = decimal.Decimal(value)
+    unit = decimal.Decimal(1).scaleb(exact.adjusted() - digits + 1)
+    rounded = exact.quantize(unit, rounding=decimal.ROUND_FLOOR if upper else decimal.ROUND_CEILING)
+    for _ in range(10):
+        if accepted is None or accepted(float(rounded)):
+            break
+        rounded = rounded - unit if upper else rounded + unit
+    return f"{float(rounded):.{digits}g}"
+
+
 def _range_text(meta: Mapping[str, Any]) -> str:
     left = "(" if meta["low_open"] else "["
     right = ")" if meta["high_open"] else "]"
-    low = "-inf" if meta["low"] is None else f"{meta['low']:g}"
-    high = "inf" if meta["high"] is None else f"{meta['high']:g}"
+    low = "-inf" if meta["low"] is None else limit_text(meta["low"], upper=False)
+    high = "inf" if meta["high"] is None else limit_text(meta["high"], upper=True)
     unit = f" {meta['unit']}" if meta["unit"] not in ("", "1") else ""
     return f"{left}{low}, {high}{right}{unit}"
 

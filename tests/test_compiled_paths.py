@@ -262,7 +262,8 @@ def test_a_non_finite_width_position_or_speed_is_refused_by_the_dead_zone(name, 
     p = frame(3, 20, 0.05, beyond=False)
     p["speed"] = np.zeros(20)
     p[name][4] = bad
-    with pytest.raises(ValueError, match=rf"^{name} must be finite \(magnitude at most 1e\+300\); 1 value"):
+    largest = "1e\\+100" if name == "speed" else "1e\\+300"  # a speed is held to LARGEST_VELOCITY
+    with pytest.raises(ValueError, match=rf"^{name} must be finite \(magnitude at most {largest}\); 1 value"):
         deadzone.dead_zone_members(
             p["x"], p["y"], p["z"], p["r"], p["speed"], wall_x=L, width_y=W, rest_speed=0.05, gap=0.001
         )

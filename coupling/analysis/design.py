@@ -51,6 +51,7 @@ from coupling.analysis.measures import first_contact, force_measures, on_force_s
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from coupling.fields.incoming import incoming_flow
+from coupling.records import limit_text
 from shockmodel import hydrodynamic_force, hydrostatic_force, solve_bore, wall_force_history
 from shockmodel.constants import GRAVITY
 
@@ -366,10 +367,14 @@ def check_design_inputs(values: dict[str, float | None]) -> None:
         bad = not math.isfinite(value) or value < low or value > high
         bad |= (name in _OPEN_LOW and value == low) or (name in _OPEN_HIGH and value == high)
         if bad:
-            where = f"{left}{low:g}, {high:g}{right}" + (f" {unit}" if unit else "")
+            where = f"{left}{limit_text(low, upper=False)}, {limit_text(high, upper=True)}{right}"
+            where += f" {unit}" if unit else ""
             raise ValueError(f"{name} must lie in {where}; got {value!r}")
     if values["phi_dz"] is not None and values["phi"] is not None and values["phi"] > values["phi_dz"]:
-        raise ValueError(f"phi must not exceed phi_dz ({values['phi_dz']:g}): the flow compacts into the dead zone")
+        raise ValueError(
+            f"phi must not exceed phi_dz ({limit_text(values['phi_dz'], upper=True)}): the flow compacts into the "
+            "dead zone"
+        )
 
 
 def design_forces(

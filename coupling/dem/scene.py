@@ -17,7 +17,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coupling.dem.contact import LEAST_RESTITUTION, LinearPair, linear_pair
-from coupling.records import ConfigError, canonical_hash, from_mapping, identity_mapping, load_toml, param, to_mapping
+from coupling.records import (
+    ConfigError,
+    canonical_hash,
+    from_mapping,
+    identity_mapping,
+    limit_text,
+    load_toml,
+    param,
+    to_mapping,
+)
 from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction at which insert/pack reliably places the released
@@ -520,7 +529,9 @@ def _check_consistency(scene: Scene) -> None:
     """Cross-field rules; one-line errors naming the field."""
     g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
     if p.d_min > p.d_max:
-        raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")
+        raise ConfigError(
+            f"particles.d_min must not exceed particles.d_max ({limit_text(p.d_max, upper=True)} m); got {p.d_min:g}"
+        )
     if (r.mass is None) == (r.particles is None):
         raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
     if p.shape != "sphere" and r.mass is None:
@@ -528,27 +539,36 @@ def _check_consistency(scene: Scene) -> None:
     if r.start + r.length > g.chute_length - p.d_max:
         raise ConfigError(
             f"release.start + release.length must end at least d_max before the wall "
-            f"(<= {g.chute_length - p.d_max:g} m); got {r.start + r.length:g}"
+            f"(<= {limit_text(g.chute_length - p.d_max, upper=True)} m); got {r.start + r.length:g}"
         )
     if r.height + p.d_max > g.wall_height:
-        raise ConfigError(f"release.height must be below geometry.wall_height - d_max ({g.wall_height - p.d_max:g} m)")
+        raise ConfigError(
+            f"release.height must be at most geometry.wall_height - d_max "
+            f"({limit_text(g.wall_height - p.d_max, upper=True)} m); got {r.height:g}"
+        )
     if g.width < 2.0 * p.d_max:
-        raise ConfigError(f"geometry.width must be at least 2 d_max ({2 * p.d_max:g} m); got {g.width:g}")
+        raise ConfigError(
+            f"geometry.width must be at least 2 d_max ({limit_text(2 * p.d_max, upper=False)} m); got {g.width:g}"
+        )
     if r.height < p.d_max or r.length < p.d_max:
-        raise ConfigError(f"release.length and release.height must be at least d_max ({p.d_max:g} m)")
+        raise ConfigError(
+            f"release.length and release.height must be at least d_max ({limit_text(p.d_max, upper=False)} m)"
+        )
     volume = r.length * g.width * r.height
     what = "release.mass" if r.mass is not None else "release.particles"
     if p.shape == "sphere" and scene.release_packing() > INSERT_PACKING_MAX:
         limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
         raise ConfigError(
             f"{what} does not fit the release box at the insertion volume fraction {INSERT_PACKING_MAX}: "
-            f"enlarge the box or release less (at most {limit:.4g} {'kg' if r.mass is not None else 'm3 of solid'})"
+            f"enlarge the box or release less (at most {limit_text(limit, upper=True, digits=4)} "
+            f"{'kg' if r.mass is not None else 'm3 of solid'})"
         )
     if p.shape != "sphere" and scene.release_packing() > SETTLED_PACKING_MAX:
         raise ConfigError(
             f"release.mass does not fit the release box even settled: its solid would fill "
             f"{scene.release_packing():.3g} of the box, clumps settle to at most {SETTLED_PACKING_MAX}: "
-            f"enlarge the box or release less (at most {SETTLED_PACKING_MAX * volume * p.density:.4g} kg)"
+            f"enlarge the box or release less "
+            f"(at most {limit_text(SETTLED_PACKING_MAX * volume * p.density, upper=True, digits=4)} kg)"
         )
     if scene.insertion_waves() and scene.bed.kind == "rough":
         raise ConfigError(
@@ -578,7 +598,9 @@ def _check_consistency(scene: Scene) -> None:
         )
     _check_law(scene)
     if o.dump_interval > n.duration:
-        raise ConfigError(f"outputs.dump_interval must not exceed numerics.duration ({n.duration:g} s)")
+        raise ConfigError(
+            f"outputs.dump_interval must not exceed numerics.duration ({limit_text(n.duration, upper=True)} s)"
+        )
     dt = scene.timestep()
     for name, value in (
         ("outputs.force_interval", o.force_interval),
@@ -586,7 +608,9 @@ def _check_consistency(scene: Scene) -> None:
         ("numerics.arrest_check", n.arrest_check),
     ):
         if value < dt:
-            raise ConfigError(f"{name} must be at least one time step ({dt:.3g} s); got {value:g}")
+            raise ConfigError(
+                f"{name} must be at least one time step ({limit_text(dt, upper=False, digits=3)} s); got {value:g}"
+            )
     if n.duration / dt > 1e9:
         raise ConfigError(f"numerics.duration needs {n.duration / dt:.3g} steps; at most 1e9 are allowed")
     if scene.released_count() > MAX_PARTICLES:
@@ -628,7 +652,8 @@ def _check_law(scene: Scene) -> None:
         e = getattr(c, name).restitution
         if e < LEAST_RESTITUTION:
             raise ConfigError(
-                f"contacts.{name}.restitution must be at least e^-2 = {LEAST_RESTITUTION:.4f} with the linear law "
+                f"contacts.{name}.restitution must be at least e^-2 = "
+                f"{limit_text(LEAST_RESTITUTION, upper=False, digits=4)} with the linear law "
                 f"(the force-limited contact at critical damping); got {e:g}"
             )
 

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from coupling.fields import _coarse_loops as loops
+from coupling.records import limit_text
 
 KERNELS = ("heaviside", "lucy", "gaussian")
 THICKNESS_RULES = ("cumulative", "top")
@@ -337,7 +338,10 @@ def _kernel_setup(grid: Grid, kernel: str, width: float) -> tuple[int, float, in
     lo, hi = grid.edges[0], grid.edges[-1]
     reach = support_radius(kernel, width)
     if not 0 < reach <= 0.5 * (hi - lo):
-        raise ValueError(f"kernel support {reach:g} m must be positive and at most half the grid length {hi - lo:g} m")
+        raise ValueError(
+            f"kernel support {reach:g} m must be positive and at most half the grid length "
+            f"({limit_text(0.5 * (hi - lo), upper=True)} m)"
+        )
     cells = math.ceil(reach / grid.widths.min())
     code = loops.LUCY if kernel == "lucy" else loops.GAUSSIAN
     return code, reach, 2 * cells + 2

@@ -48,7 +48,7 @@ from coupling.fields.dump import Frame, iter_frames
 from coupling.fields.incoming import ANCHORS, dead_zone_pressure_coefficient, incoming_flow, jump_measures, jump_toe
 from coupling.fields.stress import LAYER, contact_stress, earth_pressure_coefficient, kinetic_stress
 from coupling.fields.variables import attrs_of
-from coupling.records import ConfigError, from_mapping, param, to_mapping
+from coupling.records import ConfigError, from_mapping, limit_text, param, to_mapping
 from shockmodel.constants import GRAVITY
 
 log = logging.getLogger(__name__)
@@ -92,11 +92,15 @@ class Conversion:
             The kernel reaches beyond half the chute.
         """
         half = 0.5 * scene.geometry.chute_length
-        if support_radius(self.kernel, self.kernel_width(scene)) > half:
-            widest = half / support_radius(self.kernel, scene.d50)
+
+        def reaches(width: float) -> bool:
+            return support_radius(self.kernel, width * scene.d50) <= half  # as kernel_width computes it
+
+        if not reaches(self.width):
+            widest = limit_text(half / support_radius(self.kernel, scene.d50), upper=True, digits=3, accepted=reaches)
             raise ConfigError(
                 f"conversion.width = {self.width:g} d50 makes the {self.kernel} kernel reach beyond half the chute "
-                f"({half:g} m); at most {widest:.3g} d50 for this scene"
+                f"({half:g} m); at most {widest} d50 for this scene"
             )
 
     def kernel_width(self, scene: Scene) -> float:
