@@ -52,10 +52,14 @@ def test_every_per_case_file_is_named_once_and_products_are_all_that_is_cleared(
     for name in case.PRODUCTS:
         (case / name).parent.mkdir(parents=True, exist_ok=True)
         (case / name).write_text("x")
-    (case / "notes.txt").write_text("mine")
-    assert sorted(case.clear_products()) == sorted(case.PRODUCTS)
-    assert not any(case.exists(name) for name in case.PRODUCTS)
-    assert (case / "notes.txt").read_text() == "mine" and case.exists(case.DECK) and case.exists(case.SCENE)
+    forced = ["restart_forced_liggghts_1200.data", "restart_forced_liggghts_77.data"]  # left by a SIGTERM
+    for name in (*forced, "notes.txt", "restart_forced_liggghts_1200.data.mine", "restart_mine.data"):
+        (case / name).write_text("x" if name in forced else "mine")
+    assert sorted(case.clear_products()) == sorted([*case.PRODUCTS, *forced])
+    assert not any(case.exists(name) for name in (*case.PRODUCTS, *forced))
+    assert case.exists(case.DECK) and case.exists(case.SCENE)
+    for name in ("notes.txt", "restart_forced_liggghts_1200.data.mine", "restart_mine.data"):
+        assert (case / name).read_text() == "mine"
 
 
 def test_a_folder_that_is_not_a_case_is_never_overwritten(tmp_path):
@@ -172,6 +176,26 @@ def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
     assert processes(fake.name) == []  # SIGKILL after the grace period
     run = json.loads((case / "run.json").read_text())
     assert run["status"] == "failure" and run["reason"] == "interrupted by SIGTERM"
+
+
+def test_the_restart_liggghts_writes_when_told_to_stop_is_not_left_behind(tmp_path):
+    fake = tmp_path / "restarting_liggghts"  # a stand-in that, as LIGGGHTS 3.8 does, writes a restart on SIGTERM
+    fake.write_text(
+        "#!/bin/sh\ntrap 'echo restart > restart_forced_liggghts_1234.data; exit 1' TERM\n"
+        "echo started > started.txt\nwhile true; do sleep 0.1; done\n"
+    )
+    fake.chmod(0o755)
+    case = write_case(load_scene(TINY), tmp_path / "case")
+    code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, liggghts={str(fake)!r})"
+    runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
+    deadline = time.monotonic() + 60  # a limit on waiting, not a measured time
+    while not (case / "started.txt").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert processes(fake.name), "the stand-in did not start"
+    runner.send_signal(signal.SIGTERM)
+    assert runner.wait(timeout=TERM_GRACE + 60) == -signal.SIGTERM
+    assert json.loads((case / "run.json").read_text())["reason"] == "interrupted by SIGTERM"
+    assert not list(case.glob("restart_forced_*")), "the forced restart was left in the case"
 
 
 @pytest.mark.parametrize("timeout", [0.0, -1.0, float("nan"), float("inf")])

@@ -16,6 +16,7 @@ A case directory holds, in the order they are made:
 ``post/particles.bin``     the particle dump
 ``post/contacts_*.txt``    the contact dumps (particle pairs, particle-mesh), with ``outputs.stress``
 ``log.liggghts``           LIGGGHTS' log; ``screen.txt`` its screen output
+``restart_forced_*.data``  a restart LIGGGHTS writes when told to stop (SIGTERM): removed when the run ends
 ``run.json``               the run's outcome (:class:`coupling.dem.runner.RunResult`)
 ``fields.nc``              the depth-averaged fields (:mod:`coupling.fields`)
 ``model.nc``               the shock model fed with them (:mod:`coupling.analysis`)
@@ -69,6 +70,9 @@ class CaseDirectory:
     STATUS = "status.json"
     #: The files a LIGGGHTS run and what follows it produce (removed before a new run, and only these).
     PRODUCTS = (FORCE, DUMP, PAIR_CONTACTS, WALL_CONTACTS, LOG, SCREEN, RUN, FIELDS, MODEL, STATUS)
+    #: The restart LIGGGHTS writes of its own accord when told to stop (SIGTERM, SIGINT), named by its step
+    #: (``restart_forced_liggghts_%ld.data`` in LIGGGHTS 3.8): a product too, never resumed from.
+    FORCED_RESTARTS = "restart_forced_liggghts_*.data"
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -243,11 +247,17 @@ class CaseDirectory:
             return str(err)
         return None
 
-    def clear_products(self) -> list[str]:
-        """Remove the files of :data:`PRODUCTS` (and nothing else); return the names removed."""
-        paths = [self.inside(name) for name in self.PRODUCTS]  # refused whole, before anything is removed
+    def forced_restarts(self) -> list[str]:
+        """The names of the restarts LIGGGHTS left in the case when it was told to stop (:data:`FORCED_RESTARTS`)."""
+        return sorted(p.name for p in self.path.glob(self.FORCED_RESTARTS)) if self.path.is_dir() else []
+
+    def clear_products(self, names: tuple[str, ...] | None = None) -> list[str]:
+        """Remove the case's products, the files of :data:`PRODUCTS` and its forced restarts (or only ``names``
+        of them), and nothing else; return the names removed."""
+        names = (*self.PRODUCTS, *self.forced_restarts()) if names is None else names
+        paths = [self.inside(name) for name in names]  # refused whole, before anything is removed
         removed = []
-        for name, path in zip(self.PRODUCTS, paths):
+        for name, path in zip(names, paths):
             if path.is_file():
                 path.unlink()
                 removed.append(name)

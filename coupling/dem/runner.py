@@ -247,6 +247,7 @@ def run_case(
         interrupted = received[0] if received else 0  # also when the signal reached LIGGGHTS first
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.monotonic() - start
+    case.clear_products(tuple(case.forced_restarts()))  # LIGGGHTS told to stop wrote one: the run is not resumed
     screen_text = _read(case / case.SCREEN)
     text = _read(case / case.LOG) + "\n" + screen_text
     state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
