@@ -222,6 +222,23 @@ def test_a_clump_release_one_pass_cannot_place_on_split_ranks_is_refused_before_
     s.replace(release={"mass": 10.0}).check_ranks(2)  # 0.143 of the box: one pass places it on 2 ranks too
 
 
+@pytest.mark.parametrize(("processors", "ranks"), [([1, 4, 1], 4), ([1, 0, 1], 4), ([1, 0, 1], 2), ([1, 2, 1], 2)])
+def test_a_clump_release_in_insertion_waves_is_refused_on_a_split_width(processors, ranks):
+    """Each insertion wave is one insert/pack pass: 22 kg of dimers (0.314 of the fidelity box) need waves on 1 rank;
+    on 4 subdomains of its 0.1 m width no clump's bounding sphere fits at all (one pass places 0), on 2 about 0.184."""
+    s = load_scene(Path(__file__).resolve().parents[1] / "campaigns" / "scenes" / "fidelity.toml").replace(
+        particles={"shape": "dimer"}, release={"mass": 22.0}, numerics={"processors": processors}
+    )
+    assert s.insertion_waves()
+    s.replace(numerics={"processors": [1, 1, 1]}).check_ranks(1)
+    expected = r"^release.mass of dimers fills 0.314 of the release box \(in insertion waves\), but one insertion pass"
+    with pytest.raises(ValueError, match=expected + rf" on {ranks} ranks splitting the width places about ") as err:
+        s.check_ranks(ranks)
+    assert f"about {s.one_pass_packing(ranks):.3g}: run it on 1 rank" in str(err.value) and "\n" not in str(err.value)
+    if ranks == 4:
+        assert s.one_pass_packing(4) == 0.0
+
+
 def test_load_scene_names_the_file(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text("[release]\nmass = 5.0\n[geometry]\nslope_deg = nan\n")

@@ -404,15 +404,12 @@ class Scene:
             need = f"a multiple of {fixed}" if free else f"{fixed}"
             raise ValueError(f"numerics.processors = {grid} needs {need} rank(s); got {ranks}")
         parts = self.numerics.processors[1] or ranks  # clumps split the width only (checked above and on load)
-        if (
-            self.particles.shape != "sphere"
-            and parts > 1
-            and not self.insertion_waves()
-            and self._one_pass_short(parts)
-        ):
+        if self.particles.shape != "sphere" and parts > 1 and self._one_pass_short(parts):
+            # a release in waves too: each wave is one pass, and the waves are measured on 1 rank only
+            waves = " (in insertion waves)" if self.insertion_waves() else ""
             raise ValueError(
-                f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box, but "
-                f"one insertion pass on {ranks} ranks splitting the width places about "
+                f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box"
+                f"{waves}, but one insertion pass on {ranks} ranks splitting the width places about "
                 f"{self.one_pass_packing(parts):.3g}: run it on 1 rank (ranks_per_case = 1) or release less"
             )
 
