@@ -47,6 +47,14 @@ class Impact:
     timestep: float
 
 
+def law_fragments(scene: Scene) -> list:
+    """The fragments of the scene's deck that make up its contact law, one of each: with a settling stage the deck
+    renders ``walls.j2`` twice under one fix id (with the gate, then, once the gate is gone, without it), and the
+    impacts take the flow stage's, the last."""
+    last = {f.template: f for f in fragments(scene) if f.template in LAW_FRAGMENTS}  # in first-seen order
+    return list(last.values())
+
+
 def _crossing(t: np.ndarray, overlap: np.ndarray, i: int) -> float:
     """The time the overlap changes sign between steps ``i`` and ``i + 1`` (linear interpolation)."""
     a, b = overlap[i], overlap[i + 1]
@@ -125,7 +133,7 @@ def impact(scene: Scene, target: str, classes: tuple[int, int], speed: float, di
         f"group           flow type {' '.join(str(t) for t in sorted(set(types.classes)))}",
     ]
     deck = "\n".join(lines) + "\n"
-    deck += "".join(f.render() for f in fragments(scene) if f.template in LAW_FRAGMENTS)
+    deck += "".join(f.render() for f in law_fragments(scene))
     for n, (k, x, z, vx, vz) in enumerate(atoms, start=1):
         d = scene.diameters()[k][0]
         deck += f"create_atoms    {types.classes[k]} single {x!r} {0.5 * g.width!r} {z!r} units box\n"

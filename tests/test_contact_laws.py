@@ -15,10 +15,10 @@ there only the restitution is tested.
 import math
 
 import pytest
-from collisions import impact
+from collisions import impact, law_fragments
 from test_liggghts import check_mass_and_count, settled
 
-from coupling.dem.deck import write_case
+from coupling.dem.deck import fragments, write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import load_scene, scene_from_dict
 from shockmodel.constants import GRAVITY as G
@@ -77,6 +77,20 @@ def test_head_on_impacts_rebound_and_last_as_the_law_says(tmp_path, law, restitu
         assert got.duration == pytest.approx(hertz_time(scene, target, classes, 1.0), rel=0.02)
     else:  # the dashpot lengthens a Hertz contact
         assert got.duration > 1.005 * hertz_time(scene, target, classes, 1.0)
+
+
+@pytest.mark.parametrize("target", ["wall", "sphere"])
+def test_the_impact_helper_runs_a_scene_with_a_settling_stage_as_without(tmp_path, target):
+    """The settling stage's gate and its fix do not reach the helper's deck: one fix walls, without the gate, and
+    the same impact as the scene without settling to the digit."""
+    scene = impact_scene("linear", 0.5)
+    gated = scene.replace(release={"settle_time": 0.3})
+    assert [f.template for f in fragments(gated)].count("walls.j2") == 2
+    assert [f.template for f in law_fragments(gated)].count("walls.j2") == 1
+    assert "gate" not in next(f for f in law_fragments(gated) if f.template == "walls.j2").render()
+    plain = impact(scene, target, (0, 0), 1.0, tmp_path / "plain")
+    assert impact(gated, target, (0, 0), 1.0, tmp_path / "gated") == plain
+    assert plain.restitution == pytest.approx(0.5, rel=0.01)
 
 
 def test_linear_law_pile_on_a_frictionless_bed_loads_the_wall_with_its_downslope_weight(tmp_path):
