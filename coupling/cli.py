@@ -16,18 +16,30 @@ def _model(args: argparse.Namespace) -> None:
 
 
 def _deck(args: argparse.Namespace) -> None:
-    from coupling.dem.deck import write_case
+    from coupling.dem.deck import check_dump_volume, write_case
     from coupling.dem.scene import load_scene
 
     scene = load_scene(args.scene)
+    try:
+        check_dump_volume(scene, allow_large=args.allow_large_dumps)
+    except ValueError as err:
+        raise ValueError(f"{args.scene}: {err}") from None
     directory = write_case(scene, args.output, overwrite=args.force)
     logging.getLogger("wallimpact").info("wrote case %s (%s) to %s", scene.case_id(), args.scene, directory)
 
 
 def _simulate(args: argparse.Namespace) -> None:
+    from coupling.dem.casedir import CaseDirectory
+    from coupling.dem.deck import check_dump_volume
     from coupling.dem.runner import run_case
 
     log = logging.getLogger("wallimpact")
+    case = CaseDirectory(args.case)
+    if case.is_case() and case.problem() is None:  # else the runner says what is wrong
+        try:
+            check_dump_volume(case.scene(), allow_large=args.allow_large_dumps)
+        except ValueError as err:
+            raise ValueError(f"{case / case.SCENE}: {err}") from None
     result = run_case(
         args.case,
         ranks=args.ranks,
@@ -64,6 +76,7 @@ def _run(args: argparse.Namespace) -> int:
         logging.getLogger("coupling.campaign.config").setLevel(logging.WARNING)
     try:
         campaign = load_campaign(args.campaign, output=args.output)
+        _check_dump_volumes(campaign, allow_large=args.allow_large_dumps)
     except ValueError as err:  # every rank reads the same files and fails alike
         raise SharedError(str(err), speaker=comm.Get_rank() == 0) from None
     failed: list[int] = []
@@ -80,6 +93,18 @@ def _run(args: argparse.Namespace) -> int:
     except BaseException as err:  # on one rank only: end the whole job, so that no other rank waits for it
         abort_job(comm, err)
     return 1 if failed else 0
+
+
+def _check_dump_volumes(campaign, *, allow_large: bool) -> None:
+    """Refuse, naming the campaign file and the case, a campaign with a case whose dumps would be too large."""
+    from coupling.dem.deck import check_dump_volume
+
+    for case in campaign.cases:
+        try:
+            check_dump_volume(case.scene, allow_large=allow_large)
+        except ValueError as err:
+            where = ", ".join(f"{k} = {v!r}" for k, v in case.values.items()) or "the base scene"
+            raise ValueError(f"{campaign.path}: case {where}: {err}") from None
 
 
 def _report(campaign, outcomes: dict) -> list[int]:
@@ -204,11 +229,21 @@ def build_parser() -> argparse.ArgumentParser:
     deck.add_argument("scene", help="scene TOML file")
     deck.add_argument("-o", "--output", required=True, help="case directory to write")
     deck.add_argument("--force", action="store_true", help="replace the deck of an existing case directory")
+    deck.add_argument(
+        "--allow-large-dumps",
+        action="store_true",
+        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
+    )
     deck.set_defaults(func=_deck)
     simulate = sub.add_parser("simulate", help="run a case directory with LIGGGHTS")
     simulate.add_argument("case", help="case directory written by 'wallimpact deck'")
     simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
     simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
+    simulate.add_argument(
+        "--allow-large-dumps",
+        action="store_true",
+        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
+    )
     simulate.set_defaults(func=_simulate)
     convert = sub.add_parser("convert", help="turn finished case directories into fields.nc (depth-averaged fields)")
     convert.add_argument("cases", nargs="+", help="case directories")
@@ -223,6 +258,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
     run.add_argument("--wait", action="store_true", help="wait for another run of the same output to end")
+    run.add_argument(
+        "--allow-large-dumps",
+        action="store_true",
+        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
+    )
     run.set_defaults(func=_run)
     study = sub.add_parser("study", help="analyse finished ladder and slope campaigns: figures, tables, study.md")
     study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")

@@ -150,3 +150,61 @@ def test_a_study_of_a_campaign_that_never_ran_is_an_error(tmp_path, capsys):
     line = one_line_error(capsys, ["study", "--slopes", path, "-o", str(tmp_path / "s")])
     assert "campaign c: no finished case to analyse" in line
     assert not (tmp_path / "s").exists()
+
+
+IMPACT = ROOT / "campaigns" / "scenes" / "impact_small.toml"
+
+
+def impact_with(tmp_path, dump_interval: str) -> str:
+    """The small impact (2 878 particles, 2 s, a time step of 9.13e-5 s) with another dump interval."""
+    path = tmp_path / f"scene_{dump_interval}.toml"
+    text = IMPACT.read_text()
+    assert "dump_interval = 0.02" in text
+    path.write_text(text.replace("dump_interval = 0.02", f"dump_interval = {dump_interval}"))
+    return str(path)
+
+
+def test_a_dump_more_often_than_every_step_is_refused(tmp_path, capsys):
+    line = one_line_error(capsys, ["deck", impact_with(tmp_path, "1e-300"), "-o", str(tmp_path / "c")])
+    assert "outputs.dump_interval must be 0 (no dump) or at least one time step (9.13e-05 s); got 1e-300" in line
+    assert not (tmp_path / "c").exists()
+
+
+def test_dumps_too_large_for_the_disk_are_refused_unless_allowed(tmp_path, capsys):
+    scene = impact_with(tmp_path, "1e-4")  # a frame every step: 21 913 frames, 4 GB
+    line = one_line_error(capsys, ["deck", scene, "-o", str(tmp_path / "c")])
+    assert (
+        "scene_1e-4.toml: outputs.dump_interval = 0.0001 s makes dumps of about 4.04 GB (21913 frames of 2878" in line
+    )
+    assert "at most 2 GB a case are allowed" in line and "release.mass" in line and "--allow-large-dumps" in line
+    assert not (tmp_path / "c").exists()
+    shortest = re.search(r"raise outputs.dump_interval \(at least ([0-9.e+-]+) s\)", line).group(1)
+    assert main(["-q", "deck", impact_with(tmp_path, shortest), "-o", str(tmp_path / "fits")]) == 0
+    assert main(["-q", "deck", scene, "-o", str(tmp_path / "c"), "--allow-large-dumps"]) == 0
+    case = tmp_path / "c"
+    (case / "run.json").write_text('{"status": "success"}')
+    line = one_line_error(capsys, ["simulate", str(case)])
+    assert "c/scene.json: outputs.dump_interval = 0.0001 s makes dumps of about 4.04 GB" in line
+    assert (case / "run.json").read_text() == '{"status": "success"}'  # refused before anything is removed
+    # allowed, the run goes on to its next check (here: a timeout that is refused, so that no LIGGGHTS starts)
+    line = one_line_error(capsys, ["simulate", str(case), "--allow-large-dumps", "--timeout", "0"])
+    assert "timeout must be a positive number of seconds" in line
+    campaign = campaign_file(tmp_path, '"geometry.slope_deg" = [35.0, 45.0]', base=scene)
+    line = one_line_error(capsys, ["run", campaign])
+    assert "c.toml: case geometry.slope_deg = 35.0: outputs.dump_interval = 0.0001 s makes dumps" in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_shipped_campaign_loads_within_the_dump_limit():
+    from coupling.campaign.config import load_campaign
+    from coupling.dem.deck import MAX_DUMP_BYTES, check_dump_volume, dump_volume
+
+    loaded = 0
+    for path in sorted((ROOT / "campaigns").glob("*.toml")):
+        if "[surge]" in path.read_text():  # a shock-model sweep (wallimpact model), not a DEM campaign
+            continue
+        for case in load_campaign(path).cases:
+            check_dump_volume(case.scene)
+            assert sum(dump_volume(case.scene).values()) < 0.2 * MAX_DUMP_BYTES  # the largest: 0.3 GB
+        loaded += 1
+    assert loaded >= 10

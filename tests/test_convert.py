@@ -171,3 +171,13 @@ def test_the_loader_leaves_a_conversion_nothing_to_load(impact):
     for loop in ("sort_particles", "kernel_pass", "layer_heights_sorted", "cell_fields", "any_invalid_of"):
         assert loads["loaded"][f"coupling.fields._coarse_loops.{loop}"] >= 1
     assert loads["loaded"]["coupling.fields.deadzone._wall_cluster"] == 1
+
+
+@pytest.mark.slow
+def test_the_expected_dump_volume_is_that_of_a_real_dump(converted):
+    from coupling.dem.deck import dump_volume
+
+    scene, case, _, ds = converted
+    written = (case / CaseDirectory.DUMP).stat().st_size
+    assert dump_volume(scene)["particles"] == pytest.approx(written, rel=0.01)  # released_count() is an estimate
+    assert written / ds.sizes["time"] / ds.particle_count.values[0] == pytest.approx(8 * 8, rel=0.01)

@@ -93,7 +93,7 @@ def test_a_hertz_scene_keeps_its_identity_and_a_linear_one_gets_its_own():
         (
             LINEAR | {"particle_wall": {"restitution": 0.1}},
             {},
-            r"contacts.particle_wall.restitution must be at least e\^-2 = 0.1353",
+            r"contacts.particle_wall.restitution must be at least e\^-2 = 0.1354",
         ),
     ],
 )

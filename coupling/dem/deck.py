@@ -27,6 +27,7 @@ from coupling.dem.casedir import CaseDirectory
 from coupling.dem.decktext import DeckText, integer, number, word
 from coupling.dem.mesh import Rectangle, stl_text
 from coupling.dem.scene import CLUMPS, DUMP_FIELDS, MAX_INSERTION_WAVES, Scene
+from coupling.records import ConfigError, limit_text
 from liggghts_inputs import TEMPLATES
 from shockmodel.constants import GRAVITY
 
@@ -641,6 +642,88 @@ def dump_frame_steps(scene: Scene, arrested_step: int | None = None) -> range:
         return range(0)
     every = _steps(scene.outputs.dump_interval, scene.timestep())
     return range(0, final_step(scene, arrested_step) + 1, every)
+
+
+#: Largest expected dump volume of one case, bytes (:func:`dump_volume`), unless the user allows more
+#: (``--allow-large-dumps`` of ``wallimpact deck``, ``simulate`` and ``run``).
+MAX_DUMP_BYTES = 2e9
+#: Contacts per dumped sphere assumed for the volume of the contact dumps (``outputs.stress``): pairs, half a
+#: coordination number of 6 (a dense packing at rest, where each sphere touches about 6); mesh contacts, one (every
+#: sphere on the bed or the wall).  The small impact's dumps held 1.85 contacts of both kinds a particle-frame.
+PAIR_CONTACTS_PER_SPHERE = 3.0
+MESH_CONTACTS_PER_SPHERE = 1.0
+#: Bytes of one value of a binary particle dump, and of a contact dump's (CONTACT_FORMAT, a sign and a blank).
+DUMP_VALUE_BYTES = 8
+CONTACT_VALUE_BYTES = 18
+#: Bytes of a frame's header, at most (binary: step, counts, box, chunks; text: the ITEM lines).
+FRAME_HEADER_BYTES = 300
+
+
+def dumped_spheres(scene: Scene) -> float:
+    """Spheres a frame of the particle dump holds: the released particles, each clump's member spheres."""
+    members = 1 if scene.particles.shape == "sphere" else len(CLUMPS[scene.particles.shape])
+    return scene.released_count() * members
+
+
+def dump_volume(scene: Scene) -> dict[str, float]:
+    """Expected bytes of each dump of a case (``particles``, and with ``outputs.stress`` ``pair`` and ``wall``).
+
+    Frames (:func:`dump_frame_steps`, the longest run an arrest may end) times a frame's bytes: the particle dump's
+    spheres (:func:`dumped_spheres`) times its columns times :data:`DUMP_VALUE_BYTES`; a contact dump's contacts
+    (:data:`PAIR_CONTACTS_PER_SPHERE`, :data:`MESH_CONTACTS_PER_SPHERE` a sphere) times its kept columns times
+    :data:`CONTACT_VALUE_BYTES`; each frame's header :data:`FRAME_HEADER_BYTES`.
+    """
+    frames = len(dump_frame_steps(scene))
+    spheres = dumped_spheres(scene)
+    out = {"particles": frames * (FRAME_HEADER_BYTES + spheres * len(dump_columns(scene)) * DUMP_VALUE_BYTES)}
+    if scene.outputs.stress:
+        per_sphere = {"pair": PAIR_CONTACTS_PER_SPHERE, "wall": MESH_CONTACTS_PER_SPHERE}
+        for c in CONTACT_DUMPS:
+            contacts = per_sphere[c.name] * spheres
+            out[c.name] = frames * (FRAME_HEADER_BYTES + contacts * len(c.kept) * CONTACT_VALUE_BYTES)
+    return out
+
+
+def check_dump_volume(scene: Scene, *, allow_large: bool = False) -> None:
+    """Refuse, in one line naming the fields, a scene whose dumps would exceed :data:`MAX_DUMP_BYTES`.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    allow_large : bool
+        Accept any volume (``--allow-large-dumps``).
+
+    Raises
+    ------
+    ConfigError
+        The expected volume (:func:`dump_volume`) is above the limit: the message says how it is made up and the
+        shortest ``outputs.dump_interval`` that keeps it within the limit.
+    """
+    volume = dump_volume(scene)
+    total = sum(volume.values())
+    if allow_large or total <= MAX_DUMP_BYTES:
+        return
+    o = scene.outputs
+    frames = len(dump_frame_steps(scene))
+
+    def fits(interval: float) -> bool:
+        shorter = scene.replace(outputs={"dump_interval": interval}) if interval <= scene.numerics.duration else None
+        return shorter is not None and sum(dump_volume(shorter).values()) <= MAX_DUMP_BYTES
+
+    # the volume scales with the frames, 1 + final step / dump steps: the interval of as many frames as fit
+    later = MAX_DUMP_BYTES / (total / frames) - 1.0  # frames after the first that fit
+    every = math.ceil(final_step(scene) / later) if later >= 1 else 0  # steps between the frames that fit
+    shortest = limit_text(every * scene.timestep(), upper=False, digits=3, accepted=fits)
+    advice = f"raise outputs.dump_interval (at least {shortest} s), " if every and fits(float(shortest)) else ""
+    contacts = " and the contact dumps (outputs.stress)" if o.stress else ""
+    raise ConfigError(
+        f"outputs.dump_interval = {o.dump_interval:g} s makes dumps of about {total / 1e9:.3g} GB "
+        f"({frames} frames of {dumped_spheres(scene):.4g} spheres x {len(dump_columns(scene))} columns of "
+        f"outputs.fields{contacts}); at most {MAX_DUMP_BYTES / 1e9:g} GB a case are allowed: {advice}shorten "
+        f"numerics.duration, dump fewer outputs.fields, release less (release.mass or release.particles), or pass "
+        f"--allow-large-dumps"
+    )
 
 
 def render_deck(scene: Scene) -> str:

@@ -599,6 +599,11 @@ def _check_consistency(scene: Scene) -> None:
             f"outputs.dump_interval must not exceed numerics.duration ({limit_text(n.duration, upper=True)} s)"
         )
     dt = scene.timestep()
+    if 0 < o.dump_interval < dt:
+        raise ConfigError(
+            f"outputs.dump_interval must be 0 (no dump) or at least one time step "
+            f"({limit_text(dt, upper=False, digits=3)} s); got {o.dump_interval:g}"
+        )
     for name, value in (
         ("outputs.force_interval", o.force_interval),
         ("outputs.thermo_interval", o.thermo_interval),
