@@ -276,7 +276,7 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
         "y": (i // 3 % 3 + 0.5) * min(d50, g.width / 3.0),
         "z": (i // 9 + 0.5) * d50,
         "radius": np.full(27, 0.5 * d50),
-        "mass": np.full(27, scene.particles.density * sphere_volume(0.5 * d50)),
+        "mass": scene.particles.density * sphere_volume(np.full(27, 0.5 * d50)),
         "id": i + 1.0,
         "type": np.ones(27),
     }
