@@ -52,6 +52,7 @@ from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.statistics import sd_interval
 from coupling.analysis.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from coupling.fields.incoming import incoming_flow
+from coupling.records import limit_text
 from shockmodel import hydrodynamic_force, hydrostatic_force, solve_bore, wall_force_history
 from shockmodel.constants import GRAVITY
 
@@ -484,11 +485,14 @@ def check_design_inputs(values: dict[str, float | None]) -> None:
         bad = not math.isfinite(value) or value < low or value > high or (name in _OPEN and value in (low, high))
         if bad:
             left, right = ("(", ")") if name in _OPEN else ("[", "]")
-            where = f"{left}{low:g}, {high:g}{right}" + (f" {unit}" if unit else "")
+            where = f"{left}{limit_text(low, upper=False)}, {limit_text(high, upper=True)}{right}"
+            where += f" {unit}" if unit else ""
             raise ValueError(f"{name} must lie in {where}; got {value!r}")
     phi, phi_dz = values.get("phi"), values.get("phi_dz")
     if phi is not None and phi_dz is not None and phi > phi_dz:
-        raise ValueError(f"phi must not exceed phi_dz ({phi_dz:g}): the flow compacts into the dead zone")
+        raise ValueError(
+            f"phi must not exceed phi_dz ({limit_text(phi_dz, upper=True)}): the flow compacts into the dead zone"
+        )
 
 
 def outside_cases(fit: dict, quantities: dict[str, float | None]) -> tuple[list[str], list[str]]:

@@ -22,6 +22,7 @@ from coupling.records import (
     flatten_keys,
     from_mapping,
     identity_mapping,
+    limit_text,
     load_toml,
     param,
     to_mapping,
@@ -519,15 +520,12 @@ class Scene:
             need = f"a multiple of {fixed}" if free else f"{fixed}"
             raise ValueError(f"numerics.processors = {grid} needs {need} rank(s); got {ranks}")
         parts = self.numerics.processors[1] or ranks  # clumps split the width only (checked above and on load)
-        if (
-            self.particles.shape != "sphere"
-            and parts > 1
-            and not self.insertion_waves()
-            and self._one_pass_short(parts)
-        ):
+        if self.particles.shape != "sphere" and parts > 1 and self._one_pass_short(parts):
+            # a release in waves too: each wave is one pass, and the waves are measured on 1 rank only
+            waves = " (in insertion waves)" if self.insertion_waves() else ""
             raise ValueError(
-                f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box, but "
-                f"one insertion pass on {ranks} ranks splitting the width places about "
+                f"release.mass of {self.particles.shape}s fills {self.release_packing():.3g} of the release box"
+                f"{waves}, but one insertion pass on {ranks} ranks splitting the width places about "
                 f"{self.one_pass_packing(parts):.3g}: run it on 1 rank (ranks_per_case = 1) or release less"
             )
 
@@ -739,7 +737,9 @@ def _check_consistency(scene: Scene) -> None:
         return
     g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
     if p.d_min > p.d_max:
-        raise ConfigError(f"particles.d_min must not exceed particles.d_max ({p.d_max:g} m); got {p.d_min:g}")
+        raise ConfigError(
+            f"particles.d_min must not exceed particles.d_max ({limit_text(p.d_max, upper=True)} m); got {p.d_min:g}"
+        )
     if (r.mass is None) == (r.particles is None):
         raise ConfigError("release: give exactly one of release.mass (kg) and release.particles")
     if p.shape != "sphere" and r.mass is None:
@@ -749,27 +749,36 @@ def _check_consistency(scene: Scene) -> None:
     if r.start + r.length > g.chute_length - p.d_max:
         raise ConfigError(
             f"release.start + release.length must end at least d_max before the wall "
-            f"(<= {g.chute_length - p.d_max:g} m); got {r.start + r.length:g}"
+            f"(<= {limit_text(g.chute_length - p.d_max, upper=True)} m); got {r.start + r.length:g}"
         )
     if r.height + p.d_max > g.wall_height:
-        raise ConfigError(f"release.height must be below geometry.wall_height - d_max ({g.wall_height - p.d_max:g} m)")
+        raise ConfigError(
+            f"release.height must be at most geometry.wall_height - d_max "
+            f"({limit_text(g.wall_height - p.d_max, upper=True)} m); got {r.height:g}"
+        )
     if g.width < 2.0 * p.d_max:
-        raise ConfigError(f"geometry.width must be at least 2 d_max ({2 * p.d_max:g} m); got {g.width:g}")
+        raise ConfigError(
+            f"geometry.width must be at least 2 d_max ({limit_text(2 * p.d_max, upper=False)} m); got {g.width:g}"
+        )
     if r.height < p.d_max or r.length < p.d_max:
-        raise ConfigError(f"release.length and release.height must be at least d_max ({p.d_max:g} m)")
+        raise ConfigError(
+            f"release.length and release.height must be at least d_max ({limit_text(p.d_max, upper=False)} m)"
+        )
     volume = r.length * g.width * r.height
     what = "release.mass" if r.mass is not None else "release.particles"
     if p.shape == "sphere" and scene.release_packing() > INSERT_PACKING_MAX:
         limit = INSERT_PACKING_MAX * volume * (p.density if r.mass is not None else 1.0)
         raise ConfigError(
             f"{what} does not fit the release box at the insertion volume fraction {INSERT_PACKING_MAX}: "
-            f"enlarge the box or release less (at most {limit:.4g} {'kg' if r.mass is not None else 'm3 of solid'})"
+            f"enlarge the box or release less (at most {limit_text(limit, upper=True, digits=4)} "
+            f"{'kg' if r.mass is not None else 'm3 of solid'})"
         )
     if p.shape != "sphere" and scene.release_packing() > SETTLED_PACKING_MAX:
         raise ConfigError(
             f"release.mass does not fit the release box even settled: its solid would fill "
             f"{scene.release_packing():.3g} of the box, clumps settle to at most {SETTLED_PACKING_MAX}: "
-            f"enlarge the box or release less (at most {SETTLED_PACKING_MAX * volume * p.density:.4g} kg)"
+            f"enlarge the box or release less "
+            f"(at most {limit_text(SETTLED_PACKING_MAX * volume * p.density, upper=True, digits=4)} kg)"
         )
     if scene.insertion_waves() and scene.bed.kind == "rough":
         raise ConfigError(
@@ -799,15 +808,24 @@ def _check_consistency(scene: Scene) -> None:
         )
     _check_law(scene)
     if o.dump_interval > n.duration:
-        raise ConfigError(f"outputs.dump_interval must not exceed numerics.duration ({n.duration:g} s)")
+        raise ConfigError(
+            f"outputs.dump_interval must not exceed numerics.duration ({limit_text(n.duration, upper=True)} s)"
+        )
     dt = scene.timestep()
+    if 0 < o.dump_interval < dt:
+        raise ConfigError(
+            f"outputs.dump_interval must be 0 (no dump) or at least one time step "
+            f"({limit_text(dt, upper=False, digits=3)} s); got {o.dump_interval:g}"
+        )
     for name, value in (
         ("outputs.force_interval", o.force_interval),
         ("outputs.thermo_interval", o.thermo_interval),
         ("numerics.arrest_check", n.arrest_check),
     ):
         if value < dt:
-            raise ConfigError(f"{name} must be at least one time step ({dt:.3g} s); got {value:g}")
+            raise ConfigError(
+                f"{name} must be at least one time step ({limit_text(dt, upper=False, digits=3)} s); got {value:g}"
+            )
     if n.duration / dt > 1e9:
         raise ConfigError(f"numerics.duration needs {n.duration / dt:.3g} steps; at most 1e9 are allowed")
     if scene.released_count() > MAX_PARTICLES:
@@ -859,7 +877,8 @@ def _check_law(scene: Scene) -> None:
         e = getattr(c, name).restitution
         if e < LEAST_RESTITUTION:
             raise ConfigError(
-                f"contacts.{name}.restitution must be at least e^-2 = {LEAST_RESTITUTION:.4f} with the linear law "
+                f"contacts.{name}.restitution must be at least e^-2 = "
+                f"{limit_text(LEAST_RESTITUTION, upper=False, digits=4)} with the linear law "
                 f"(the force-limited contact at critical damping); got {e:g}"
             )
 
