@@ -16,6 +16,7 @@ which its default turns off keeps the identity of every existing record),
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -140,6 +141,12 @@ def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> An
     raise TypeError(f"unsupported field type {kind!r} for {name}")
 
 
+@functools.cache
+def _declared(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
+    """The fields of a record type by name, and their resolved types (resolved once per type: it is costly)."""
+    return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
+
+
 def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
     """Build the record ``cls`` from a (TOML) mapping, validating every value.
 
@@ -164,8 +171,7 @@ def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
     """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{prefix.rstrip('.') or 'the configuration'} must be a table")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+    fields, hints = _declared(cls)
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise ConfigError(f"unknown key {prefix}{unknown[0]}; allowed: {', '.join(fields)}")
@@ -210,14 +216,14 @@ def identity_mapping(record: Any) -> dict[str, Any]:
     ({'interval': 0.01}, {'interval': 0.01, 'extra': True})
     """
     out: dict[str, Any] = {}
-    for field in dataclasses.fields(record):
-        value = getattr(record, field.name)
-        if dataclasses.is_dataclass(value):
-            out[field.name] = identity_mapping(value)
+    for name, field in _declared(type(record))[0].items():
+        value = getattr(record, name)
+        if hasattr(type(value), "__dataclass_fields__"):  # a section (dataclasses.is_dataclass, without its cost)
+            out[name] = identity_mapping(value)
         elif field.metadata.get("neutral") and value == field.default:
             continue
         else:
-            out[field.name] = list(value) if isinstance(value, tuple) else value
+            out[name] = list(value) if isinstance(value, tuple) else value
     return out
 
 

@@ -70,7 +70,7 @@ def test_dispatch_to_the_leaders_of_two_nodes_hands_out_every_case_once_longest_
     channel = FakeChannel()
     plan = plan_groups([[0, 1, 2, 3], [4, 5, 6, 7]], 2)
     others = [r for r, (lead, _) in plan.items() if lead and r != 0]
-    dispatcher = Dispatcher(campaign, channel, list(range(len(campaign.cases))), skipped=0)
+    dispatcher = Dispatcher(campaign, channel, deque(range(len(campaign.cases))), skipped=0)
     handed = [dispatcher.next_case()]  # rank 0 takes its own first case
     for leader in others:
         channel.pending.append((leader, {"outcome": None}))

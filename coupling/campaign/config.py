@@ -27,6 +27,7 @@ anything runs: one line names the offending key.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import logging
 import math
@@ -35,7 +36,7 @@ from pathlib import Path
 
 from coupling.analysis.model_on_dem import ModelSettings
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.scene import Scene, load_scene, scene_from_dict
+from coupling.dem.scene import Scene, load_scene, scene_with
 from coupling.fields.convert import Conversion, conversion_from_dict
 from coupling.records import ConfigError, canonical_hash, flatten_keys, from_mapping, load_toml, param
 
@@ -64,8 +65,9 @@ class Case:
     values: dict  # the swept values, by dotted key
     packing: int
 
-    @property
+    @functools.cached_property
     def case_id(self) -> str:
+        """The scene's identity (:meth:`Scene.case_id`), hashed once."""
         return self.scene.case_id()
 
     def estimated_cost(self) -> float:
@@ -95,8 +97,12 @@ class Campaign:
         return CaseDirectory(self.output / "cases" / case.case_id)
 
     def settings_key(self) -> str:
-        """Identity of what, beyond the scene, determines a case's outputs (conversion and model settings)."""
+        """Identity of what, beyond the scene, determines a case's model file (conversion and model settings)."""
         return canonical_hash({"conversion": self.conversion.to_dict(), "model": self.model.to_dict()})
+
+    def conversion_key(self) -> str:
+        """Identity of what, beyond the scene, determines a case's fields file (the conversion settings)."""
+        return canonical_hash({"conversion": self.conversion.to_dict()})
 
 
 def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:
@@ -122,19 +128,21 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
     return axes
 
 
-def _apply(base: dict, point: tuple[tuple[str, object], ...], path: Path) -> dict:
-    data = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
-    valid = flatten_keys(base)
+def _apply(base: dict, point: tuple[tuple[str, object], ...], valid: dict, path: Path) -> tuple[dict, set[str]]:
+    """The scene mapping ``base`` with the values of ``point`` (``valid``: its dotted keys); the sections changed."""
+    data = dict(base)
+    changed = set()
     for key, value in point:
         if key not in valid:
             raise ConfigError(f"{path}: sweep over {key!r}, which is not a scene field (see wallimpact scene-keys)")
         *sections, leaf = key.split(".")
+        changed.add(sections[0])
         node = data
         for section in sections:
             node[section] = dict(node[section])
             node = node[section]
         node[leaf] = value
-    return data
+    return data, changed
 
 
 def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Campaign:
@@ -169,7 +177,9 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         conversion = conversion_from_dict(raw.get("conversion"))
         model = from_mapping(ModelSettings, raw.get("model", {}), "model.")
         base_path = (path.parent / settings.base_scene).resolve()
-        base = load_scene(base_path).to_dict()
+        base_scene = load_scene(base_path)
+        base = base_scene.to_dict()
+        valid = flatten_keys(base)
         sweep = raw.get("sweep", {})
         if not isinstance(sweep, dict):
             raise ConfigError("sweep must be a table")
@@ -190,11 +200,12 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         cases, seen = [], set()
         for point in points:
             for packing in range(1, settings.packings + 1):
-                data = _apply(base, point, path)
+                data, changed = _apply(base, point, valid, path)
                 if settings.packings > 1:
                     data["numerics"] = {**data["numerics"], "seed": packing}
+                    changed.add("numerics")
                 try:
-                    scene = scene_from_dict(data)
+                    scene = scene_with(base_scene, data, changed)
                     conversion.check_scene(scene)
                     try:
                         scene.check_ranks(settings.ranks_per_case)
@@ -203,10 +214,11 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
                 except ConfigError as err:
                     where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
                     raise ConfigError(f"{path}: case {where}: {err}") from None
-                if ladder and scene.case_id() in seen:  # a rung at the base value is the base case
+                case = Case(scene, dict(point), packing)
+                if ladder and case.case_id in seen:  # a rung at the base value is the base case
                     continue
-                seen.add(scene.case_id())
-                cases.append(Case(scene, dict(point), packing))
+                seen.add(case.case_id)
+                cases.append(case)
     except ConfigError as err:
         message = str(err)
         raise ConfigError(message if message.startswith(str(path)) else f"{path}: {message}") from None

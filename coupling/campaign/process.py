@@ -1,12 +1,26 @@
 """One campaign case end to end: deck, LIGGGHTS, fields, shock model, status.
 
 A case lives in ``<output>/cases/<case_id>/`` (a
-:class:`~coupling.dem.casedir.CaseDirectory`).  Its ``status.json`` is written
-last (atomically); a case is *finished* when its status was recorded with the
-current conversion and model settings, its ``scene.json`` still hashes to its
-directory's name and agrees with its deck, and, on success, every result file
-its status lists (``run.json``, ``fields.nc``, ``model.nc``) is there with the
-size and SHA-256 recorded when it was written.
+:class:`~coupling.dem.casedir.CaseDirectory`), named by its scene's identity
+alone: what the DEM run depends on.  Its ``status.json`` is written last
+(atomically); a case is *finished* when its status was recorded with the
+current conversion and model settings, its ``scene.json``, deck and meshes are
+the files the status fingerprinted (or, for a status without those
+fingerprints, its scene still hashes to its directory's name and its deck is
+what that scene renders), and, on success, every result file its status lists
+(``run.json``, ``fields.nc``, ``model.nc``) is there with the size and SHA-256
+recorded when it was written.
+
+**Identity by layer.**  The status also records which conversion made
+``fields.nc`` (``conversion``, :meth:`Campaign.conversion_key`), which
+conversion and model made ``model.nc`` (``settings``) and the fingerprints of
+the LIGGGHTS run's files (``dem``: the dumps, the wall force, the log,
+``run.json``).  A case that is not finished is taken up at the first layer
+that changed (:func:`resume_stage`): only the model when ``[model]`` changed,
+the conversion and the model from the kept dumps when ``[conversion]``
+changed, LIGGGHTS only when the run's files are gone or changed (or the scene,
+deck or meshes).
+
 Anything else (a kill at any moment, a hand-edited scene, a deleted result) is
 reported and the case is run again; every file is written under a temporary
 name and renamed, so none is ever half-written.
@@ -23,10 +37,13 @@ import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
+import xarray as xr
+
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.atomic import atomic_output
 from coupling.campaign.config import Campaign, Case
+from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import run_case
 from coupling.dem.scene import Scene
@@ -60,14 +77,12 @@ def _load_quietly(scene: Scene, conversion: Conversion) -> None:
         log.debug("loading the conversion's compiled loops failed: %s: %s", type(err).__name__, err)
 
 
-def finished_status(campaign: Campaign, case: Case) -> dict | None:
-    """The recorded status of a case if it is finished (see the module docstring), else None.
+#: Where a case is taken up (:func:`resume_stage`): its LIGGGHTS run, its conversion, or its model alone.
+STAGES = ("dem", "convert", "model")
 
-    A status that cannot be trusted (its scene no longer hashes to the
-    directory's name, or a successful case lacks its fields or model file) is
-    reported in the log, and the case counts as unfinished.
-    """
-    directory = campaign.directory(case)
+
+def recorded_status(directory: CaseDirectory) -> dict | None:
+    """A case's ``status.json`` if it is a status a campaign wrote (damaged ones are logged), else None."""
     try:
         status = directory.read_json(directory.STATUS, missing_ok=True)
     except (ValueError, OSError):  # damaged, or the case's folder is not a folder: not finished
@@ -77,9 +92,34 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
     if status.get("status") not in ("success", "failure", "timeout") or not isinstance(status.get("outputs", {}), dict):
         log.warning("case %s: %s is damaged; it will be run again", directory.path, directory.STATUS)
         return None
-    if status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
+    return status
+
+
+def _inputs_problem(directory: CaseDirectory, status: dict, case_id: str) -> str | None:
+    """What is wrong with the scene, deck and meshes of a case whose status says it was made from them, or None.
+
+    With the fingerprints the status recorded, a comparison of sizes and times
+    (no deck is rendered); without them (a status of an earlier version), the
+    full check of :func:`coupling.dem.deck.case_problem`.
+    """
+    inputs = status.get("inputs")
+    if not isinstance(inputs, dict) or not inputs:
+        return case_problem(directory.path, expected_id=case_id)
+    return directory.changed(inputs)
+
+
+def finished_status(campaign: Campaign, case: Case) -> dict | None:
+    """The recorded status of a case if it is finished (see the module docstring), else None.
+
+    A status that cannot be trusted (its scene no longer hashes to the
+    directory's name, or a successful case lacks its fields or model file) is
+    reported in the log, and the case counts as unfinished.
+    """
+    directory = campaign.directory(case)
+    status = recorded_status(directory)
+    if status is None or status.get("case_id") != case.case_id or status.get("settings") != campaign.settings_key():
         return None
-    problem = case_problem(directory.path, expected_id=case.case_id)
+    problem = _inputs_problem(directory, status, case.case_id)
     if problem is None and status.get("status") == "success":
         outputs = status.get("outputs") or {}
         required = {directory.RUN, directory.FIELDS, directory.MODEL}
@@ -88,6 +128,59 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
         log.warning("case %s: %s; it will be run again", directory.path, problem)
         return None
     return status
+
+
+def kept_run_problem(directory: CaseDirectory, status: dict | None, case_id: str) -> str | None:
+    """Why the LIGGGHTS run recorded in a case's status cannot be converted again, or None if it can.
+
+    The run must have succeeded and its files (:meth:`CaseDirectory.dem_files`)
+    be those the status fingerprinted (``dem``); a status of an earlier version
+    fingerprinted ``run.json`` only, and then the other files must be there (the
+    conversion checks them as it reads them).  Sizes and times are compared; no
+    file is read in full unless it changed.
+    """
+    if status is None or status.get("case_id") != case_id:
+        return "it has no status of a run"
+    outputs = status.get("outputs") or {}
+    kept = status.get("dem") or ({directory.RUN: outputs[directory.RUN]} if directory.RUN in outputs else {})
+    if not isinstance(kept, dict) or directory.RUN not in kept:
+        return "its LIGGGHTS run did not succeed" if status.get("status") != "success" else "no kept run.json"
+    try:
+        names = directory.dem_files()
+    except (ValueError, OSError) as err:
+        return str(err)
+    gone = [name for name in names if name not in kept and not (directory / name).is_file()]
+    if gone:
+        return f"no kept dumps ({gone[0]} is missing)"
+    problem = directory.changed(kept)
+    if problem is not None:
+        return f"no kept dumps ({problem})"
+    run = directory.run_record()
+    return None if run is not None and run["status"] == "success" else "its LIGGGHTS run did not succeed"
+
+
+def resume_stage(campaign: Campaign, case: Case) -> str:
+    """Where an unfinished case is taken up: ``"model"``, ``"convert"`` or ``"dem"`` (see :data:`STAGES`).
+
+    ``"model"`` when its LIGGGHTS run is kept (:func:`kept_run_problem`) and
+    its ``fields.nc`` was made with the current conversion and is unchanged;
+    ``"convert"`` when only the run is kept; ``"dem"`` (run LIGGGHTS) otherwise,
+    or when the scene, deck or meshes are not what the scene renders.
+    """
+    directory = campaign.directory(case)
+    status = recorded_status(directory)
+    if status is None or kept_run_problem(directory, status, case.case_id) is not None:
+        return "dem"
+    if case_problem(directory.path, expected_id=case.case_id) is not None:
+        return "dem"
+    outputs = status.get("outputs") or {}
+    if (
+        status.get("conversion") == campaign.conversion_key()
+        and directory.FIELDS in outputs
+        and directory.changed({directory.FIELDS: outputs[directory.FIELDS]}) is None
+    ):
+        return "model"
+    return "convert"
 
 
 def ensemble(campaign: Campaign) -> Ensemble:
@@ -114,6 +207,9 @@ class Outcome:
     host: str = ""
     ranks: list = field(default_factory=list)
     outputs: dict = field(default_factory=dict)  # size and checksum of each result file, by name
+    stage: str = "dem"  # where the case was taken up (STAGES)
+    dem: dict = field(default_factory=dict)  # fingerprints of the LIGGGHTS run's files, once it succeeded
+    inputs: dict = field(default_factory=dict)  # fingerprints of the scene, deck and meshes it was run from
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -137,26 +233,37 @@ def process_case(
     timings: dict[str, float] = {}
     started = time.perf_counter()
     version = ""
+    stage, dem, inputs = "dem", {}, {}
     try:
+        stage = resume_stage(campaign, case)
+        if stage == "dem":
+            t = time.perf_counter()
+            if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
+                write_case(case.scene, directory.path, overwrite=True)
+            timings["deck_s"] = time.perf_counter() - t
+            loading = _loading_loops(case.scene, campaign.conversion)
+            result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
+            loading.join(LOADING_WAIT)
+            version = result.liggghts_version
+            timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
+            inputs = {name: directory.fingerprint(name) for name in directory.inputs()}
+            if not result.ok:
+                outcome = Outcome(case.case_id, result.status, result.reason, timings, version, inputs=inputs)
+                return _record(campaign, case, outcome, started, group)
+            dem = {name: directory.fingerprint(name) for name in directory.dem_files()}
+        else:
+            log.info("%s: its LIGGGHTS run is kept; only the %s is made again", directory.path, _REMADE[stage])
+            previous = recorded_status(directory) or {}
+            dem = previous.get("dem") or {name: directory.fingerprint(name) for name in directory.dem_files()}
+            inputs = {name: directory.fingerprint(name) for name in directory.inputs()}
+            version = (directory.run_record() or {}).get("liggghts_version", "")
+        if stage != "model":
+            t = time.perf_counter()
+            write_fields(convert_case(directory.path, campaign.conversion), directory / directory.FIELDS)
+            timings["convert_s"] = time.perf_counter() - t
         t = time.perf_counter()
-        if case_problem(directory.path, expected_id=case.case_id):  # new, changed by hand, or a newer generator
-            write_case(case.scene, directory.path, overwrite=True)
-        timings["deck_s"] = time.perf_counter() - t
-        loading = _loading_loops(case.scene, campaign.conversion)
-        result = run_case(directory.path, ranks=ranks, timeout=campaign.settings.timeout, progress=progress)
-        loading.join(LOADING_WAIT)
-        version = result.liggghts_version
-        timings.update(dem_wall_s=result.wall_time, dem_cpu_s=result.cpu_time)
-        if not result.ok:
-            return _record(
-                campaign, case, Outcome(case.case_id, result.status, result.reason, timings, version), started, group
-            )
-        t = time.perf_counter()
-        fields = convert_case(directory.path, campaign.conversion)
-        write_fields(fields, directory / directory.FIELDS)
-        timings["convert_s"] = time.perf_counter() - t
-        t = time.perf_counter()
-        model = model_on_dem(fields, case.scene, campaign.model)
+        with xr.open_dataset(directory / directory.FIELDS) as fields:  # one path: the model reads the file kept
+            model = model_on_dem(fields.load(), case.scene, campaign.model)
         with atomic_output(directory / directory.MODEL) as tmp:
             model.to_netcdf(tmp, format="NETCDF4")
         timings["model_s"] = time.perf_counter() - t
@@ -166,7 +273,12 @@ def process_case(
         log.error("%s: failed: %s: %s", directory.path, type(err).__name__, err)
         log.debug("%s: the failure's traceback", directory.path, exc_info=True)
         outcome = Outcome(case.case_id, "failure", f"{type(err).__name__}: {err}", timings, version)
+    outcome.stage, outcome.dem, outcome.inputs = stage, dem, inputs
     return _record(campaign, case, outcome, started, group)
+
+
+#: What a stage makes again, in words.
+_REMADE = {"convert": "conversion and the model", "model": "model"}
 
 
 def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, group: list[int]) -> Outcome:
@@ -176,7 +288,12 @@ def _record(campaign: Campaign, case: Case, outcome: Outcome, started: float, gr
     outcome.host = socket.gethostname()
     outcome.ranks = list(group)
     directory = campaign.directory(case)
-    status = outcome.to_dict() | {"settings": campaign.settings_key(), "values": case.values, "packing": case.packing}
+    status = outcome.to_dict() | {
+        "settings": campaign.settings_key(),
+        "conversion": campaign.conversion_key(),
+        "values": case.values,
+        "packing": case.packing,
+    }
     try:
         directory.path.mkdir(parents=True, exist_ok=True)
         directory.write_json(directory.STATUS, status)

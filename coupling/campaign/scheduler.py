@@ -15,6 +15,7 @@ cases one after the other.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import logging
 import sys
@@ -29,7 +30,7 @@ from mpi4py import MPI
 from coupling.campaign.config import Campaign
 from coupling.campaign.ledger import append_ledger, ledger_entry, ledger_path, recover_ledger
 from coupling.campaign.output import claim, locked, remove_stale_temporaries
-from coupling.campaign.process import Outcome, finished_status, process_case
+from coupling.campaign.process import Outcome, finished_status, kept_run_problem, process_case, recorded_status
 from coupling.dem.liggghts_log import latest_simulated_time
 
 log = logging.getLogger(__name__)
@@ -162,7 +163,7 @@ class Dispatcher:
 
     campaign: Campaign
     channel: Channel
-    queue: list[int]
+    queue: collections.deque[int]  # case indices, longest first
     skipped: int
     run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
     started: float = field(default_factory=time.monotonic)
@@ -174,7 +175,7 @@ class Dispatcher:
     _last_line: float = -1e9
 
     def next_case(self) -> int | None:
-        return self.queue.pop(0) if self.queue else None
+        return self.queue.popleft() if self.queue else None
 
     def serve(self) -> None:
         """Answer every pending request of the other leaders."""
@@ -238,14 +239,35 @@ class Dispatcher:
 
 
 def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], int]:
-    """Indices of the cases still to run (longest first), and how many are finished already."""
-    todo, skipped = [], 0
+    """Indices of the cases still to run (longest first), and how many are finished already.
+
+    Cases that succeeded with other conversion or model settings are taken up
+    from their kept LIGGGHTS run (:func:`coupling.campaign.process.resume_stage`);
+    those whose run's files are gone are counted and said in one line, and run
+    again with LIGGGHTS.
+    """
+    todo, skipped, rerun, first = [], 0, 0, ""
     for i, case in enumerate(campaign.cases):
         status = finished_status(campaign, case)
         if status is not None and (status["status"] == "success" or not retry_failed):
             skipped += 1
-        else:
-            todo.append(i)
+            continue
+        todo.append(i)
+        if status is None:
+            directory = campaign.directory(case)
+            recorded = recorded_status(directory)
+            if recorded is not None and recorded["status"] == "success" and recorded.get("case_id") == case.case_id:
+                problem = kept_run_problem(directory, recorded, case.case_id)
+                if problem is not None:
+                    rerun += 1
+                    first = first or f"{directory.name}: {problem}"
+    if rerun:
+        log.warning(
+            "%s: %d finished case(s) have no kept LIGGGHTS run to convert again (%s); they are run again with LIGGGHTS",
+            campaign.name,
+            rerun,
+            first,
+        )
     return todo, skipped
 
 
@@ -305,7 +327,9 @@ def run_campaign(
                 if removed:
                     log.info("%s: removed %d temporary file(s) left by an interrupted run", campaign.name, removed)
                 queue, skipped = pending_cases(campaign, retry_failed)
-                dispatcher = Dispatcher(campaign, MPIChannel(comm), queue, skipped, interval=progress_interval)
+                dispatcher = Dispatcher(
+                    campaign, MPIChannel(comm), collections.deque(queue), skipped, interval=progress_interval
+                )
                 recovered = recover_ledger(campaign, dispatcher.run_id)
                 if recovered:
                     log.info(

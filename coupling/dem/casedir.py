@@ -35,12 +35,18 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import stat
+import time
 from pathlib import Path
 from typing import Any
 
 from coupling.atomic import atomic_output
 from coupling.dem.scene import Scene, scene_from_dict
 from coupling.records import ConfigError
+
+#: The keys of a file's fingerprint (:meth:`CaseDirectory.fingerprint`; ``mtime_ns`` may be absent in older ones).
+FINGERPRINT_KEYS = frozenset({"bytes", "sha256", "mtime_ns"})
 
 
 class CaseDirectory:
@@ -69,6 +75,9 @@ class CaseDirectory:
     STATUS = "status.json"
     #: The files a LIGGGHTS run and what follows it produce (removed before a new run, and only these).
     PRODUCTS = (FORCE, DUMP, PAIR_CONTACTS, WALL_CONTACTS, LOG, SCREEN, RUN, FIELDS, MODEL, STATUS)
+    #: Seconds a fingerprint waits after its file was last written, so that any later write changes the file's
+    #: modification time (the kernel stamps it with a clock that advances in ticks of at most 10 ms).
+    SETTLE = 0.05
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -187,25 +196,63 @@ class CaseDirectory:
             raise ValueError(f"{self.path / self.RUN}: not a run record (no {missing[0]})")
         return run
 
+    def inputs(self) -> tuple[str, ...]:
+        """The files the deck writer made: the scene, the deck record, the deck and the meshes it names."""
+        return (self.SCENE, self.RECORD, self.DECK, *self.record()["meshes"])
+
+    def dem_files(self) -> tuple[str, ...]:
+        """The files of a successful LIGGGHTS run that the conversion reads (the kept dumps among them).
+
+        The wall force, the log and the run record always; the particle dump
+        and the contact dumps when the deck record says the deck writes them.
+        """
+        record = self.record()
+        dumps = (self.DUMP,) if record.get("dump_steps") else ()
+        contacts = (self.PAIR_CONTACTS, self.WALL_CONTACTS) if "contact_columns" in record else ()
+        return (self.FORCE, *dumps, *contacts, self.LOG, self.RUN)
+
     def fingerprint(self, name: str) -> dict[str, Any]:
-        """Size and SHA-256 of the case's file ``name``, to tell later whether it is still the file written."""
+        """Size, SHA-256 and modification time of the case's file ``name``, to tell later whether it changed.
+
+        Returns only once the file's modification time is :data:`SETTLE` in
+        the past, so that a later write, even of the same size, stamps it
+        with another time (:meth:`changed` trusts an unchanged size and time).
+        """
+        info = (self.path / name).stat()
+        digest = self._sha256(name)
+        time.sleep(max(0.0, info.st_mtime_ns / 1e9 + self.SETTLE - time.time()))
+        return {"bytes": info.st_size, "sha256": digest, "mtime_ns": info.st_mtime_ns}
+
+    def changed(self, fingerprints: dict[str, dict[str, Any]]) -> str | None:
+        """The first of the fingerprinted files that is missing or differs, said in words; None if all match.
+
+        A file whose size and modification time are those recorded is not read
+        again (a campaign of 100 000 cases resumes in seconds); any other is
+        compared by size and SHA-256.  A fingerprint without a time (recorded
+        by an earlier version) is always compared by checksum.
+        """
+        for name, expected in fingerprints.items():
+            path = self.path / name
+            if not isinstance(expected, dict) or not {"bytes", "sha256"} <= set(expected) <= FINGERPRINT_KEYS:
+                return f"the fingerprint recorded for {name} is damaged"
+            try:
+                info = os.stat(path)
+            except OSError:
+                info = None
+            if info is None or not stat.S_ISREG(info.st_mode):
+                return f"{name} is missing"
+            if info.st_size == expected["bytes"] and info.st_mtime_ns == expected.get("mtime_ns"):
+                continue
+            if info.st_size != expected["bytes"] or self._sha256(name) != expected["sha256"]:
+                return f"{name} is not the file that was written (size or checksum differ)"
+        return None
+
+    def _sha256(self, name: str) -> str:
         digest = hashlib.sha256()
         with open(self.path / name, "rb") as handle:
             for block in iter(lambda: handle.read(1 << 20), b""):
                 digest.update(block)
-        return {"bytes": (self.path / name).stat().st_size, "sha256": digest.hexdigest()}
-
-    def changed(self, fingerprints: dict[str, dict[str, Any]]) -> str | None:
-        """The first of the fingerprinted files that is missing or differs, said in words; None if all match."""
-        for name, expected in fingerprints.items():
-            path = self.path / name
-            if not isinstance(expected, dict) or set(expected) != {"bytes", "sha256"}:
-                return f"the fingerprint recorded for {name} is damaged"
-            if not path.is_file():
-                return f"{name} is missing"
-            if path.stat().st_size != expected.get("bytes") or self.fingerprint(name) != expected:
-                return f"{name} is not the file that was written (size or checksum differ)"
-        return None
+        return digest.hexdigest()
 
     def scene(self, expected_id: str | None = None) -> Scene:
         """The case's scene, once its identity is checked.

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -652,6 +653,26 @@ def scene_from_dict(data: dict) -> Scene:
         One line naming the offending field and its allowed values.
     """
     scene = from_mapping(Scene, data)
+    _check_consistency(scene)
+    return scene
+
+
+def scene_with(base: Scene, data: dict, changed: Iterable[str]) -> Scene:
+    """The scene of ``data``, the mapping of ``base`` with the sections ``changed`` edited, validated.
+
+    The same scene, and the same errors, as :func:`scene_from_dict` of ``data``, at a fraction of its cost when
+    many scenes differ from one base in a few sections (a campaign's sweep): only the changed sections are built
+    and checked again (the others are ``base``'s, already checked), then every cross-field rule.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the offending field and its allowed values.
+    """
+    sections = {name: getattr(base, name) for name in SECTIONS}
+    for name in changed:
+        sections[name] = from_mapping(type(sections[name]), data[name], f"{name}.")
+    scene = Scene(**sections)
     _check_consistency(scene)
     return scene
 
