@@ -30,7 +30,7 @@ def is_temporary(path: str | Path) -> bool:
     >>> is_temporary(temporary_path("fields.nc")), is_temporary(".draft.tmp"), is_temporary(".thesis.v2.2024.tmp")
     (True, False, False)
     """
-    return _TEMPORARY.match(Path(path).name) is not None
+    return _TEMPORARY.match(os.path.basename(path)) is not None
 
 
 @contextlib.contextmanager

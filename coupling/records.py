@@ -142,7 +142,7 @@ def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> An
 
 
 @functools.cache
-def _declared(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
+def _declared(cls: Any) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
     """The fields of a record type by name, and their resolved types (resolved once per type: it is costly)."""
     return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
 

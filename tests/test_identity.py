@@ -167,7 +167,7 @@ def ledger(out):
 
 
 def fingerprints(out, name):
-    return {p.parent.name: CaseDirectory(p.parent).fingerprint(name) for p in sorted(out.glob(f"cases/*/{name}"))}
+    return {d.name: CaseDirectory(d).fingerprint(name) for d in sorted(out.glob("cases/*")) if (d / name).is_file()}
 
 
 @pytest.fixture(scope="module")

@@ -31,6 +31,7 @@ import functools
 import itertools
 import logging
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,22 +88,33 @@ class Campaign:
     cases: tuple[Case, ...]
     axes: tuple[str, ...]
 
-    @property
+    @functools.cached_property
     def output(self) -> Path:
-        """The results directory."""
+        """The results directory (resolved once)."""
         return (self.path.parent / self.settings.output).resolve()
+
+    @functools.cached_property
+    def _cases_folder(self) -> str:
+        return os.path.join(self.output, "cases")
 
     def directory(self, case: Case) -> CaseDirectory:
         """The case directory of ``case``: ``<output>/cases/<case id>``."""
-        return CaseDirectory(self.output / "cases" / case.case_id)
+        return CaseDirectory(os.path.join(self._cases_folder, case.case_id))
 
     def settings_key(self) -> str:
         """Identity of what, beyond the scene, determines a case's model file (conversion and model settings)."""
-        return canonical_hash({"conversion": self.conversion.to_dict(), "model": self.model.to_dict()})
+        return self._keys[0]
 
     def conversion_key(self) -> str:
         """Identity of what, beyond the scene, determines a case's fields file (the conversion settings)."""
-        return canonical_hash({"conversion": self.conversion.to_dict()})
+        return self._keys[1]
+
+    @functools.cached_property
+    def _keys(self) -> tuple[str, str]:
+        conversion = self.conversion.to_dict()
+        return canonical_hash({"conversion": conversion, "model": self.model.to_dict()}), canonical_hash(
+            {"conversion": conversion}
+        )
 
 
 def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:

@@ -158,17 +158,21 @@ def remove_stale_temporaries(campaign: Campaign) -> int:
     directory itself and in the folders of this campaign's case directories.
     Called under :func:`locked`, so no writer of this output is active.
     """
-    folders = [campaign.output] + [
-        campaign.directory(case).path / sub for case in campaign.cases for sub in CASE_FOLDERS
+    folders = [str(campaign.output)] + [
+        os.path.join(campaign.directory(case).path, sub) for case in campaign.cases for sub in CASE_FOLDERS
     ]
     count = 0
     for folder in folders:
-        if not folder.is_dir():
+        try:
+            entries = os.scandir(folder)
+        except (FileNotFoundError, NotADirectoryError):
             continue
-        for path in folder.iterdir():
-            if is_temporary(path) and path.is_file() and not path.is_symlink():
-                path.unlink(missing_ok=True)
-                count += 1
+        with entries:
+            stale = [e.path for e in entries if is_temporary(e.name) and e.is_file(follow_symlinks=False)]
+        for path in stale:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(path)
+            count += 1
     return count
 
 

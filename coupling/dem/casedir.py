@@ -33,6 +33,7 @@ and its meshes are what that scene renders.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -80,7 +81,12 @@ class CaseDirectory:
     SETTLE = 0.05
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        self._folder = str(path)
+
+    @functools.cached_property
+    def path(self) -> Path:
+        """The folder (made a :class:`~pathlib.Path` on first use: a resume makes 100 000 handles)."""
+        return Path(self._folder)
 
     def __repr__(self) -> str:
         return f"CaseDirectory({str(self.path)!r})"
@@ -117,9 +123,10 @@ class CaseDirectory:
         ValueError
             The file is not valid JSON; the message names it.
         """
-        path = self.path / name
+        path = os.path.join(self._folder, name)
         try:
-            text = path.read_text(encoding="utf-8")
+            with open(path, encoding="utf-8") as handle:
+                text = handle.read()
         except UnicodeDecodeError:
             raise ValueError(f"{path}: not a UTF-8 text file") from None
         except FileNotFoundError:
@@ -232,7 +239,7 @@ class CaseDirectory:
         by an earlier version) is always compared by checksum.
         """
         for name, expected in fingerprints.items():
-            path = self.path / name
+            path = os.path.join(self._folder, name)  # not pathlib: this runs for every file of every case on a resume
             if not isinstance(expected, dict) or not {"bytes", "sha256"} <= set(expected) <= FINGERPRINT_KEYS:
                 return f"the fingerprint recorded for {name} is damaged"
             try:
