@@ -15,6 +15,7 @@ which its default turns off keeps the identity of every existing record),
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import functools
 import hashlib
@@ -282,7 +283,63 @@ def canonical_hash(mapping: Mapping[str, Any]) -> str:
     >>> canonical_hash({"b": 1, "a": [0.1]}) == canonical_hash({"a": [0.10], "b": 1})
     True
     """
-    text = json.dumps(mapping, sort_keys=True, separators=(",", ":"))
+    return _digest(json.dumps(mapping, sort_keys=True, separators=(",", ":")))
+
+
+def record_hash(record: Any) -> str:
+    """``canonical_hash(identity_mapping(record))``, with the text of each section made once per distinct section.
+
+    A campaign's cases share most of their sections (the very objects: see
+    :func:`coupling.dem.scene.scene_with`), so the text of a section object
+    is kept while it lives (by identity, not equality: ``-0.0 == 0.0`` but
+    they are different texts).
+
+    >>> import dataclasses
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Out:
+    ...     interval: float = param(-0.0, unit="s", doc="dump interval")
+    ...     fields: tuple = param(["id", "x"], unit="", doc="columns")
+    ...     extra: bool = param(False, unit="", doc="an effect added later", neutral=True)
+    >>> record_hash(Out()) == canonical_hash(identity_mapping(Out())) != record_hash(Out(interval=0.0))
+    True
+    """
+    return _digest(_identity_text(record))
+
+
+def _identity_text(record: Any) -> str:
+    """The sorted, compact JSON of ``identity_mapping(record)``, its sections' texts taken from the cache."""
+    fields = _declared(type(record))[0]
+    parts = []
+    for name in sorted(fields):
+        value = getattr(record, name)
+        if hasattr(type(value), "__dataclass_fields__"):
+            text = _section_text(value)
+        elif fields[name].metadata.get("neutral") and value == fields[name].default:
+            continue
+        else:
+            text = json.dumps(list(value) if isinstance(value, tuple) else value, sort_keys=True, separators=(",", ":"))
+        parts.append(f"{json.dumps(name)}:{text}")
+    return "{" + ",".join(parts) + "}"
+
+
+_TEXTS: collections.OrderedDict[int, tuple[Any, str]] = collections.OrderedDict()  # id -> (the object, its text)
+_TEXTS_KEPT = 1024
+
+
+def _section_text(record: Any) -> str:
+    """The identity text of a section object, made once while the object is kept here (it cannot be reused)."""
+    kept = _TEXTS.get(id(record))
+    if kept is not None and kept[0] is record:
+        _TEXTS.move_to_end(id(record))
+        return kept[1]
+    text = _identity_text(record)
+    _TEXTS[id(record)] = (record, text)
+    if len(_TEXTS) > _TEXTS_KEPT:
+        _TEXTS.popitem(last=False)
+    return text
+
+
+def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -21,7 +21,7 @@ from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import write_case
 from coupling.dem.runner import child_environment
 from coupling.dem.scene import scene_from_dict
-from coupling.records import load_toml
+from coupling.records import canonical_hash, identity_mapping, load_toml
 
 from conftest import ROOT
 
@@ -41,7 +41,7 @@ def test_every_shipped_campaign_keeps_its_case_ids_and_scenes(path):
     assert sorted(c.case_id for c in campaign.cases) == recorded["case_ids"][path.name]
     for case in campaign.cases:  # a sweep's scene, built from its changed sections, is the scene of its mapping
         assert case.scene == scene_from_dict(case.scene.to_dict())
-        assert case.case_id == case.scene.case_id()
+        assert case.case_id == case.scene.case_id() == canonical_hash(identity_mapping(case.scene))  # the rule
     assert set(recorded["case_ids"]) == {p.name for p in dem_campaigns()}
 
 

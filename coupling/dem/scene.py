@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coupling.dem.contact import LEAST_RESTITUTION, LinearPair, linear_pair
-from coupling.records import ConfigError, canonical_hash, from_mapping, identity_mapping, load_toml, param, to_mapping
+from coupling.records import ConfigError, from_mapping, load_toml, param, record_hash, to_mapping
 from shockmodel.constants import GRAVITY
 
 #: Largest volume fraction at which insert/pack reliably places the released
@@ -507,7 +507,7 @@ class Scene:
     def case_id(self) -> str:
         """Hash of the canonical, typed scene (``0.1`` and ``0.10`` are the same case; neutral fields at their
         defaults left out, :func:`coupling.records.identity_mapping`)."""
-        return canonical_hash(identity_mapping(self))
+        return record_hash(self)  # = canonical_hash(identity_mapping(self)), made faster
 
     def replace(self, **changes: dict) -> Scene:
         """A copy with some sections' fields changed: ``scene.replace(geometry={"slope_deg": 35})``."""
