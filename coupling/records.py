@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import collections
 import dataclasses
-import functools
 import hashlib
 import json
 import math
@@ -142,10 +141,14 @@ def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> An
     raise TypeError(f"unsupported field type {kind!r} for {name}")
 
 
-@functools.cache
-def _declared(cls: Any) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
+_DECLARED: dict[type, tuple[dict[str, dataclasses.Field], dict[str, Any]]] = {}
+
+
+def _declared(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
     """The fields of a record type by name, and their resolved types (resolved once per type: it is costly)."""
-    return {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
+    if cls not in _DECLARED:
+        _DECLARED[cls] = {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
+    return _DECLARED[cls]
 
 
 def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
