@@ -104,11 +104,12 @@ def timed(action, *args, **kwargs) -> tuple[tuple[float, float], object]:
 def baseline_load(checkout: Path, path: Path) -> float:
     """CPU seconds of loading ``path`` with the code of another checkout (a child process)."""
     code = (
-        "import sys, time\nfrom coupling.campaign.config import load_campaign\n"
+        "import sys, time\nsys.path.insert(0, sys.argv[2])\nfrom coupling.campaign.config import load_campaign\n"
+        "import coupling\nassert coupling.__file__.startswith(sys.argv[2]), coupling.__file__\n"
         "t = time.process_time(); load_campaign(sys.argv[1]); print(time.process_time() - t)"
     )
     done = subprocess.run(
-        [sys.executable, "-P", "-c", code, str(path)], cwd=checkout, capture_output=True, text=True, check=True
+        [sys.executable, "-c", code, str(path), str(checkout.resolve())], capture_output=True, text=True, check=True
     )
     return float(done.stdout.split()[-1])
 

@@ -105,7 +105,7 @@ def test_a_huge_sweep_is_refused_before_it_is_expanded(tmp_path, capsys, monkeyp
     import coupling.campaign.config as config
 
     built = []
-    monkeypatch.setattr(config, "scene_from_dict", lambda data: built.append(data))
+    monkeypatch.setattr(config, "scene_with", lambda *args: built.append(args))
     values = ", ".join(f"{30 + i * 0.01:.2f}" for i in range(1000))
     masses = ", ".join(f"{1 + i * 0.001:.3f}" for i in range(1000))
     path = campaign_file(tmp_path, f'"geometry.slope_deg" = [{values}]\n"release.mass" = [{masses}]')

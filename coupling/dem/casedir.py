@@ -23,7 +23,10 @@ A case directory holds, in the order they are made:
 =========================  ==========================================================
 
 **Identity.**  A case is identified by :func:`coupling.records.canonical_hash`
-of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`); ``deck.json``
+of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`): what its
+LIGGGHTS run depends on, and only that (the conversion's and the model's
+settings identify ``fields.nc`` and ``model.nc`` in a campaign's
+``status.json``, :mod:`coupling.campaign.process`); ``deck.json``
 records it when the deck is written.  :meth:`CaseDirectory.problem` says
 whether ``scene.json`` still hashes to that identity (and to the directory's
 name, for a campaign's case), so a hand-edited scene is reported and never
