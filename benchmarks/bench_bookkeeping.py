@@ -10,6 +10,7 @@ LIGGGHTS), and times, on one rank:
 * ``resume``: :func:`coupling.campaign.scheduler.run_campaign` of the finished campaign (claim, lock,
   temporaries, every case's check, ledger recovery; nothing to run).
 
+The limit on a campaign's cases (``MAX_CASES``) is raised for the run when a size exceeds it.
 It prints the median and range of ``--repeats`` runs in CPU and wall seconds and the cost per case, and the
 ratio of each size's cost per case to the 1 000-case one.  With ``--baseline DIR`` (a checkout of an older
 commit, e.g. ``git archive 0cfe97c | tar -x -C DIR``) it also loads the 1 000-case campaign with that code in
@@ -30,6 +31,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from coupling.campaign import config
 from coupling.campaign.config import load_campaign
 from coupling.campaign.ledger import LEDGER_FILE
 from coupling.campaign.output import claim
@@ -125,6 +127,9 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, help="a checkout of older code, to time its load of 1 000 cases")
     args = parser.parse_args()
     per_case: dict[str, float] = {}
+    if max(args.sizes) > config.MAX_CASES:  # to measure what a larger limit would cost
+        print(f"campaigns of up to {max(args.sizes):,} cases allowed for this run (the limit is {config.MAX_CASES:,})")
+        config.MAX_CASES = max(args.sizes)
     with tempfile.TemporaryDirectory() as tmp:
         for cases in args.sizes:
             folder = Path(tmp) / str(cases)

@@ -109,7 +109,7 @@ def test_a_huge_sweep_is_refused_before_it_is_expanded(tmp_path, capsys, monkeyp
     values = ", ".join(f"{30 + i * 0.01:.2f}" for i in range(1000))
     masses = ", ".join(f"{1 + i * 0.001:.3f}" for i in range(1000))
     path = campaign_file(tmp_path, f'"geometry.slope_deg" = [{values}]\n"release.mass" = [{masses}]')
-    assert "the sweep makes 1,000,000 cases; at most 100,000" in one_line_error(capsys, ["run", path])
+    assert "the sweep makes 1,000,000 cases; at most 10,000" in one_line_error(capsys, ["run", path])
     assert built == []  # not one case was built
 
 

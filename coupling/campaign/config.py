@@ -43,8 +43,10 @@ from coupling.records import ConfigError, canonical_hash, flatten_keys, from_map
 
 log = logging.getLogger(__name__)
 
-#: Most cases one campaign may hold (a sweep is checked against it before it is expanded).
-MAX_CASES = 100_000
+#: Most cases one campaign may hold (a sweep is checked against it before it is expanded): what loads on every
+#: rank, and resumes on rank 0, in a few seconds (benchmarks/bench_bookkeeping.py, 2026-12-23: 10 000 finished
+#: cases load in 2.0 s and resume in 3.7 s of CPU; 100 000 would take about ten times as long).
+MAX_CASES = 10_000
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,7 @@ class CaseDirectory:
 
     @functools.cached_property
     def path(self) -> Path:
-        """The folder (made a :class:`~pathlib.Path` on first use: a resume makes 100 000 handles)."""
+        """The folder (made a :class:`~pathlib.Path` on first use: a resume makes one handle per case and file)."""
         return Path(self._folder)
 
     def __repr__(self) -> str:
@@ -237,7 +237,7 @@ class CaseDirectory:
         """The first of the fingerprinted files that is missing or differs, said in words; None if all match.
 
         A file whose size and modification time are those recorded is not read
-        again (a campaign of 100 000 cases resumes in seconds); any other is
+        again (a campaign of 10 000 cases resumes in seconds); any other is
         compared by size and SHA-256.  A fingerprint without a time (recorded
         by an earlier version) is always compared by checksum.
         """
