@@ -16,6 +16,7 @@ which its default turns off keeps the identity of every existing record),
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import decimal
 import hashlib
@@ -191,6 +192,16 @@ def _check_leaf(name: str, value: Any, kind: Any, meta: Mapping[str, Any]) -> An
     raise TypeError(f"unsupported field type {kind!r} for {name}")
 
 
+_DECLARED: dict[type, tuple[dict[str, dataclasses.Field], dict[str, Any]]] = {}
+
+
+def _declared(cls: type) -> tuple[dict[str, dataclasses.Field], dict[str, Any]]:
+    """The fields of a record type by name, and their resolved types (resolved once per type: it is costly)."""
+    if cls not in _DECLARED:
+        _DECLARED[cls] = {f.name: f for f in dataclasses.fields(cls)}, typing.get_type_hints(cls)
+    return _DECLARED[cls]
+
+
 def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
     """Build the record ``cls`` from a (TOML) mapping, validating every value.
 
@@ -215,8 +226,7 @@ def from_mapping(cls: type, data: Mapping[str, Any], prefix: str = "") -> Any:
     """
     if not isinstance(data, Mapping):
         raise ConfigError(f"{prefix.rstrip('.') or 'the configuration'} must be a table")
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+    fields, hints = _declared(cls)
     unknown = sorted(set(data) - set(fields))
     if unknown:
         raise ConfigError(f"unknown key {prefix}{unknown[0]}; allowed: {', '.join(fields)}")
@@ -261,27 +271,31 @@ def identity_mapping(record: Any) -> dict[str, Any]:
     ({'interval': 0.01}, {'interval': 0.01, 'extra': True})
     """
     out: dict[str, Any] = {}
-    for field in dataclasses.fields(record):
-        value = getattr(record, field.name)
-        if dataclasses.is_dataclass(value):
+    for name, field in _declared(type(record))[0].items():
+        value = getattr(record, name)
+        if hasattr(type(value), "__dataclass_fields__"):  # a section (dataclasses.is_dataclass, without its cost)
             section = identity_mapping(value)
-            if section or not _all_neutral(value):  # a section of neutral fields at their defaults is left out
-                out[field.name] = section
+            if section or not _all_neutral(type(value)):  # a section of neutral fields at their defaults is left out
+                out[name] = section
         elif field.metadata.get("neutral") and value == field.default:
             continue
         else:
-            out[field.name] = list(value) if isinstance(value, tuple) else value
+            out[name] = list(value) if isinstance(value, tuple) else value
     return out
 
 
-def _all_neutral(record: Any) -> bool:
-    """Whether every leaf of a record is declared neutral."""
-    return all(
-        _all_neutral(getattr(record, f.name))
-        if dataclasses.is_dataclass(getattr(record, f.name))
-        else f.metadata.get("neutral")
-        for f in dataclasses.fields(record)
-    )
+_ALL_NEUTRAL: dict[type, bool] = {}
+
+
+def _all_neutral(cls: type) -> bool:
+    """Whether every leaf of a record type is declared neutral (a property of the declaration: cached per type)."""
+    if cls not in _ALL_NEUTRAL:
+        fields, hints = _declared(cls)
+        _ALL_NEUTRAL[cls] = all(
+            _all_neutral(hints[name]) if dataclasses.is_dataclass(hints[name]) else bool(field.metadata.get("neutral"))
+            for name, field in fields.items()
+        )
+    return _ALL_NEUTRAL[cls]
 
 
 def describe(cls: type, prefix: str = "") -> list[tuple[str, str, str, str]]:
@@ -355,7 +369,65 @@ def canonical_hash(mapping: Mapping[str, Any]) -> str:
     >>> canonical_hash({"b": 1, "a": [0.1]}) == canonical_hash({"a": [0.10], "b": 1})
     True
     """
-    text = json.dumps(mapping, sort_keys=True, separators=(",", ":"))
+    return _digest(json.dumps(mapping, sort_keys=True, separators=(",", ":")))
+
+
+def record_hash(record: Any) -> str:
+    """``canonical_hash(identity_mapping(record))``, with the text of each section made once per distinct section.
+
+    A campaign's cases share most of their sections (the very objects: see
+    :func:`coupling.dem.scene.scene_with`), so the text of a section object
+    is kept while it lives (by identity, not equality: ``-0.0 == 0.0`` but
+    they are different texts).
+
+    >>> import dataclasses
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Out:
+    ...     interval: float = param(-0.0, unit="s", doc="dump interval")
+    ...     fields: tuple = param(["id", "x"], unit="", doc="columns")
+    ...     extra: bool = param(False, unit="", doc="an effect added later", neutral=True)
+    >>> record_hash(Out()) == canonical_hash(identity_mapping(Out())) != record_hash(Out(interval=0.0))
+    True
+    """
+    return _digest(_identity_text(record))
+
+
+def _identity_text(record: Any) -> str:
+    """The sorted, compact JSON of ``identity_mapping(record)``, its sections' texts taken from the cache."""
+    fields = _declared(type(record))[0]
+    parts = []
+    for name in sorted(fields):
+        value = getattr(record, name)
+        if hasattr(type(value), "__dataclass_fields__"):
+            text = _section_text(value)
+            if text == "{}" and _all_neutral(type(value)):  # as identity_mapping: such a section is left out
+                continue
+        elif fields[name].metadata.get("neutral") and value == fields[name].default:
+            continue
+        else:
+            text = json.dumps(list(value) if isinstance(value, tuple) else value, sort_keys=True, separators=(",", ":"))
+        parts.append(f"{json.dumps(name)}:{text}")
+    return "{" + ",".join(parts) + "}"
+
+
+_TEXTS: collections.OrderedDict[int, tuple[Any, str]] = collections.OrderedDict()  # id -> (the object, its text)
+_TEXTS_KEPT = 1024
+
+
+def _section_text(record: Any) -> str:
+    """The identity text of a section object, made once while the object is kept here (it cannot be reused)."""
+    kept = _TEXTS.get(id(record))
+    if kept is not None and kept[0] is record:
+        _TEXTS.move_to_end(id(record))
+        return kept[1]
+    text = _identity_text(record)
+    _TEXTS[id(record)] = (record, text)
+    if len(_TEXTS) > _TEXTS_KEPT:
+        _TEXTS.popitem(last=False)
+    return text
+
+
+def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -27,22 +27,26 @@ anything runs: one line names the offending key.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import logging
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from coupling.analysis.model_on_dem import ModelSettings
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.scene import Scene, carried_to_engine, load_scene, scene_from_dict
+from coupling.dem.scene import Scene, carried_to_engine, load_scene, scene_with
 from coupling.fields.convert import Conversion, conversion_from_dict
 from coupling.records import ConfigError, canonical_hash, flatten_keys, from_mapping, load_toml, param
 
 log = logging.getLogger(__name__)
 
-#: Most cases one campaign may hold (a sweep is checked against it before it is expanded).
-MAX_CASES = 100_000
+#: Most cases one campaign may hold (a sweep is checked against it before it is expanded): what loads on every
+#: rank, and resumes on rank 0, in a few seconds (benchmarks/bench_bookkeeping.py, 2026-12-23: 10 000 finished
+#: cases load in 2.0 s and resume in 3.7 s of CPU; 100 000 would take about ten times as long).
+MAX_CASES = 10_000
 
 
 @dataclass(frozen=True)
@@ -64,8 +68,9 @@ class Case:
     values: dict  # the swept values, by dotted key
     packing: int
 
-    @property
+    @functools.cached_property
     def case_id(self) -> str:
+        """The scene's identity (:meth:`Scene.case_id`), hashed once."""
         return self.scene.case_id()
 
     def estimated_cost(self) -> float:
@@ -88,18 +93,33 @@ class Campaign:
     cases: tuple[Case, ...]
     axes: tuple[str, ...]
 
-    @property
+    @functools.cached_property
     def output(self) -> Path:
-        """The results directory."""
+        """The results directory (resolved once)."""
         return (self.path.parent / self.settings.output).resolve()
+
+    @functools.cached_property
+    def _cases_folder(self) -> str:
+        return os.path.join(self.output, "cases")
 
     def directory(self, case: Case) -> CaseDirectory:
         """The case directory of ``case``: ``<output>/cases/<case id>``."""
-        return CaseDirectory(self.output / "cases" / case.case_id)
+        return CaseDirectory(os.path.join(self._cases_folder, case.case_id))
 
     def settings_key(self) -> str:
-        """Identity of what, beyond the scene, determines a case's outputs (conversion and model settings)."""
-        return canonical_hash({"conversion": self.conversion.to_dict(), "model": self.model.to_dict()})
+        """Identity of what, beyond the scene, determines a case's model file (conversion and model settings)."""
+        return self._keys[0]
+
+    def conversion_key(self) -> str:
+        """Identity of what, beyond the scene, determines a case's fields file (the conversion settings)."""
+        return self._keys[1]
+
+    @functools.cached_property
+    def _keys(self) -> tuple[str, str]:
+        conversion = self.conversion.to_dict()
+        return canonical_hash({"conversion": conversion, "model": self.model.to_dict()}), canonical_hash(
+            {"conversion": conversion}
+        )
 
 
 def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]:
@@ -125,23 +145,26 @@ def _axes(sweep: dict, path: Path) -> list[list[tuple[tuple[str, object], ...]]]
     return axes
 
 
-def _apply(base: dict, point: tuple[tuple[str, object], ...], path: Path) -> dict:
-    """The base scene with a sweep point's values; a point that sets ``numerics.engine`` moves the base scene to
-    that tier first (:func:`coupling.dem.scene.carried_to_engine`: the keys the tier does not read are dropped)."""
-    valid = flatten_keys(base)
+def _apply(base: dict, point: tuple[tuple[str, object], ...], valid: dict, path: Path) -> tuple[dict, set[str]]:
+    """The scene mapping ``base`` with the values of ``point`` (``valid``: its dotted keys); the sections changed.
+
+    A point that sets ``numerics.engine`` moves the base scene to that tier first
+    (:func:`coupling.dem.scene.carried_to_engine`: the keys the tier does not read are dropped), which changes
+    every section."""
     engine = dict(point).get("numerics.engine")
-    start = carried_to_engine(base, engine) if isinstance(engine, str) else base
-    data = {k: dict(v) if isinstance(v, dict) else v for k, v in start.items()}
+    data = carried_to_engine(base, engine) if isinstance(engine, str) else dict(base)
+    changed = set(base) if isinstance(engine, str) else set()
     for key, value in point:
         if key not in valid:
             raise ConfigError(f"{path}: sweep over {key!r}, which is not a scene field (see wallimpact scene-keys)")
         *sections, leaf = key.split(".")
+        changed.add(sections[0])
         node = data
         for section in sections:
             node[section] = dict(node.get(section, {}))
             node = node[section]
         node[leaf] = value
-    return data
+    return data, changed
 
 
 def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Campaign:
@@ -176,7 +199,9 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         conversion = conversion_from_dict(raw.get("conversion"))
         model = from_mapping(ModelSettings, raw.get("model", {}), "model.")
         base_path = (path.parent / settings.base_scene).resolve()
-        base = load_scene(base_path).to_dict()
+        base_scene = load_scene(base_path)
+        base = base_scene.to_dict()
+        valid = flatten_keys(base)
         sweep = raw.get("sweep", {})
         if not isinstance(sweep, dict):
             raise ConfigError("sweep must be a table")
@@ -197,7 +222,7 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         cases, seen = [], set()
         for point in points:
             for packing in range(1, settings.packings + 1):
-                data = _apply(base, point, path)
+                data, changed = _apply(base, point, valid, path)
                 if settings.packings > 1:
                     if data["numerics"].get("engine") == "depth_averaged":
                         raise ConfigError(
@@ -205,8 +230,9 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
                             "'depth_averaged' is deterministic: it has no packing)"
                         )
                     data["numerics"] = {**data["numerics"], "seed": packing}
+                    changed.add("numerics")
                 try:
-                    scene = scene_from_dict(data)
+                    scene = scene_with(base_scene, data, changed)
                     conversion.check_scene(scene)
                     try:
                         scene.check_ranks(settings.ranks_per_case)
@@ -215,10 +241,11 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
                 except ConfigError as err:
                     where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
                     raise ConfigError(f"{path}: case {where}: {err}") from None
-                if ladder and scene.case_id() in seen:  # a rung at the base value is the base case
+                case = Case(scene, dict(point), packing)
+                if ladder and case.case_id in seen:  # a rung at the base value is the base case
                     continue
-                seen.add(scene.case_id())
-                cases.append(Case(scene, dict(point), packing))
+                seen.add(case.case_id)
+                cases.append(case)
     except ConfigError as err:
         message = str(err)
         raise ConfigError(message if message.startswith(str(path)) else f"{path}: {message}") from None

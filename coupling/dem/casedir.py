@@ -24,7 +24,10 @@ A case directory holds, in the order they are made:
 =========================  ==========================================================
 
 **Identity.**  A case is identified by :func:`coupling.records.canonical_hash`
-of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`); ``deck.json``
+of its resolved scene (:meth:`coupling.dem.scene.Scene.case_id`): what its
+LIGGGHTS run depends on, and only that (the conversion's and the model's
+settings identify ``fields.nc`` and ``model.nc`` in a campaign's
+``status.json``, :mod:`coupling.campaign.process`); ``deck.json``
 records it when the deck is written.  :meth:`CaseDirectory.problem` says
 whether ``scene.json`` still hashes to that identity (and to the directory's
 name, for a campaign's case), so a hand-edited scene is reported and never
@@ -34,14 +37,21 @@ and its meshes are what that scene renders.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
+import os
+import stat
+import time
 from pathlib import Path
 from typing import Any
 
 from coupling.atomic import atomic_output
 from coupling.dem.scene import Scene, scene_from_dict
 from coupling.records import ConfigError
+
+#: The keys of a file's fingerprint (:meth:`CaseDirectory.fingerprint`; ``mtime_ns`` may be absent in older ones).
+FINGERPRINT_KEYS = frozenset({"bytes", "sha256", "mtime_ns"})
 
 
 class CaseDirectory:
@@ -73,9 +83,17 @@ class CaseDirectory:
     #: The restart LIGGGHTS writes of its own accord when told to stop (SIGTERM, SIGINT), named by its step
     #: (``restart_forced_liggghts_%ld.data`` in LIGGGHTS 3.8): a product too, never resumed from.
     FORCED_RESTARTS = "restart_forced_liggghts_*.data"
+    #: Seconds a fingerprint waits after its file was last written, so that any later write changes the file's
+    #: modification time (the kernel stamps it with a clock that advances in ticks of at most 10 ms).
+    SETTLE = 0.05
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        self._folder = str(path)
+
+    @functools.cached_property
+    def path(self) -> Path:
+        """The folder (made a :class:`~pathlib.Path` on first use: a resume makes one handle per case and file)."""
+        return Path(self._folder)
 
     def __repr__(self) -> str:
         return f"CaseDirectory({str(self.path)!r})"
@@ -112,9 +130,10 @@ class CaseDirectory:
         ValueError
             The file is not valid JSON; the message names it.
         """
-        path = self.path / name
+        path = os.path.join(self._folder, name)
         try:
-            text = path.read_text(encoding="utf-8")
+            with open(path, encoding="utf-8") as handle:
+                text = handle.read()
         except UnicodeDecodeError:
             raise ValueError(f"{path}: not a UTF-8 text file") from None
         except FileNotFoundError:
@@ -191,25 +210,63 @@ class CaseDirectory:
             raise ValueError(f"{self.path / self.RUN}: not a run record (no {missing[0]})")
         return run
 
+    def inputs(self) -> tuple[str, ...]:
+        """The files the deck writer made: the scene, the deck record, the deck and the meshes it names."""
+        return (self.SCENE, self.RECORD, self.DECK, *self.record()["meshes"])
+
+    def dem_files(self) -> tuple[str, ...]:
+        """The files of a successful LIGGGHTS run that the conversion reads (the kept dumps among them).
+
+        The wall force, the log and the run record always; the particle dump
+        and the contact dumps when the deck record says the deck writes them.
+        """
+        record = self.record()
+        dumps = (self.DUMP,) if record.get("dump_steps") else ()
+        contacts = (self.PAIR_CONTACTS, self.WALL_CONTACTS) if "contact_columns" in record else ()
+        return (self.FORCE, *dumps, *contacts, self.LOG, self.RUN)
+
     def fingerprint(self, name: str) -> dict[str, Any]:
-        """Size and SHA-256 of the case's file ``name``, to tell later whether it is still the file written."""
+        """Size, SHA-256 and modification time of the case's file ``name``, to tell later whether it changed.
+
+        Returns only once the file's modification time is :data:`SETTLE` in
+        the past, so that a later write, even of the same size, stamps it
+        with another time (:meth:`changed` trusts an unchanged size and time).
+        """
+        info = (self.path / name).stat()
+        digest = self._sha256(name)
+        time.sleep(max(0.0, info.st_mtime_ns / 1e9 + self.SETTLE - time.time()))
+        return {"bytes": info.st_size, "sha256": digest, "mtime_ns": info.st_mtime_ns}
+
+    def changed(self, fingerprints: dict[str, dict[str, Any]]) -> str | None:
+        """The first of the fingerprinted files that is missing or differs, said in words; None if all match.
+
+        A file whose size and modification time are those recorded is not read
+        again (a campaign of 10 000 cases resumes in seconds); any other is
+        compared by size and SHA-256.  A fingerprint without a time (recorded
+        by an earlier version) is always compared by checksum.
+        """
+        for name, expected in fingerprints.items():
+            path = os.path.join(self._folder, name)  # not pathlib: this runs for every file of every case on a resume
+            if not isinstance(expected, dict) or not {"bytes", "sha256"} <= set(expected) <= FINGERPRINT_KEYS:
+                return f"the fingerprint recorded for {name} is damaged"
+            try:
+                info = os.stat(path)
+            except OSError:
+                info = None
+            if info is None or not stat.S_ISREG(info.st_mode):
+                return f"{name} is missing"
+            if info.st_size == expected["bytes"] and info.st_mtime_ns == expected.get("mtime_ns"):
+                continue
+            if info.st_size != expected["bytes"] or self._sha256(name) != expected["sha256"]:
+                return f"{name} is not the file that was written (size or checksum differ)"
+        return None
+
+    def _sha256(self, name: str) -> str:
         digest = hashlib.sha256()
         with open(self.path / name, "rb") as handle:
             for block in iter(lambda: handle.read(1 << 20), b""):
                 digest.update(block)
-        return {"bytes": (self.path / name).stat().st_size, "sha256": digest.hexdigest()}
-
-    def changed(self, fingerprints: dict[str, dict[str, Any]]) -> str | None:
-        """The first of the fingerprinted files that is missing or differs, said in words; None if all match."""
-        for name, expected in fingerprints.items():
-            path = self.path / name
-            if not isinstance(expected, dict) or set(expected) != {"bytes", "sha256"}:
-                return f"the fingerprint recorded for {name} is damaged"
-            if not path.is_file():
-                return f"{name} is missing"
-            if path.stat().st_size != expected.get("bytes") or self.fingerprint(name) != expected:
-                return f"{name} is not the file that was written (size or checksum differ)"
-        return None
+        return digest.hexdigest()
 
     def scene(self, expected_id: str | None = None) -> Scene:
         """The case's scene, once its identity is checked.

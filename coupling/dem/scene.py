@@ -11,20 +11,21 @@ units, defaults and meaning).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 from coupling.dem.contact import LEAST_RESTITUTION, LinearPair, linear_pair
 from coupling.records import (
     ConfigError,
-    canonical_hash,
     flatten_keys,
     from_mapping,
-    identity_mapping,
     limit_text,
     load_toml,
     param,
+    record_hash,
     to_mapping,
 )
 from shockmodel.constants import GRAVITY
@@ -630,7 +631,7 @@ class Scene:
     def case_id(self) -> str:
         """Hash of the canonical, typed scene (``0.1`` and ``0.10`` are the same case; neutral fields at their
         defaults left out, :func:`coupling.records.identity_mapping`)."""
-        return canonical_hash(identity_mapping(self))
+        return record_hash(self)  # = canonical_hash(identity_mapping(self)), made faster
 
     def replace(self, **changes: dict) -> Scene:
         """A copy with some sections' fields changed: ``scene.replace(geometry={"slope_deg": 35})``."""
@@ -902,6 +903,26 @@ def scene_from_dict(data: dict) -> Scene:
         One line naming the offending field and its allowed values.
     """
     scene = from_mapping(Scene, data)
+    _check_consistency(scene)
+    return scene
+
+
+def scene_with(base: Scene, data: dict, changed: Iterable[str]) -> Scene:
+    """The scene of ``data``, the mapping of ``base`` with the sections ``changed`` edited, validated.
+
+    The same scene, and the same errors, as :func:`scene_from_dict` of ``data``, at a fraction of its cost when
+    many scenes differ from one base in a few sections (a campaign's sweep): only the changed sections are built
+    and checked again (the others are ``base``'s, already checked), then every cross-field rule.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the offending field and its allowed values.
+    """
+    sections = {f.name: getattr(base, f.name) for f in dataclasses.fields(Scene)}
+    for name in changed:  # a section the mapping leaves out (a tier's foreign section) takes its defaults
+        sections[name] = from_mapping(type(sections[name]), data.get(name, {}), f"{name}.")
+    scene = Scene(**sections)
     _check_consistency(scene)
     return scene
 
