@@ -3,8 +3,9 @@
 The data flows one way, and the subpackages are its layers; each imports only
 the layers below it (``tests/test_layers.py`` reads every import and checks):
 
-1. :mod:`coupling.records`, :mod:`coupling.atomic`: typed configuration records
-   and the TOML loader; files written atomically.  They import no other layer.
+1. :mod:`coupling.records`, :mod:`coupling.atomic`, :mod:`coupling.provenance`:
+   typed configuration records and the TOML loader; files written atomically;
+   the package's version and commit.  They import no other layer.
 2. :mod:`coupling.dem`: scene -> deck -> LIGGGHTS run, and the case directory
    that owns every per-case file name.
 3. :mod:`coupling.fields`: dumps and logs -> depth-averaged fields, dead zone,

@@ -18,7 +18,7 @@ def layer_of(module: str) -> str | None:
     parts = module.split(".")
     if parts[0] != "coupling":
         return None
-    if len(parts) == 1 or parts[1] in ("records", "atomic"):
+    if len(parts) == 1 or parts[1] in ("records", "atomic", "provenance"):
         return "base"
     return parts[1] if parts[1] in LAYERS else "unknown"
 

@@ -173,7 +173,11 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
     xarray.Dataset
         For each variable ``v``: ``v_mean``, ``v_std`` (sample standard
         deviation, ddof = 1), ``v_ci_low`` and ``v_ci_high``; and ``count``.
-        With a single packing the spread is NaN.
+        With a single packing the spread is NaN.  CF ``cell_methods`` say
+        which statistic over ``dim`` each is (``"packing: mean"``,
+        ``"packing: standard_deviation"``; the interval's bounds are the mean's
+        with a comment), after any the variable had; the mean's
+        ``ancillary_variables`` name its sd, interval and count.
     """
     ds = values.to_dataset(name=values.name or "value") if isinstance(values, xr.DataArray) else values
     out = {}
@@ -184,11 +188,28 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
         t = xr.apply_ufunc(lambda k: stats.t.ppf(0.5 + confidence / 2, np.maximum(k - 1, 1)), n)
         half = (t * std / np.sqrt(n)).where(n > 1)
         attrs = da.attrs
-        out[f"{name}_mean"] = mean.assign_attrs(attrs)
-        out[f"{name}_std"] = std.assign_attrs(attrs | {"long_name": f"standard deviation over packings of {name}"})
-        out[f"{name}_ci_low"] = (mean - half).assign_attrs(attrs | {"long_name": f"{confidence:.0%} CI low, {name}"})
-        out[f"{name}_ci_high"] = (mean + half).assign_attrs(attrs | {"long_name": f"{confidence:.0%} CI high, {name}"})
-        out["count"] = n
+        before = f"{attrs['cell_methods']} " if "cell_methods" in attrs else ""
+        level = f"{confidence:.0%} Student-t confidence interval of the mean"
+        siblings = " ".join(f"{name}_{s}" for s in ("std", "ci_low", "ci_high")) + " count"
+        out[f"{name}_mean"] = mean.assign_attrs(
+            attrs | {"cell_methods": f"{before}{dim}: mean", "ancillary_variables": siblings}
+        )
+        out[f"{name}_std"] = std.assign_attrs(
+            attrs
+            | {
+                "long_name": f"standard deviation over packings of {name}",
+                "cell_methods": f"{before}{dim}: standard_deviation",
+            }
+        )
+        for bound, side in (("low", "lower"), ("high", "upper")):
+            out[f"{name}_ci_{bound}"] = (mean - half if bound == "low" else mean + half).assign_attrs(
+                attrs
+                | {
+                    "long_name": f"{confidence:.0%} CI {bound}, {name}",
+                    "cell_methods": f"{before}{dim}: mean (comment: {side} bound of the {level})",
+                }
+            )
+        out["count"] = n.assign_attrs(units="1", long_name=f"number of {dim}s with a value")
     return xr.Dataset(out)
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,6 +32,7 @@ import xarray as xr
 
 from coupling.analysis.measures import first_contact, residual_force
 from coupling.dem.scene import Scene
+from coupling.fields.cf import write_netcdf
 from coupling.records import param, to_mapping
 from shockmodel import PHI_MAX, wall_force_history
 from shockmodel.constants import GRAVITY
@@ -178,3 +180,12 @@ def model_on_dem(
         }
     )
     return model
+
+
+def write_model(model: xr.Dataset, path: str | Path) -> Path:
+    """Write a case's model Dataset (:func:`model_on_dem`) as CF netCDF4, atomically."""
+    source = (
+        "the depth-averaged shock model (shockmodel) fed with the incoming flow of the DEM case "
+        f"{model.attrs['case_id']} (its fields.nc)"
+    )
+    return write_netcdf(model, path, title=model.attrs["title"], source=source)

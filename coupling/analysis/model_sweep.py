@@ -17,12 +17,16 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.measures import force_measures
-from coupling.atomic import atomic_output
+from coupling.fields.cf import write_netcdf
 from coupling.records import ConfigError, from_mapping, load_toml, param, to_mapping
 from shockmodel import wall_force_history
 from shockmodel.surge import incoming_surge
+from shockmodel.variables import attrs_of
 
 log = logging.getLogger(__name__)
+#: The ``title`` of the sweep's ``model.nc``.
+SWEEP_TITLE = "the depth-averaged shock model of a granular impact on a rigid wall over a sweep of slopes"
+SWEEP_SOURCE = "shockmodel fed with the synthetic surge of shockmodel.surge (no DEM)"
 
 
 @dataclass(frozen=True)
@@ -112,12 +116,8 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
     surge, model = dict(config["surge"]), config["model"]
     time = np.linspace(0.0, surge.pop("duration"), surge.pop("samples"))
     slopes = config["sweep"]["slope_deg"]
-    slope = xr.DataArray(
-        slopes,
-        dims="slope_deg",
-        coords={"slope_deg": slopes},
-        attrs={"units": "degree", "long_name": "chute inclination"},
-    )
+    axis = xr.Variable("slope_deg", np.asarray(slopes, dtype=float), attrs_of("slope_deg"))
+    slope = xr.DataArray(axis, coords={"slope_deg": axis})
     incoming = incoming_surge(time, slope_deg=slope, **surge)
     ds = wall_force_history(
         incoming, slope_deg=slope, m_tot=surge["m_tot"], rho_p=surge["rho_p"], width=surge["width"], **model
@@ -126,7 +126,6 @@ def evaluate(config: dict[str, dict]) -> xr.Dataset:
     ds["force_peak"] = measures.peak
     ds["force_residual"] = measures.residual
     ds.attrs["config"] = json.dumps(config, sort_keys=True)
-    ds.attrs["source"] = "shockmodel fed with the synthetic surge of shockmodel.surge (no DEM)"
     return ds
 
 
@@ -145,8 +144,7 @@ def run(config_path: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     nc, png = out_dir / "model.nc", out_dir / "model.png"
-    with atomic_output(nc) as tmp:
-        ds.to_netcdf(tmp, format="NETCDF4")
+    write_netcdf(ds, nc, title=SWEEP_TITLE, source=SWEEP_SOURCE)
     plot_model_sweep(ds, png)
     for slope, peak, residual in zip(ds.slope_deg.values, ds.force_peak.values, ds.force_residual.values):
         log.info("slope %5.1f deg: peak %8.1f N, residual %8.1f N", slope, peak, residual)

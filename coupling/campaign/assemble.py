@@ -10,10 +10,10 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.measures import MEASURES, force_measures, over_packings
-from coupling.atomic import atomic_output
 from coupling.campaign.config import Campaign, Case
 from coupling.campaign.process import finished_status
-from coupling.fields.combine import open_cases
+from coupling.fields.cf import write_netcdf
+from coupling.fields.combine import CASE_ID_ATTRS, open_cases
 
 log = logging.getLogger(__name__)
 
@@ -112,12 +112,15 @@ def _by_packing(ds: xr.Dataset, settings: list[str], swept: list[str]) -> xr.Dat
     """Reshape the flat ``case`` dimension into ``case`` (distinct swept values) x ``packing``."""
     keys = list(dict.fromkeys(settings))
     per_case = {name: [ds[name].values[settings.index(k)] for k in keys] for name in swept}
+    attrs = {name: ds[name].attrs for name in swept}
     ds = ds.drop_vars([n for n in [*swept, "seed"] if n in ds.coords])
     ds = ds.assign_coords(setting=("case", [keys.index(k) for k in settings]))
     ds = ds.set_index(case=["setting", "packing"]).unstack("case").rename(setting="case")
     ds = ds.transpose("case", "packing", ...)
     for name, values in per_case.items():
-        ds.coords[name] = ("case", np.asarray(values))
+        ds.coords[name] = ("case", np.asarray(values), attrs[name])
+    ds["case"].attrs = {"units": "1", "long_name": "index of the distinct setting of the swept scene keys"}
+    ds["case_id"].attrs = CASE_ID_ATTRS
     ds["packing"].attrs = {"units": "1", "long_name": "random packing (numerics.seed)"}
     return ds
 
@@ -178,9 +181,13 @@ def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
     ds = assemble(campaign)
     for variable in ds.variables.values():
         variable.encoding = {}  # the cases' on-disk encodings (integer counts) do not fit missing packings
-    path = campaign.output / CAMPAIGN_FILE
-    with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp, format="NETCDF4")
+    path = write_netcdf(
+        ds,
+        campaign.output / CAMPAIGN_FILE,
+        title=ds.attrs["title"],
+        source="LIGGGHTS DEM runs of the campaign's cases, their depth-averaged fields, and the shock model fed "
+        "with each case's incoming flow (wallimpact)",
+    )
     figures = plot_campaign(ds, campaign.output / FORCES_FIGURE, campaign.output / PEAKS_FIGURE)
     log.info("%s: wrote %s and %d figure(s)", campaign.name, path, len(figures))
     return path, figures

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import json
 import os
-from importlib.metadata import version
 from pathlib import Path
 
 from coupling.campaign.config import Campaign, Case
 from coupling.campaign.process import Outcome, finished_status
+from coupling.provenance import package_commit, package_version
 
 #: The ledger's file name in a campaign's output directory.
 LEDGER_FILE = "ledger.jsonl"
@@ -38,7 +38,8 @@ def ledger_entry(campaign: Campaign, case: Case, outcome: Outcome, run_id: str, 
         "host": outcome.host,
         "ranks": outcome.ranks,
         "ranks_per_case": campaign.settings.ranks_per_case,
-        "wallimpact_version": version("wallimpact"),
+        "wallimpact_version": package_version(),
+        "wallimpact_commit": package_commit(),
         "liggghts_version": outcome.liggghts_version,
         "status": outcome.status,
         "reason": outcome.reason,

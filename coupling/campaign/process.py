@@ -24,8 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
 from coupling.analysis.ensemble import Ensemble, Member
-from coupling.analysis.model_on_dem import model_on_dem
-from coupling.atomic import atomic_output
+from coupling.analysis.model_on_dem import model_on_dem, write_model
 from coupling.campaign.config import Campaign, Case
 from coupling.dem.deck import case_problem, write_case
 from coupling.dem.runner import run_case
@@ -157,8 +156,7 @@ def process_case(
         timings["convert_s"] = time.perf_counter() - t
         t = time.perf_counter()
         model = model_on_dem(fields, case.scene, campaign.model)
-        with atomic_output(directory / directory.MODEL) as tmp:
-            model.to_netcdf(tmp, format="NETCDF4")
+        write_model(model, directory / directory.MODEL)
         timings["model_s"] = time.perf_counter() - t
         outputs = {name: directory.fingerprint(name) for name in (directory.RUN, directory.FIELDS, directory.MODEL)}
         outcome = Outcome(case.case_id, "success", "", timings, version, outputs=outputs)

@@ -9,13 +9,14 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.records import flatten_keys
+from coupling.dem.scene import Scene
+from coupling.records import describe, flatten_keys
 
 
-def swept_parameters(scenes: list[dict]) -> dict[str, list]:
+def swept_parameters(scenes: list[dict]) -> dict[str, tuple[str, list]]:
     """Scene parameters that differ between scenes, named by their last key where that is unambiguous.
 
-    Returns a mapping of coordinate name to the values, one per scene.
+    Returns a mapping of coordinate name to its dotted scene key and the values, one per scene.
     """
     flat = [flatten_keys(s) for s in scenes]
     keys = sorted({k for f in flat for k in f})
@@ -24,8 +25,25 @@ def swept_parameters(scenes: list[dict]) -> dict[str, list]:
     out = {}
     for key, leaf in zip(differing, leaves):
         name = leaf if leaves.count(leaf) == 1 else key.replace(".", "_")
-        out[name] = [f.get(key) for f in flat]
+        out[name] = (key, [f.get(key) for f in flat])
     return out
+
+
+def scene_key_attrs(key: str) -> dict[str, str]:
+    """CF ``units`` and ``long_name`` of a dotted scene key, from the scene record's declaration.
+
+    >>> scene_key_attrs("geometry.slope_deg")
+    {'units': 'degree', 'long_name': 'chute inclination (scene key geometry.slope_deg)'}
+    """
+    unit, doc = _SCENE_KEYS[key]
+    return ({"units": unit} if unit else {}) | {"long_name": f"{doc} (scene key {key})"}
+
+
+_SCENE_KEYS = {name: (unit, doc) for name, unit, _, doc in describe(Scene)}
+
+
+#: The attributes of the ``case_id`` coordinate.
+CASE_ID_ATTRS = {"long_name": "case id: the hash of the resolved scene that names the case's folder"}
 
 
 def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
@@ -63,12 +81,14 @@ def open_cases(paths: Iterable[str | Path]) -> xr.Dataset:
         compat="override",
     )
     combined = combined.assign_coords(case=np.arange(len(paths)))
-    combined.coords["case_id"] = ("case", [ds.attrs["case_id"] for ds in datasets])
-    for name, values in params.items():
+    combined["case"].attrs = {"units": "1", "long_name": "index of the case in the order given"}
+    combined.coords["case_id"] = ("case", [ds.attrs["case_id"] for ds in datasets], CASE_ID_ATTRS)
+    for name, (key, values) in params.items():
         if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
-            combined.coords[name] = ("case", np.asarray(values, dtype=float))
+            combined.coords[name] = ("case", np.asarray(values, dtype=float), scene_key_attrs(key))
         else:
-            combined.coords[name] = ("case", [json.dumps(v) if not isinstance(v, str) else v for v in values])
+            text = [json.dumps(v) if not isinstance(v, str) else v for v in values]
+            combined.coords[name] = ("case", text, {"long_name": scene_key_attrs(key)["long_name"]})
     combined["scene"] = ("case", [ds.attrs["scene"] for ds in datasets])
     combined["scene"].attrs = {"long_name": "resolved scene of the case (JSON)"}
     return combined

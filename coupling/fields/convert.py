@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.atomic import atomic_output
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import verified_scene
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
+from coupling.fields.cf import write_netcdf
 from coupling.fields.coarse import (
     FIELD_VARIABLES,
     KERNELS,
@@ -53,6 +53,8 @@ from shockmodel.constants import GRAVITY
 log = logging.getLogger(__name__)
 
 PROGRESS_INTERVAL = 10.0  # s between progress lines of a long conversion
+#: The ``title`` of a fields file.
+FIELDS_TITLE = "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)"
 
 
 @dataclass(frozen=True)
@@ -402,8 +404,6 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         data[name] = xr.DataArray(values, dims="time", attrs=attrs_of(name))
     data["particle_count"] = data["particle_count"].astype(np.int64).assign_attrs(attrs_of("particle_count"))
     attrs = {
-        "Conventions": "CF-1.8",
-        "title": "depth-averaged fields of a granular impact on a rigid wall (LIGGGHTS DEM)",
         "case_id": record["case_id"],
         "scene": json.dumps(scene.to_dict(), sort_keys=True),
         "conversion": json.dumps(settings.to_dict(), sort_keys=True),
@@ -443,9 +443,9 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
 
 
 def write_fields(ds: xr.Dataset, path: str | Path) -> Path:
-    """Write a fields Dataset as netCDF4, atomically (temporary name, then rename)."""
-    path = Path(path)
-    encoding = {name: {"zlib": True, "complevel": 1} for name in ds.data_vars}
-    with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp, format="NETCDF4", encoding=encoding)
-    return path
+    """Write a fields Dataset (:func:`convert_case`) as CF netCDF4, atomically (:mod:`coupling.fields.cf`)."""
+    source = (
+        f"LIGGGHTS {ds.attrs['liggghts_version']} DEM run (discrete element method), coarse-grained into "
+        f"depth-averaged fields with the {ds.attrs['kernel']} kernel by wallimpact"
+    )
+    return write_netcdf(ds, path, title=FIELDS_TITLE, source=source, compress=True)
