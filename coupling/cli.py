@@ -1,4 +1,4 @@
-"""The ``wallimpact`` command line."""
+"""The ``wallimpact`` command line: LIGGGHTS campaigns of a granular avalanche on a rigid wall, and the shock model."""
 
 from __future__ import annotations
 
@@ -7,19 +7,64 @@ import logging
 import sys
 from pathlib import Path
 
+from coupling.provenance import describe as describe_package
+
+#: What ``wallimpact --help`` says the command is.
+DESCRIPTION = (
+    "LIGGGHTS DEM campaigns of a dry granular avalanche hitting a rigid wall, turned into depth-averaged fields "
+    "and fed to a depth-averaged shock model."
+)
+#: What each exit status means (printed at the end of ``wallimpact --help``).
+EXIT_STATUS = """exit status:
+  0  success
+  1  a failure at run time: a case or campaign that failed, a conversion that failed, a file that could not be written
+  2  a usage or configuration error, refused before any work started: bad arguments, config, scene or folder
+
+errors are reported on stderr in one line: 'wallimpact COMMAND: error: ...'"""
+
+
+class RunFailure(Exception):
+    """A failure at run time: the command exits with status 1 (a usage or configuration error exits with 2)."""
+
+
+class _Version(argparse.Action):
+    """``--version``: the package's version and commit, looked up only when asked for (git runs then)."""
+
+    def __init__(self, option_strings: list[str], dest: str, help: str | None = None) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(describe_package())
+        parser.exit()
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the line breaks of descriptions and examples, and shows every option's default that is a value."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        shown = action.default not in (None, False, argparse.SUPPRESS) and action.option_strings
+        return f"{text} (default: %(default)s)" if shown and "default" not in text else text
+
 
 def _model(args: argparse.Namespace) -> None:
     from coupling.analysis.model_sweep import run
 
-    nc, png = run(args.config, args.output)
+    try:
+        nc, png = run(args.config, args.output)
+    except OSError as err:  # the config's own problems are ConfigErrors (exit 2); this is the writing
+        raise RunFailure(_one_line(err)) from None
     logging.getLogger("wallimpact").info("wrote %s and %s", nc, png)
 
 
 def _deck(args: argparse.Namespace) -> None:
-    from coupling.dem.deck import write_case
+    from coupling.dem.deck import deck_target_problem, write_case
     from coupling.dem.scene import load_scene
 
     scene = load_scene(args.scene)
+    problem = deck_target_problem(scene, args.output)
+    if problem:
+        raise FileExistsError(problem)
     directory = write_case(scene, args.output, overwrite=args.force)
     logging.getLogger("wallimpact").info("wrote case %s (%s) to %s", scene.case_id(), args.scene, directory)
 
@@ -35,12 +80,12 @@ def _simulate(args: argparse.Namespace) -> None:
         progress=lambda t: log.info("%s: simulated %.3f s", args.case, t),
     )
     if not result.ok:
-        raise RuntimeError(f"{args.case}: {result.status}: {result.reason}")
+        raise RunFailure(f"{args.case}: {result.status}: {result.reason}")
 
 
 def _convert(args: argparse.Namespace) -> None:
     from coupling.dem.casedir import CaseDirectory
-    from coupling.fields.convert import conversion_from_dict, convert_case, write_fields
+    from coupling.fields.convert import case_to_convert, conversion_from_dict, convert_case, write_fields
 
     given = {
         k: v
@@ -48,8 +93,13 @@ def _convert(args: argparse.Namespace) -> None:
         if v is not None
     }
     settings = conversion_from_dict(given)
+    for case in args.cases:  # every folder checked before the first is converted
+        case_to_convert(case)
     for case in args.cases:
-        path = write_fields(convert_case(case, settings), CaseDirectory(case) / CaseDirectory.FIELDS)
+        try:
+            path = write_fields(convert_case(case, settings), CaseDirectory(case) / CaseDirectory.FIELDS)
+        except (ValueError, OSError) as err:
+            raise RunFailure(_one_line(err)) from None
         logging.getLogger("wallimpact").info("wrote %s", path)
 
 
@@ -193,38 +243,86 @@ def _scene_keys(args: argparse.Namespace) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wallimpact`` with its subcommands."""
-    parser = argparse.ArgumentParser(prog="wallimpact", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="wallimpact", description=DESCRIPTION, epilog=EXIT_STATUS, formatter_class=_HelpFormatter
+    )
+    parser.add_argument("--version", action=_Version, help="print the package's version and git commit, and exit")
     parser.add_argument("-q", "--quiet", action="store_true", help="log warnings and errors only")
-    sub = parser.add_subparsers(dest="command", required=True)
-    model = sub.add_parser("model", help="evaluate the shock model over a slope sweep fed with a synthetic surge")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
+        return sub.add_parser(
+            name,
+            help=summary,
+            description=f"{summary}.\n\n{description}",
+            epilog=f"example:\n  {example}\n\n{EXIT_STATUS}",
+            formatter_class=_HelpFormatter,
+        )
+
+    model = command(
+        "model",
+        "evaluate the shock model over a slope sweep fed with a synthetic surge",
+        "Writes model.nc (CF netCDF) and model.png into the output directory; no DEM is run.",
+        "wallimpact model campaigns/model_slopes.toml -o results/model_slopes",
+    )
     model.add_argument("config", help="TOML config, e.g. campaigns/model_slopes.toml")
     model.add_argument("-o", "--output", default="results/model_slopes", help="output directory")
     model.set_defaults(func=_model)
-    deck = sub.add_parser("deck", help="write a LIGGGHTS case directory (deck, meshes, resolved scene) from a scene")
+    deck = command(
+        "deck",
+        "write a LIGGGHTS case directory (deck, meshes, resolved scene) from a scene",
+        "The output must be new, empty, or a case folder of the same scene (--force replaces its deck and removes\n"
+        "its results); any other folder with files is refused.  'wallimpact scene-keys' lists the scene's keys.",
+        "wallimpact deck campaigns/scenes/impact_small.toml -o case",
+    )
     deck.add_argument("scene", help="scene TOML file")
     deck.add_argument("-o", "--output", required=True, help="case directory to write")
     deck.add_argument("--force", action="store_true", help="replace the deck of an existing case directory")
     deck.set_defaults(func=_deck)
-    simulate = sub.add_parser("simulate", help="run a case directory with LIGGGHTS")
+    simulate = command(
+        "simulate",
+        "run a case directory with LIGGGHTS",
+        "Writes the run's log, dumps, wall force and run.json into the case directory.",
+        "wallimpact simulate case -n 2 --timeout 600",
+    )
     simulate.add_argument("case", help="case directory written by 'wallimpact deck'")
     simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
     simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
     simulate.set_defaults(func=_simulate)
-    convert = sub.add_parser("convert", help="turn finished case directories into fields.nc (depth-averaged fields)")
+    convert = command(
+        "convert",
+        "turn finished case directories into fields.nc (depth-averaged fields)",
+        "Every folder is checked to be a case directory before the first is converted.",
+        "wallimpact convert case --kernel lucy --width 2",
+    )
     convert.add_argument("cases", nargs="+", help="case directories")
-    convert.add_argument("--kernel", choices=("heaviside", "lucy", "gaussian"), help="coarse-graining kernel")
-    convert.add_argument("--width", type=float, help="kernel width in d50")
-    convert.add_argument("--spacing", type=float, help="grid cell length in d50")
-    convert.add_argument("--window", type=float, help="incoming-flow window in d50 (default 15)")
+    convert.add_argument(
+        "--kernel", choices=("heaviside", "lucy", "gaussian"), help="coarse-graining kernel (default: lucy)"
+    )
+    convert.add_argument("--width", type=float, help="kernel width in d50 (default: 2.0)")
+    convert.add_argument("--spacing", type=float, help="grid cell length in d50 (default: 0.5)")
+    convert.add_argument("--window", type=float, help="incoming-flow window in d50 (default: 15.0)")
     convert.set_defaults(func=_convert)
-    run = sub.add_parser("run", help="run a campaign (under mpirun: cases side by side on the ranks)")
+    run = command(
+        "run",
+        "run a campaign (under mpirun: cases side by side on the ranks)",
+        "Runs the cases not finished yet, then writes campaign.nc (CF netCDF) and its figures; exits 1 if a case\n"
+        "failed (the ledger, ledger.jsonl, says why).",
+        "mpirun -np 2 wallimpact run campaigns/smoke.toml -o results/smoke",
+    )
     run.add_argument("campaign", help="campaign TOML, e.g. campaigns/smoke.toml")
-    run.add_argument("-o", "--output", help="results directory (default: campaign.output)")
+    run.add_argument("-o", "--output", help="results directory (default: the campaign's campaign.output)")
     run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
     run.add_argument("--wait", action="store_true", help="wait for another run of the same output to end")
     run.set_defaults(func=_run)
-    study = sub.add_parser("study", help="analyse finished ladder and slope campaigns: figures, tables, study.md")
+    study = command(
+        "study",
+        "analyse finished ladder and slope campaigns: figures, tables, study.md",
+        "Reads finished campaigns only (run them first with 'wallimpact run'); --feeding, --assumptions, --fidelity\n"
+        "and --design each write one analysis instead of the study.",
+        "wallimpact study --ladder campaigns/ladder.toml --slopes campaigns/slopes.toml -o results/study",
+    )
     study.add_argument("--ladder", help="the accuracy-ladder campaign TOML (finished)")
     study.add_argument("--ladder-output", help="its results directory (default: its campaign.output)")
     study.add_argument("--slopes", help="the slope campaign TOML (finished)")
@@ -264,10 +362,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     study.add_argument("-o", "--output", default="results/study", help="where the study is written")
     study.set_defaults(func=_study)
-    design = sub.add_parser(
+    design = command(
         "design",
-        help="the wall force of an arriving flow: the shock model beside the hydrostatic and hydrodynamic formulas "
+        "the wall force of an arriving flow: the shock model beside the hydrostatic and hydrodynamic formulas "
         "with the project's fitted coefficients",
+        "Nothing is run: the formulas and the shock model are evaluated at once.",
+        "wallimpact design --h 0.1 --u 4 --phi 0.55 --slope 40 --width 0.2 --m-tot 50",
     )
     for flag, text in (
         ("--h", "thickness of the arriving flow normal to the bed, m"),
@@ -285,7 +385,12 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--coefficients", help="a design fit (design_coefficients.json; default: the package's)")
     design.add_argument("--extrapolate", action="store_true", help="allow a Froude number outside the fitted range")
     design.set_defaults(func=_design)
-    keys = sub.add_parser("scene-keys", help="list every scene key with its unit, default and meaning")
+    keys = command(
+        "scene-keys",
+        "list every scene key with its unit, default and meaning",
+        "The keys a scene TOML may set, as dotted names ([geometry] slope_deg is geometry.slope_deg).",
+        "wallimpact scene-keys",
+    )
     keys.set_defaults(func=_scene_keys)
     return parser
 
@@ -296,6 +401,9 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO, format="%(name)s: %(message)s")
     try:
         return args.func(args) or 0
+    except RunFailure as err:
+        print(f"wallimpact {args.command}: error: {_one_line(err)}", file=sys.stderr)
+        return 1
     except (ValueError, OSError, RuntimeError) as err:
         if getattr(err, "speaker", True):  # an error every MPI rank raises alike is reported once
             print(f"wallimpact {args.command}: error: {_one_line(err)}", file=sys.stderr)

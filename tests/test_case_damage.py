@@ -66,8 +66,9 @@ def test_a_case_made_by_hand_converts(finished):
     np.testing.assert_allclose(ds.total_mass, ds.total_mass[0])
 
 
-def convert_error(case, capsys) -> str:
-    assert main(["-q", "convert", str(case.path)]) == 2
+def convert_error(case, capsys, status: int = 1) -> str:
+    """The one line of a conversion that failed: at run time (1: a case whose files are not right) or refused (2)."""
+    assert main(["-q", "convert", str(case.path)]) == status
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     return err[0]
@@ -114,7 +115,8 @@ def test_repeated_frames_are_refused(finished, capsys):
 def test_a_damaged_file_is_named_in_one_line(finished, capsys, damage, message):
     case, _, _ = finished
     damage(case)
-    assert message in convert_error(case, capsys)
+    refused = message == "not a case directory"  # a usage error, found before any conversion starts
+    assert message in convert_error(case, capsys, 2 if refused else 1)
 
 
 def test_converting_a_folder_that_does_not_exist_or_is_not_a_case(tmp_path, capsys):
@@ -150,7 +152,7 @@ def test_deck_force_into_a_folder_that_is_not_a_case_removes_nothing(tmp_path, c
     for name in ("model.nc", "screen.txt", "status.json"):
         (mine / name).write_text("mine")
     assert main(["-q", "deck", str(TINY), "-o", str(mine), "--force"]) == 2
-    assert "holds a screen.txt but no case record" in capsys.readouterr().err
+    assert "is a folder with files and not a case folder" in capsys.readouterr().err
     assert sorted(p.name for p in mine.iterdir()) == ["model.nc", "screen.txt", "status.json"]
 
 

@@ -694,6 +694,28 @@ def case_problem(directory: str | Path, expected_id: str | None = None) -> str |
     return None
 
 
+def deck_target_problem(scene: Scene, directory: str | Path) -> str | None:
+    """Why a deck of ``scene`` must not be written into ``directory`` by hand (``wallimpact deck``), or None.
+
+    A folder that does not exist, an empty one and a case folder of the same
+    scene may take it (the last only with ``overwrite``: :func:`write_case`);
+    any other folder, a campaign's say, or a case folder of another scene is
+    refused, so that a typo in ``-o`` never mixes a deck into foreign files.
+    """
+    case = CaseDirectory(directory)
+    if not case.path.is_dir() or not any(case.path.iterdir()):
+        return None
+    if not case.is_case():
+        return f"{directory} is a folder with files and not a case folder: write the case into a new or empty folder"
+    theirs = case.record()["case_id"]
+    if theirs != scene.case_id():
+        return (
+            f"{directory} holds the case {theirs} of another scene, not {scene.case_id()}: "
+            "write the case into a new or empty folder"
+        )
+    return None
+
+
 def write_case(scene: Scene, directory: str | Path, *, overwrite: bool = False) -> Path:
     """Write a complete case directory that runs with plain ``liggghts -in in.liggghts``.
 

@@ -289,6 +289,22 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
     return time.perf_counter() - started
 
 
+def case_to_convert(case_dir: str | Path) -> CaseDirectory:
+    """The case directory ``case_dir``, once it is known to exist and to hold a deck record.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        It does not exist, or it is not a case directory (one line naming it).
+    """
+    case = CaseDirectory(case_dir)
+    if not case.path.is_dir():
+        raise FileNotFoundError(f"{case_dir}: no such case directory")
+    if not case.is_case():
+        raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
+    return case
+
+
 def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr.Dataset:
     """Depth-averaged fields, impact diagnostics and wall force of a finished case.
 
@@ -310,12 +326,8 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     ValueError
         The run did not succeed, or the dump lacks what the conversion needs.
     """
-    case = CaseDirectory(case_dir)
+    case = case_to_convert(case_dir)
     settings = settings or Conversion()
-    if not case.path.is_dir():
-        raise FileNotFoundError(f"{case_dir}: no such case directory")
-    if not case.is_case():
-        raise ValueError(f"{case_dir}: not a case directory (no deck record {case.RECORD}; wallimpact deck)")
     try:
         scene = verified_scene(case.path)
     except ValueError as err:
