@@ -71,3 +71,35 @@ def smoke(tmp_path_factory):
     with xr.open_dataset(out / "campaign.nc") as ds:
         assert ds.sizes["packing"] == 1
         return out, ds.load().squeeze("packing")
+
+
+#: Findings of the CF checker that are no fault of the files, each with its reason (docs/file-formats.md says more).
+CF_CHECKER_EXCEPTIONS = {
+    "Coordinate variable 'time' should have standard_name='time'": "the checker takes any dimension named time for a "
+    "calendar time; the files count seconds from the release, which CF's standard name time (an epoch) cannot say",
+    "cell_methods name component packing does not match a dimension": "a statistic over packings names the dimension "
+    "it reduced; CF wants a scalar coordinate of that name, which cannot sit beside the packing dimension's own",
+}
+
+
+def cf_problems(path: Path, version: str = "1.11") -> list[str]:
+    """What the CF checker (IOOS compliance-checker, its ``cf`` suite) finds wrong with a netCDF file.
+
+    Every failed check's messages, less those of :data:`CF_CHECKER_EXCEPTIONS`.
+    """
+    from compliance_checker.runner import CheckSuite
+
+    suite = CheckSuite()
+    suite.load_all_available_checkers()
+    raw, errors = suite.run_all(suite.load_dataset(str(path)), [f"cf:{version}"], skip_checks=[])[f"cf:{version}"]
+    found = [f"checker error: {name}: {error}" for name, error in errors.items()]
+    for result in raw:
+        value = result.value
+        passed = value[0] == value[1] if isinstance(value, tuple) else bool(value)
+        if not passed:
+            found += [
+                f"{result.name}: {m}"
+                for m in sorted(set(result.msgs))
+                if not any(k in m for k in CF_CHECKER_EXCEPTIONS)
+            ]
+    return found

@@ -206,7 +206,7 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
                 attrs
                 | {
                     "long_name": f"{confidence:.0%} CI {bound}, {name}",
-                    "cell_methods": f"{before}{dim}: mean (comment: {side} bound of the {level})",
+                    "cell_methods": f"{before}{dim}: mean ({side} bound of the {level})",
                 }
             )
         out["count"] = n.assign_attrs(units="1", long_name=f"number of {dim}s with a value")
