@@ -114,7 +114,9 @@ def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
     again = tmp_path / "again.nc"
     write_fields(ds, again)
     with xr.open_dataset(again) as back:
-        xr.testing.assert_identical(back.load(), ds)
+        loaded = back.load()
+    xr.testing.assert_identical(loaded.drop_attrs(deep=False), ds.drop_attrs(deep=False))
+    assert ds.attrs.items() <= loaded.attrs.items()  # the file adds its CF and provenance attributes
 
 
 @pytest.mark.slow
