@@ -6,6 +6,7 @@ The smoke campaign's real files (``fields.nc``, a case's ``model.nc``,
 (:mod:`coupling.fields.cf`) in the fast one.
 """
 
+import re
 import subprocess
 
 import netCDF4
@@ -23,15 +24,19 @@ from conftest import ROOT, cf_problems
 MODEL_CONFIG = ROOT / "campaigns" / "model_slopes.toml"
 
 
-def assert_self_describing(path):
-    """The file's global provenance and, on every variable, the attributes the encoding step promises."""
+def assert_self_describing(path, written_now=True):
+    """The file's global provenance and, on every variable, the attributes the encoding step promises.
+
+    A file written by this test names this checkout's commit; one written before (CI's smoke campaign, say) a commit.
+    """
     with netCDF4.Dataset(path) as nc:
         assert nc.getncattr("Conventions") == CONVENTIONS
         for name in ("title", "source", "history"):
             assert nc.getncattr(name).strip(), name
         assert nc.getncattr("wallimpact_version") == package_version()
-        assert nc.getncattr("wallimpact_commit") == package_commit()
-        assert package_commit() in nc.getncattr("history")
+        commit = nc.getncattr("wallimpact_commit")
+        assert commit == package_commit() if written_now else re.fullmatch(r"[0-9a-f]{40}(-dirty)?|unknown", commit)
+        assert commit in nc.getncattr("history")
         for name, variable in nc.variables.items():
             attrs = variable.ncattrs()
             assert "long_name" in attrs, name
@@ -50,8 +55,9 @@ def assert_round_trips(path, tmp_path):
     with xr.open_dataset(again) as ds:
         second = ds.load()
     xr.testing.assert_identical(first.drop_attrs(deep=False), second.drop_attrs(deep=False))
-    assert {k: v for k, v in first.attrs.items() if k != "history"} == {
-        k: v for k, v in second.attrs.items() if k != "history"
+    written = ("history", "wallimpact_version", "wallimpact_commit")  # by whoever wrote it, and when
+    assert {k: v for k, v in first.attrs.items() if k not in written} == {
+        k: v for k, v in second.attrs.items() if k not in written
     }
 
 
@@ -181,7 +187,7 @@ def test_every_file_of_the_smoke_campaign_passes_the_checker_and_round_trips(smo
     assert len(files) == 5  # the campaign file and two cases' fields and model
     for path in files:
         assert cf_problems(path) == [], path
-        assert_self_describing(path)
+        assert_self_describing(path, written_now=False)
         assert_round_trips(path, tmp_path)
     with xr.open_dataset(out / "campaign.nc") as ds:
         assert ds.slope_deg.attrs["units"] == "degree" and "geometry.slope_deg" in ds.slope_deg.attrs["long_name"]
