@@ -91,7 +91,11 @@ def cf_problems(path: Path, version: str = "1.11") -> list[str]:
 
     suite = CheckSuite()
     suite.load_all_available_checkers()
-    raw, errors = suite.run_all(suite.load_dataset(str(path)), [f"cf:{version}"], skip_checks=[])[f"cf:{version}"]
+    dataset = suite.load_dataset(str(path))
+    try:  # closed after: HDF5 refuses a later open of a file still held open
+        raw, errors = suite.run_all(dataset, [f"cf:{version}"], skip_checks=[])[f"cf:{version}"]
+    finally:
+        dataset.close()
     found = [f"checker error: {name}: {error}" for name, error in errors.items()]
     for result in raw:
         value = result.value
