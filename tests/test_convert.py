@@ -116,7 +116,8 @@ def test_round_trip_keeps_data_and_attributes(converted, tmp_path):
     with xr.open_dataset(again) as back:
         loaded = back.load()
     xr.testing.assert_identical(loaded.drop_attrs(deep=False), ds.drop_attrs(deep=False))
-    assert ds.attrs.items() <= loaded.attrs.items()  # the file adds its CF and provenance attributes
+    kept = {k: v for k, v in ds.attrs.items() if k != "history"}  # a new write adds a new history line
+    assert kept.items() <= loaded.attrs.items()  # the file adds its CF and provenance attributes
 
 
 @pytest.mark.slow
