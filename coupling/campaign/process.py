@@ -40,8 +40,7 @@ from dataclasses import dataclass, field, fields
 import xarray as xr
 
 from coupling.analysis.ensemble import Ensemble, Member
-from coupling.analysis.model_on_dem import model_on_dem
-from coupling.atomic import atomic_output
+from coupling.analysis.model_on_dem import model_on_dem, write_model
 from coupling.campaign.config import Campaign, Case
 from coupling.dem.casedir import CaseDirectory
 from coupling.dem.deck import case_problem, write_case
@@ -304,8 +303,7 @@ def process_case(
         t = time.perf_counter()
         with xr.open_dataset(directory / directory.FIELDS) as fields:  # one path: the model reads the file kept
             model = model_on_dem(fields.load(), case.scene, campaign.model)
-        with atomic_output(directory / directory.MODEL) as tmp:
-            model.to_netcdf(tmp, format="NETCDF4")
+        write_model(model, directory / directory.MODEL)
         timings["model_s"] = time.perf_counter() - t
         outputs = {name: directory.fingerprint(name) for name in (directory.RUN, directory.FIELDS, directory.MODEL)}
         outcome = Outcome(case.case_id, "success", "", timings, version, outputs=outputs)
