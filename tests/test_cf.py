@@ -184,7 +184,11 @@ def test_this_checkout_reports_its_own_commit():
 def test_every_file_of_the_smoke_campaign_passes_the_checker_and_round_trips(smoke, tmp_path):
     out, _ = smoke
     files = [out / "campaign.nc", *sorted(out.glob("cases/*/fields.nc")), *sorted(out.glob("cases/*/model.nc"))]
-    assert len(files) == 5  # the campaign file and two cases' fields and model
+    with xr.open_dataset(out / "campaign.nc") as ds:
+        cases = ds.sizes["case"] * ds.sizes["packing"]
+    assert (
+        cases == 4 and len(files) == 1 + 2 * cases
+    )  # the campaign file, and each DEM and tier case's fields and model
     for path in files:
         assert cf_problems(path) == [], path
         assert_self_describing(path, written_now=False)

@@ -36,6 +36,11 @@ def test_the_notebook_forces_no_backend():
 
 
 @pytest.mark.slow  # real LIGGGHTS runs (the smoke campaign)
+def found_settings(ds):
+    """The (slope, tier) of each setting of the smoke campaign, in its order."""
+    return list(zip(ds.slope_deg.values.tolist(), ds.engine.values.tolist()))
+
+
 def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke, tmp_path, monkeypatch):
     out, ds = smoke
     monkeypatch.setenv("WALLIMPACT_CAMPAIGN", str(out))
@@ -49,14 +54,14 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     assert sum("image/png" in o.get("data", {}) for o in outputs) == 4  # every figure shown inline
 
     # the swept parameters are the campaign's, not every per-case coordinate (thermo_time is a time axis)
-    assert "swept parameters: slope_deg (slope (degrees))\n" in printed
-    assert "campaign smoke: 2 settings, 1 packing each" in printed
-    found = re.finditer(r"model / DEM peak at slope = (\S+) degrees: (\S+)", printed)
-    shares = {float(m[1]): float(m[2]) for m in found}
-    expected = (ds.model_peak / ds.dem_peak).values
-    assert list(shares) == [35.0, 45.0]
-    np.testing.assert_allclose(list(shares.values()), expected, atol=0.005)
-    change = expected[1] - expected[0]
+    assert re.search(r"swept parameters: slope_deg \(slope \(degrees\)\), engine \([^)]*\)\n", printed), printed[:300]
+    assert "thermo_time" not in printed.split("swept parameters:")[1].split("\n")[0]
+    assert "campaign smoke: 4 settings, 1 packing each" in printed
+    found = re.findall(r"model / DEM peak at slope = (\S+) degrees, [^:]* = (\w+): (\S+)", printed)
+    expected = (ds.model_peak / ds.dem_peak).values.ravel()
+    assert [(float(a), b) for a, b, _ in found] == found_settings(ds)
+    np.testing.assert_allclose([float(v) for *_, v in found], expected, atol=0.005)
+    change = expected[-1] - expected[0]
     assert f"answer: the model's share of the DEM peak changes by {change:+.2f} from the first setting" in printed
     assert "one packing each, so not resolved" in printed
 
@@ -64,20 +69,24 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     fields = figures["fields"][0]
     assert fields["xlabel"] == "position along the chute from its upper end $x$ (m)"
     assert fields["ylabel"] == "time since the release (s)"
-    assert fields["title"] == "slope = 35 degrees, packing 1 shown"
+    assert fields["title"] == "slope = 35 degrees, the tier that simulates the scene = dem, packing 1 shown"
     assert figures["fields"][1]["ylabel"] == "flow thickness (m)"  # the colour bar
 
     forces = [p for p in figures["forces"] if "title" in p]
-    assert [p["title"] for p in forces] == ["slope = 35 degrees", "slope = 45 degrees"]
-    assert [p["letter"] for p in forces] == ["(a)", "(b)"]
-    assert forces[0]["sharey"] == [0, 1]
+    tiers = [f"slope = {a:g} degrees, the tier that simulates\nthe scene = {b}" for a, b in found_settings(ds)]
+    assert [p["title"] for p in forces] == tiers
+    assert [p["letter"] for p in forces] == ["(a)", "(b)", "(c)", "(d)"]
+    assert forces[0]["sharey"] == [0, 1, 2, 3]
     assert forces[0]["ylabel"] == "total wall-normal force on the wall F (N)" and forces[1]["ylabel"] == ""
-    assert "2 settings sweeping slope, 1 packing each" in figures["forces"][-1]["suptitle"]
+    assert (
+        "4 settings sweeping slope, the tier that simulates the scene, 1 packing each"
+        in (figures["forces"][-1]["suptitle"])
+    )
     assert figures["forces"][-1]["note"] == "one packing per setting: no spread is drawn"
 
     measures = figures["measures"][0]
-    assert measures["xlabel"] == "slope (degrees)"  # a numeric axis: the slopes themselves, not case indices
-    assert measures["xlim"][0] < 35.0 < 45.0 < measures["xlim"][1] < 50.0
+    assert measures["xlabel"] == ""  # two swept parameters: one category a setting, not a numeric axis
+    assert measures["xlim"][0] < 0 < 3 < measures["xlim"][1] < 4
     share = figures["share"][0]
     assert share["xlabel"] == "slope (degrees)" and share["letter"] == "(a)"
     assert share["xlim"][0] < 35.0 < 45.0 < share["xlim"][1] < 50.0

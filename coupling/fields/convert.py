@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from coupling.dem.casedir import CaseDirectory
-from coupling.dem.deck import dump_columns, dump_frame_steps, verified_scene
+from coupling.dem.deck import CONTACT_DUMPS, dump_columns, dump_frame_steps, verified_scene
 from coupling.dem.liggghts_log import thermo_series
 from coupling.dem.scene import Scene
 from coupling.fields.cf import write_netcdf
@@ -289,6 +289,8 @@ def load_compiled_loops(scene: Scene, settings: Conversion | None = None) -> flo
     _frame_fields(p, scene, grid, settings, Workspace())
     if scene.outputs.stress:
         _frame_stress(p, p["x"], np.full((27, 2), 0.1 * d50), np.ones((27, 2)), scene, grid, settings, Workspace())
+        for dump in CONTACT_DUMPS:  # the check of a contact frame's columns, compiled for their number
+            first_refused({name: np.zeros(27) for name in dump.kept})
     return time.perf_counter() - started
 
 
