@@ -129,3 +129,16 @@ def test_long_setting_labels_wrap_and_every_figure_is_laid_out(tmp_path):
     fig = campaign_peaks_figure(ds)
     assert all(max(map(len, t.get_text().splitlines())) <= 45 for t in fig.axes[0].get_xticklabels())
     plot_campaign(ds, tmp_path / "f.png", tmp_path / "p.png")  # a collapsed layout would warn: an error here
+
+
+def test_a_case_on_the_union_of_several_grids_is_drawn_as_one_line_through_its_own_samples():
+    # two tiers in one campaign: each case holds NaN at the other's sample times (the union of both grids)
+    ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1)
+    gaps = ds.force_wall_mean.copy()
+    gaps[0, 1::2] = np.nan
+    ds["force_wall_mean"] = gaps
+    fig = campaign_forces_figure(ds)
+    dem = next(line for line in fig.axes[0].get_lines() if line.get_label() == "DEM")
+    y = np.asarray(dem.get_ydata(), dtype=float)
+    assert np.isfinite(y).all() and y.size == 11  # every finite sample, joined: nothing lost, nothing broken
+    np.testing.assert_allclose(dem.get_xdata(), ds.force_time.values[::2])

@@ -68,7 +68,15 @@ MEASURE_STYLES = (
 
 
 def band(ax, t, mean, std, colour, width, label):
-    """A mean line with a band of one standard deviation (over packings) where there is one."""
+    """A mean line with a band of one standard deviation (over packings) where there is one.
+
+    Samples without a mean are left out, so that the line joins the samples it has: a campaign of cases on
+    different grids (the two tiers) holds each case on the union of their times, NaN at the others'.
+    """
+    t, mean = np.asarray(t, dtype=float), np.asarray(mean, dtype=float)
+    std = np.broadcast_to(np.asarray(std, dtype=float), mean.shape)
+    keep = np.isfinite(mean)
+    t, mean, std = t[keep], mean[keep], std[keep]
     ax.plot(t, mean, color=colour, lw=width, label=label)
     if bool(np.isfinite(std).any()):
         ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.25, lw=0)
