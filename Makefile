@@ -29,7 +29,7 @@ demo: setup
 model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
-# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 5-7 min; 2 371 tests in 5 min 16 s on 2026-12-15).
+# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 12 min; 2 863 tests in 11 min 38 s on 2026-12-23).
 test: setup
 	$(PYTHON) -m pytest
 
