@@ -301,6 +301,15 @@ def _scene_keys(args: argparse.Namespace) -> None:
         print(f"{name:<{width}}  {unit or '-':<8} {default:<26} {doc}")
 
 
+def _allow_large_dumps(parser: argparse.ArgumentParser) -> None:
+    """The flag that lifts the bound on a scene's expected dump volume (deck, simulate, run)."""
+    parser.add_argument(
+        "--allow-large-dumps",
+        action="store_true",
+        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wallimpact`` with its subcommands."""
     parser = argparse.ArgumentParser(
@@ -338,11 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
     deck.add_argument("scene", help="scene TOML file")
     deck.add_argument("-o", "--output", required=True, help="case directory to write")
     deck.add_argument("--force", action="store_true", help="replace the deck of an existing case directory")
-    deck.add_argument(
-        "--allow-large-dumps",
-        action="store_true",
-        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
-    )
+    _allow_large_dumps(deck)
     deck.set_defaults(func=_deck)
     simulate = command(
         "simulate",
@@ -353,11 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("case", help="case directory written by 'wallimpact deck'")
     simulate.add_argument("-n", "--ranks", type=int, default=1, help="MPI ranks (mpirun is used for more than 1)")
     simulate.add_argument("--timeout", type=float, default=None, help="seconds before the run is killed")
-    simulate.add_argument(
-        "--allow-large-dumps",
-        action="store_true",
-        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
-    )
+    _allow_large_dumps(simulate)
     simulate.set_defaults(func=_simulate)
     convert = command(
         "convert",
@@ -385,11 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--retry-failed", action="store_true", help="run again the cases recorded as failed")
     run.add_argument("--progress", type=float, default=10.0, help="seconds between progress lines")
     run.add_argument("--wait", action="store_true", help="wait for another run of the same output to end")
-    run.add_argument(
-        "--allow-large-dumps",
-        action="store_true",
-        help="accept a scene whose dumps are expected above 2 GB a case (coupling.dem.deck.MAX_DUMP_BYTES)",
-    )
+    _allow_large_dumps(run)
     run.set_defaults(func=_run)
     status = command(
         "status",

@@ -160,9 +160,9 @@ def test_a_status_from_other_settings_or_garbage_is_not_finished(finished):
     assert finished_status(campaign, case) is None
 
 
-def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
-    fake = tmp_path / "stubborn_liggghts"  # a stand-in for LIGGGHTS that ignores SIGTERM
-    fake.write_text("#!/bin/sh\ntrap '' TERM\necho started > started.txt\nwhile true; do sleep 0.1; done\n")
+def stop_a_runner_of(fake, tmp_path):
+    """A tiny case run by a runner process with the stand-in script ``fake`` as LIGGGHTS, sent SIGTERM once the
+    stand-in has started; the case folder and the runner."""
     fake.chmod(0o755)
     case = write_case(load_scene(TINY), tmp_path / "case")
     code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, liggghts={str(fake)!r})"
@@ -172,6 +172,13 @@ def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
         time.sleep(0.05)
     assert processes(fake.name), "the stand-in did not start"
     runner.send_signal(signal.SIGTERM)
+    return case, runner
+
+
+def test_a_runner_told_to_stop_kills_a_child_that_ignores_sigterm(tmp_path):
+    fake = tmp_path / "stubborn_liggghts"  # a stand-in for LIGGGHTS that ignores SIGTERM
+    fake.write_text("#!/bin/sh\ntrap '' TERM\necho started > started.txt\nwhile true; do sleep 0.1; done\n")
+    case, runner = stop_a_runner_of(fake, tmp_path)
     assert runner.wait(timeout=TERM_GRACE + 60) == -signal.SIGTERM  # it stopped as asked, after its child
     assert processes(fake.name) == []  # SIGKILL after the grace period
     run = json.loads((case / "run.json").read_text())
@@ -184,15 +191,7 @@ def test_the_restart_liggghts_writes_when_told_to_stop_is_not_left_behind(tmp_pa
         "#!/bin/sh\ntrap 'echo restart > restart_forced_liggghts_1234.data; exit 1' TERM\n"
         "echo started > started.txt\nwhile true; do sleep 0.1; done\n"
     )
-    fake.chmod(0o755)
-    case = write_case(load_scene(TINY), tmp_path / "case")
-    code = f"from coupling.dem.runner import run_case; run_case({str(case)!r}, liggghts={str(fake)!r})"
-    runner = subprocess.Popen([sys.executable, "-c", code], env=child_environment())
-    deadline = time.monotonic() + 60  # a limit on waiting, not a measured time
-    while not (case / "started.txt").exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert processes(fake.name), "the stand-in did not start"
-    runner.send_signal(signal.SIGTERM)
+    case, runner = stop_a_runner_of(fake, tmp_path)
     assert runner.wait(timeout=TERM_GRACE + 60) == -signal.SIGTERM
     assert json.loads((case / "run.json").read_text())["reason"] == "interrupted by SIGTERM"
     assert not list(case.glob("restart_forced_*")), "the forced restart was left in the case"

@@ -27,11 +27,10 @@ from coupling.analysis.statistics import (
     UNDECIDED,
     claim_at_every_slope,
     claim_row,
-    correlation_interval,
     interval_text,
     packings_to_decide,
+    slope_trend,
     summary_interval,
-    verdict,
 )
 from coupling.analysis.study import write_table
 
@@ -67,13 +66,7 @@ def runout_claims(groups: list[dict]) -> list[dict]:
             (g for g in groups if (g["travel_m"], g["mass_kg"]) == (travel, mass)), key=lambda g: g["slope_deg"]
         )
         slopes = [g["slope_deg"] for g in mine]
-        trend = correlation_interval(
-            slopes,
-            [g["history_l2"] for g in mine],
-            [g["history_l2_sd"] for g in mine],
-            [g.get("history_l2_n", g["packings"]) for g in mine],
-        )
-        holds = verdict(trend, high=-0.5)
+        trend, holds = slope_trend(mine)
         out.append(
             {"travel_m": travel, "mass_kg": mass}
             | claim_row(

@@ -471,3 +471,31 @@ def _largest(counts: list[int | None]) -> int | None:
     """The largest packing count, None if any is None (not within reach) or there is none."""
     known = [n for n in counts if n is not None]
     return max(known) if known and len(known) == len(counts) else None
+
+
+#: The seed's claim that agreement improves with slope: the correlation of the history error with slope below this.
+IMPROVES_WITH_SLOPE = -0.5
+
+
+def slope_trend(rows: list[dict]) -> tuple[Estimate, str]:
+    """The correlation of the model's history error with slope over rows of slopes, and the seed's claim on it.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per slope, in slope order: ``slope_deg``, ``history_l2`` with its ``history_l2_sd`` and count
+        (``history_l2_n``, else ``packings``).
+
+    Returns
+    -------
+    (Estimate, str)
+        The correlation with its bootstrap interval (:func:`correlation_interval`), and the verdict of
+        "agreement improves with slope" (correlation below :data:`IMPROVES_WITH_SLOPE`).
+    """
+    trend = correlation_interval(
+        [r["slope_deg"] for r in rows],
+        [r["history_l2"] for r in rows],
+        [r["history_l2_sd"] for r in rows],
+        [r.get("history_l2_n", r["packings"]) for r in rows],
+    )
+    return trend, verdict(trend, high=IMPROVES_WITH_SLOPE)

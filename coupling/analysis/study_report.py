@@ -42,11 +42,10 @@ from coupling.analysis.statistics import (
     UNDECIDED,
     claim_at_every_slope,
     claim_row,
-    correlation_interval,
     interval_text,
     mean_interval,
     packings_to_decide,
-    verdict,
+    slope_trend,
 )
 from coupling.analysis.study import (
     SEED_WINDOW,
@@ -280,13 +279,7 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
             )
         for key, values in zip(per_slope, (rise, under, rate, section)):
             per_slope[key].append(values)
-    trend = correlation_interval(
-        slopes,
-        [r["history_l2"] for r in main],
-        [r["history_l2_sd"] for r in main],
-        [r.get("history_l2_n", r["packings"]) for r in main],
-    )
-    trend_verdict = verdict(trend, high=-0.5)
+    trend, trend_verdict = slope_trend(main)
     out = [
         claim_row(
             "agreement improves with slope (best at the steepest)",
