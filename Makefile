@@ -16,6 +16,13 @@ $(STAMPS)/debian:
 	fi
 	@touch $@
 
+# The stamp alone cannot tell that the editable install now points at another
+# checkout (a second clone's `make setup` re-points it): then install again.
+INSTALLED_FROM := $(shell $(PYTHON) -I -c 'import importlib.util, pathlib; s = importlib.util.find_spec("coupling"); print(pathlib.Path(s.origin).resolve().parent.parent if s else "")' 2>/dev/null)
+ifneq ($(INSTALLED_FROM),$(realpath $(CURDIR)))
+.PHONY: $(STAMPS)/python
+endif
+
 $(STAMPS)/python: pyproject.toml
 	@mkdir -p $(STAMPS)
 	$(PYTHON) -m pip install --quiet --disable-pip-version-check -e '.[test,lint]'
