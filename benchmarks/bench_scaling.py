@@ -182,7 +182,7 @@ def report(rows: list[dict], out: Path) -> str:
 
 def ladder_report(campaign_file: Path) -> str:
     """The width rung of the accuracy ladder: force measures per unit width against the widest slab."""
-    from coupling.analysis.study import ladder_rows
+    from coupling.study.study import ladder_rows
 
     rows = [r for r in ladder_rows(ensemble(load_campaign(campaign_file))) if r["knob"] == "geometry.width"]
     lines = [

@@ -10,11 +10,14 @@ the layers below it (``tests/test_layers.py`` reads every import and checks):
    that owns every per-case file name.
 3. :mod:`coupling.fields`: dumps and logs -> depth-averaged fields, dead zone,
    incoming flow (netCDF).
-4. :mod:`coupling.analysis`: the shock model fed with the fields, force
-   measures, the study, figures.
-5. :mod:`coupling.campaign`: sweeps of scenes run on MPI ranks, the ledger, the
+4. :mod:`coupling.depthavg`: the depth-averaged tier, an engine beside the DEM.
+5. :mod:`coupling.analysis`: the shock model fed with a case's fields, force
+   measures, statistics over packings, figures.
+6. :mod:`coupling.campaign`: sweeps of scenes run on MPI ranks, the ledger, the
    campaign Dataset.
-6. :mod:`coupling.cli`: the ``wallimpact`` command.
+7. :mod:`coupling.study`: the research questions and their reports, read from
+   finished campaigns.
+8. :mod:`coupling.cli`: the ``wallimpact`` command.
 
 :mod:`shockmodel` is a standalone library beneath all of them; it imports
 nothing of :mod:`coupling`.  The layers upstream of the model (``dem`` and

@@ -49,7 +49,7 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
 
 def _model(args: argparse.Namespace) -> None:
-    from coupling.analysis.model_sweep import run
+    from coupling.study.model_sweep import run
 
     try:
         nc, png = run(args.config, args.output)
@@ -184,9 +184,9 @@ def _status(args: argparse.Namespace) -> None:
 
 
 def _study(args: argparse.Namespace) -> None:
-    from coupling.analysis.study_report import write_study
     from coupling.campaign.config import load_campaign
     from coupling.campaign.process import ensemble
+    from coupling.study.study_report import write_study
 
     given = {"--shapes": args.shapes, "--seed-fidelity": args.seed_fidelity, "--reference": args.reference}
     fidelity_only = [flag for flag, value in given.items() if value]
@@ -195,7 +195,7 @@ def _study(args: argparse.Namespace) -> None:
     if args.fidelity and not args.shapes:
         raise ValueError("--fidelity analyses the shape ladder: give --shapes")
     if args.variant:
-        from coupling.analysis.variant import write_variant
+        from coupling.study.variant import write_variant
 
         if not (args.against and args.knob):
             raise ValueError("--variant compares with a reference campaign: give --against and --knob")
@@ -210,7 +210,7 @@ def _study(args: argparse.Namespace) -> None:
     check = ensemble(load_campaign(args.check)) if args.check else None
     runout = ensemble(load_campaign(args.runout)) if args.runout else None
     if args.fidelity:
-        from coupling.analysis.fidelity_report import write_fidelity
+        from coupling.study.fidelity_report import write_fidelity
 
         shapes = ensemble(load_campaign(args.shapes))
         seed = ensemble(load_campaign(args.seed_fidelity)) if args.seed_fidelity else None
@@ -218,19 +218,19 @@ def _study(args: argparse.Namespace) -> None:
         write_fidelity(shapes, Path(args.output), seed=seed, reference=reference, study=slopes, ladder=ladder)
         return
     if args.design:
-        from coupling.analysis.runout import write_runout
+        from coupling.study.runout import write_runout
 
         write_runout(runout, slopes, Path(args.output))
         return
     if args.feeding:
-        from coupling.analysis.feeding import write_feeding
+        from coupling.study.feeding import write_feeding
 
         if slopes is None:
             raise ValueError("--feeding analyses the slope campaign: give --slopes")
         write_feeding(slopes, Path(args.output))
         return
     if args.assumptions:
-        from coupling.analysis.assumptions import write_assumptions
+        from coupling.study.assumptions import write_assumptions
 
         if slopes is None:
             raise ValueError("--assumptions analyses the slope campaign: give --slopes")
@@ -240,7 +240,7 @@ def _study(args: argparse.Namespace) -> None:
 
 
 def _design(args: argparse.Namespace) -> None:
-    from coupling.analysis.design import CASE_RANGES, check_design_inputs, design_forces, load_coefficients, recommend
+    from coupling.study.design import CASE_RANGES, check_design_inputs, design_forces, load_coefficients, recommend
 
     given = {"h": args.h, "u": args.u, "phi": args.phi, "slope": args.slope, "width": args.width}
     given |= {"m_tot": args.m_tot, "d50": args.d50, "rho_p": args.rho_p, "phi_dz": args.phi_dz}

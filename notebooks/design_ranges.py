@@ -1,13 +1,13 @@
 """Add the ranges of the DEM cases behind the shipped design fit to it, from the study's design rows.
 
-The shipped fit (``coupling/analysis/design_coefficients.json``) was made by
+The shipped fit (``coupling/study/design_coefficients.json``) was made by
 ``wallimpact study --design`` from the run-out and slope campaigns; a fit made
-now carries the ranges itself (:func:`coupling.analysis.design.fit_design`).
+now carries the ranges itself (:func:`coupling.study.design.fit_design`).
 This reads the same settings' packing means from ``docs/study/design_rows.md``
 (its ``campaign``, ``mass kg`` and ``h m`` columns, as printed: h to 1 mm) and
 each campaign's grain size and width from its scenes, computes the ranges with
-:func:`coupling.analysis.design.case_ranges` (the rule the fit uses) and
-rewrites the fit with :func:`coupling.analysis.design.write_coefficients`,
+:func:`coupling.study.design.case_ranges` (the rule the fit uses) and
+rewrites the fit with :func:`coupling.study.design.write_coefficients`,
 every fitted value unchanged.
 
 Usage: ``python notebooks/design_ranges.py``
@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from coupling.analysis.design import (
+from coupling.study.design import (
     COEFFICIENTS_FILE,
     case_ranges,
     check_fit,
@@ -32,7 +32,7 @@ FIT = ROOT / "coupling" / "analysis" / COEFFICIENTS_FILE
 
 
 def table(path: Path) -> list[dict[str, str]]:
-    """The rows of a markdown table written by :func:`coupling.analysis.study.write_table`, by column title."""
+    """The rows of a markdown table written by :func:`coupling.study.study.write_table`, by column title."""
     lines = [line for line in path.read_text().splitlines() if line.startswith("|")]
     titles = [cell.strip() for cell in lines[0].strip("|").split("|")]
     return [dict(zip(titles, (c.strip() for c in line.strip("|").split("|")), strict=True)) for line in lines[2:]]

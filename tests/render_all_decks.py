@@ -30,7 +30,7 @@ def _write(scene, folder: Path) -> None:
     """One case folder, or its refusal."""
     try:
         write_case(scene, folder / scene.case_id())
-    except Exception as err:  # noqa: BLE001 - the refusal itself is what is compared
+    except Exception as err:  # the refusal itself is what is compared
         (folder / scene.case_id()).mkdir(parents=True, exist_ok=True)
         (folder / scene.case_id() / "refused.txt").write_text(f"{type(err).__name__}: {err}\n")
 

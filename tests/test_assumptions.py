@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis.assumptions import NEUTRAL, VARIANTS, variant_jump
+from coupling.study.assumptions import NEUTRAL, VARIANTS, variant_jump
 
 
 def series(values):
@@ -68,7 +68,7 @@ def scored(errors):
 
 def decompose(monkeypatch, errors):
     """:func:`assumption_rows` on synthetic per-packing scores of one slope (no case files read)."""
-    import coupling.analysis.assumptions as assumptions
+    import coupling.study.assumptions as assumptions
 
     per_case = scored(errors)
     monkeypatch.setattr(assumptions, "members_by_slope", lambda _: {30.0: list(range(len(per_case)))})

@@ -7,7 +7,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from coupling.analysis.design import (
+from coupling.cli import main
+from coupling.study.design import (
     check_design_inputs,
     design_forces,
     fit_design,
@@ -16,7 +17,6 @@ from coupling.analysis.design import (
     recommend,
     write_coefficients,
 )
-from coupling.cli import main
 from shockmodel import solve_bore
 from shockmodel.constants import GRAVITY as G
 

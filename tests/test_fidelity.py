@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from coupling.analysis.fidelity import KNOB, fidelity_rows, rung_label
-from coupling.analysis.fidelity_report import claims_at_fidelity, write_fidelity
-from coupling.analysis.study_report import ladder_figure
 from coupling.dem.scene import scene_from_dict
+from coupling.study.fidelity import KNOB, fidelity_rows, rung_label
+from coupling.study.fidelity_report import claims_at_fidelity, write_fidelity
+from coupling.study.study_report import ladder_figure
 
 LINEAR = '"contacts.law" = ["linear"]\n"contacts.stiffness_ratio" = [0.25]\n'
 

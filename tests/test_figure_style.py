@@ -11,7 +11,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from coupling.analysis import figure_style
-from coupling.analysis.design import load_coefficients
 from coupling.analysis.figure_style import (
     footnote,
     footnote_of,
@@ -26,9 +25,10 @@ from coupling.analysis.figure_style import (
     variable_label,
 )
 from coupling.analysis.figures import Curve, history_figure
-from coupling.analysis.study import SEED_WINDOW
-from coupling.analysis.study_report import peak_residual_figure
 from coupling.dem.scene import Geometry
+from coupling.study.design import load_coefficients
+from coupling.study.study import SEED_WINDOW
+from coupling.study.study_report import peak_residual_figure
 
 
 @pytest.mark.parametrize(

@@ -95,7 +95,7 @@ def test_figures_are_written_without_pyplot_or_a_backend_choice(tmp_path):
 def test_importing_the_library_leaves_a_notebooks_backend_alone():
     code = (
         "import sys, matplotlib; matplotlib.use('svg')\n"
-        "import coupling.analysis.figures, coupling.analysis.study_report, coupling.campaign.assemble\n"
+        "import coupling.analysis.figures, coupling.study.study_report, coupling.campaign.assemble\n"
         "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
         "assert 'matplotlib.pyplot' not in sys.modules\n"
     )

@@ -8,7 +8,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Layers of ``coupling`` from the bottom up; a module may import its own layer and those below it.
-LAYERS = ["base", "dem", "fields", "depthavg", "analysis", "campaign", "cli"]
+LAYERS = ["base", "dem", "fields", "depthavg", "analysis", "campaign", "study", "cli"]
 #: The depth-averaged tier is an engine beside the DEM: of the DEM layer it may read the scene and the case folder only
 #: (it calls no LIGGGHTS, writes no deck), and of the fields layer it writes what the DEM's conversion writes.
 DEPTHAVG_FROM_DEM = {"coupling.dem.scene", "coupling.dem.casedir"}
@@ -90,4 +90,15 @@ def test_the_checker_sees_a_wrong_import(tmp_path):
     assert (2, "coupling.campaign.config") in imports(bad)
     assert LAYERS.index(layer_of("coupling.campaign.config")) > LAYERS.index(layer_of("coupling.fields.convert"))
     assert LAYERS.index(layer_of("coupling.depthavg.tier")) > LAYERS.index(layer_of("coupling.fields.convert"))
-    assert LAYERS.index(layer_of("coupling.depthavg.tier")) < LAYERS.index(layer_of("coupling.analysis.study"))
+    assert LAYERS.index(layer_of("coupling.depthavg.tier")) < LAYERS.index(layer_of("coupling.study.study"))
+    assert LAYERS.index(layer_of("coupling.campaign.process")) < LAYERS.index(layer_of("coupling.study.study"))
+    assert LAYERS.index(layer_of("coupling.study.design")) < LAYERS.index(layer_of("coupling.cli"))
+
+
+def test_the_checker_sees_an_import_of_the_study_from_below(tmp_path):
+    """The study reads finished campaigns: a campaign or an analysis module that imports it points up."""
+    bad = tmp_path / "bad.py"
+    bad.write_text("from coupling.study.study import write_table\n")
+    ((_, name),) = imports(bad)
+    for below in ("coupling.analysis.figures", "coupling.campaign.assemble"):
+        assert LAYERS.index(layer_of(name)) > LAYERS.index(layer_of(below))

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis.model_sweep import load_config
 from coupling.atomic import atomic_output, is_temporary
 from coupling.cli import main
+from coupling.study.model_sweep import load_config
 from shockmodel.constants import GRAVITY
 
 CONFIG = str(Path(__file__).resolve().parents[1] / "campaigns" / "model_slopes.toml")

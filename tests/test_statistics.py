@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from coupling.analysis.runout import runout_claims
 from coupling.analysis.statistics import (
     FAILS,
     HOLDS,
@@ -24,6 +23,7 @@ from coupling.analysis.statistics import (
     summary_interval,
     verdict,
 )
+from coupling.study.runout import runout_claims
 
 #: Synthetic draws for each coverage measurement: the binomial sd of a 95 % coverage is sqrt(.95 .05 / 4000) = 0.0034,
 #: so 4 sds (0.014) leave a correct interval a false alarm about once in 16 000 runs.

@@ -7,11 +7,11 @@ import sys
 import numpy as np
 import pytest
 
-from coupling.analysis.study import cheapest_within, combined_check, ladder_rows, slope_rows
-from coupling.analysis.study_report import write_study
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 from coupling.dem.runner import child_environment
+from coupling.study.study import cheapest_within, combined_check, ladder_rows, slope_rows
+from coupling.study.study_report import write_study
 
 from conftest import ROOT
 
@@ -100,8 +100,8 @@ def test_the_report_is_written(campaigns):
 
 
 def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaigns):
-    from coupling.analysis.feeding import write_feeding
     from coupling.fields.incoming import ANCHORS
+    from coupling.study.feeding import write_feeding
 
     tmp, _, slopes = campaigns
     report = write_feeding(slopes, tmp / "feeding")
@@ -117,7 +117,7 @@ def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaign
     for anchor in ANCHORS:
         assert f"| {anchor} |" in text
     assert (tmp / "feeding" / "feeding.png").stat().st_size > 10_000
-    from coupling.analysis.feeding import jump_rows
+    from coupling.study.feeding import jump_rows
 
     for row in jump_rows(slopes):
         assert row["packings"] == 2 and row["toe_distance"] > 0
@@ -126,7 +126,7 @@ def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaign
 
 
 def test_the_assumptions_report_feeds_each_measured_assumption_and_decomposes_the_gap(campaigns):
-    from coupling.analysis.assumptions import assumption_rows, write_assumptions
+    from coupling.study.assumptions import assumption_rows, write_assumptions
 
     tmp, _, slopes = campaigns
     rows = assumption_rows(slopes, "dead_zone")
@@ -147,8 +147,8 @@ def test_the_assumptions_report_feeds_each_measured_assumption_and_decomposes_th
 
 
 def test_the_design_report_fits_the_coefficients_of_every_case(campaigns):
-    from coupling.analysis.design import case_row, design_forces, fitted_coefficients, load_coefficients
-    from coupling.analysis.runout import write_runout
+    from coupling.study.design import case_row, design_forces, fitted_coefficients, load_coefficients
+    from coupling.study.runout import write_runout
 
     tmp, _, slopes = campaigns
     report = write_runout(None, slopes, tmp / "design")

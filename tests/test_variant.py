@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis import variant
-from coupling.analysis.study import Sample
 from coupling.dem.scene import scene_from_dict
+from coupling.study import variant
+from coupling.study.study import Sample
 
 SCENE = scene_from_dict({"release": {"mass": 5.0}})
 

@@ -158,7 +158,7 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
     Parameters
     ----------
     ds : xarray.Dataset
-        Result of :func:`coupling.analysis.model_sweep.evaluate`.
+        Result of :func:`coupling.study.model_sweep.evaluate`.
     path : str or Path
         Image file to write (format from the suffix).
 

@@ -3,7 +3,7 @@
 ``fields.nc`` (:func:`coupling.fields.convert.write_fields`), a case's
 ``model.nc`` (:mod:`coupling.campaign.process`), ``campaign.nc``
 (:mod:`coupling.campaign.assemble`) and the model sweep's ``model.nc``
-(:mod:`coupling.analysis.model_sweep`) are all written by :func:`write_netcdf`,
+(:mod:`coupling.study.model_sweep`) are all written by :func:`write_netcdf`,
 which first applies :func:`encode`:
 
 - every variable, coordinates included, must carry a ``long_name``, and every

@@ -3,7 +3,7 @@
 Reads the finished cases of ``campaigns/shape_ladder.toml`` (its Hertz-sphere
 rung), ``campaigns/seed_fidelity.toml`` (its 40 degree linear dimers, at the
 scene's 0.25 of the critical time) and ``campaigns/clump_step.toml`` (the same
-at 0.05), computes their fidelity rows (:func:`coupling.analysis.fidelity.fidelity_rows`),
+at 0.05), computes their fidelity rows (:func:`coupling.study.fidelity.fidelity_rows`),
 and writes ``docs/study/clump_step.md``: each measure at both steps with its
 packing sd, the difference, and that difference over the combined standard
 error of the two means.
@@ -17,10 +17,10 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from coupling.analysis.fidelity import fidelity_rows
 from coupling.analysis.measures import combined_standard_error
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
+from coupling.study.fidelity import fidelity_rows
 
 ROOT = Path(__file__).resolve().parents[3]
 MEASURES = [

@@ -8,11 +8,11 @@ import logging
 from pathlib import Path
 
 from coupling.analysis.ensemble import Ensemble
-from coupling.analysis.fidelity import fidelity_rows
 from coupling.analysis.measures import PEAK_WINDOW
 from coupling.analysis.statistics import UNDECIDED
-from coupling.analysis.study import kernel_rows, ladder_rows, members_by_slope, slope_rows, write_table
-from coupling.analysis.study_report import claims, ladder_figure
+from coupling.study.fidelity import fidelity_rows
+from coupling.study.study import kernel_rows, ladder_rows, members_by_slope, slope_rows, write_table
+from coupling.study.study_report import claims, ladder_figure
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +72,7 @@ def _at_slopes(ensemble: Ensemble, slopes: list[float]) -> Ensemble:
 
 
 def claims_at_fidelity(reference: Ensemble, seed: Ensemble, study: Ensemble | None = None) -> list[dict]:
-    """The seed's claims (:func:`coupling.analysis.study_report.claims`) on both DEMs at their common slopes.
+    """The seed's claims (:func:`coupling.study.study_report.claims`) on both DEMs at their common slopes.
 
     Parameters
     ----------

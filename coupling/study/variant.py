@@ -19,7 +19,7 @@ from pathlib import Path
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.statistics import difference_interval, mean_interval, resolved
-from coupling.analysis.study import Sample, collect, write_table
+from coupling.study.study import Sample, collect, write_table
 
 #: The force measures compared (DEM and model, N per metre of width), then the deposit's.
 FORCE_MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual")

@@ -1,4 +1,4 @@
-"""Figures and the Markdown report of the study (:mod:`coupling.analysis.study`)."""
+"""Figures and the Markdown report of the study (:mod:`coupling.study.study`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from coupling.analysis.design import load_coefficients
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figure_style import (
     COST_LABELS,
@@ -47,7 +46,8 @@ from coupling.analysis.statistics import (
     packings_to_decide,
     slope_trend,
 )
-from coupling.analysis.study import (
+from coupling.study.design import load_coefficients
+from coupling.study.study import (
     SEED_WINDOW,
     TOLERANCE,
     cheapest_within,
@@ -181,7 +181,7 @@ def _design_peaks(models: list, fit: dict) -> tuple[float, float]:
 
     The law is ``F = rho h w (alpha u^2 + kappa g cos(slope) h)``: both
     formulas with their fitted ``C_d(Fr)`` and ``k(Fr)``
-    (:func:`coupling.analysis.design.fitted_coefficients`) give it.  The model
+    (:func:`coupling.study.design.fitted_coefficients`) give it.  The model
     evaluates the formulas with its own ``k_hydrostatic`` and
     ``c_hydrodynamic``; both forces are proportional to their coefficient, so
     ``F_law = alpha F_hd / C_d + 2 kappa F_hs / k``.
@@ -199,12 +199,12 @@ def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None
     """Figure 5 of the seed: peak and residual force against slope, DEM and model, and the two design formulas.
 
     The formulas are drawn with the fitted coefficients (``fit``, by default
-    the package's :func:`coupling.analysis.design.load_coefficients`), fed with
+    the package's :func:`coupling.study.design.load_coefficients`), fed with
     the model's incoming flow: the fitted law (the hydrostatic and the
     hydrodynamic formula with their ``k(Fr)`` and ``C_d(Fr)``) and the
     hydrodynamic formula with the constant ``C_d``, each at its peak over
     time.  That flow is not the one the coefficients were fitted on (the
-    arriving flow at the toe, averaged over the rise: :mod:`coupling.analysis.design`),
+    arriving flow at the toe, averaged over the rise: :mod:`coupling.study.design`),
     so the law lies above the DEM peak here (1.3-2.6 times on the slope
     study); the constant ``k`` is not drawn, as fed so it gives 7-15 times the
     DEM peak.  Means over packings, bars their sd.

@@ -10,7 +10,7 @@ linear law on clumps.
 
 :func:`fidelity_rows` gives one row per rung: costs, body and sphere counts,
 the DEM force measures per unit width (with their packing spreads and the
-signed difference from the sphere rung, :func:`coupling.analysis.study.compare`
+signed difference from the sphere rung, :func:`coupling.study.study.compare`
 columns), the deposit's surface angle, the model's measured parameters and its
 scores against the rung's own DEM, each with its spread over packings.
 """
@@ -26,9 +26,9 @@ import xarray as xr
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.figures import value_text
-from coupling.analysis.study import collect, compare, model_scores, packing_means, rise_window
 from coupling.dem.scene import CLUMPS, Scene
 from coupling.records import flatten_keys
+from coupling.study.study import collect, compare, model_scores, packing_means, rise_window
 
 #: The knob's name in the ladder's table and figure.
 KNOB = "particle shape and contact law"
@@ -120,7 +120,7 @@ def _rungs(ladder: Ensemble, seed: Ensemble | None) -> dict[str, Ensemble]:
 
 
 def _per_case(member: Member, fields: xr.Dataset, model: xr.Dataset) -> dict[str, float]:
-    """What one packing of a rung measures, beyond the force measures of :func:`coupling.analysis.study.collect`
+    """What one packing of a rung measures, beyond the force measures of :func:`coupling.study.study.collect`
     (from the fields and the model run that collected)."""
     scene = member.scene
     spheres = float(fields.particle_count.isel(time=0))
@@ -150,12 +150,12 @@ def fidelity_rows(ladder: Ensemble, seed: Ensemble | None = None) -> list[dict]:
     Returns
     -------
     list of dict
-        Per rung, in ascending cost: the columns of :func:`coupling.analysis.study.compare`
+        Per rung, in ascending cost: the columns of :func:`coupling.study.study.compare`
         (``knob`` is :data:`KNOB`, ``value`` the rung's label, errors signed against the sphere
         rung), the DEM measures per unit width ``dem_<measure>`` with ``_sd``, and the
         packing means and sds of ``released_mass`` (kg), ``spheres``, ``bodies``, ``deposit_angle`` (degrees),
         ``phi_dz``, ``c_dz``, ``h_plus`` (m), ``mu_dz`` (fit) and the model's
-        :data:`coupling.analysis.study.SCORES` against the rung's own DEM, each prefixed
+        :data:`coupling.study.study.SCORES` against the rung's own DEM, each prefixed
         ``model_`` (``model_peak_common_error``, ``model_history_l2``, ...).
     """
     rungs = _rungs(ladder, seed)

@@ -3,11 +3,11 @@
 For each reading of the incoming-flow window (:data:`coupling.fields.incoming.ANCHORS`:
 upstream of the dead-zone edge, upstream of the jump's toe, from the toe
 downstream) the slope study's comparison is redone
-(:func:`coupling.analysis.study.slope_rows`): the incoming flow during the
+(:func:`coupling.study.study.slope_rows`): the incoming flow during the
 rise, the model's peak against the DEM's scored both as before (each record's
 own maximum) and on a common time base (both as 0.05 s running means on the
 DEM's force samples), the DEM's impact spike, the history L2 error, the bore
-speeds, and the seed's claims (:func:`coupling.analysis.study_report.claims`).
+speeds, and the seed's claims (:func:`coupling.study.study_report.claims`).
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figure_style import footnote, legend_below, letter_panels, scene_label, spread_note
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.statistics import CLAIM_COLUMNS
-from coupling.analysis.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows, write_table
-from coupling.analysis.study_report import claims
 from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
+from coupling.study.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows, write_table
+from coupling.study.study_report import claims
 
 COLUMNS = [
     ("slope_deg", "slope", "g"),
@@ -58,9 +58,9 @@ def feeding_rows(slopes: Ensemble) -> tuple[list[dict], list[dict]]:
     Returns
     -------
     rows : list of dict
-        :func:`coupling.analysis.study.slope_rows` for each anchor.
+        :func:`coupling.study.study.slope_rows` for each anchor.
     verdicts : list of dict
-        :func:`coupling.analysis.study_report.claims` for each anchor, with the anchor.
+        :func:`coupling.study.study_report.claims` for each anchor, with the anchor.
     """
     rows: list[dict] = []
     verdicts: list[dict] = []

@@ -1,11 +1,11 @@
 """The run-out sweep (issue 15, section 1) and the design coefficients from every DEM case (section 2).
 
-Per case (:func:`coupling.analysis.design.case_row`): the arriving flow at the
+Per case (:func:`coupling.study.design.case_row`): the arriving flow at the
 first contact and at the DEM peak, the first-spike ratio, the DEM peak, surge
 mean and residual, and the model's scores
-(:func:`coupling.analysis.study.model_scores`, the model fed as the slope
+(:func:`coupling.study.study.model_scores`, the model fed as the slope
 study feeds it); the design coefficients of every case and their fit
-(:func:`coupling.analysis.design.fit_design`).  Per setting (slope, travel distance, released mass): packing
+(:func:`coupling.study.design.fit_design`).  Per setting (slope, travel distance, released mass): packing
 means and sds.  Then the seed's two claims that depend on the flow, per travel
 distance and mass: whether agreement improves with slope (the correlation of
 the history L2 error with slope) and whether the rise is captured at every
@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.analysis.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figure_style import figure_legend, letter_panels, plain_log_ticks
 from coupling.analysis.figures import colours, new_figure, save
@@ -32,7 +31,8 @@ from coupling.analysis.statistics import (
     slope_trend,
     summary_interval,
 )
-from coupling.analysis.study import write_table
+from coupling.study.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
+from coupling.study.study import write_table
 
 #: Published ranges of the hydrodynamic coefficient quoted beside the fit: (low, high, label, citation).
 PUBLISHED_C_D = (
@@ -53,7 +53,7 @@ def runout_claims(groups: list[dict]) -> list[dict]:
     Parameters
     ----------
     groups : list of dict
-        :func:`coupling.analysis.design.group_rows` of :func:`runout_rows`.
+        :func:`coupling.study.design.group_rows` of :func:`runout_rows`.
 
     Returns
     -------
@@ -157,9 +157,9 @@ def design_figure(rows: list[dict], fit: dict, path: Path) -> Path:
     Parameters
     ----------
     rows : list of dict
-        Case rows (:func:`coupling.analysis.design.case_row`).
+        Case rows (:func:`coupling.study.design.case_row`).
     fit : dict
-        :func:`coupling.analysis.design.fit_design`.
+        :func:`coupling.study.design.fit_design`.
     path : Path
         The figure file.
 

@@ -26,7 +26,7 @@ parameters was filled is reported.
 Measured values are clipped to the generalised jump's accepted ranges
 (``beta1 >= 1``: a ratio a rounding below 1 is a plug).
 
-**Scores.**  Per packing, as in :func:`coupling.analysis.study.slope_rows`:
+**Scores.**  Per packing, as in :func:`coupling.study.study.slope_rows`:
 the peak error of each record's own maximum, the peak error on a common time
 base (both as 0.05 s running means on the DEM's force samples: the main
 score), the history L2 error and the ratio of the model's rise rate to the
@@ -70,7 +70,8 @@ from coupling.analysis.statistics import (
     ratio_interval,
     resolved,
 )
-from coupling.analysis.study import (
+from coupling.fields.incoming import incoming_flow, jump_measures
+from coupling.study.study import (
     SCORES,
     SEED_WINDOW,
     mean_sd,
@@ -80,7 +81,6 @@ from coupling.analysis.study import (
     rise_window,
     write_table,
 )
-from coupling.fields.incoming import incoming_flow, jump_measures
 from shockmodel import PHI_MAX
 from shockmodel.jump import COEFFICIENT_MAX, K2_MIN, LENGTH_MAX
 
@@ -208,7 +208,7 @@ def decomposition_rows(slope: float, anchor: str, per_case: list[dict[str, dict]
     anchor : str
         The window's anchor.
     per_case : list of dict
-        Per packing, variant to its :func:`coupling.analysis.study.model_scores` with ``filled_frames`` and
+        Per packing, variant to its :func:`coupling.study.study.model_scores` with ``filled_frames`` and
         ``rise_frames``.
 
     Returns
@@ -497,7 +497,7 @@ def write_assumptions(slopes: Ensemble, directory: Path, anchors: tuple[str, ...
     parts = [
         "# Which assumption costs how much of the peak gap\n\n",
         f"Campaign `{slopes.name}` ({len(slopes.members)} cases), 15 d50 window.  Means and sds over packings; "
-        "the decomposition rule is in `coupling/analysis/assumptions.py`.\n\n",
+        "the decomposition rule is in `coupling/study/assumptions.py`.\n\n",
     ]
     first: list[dict] = []
     for anchor in anchors:

@@ -50,9 +50,9 @@ from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.measures import first_contact, force_measures, on_force_samples
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.statistics import sd_interval
-from coupling.analysis.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from coupling.fields.incoming import incoming_flow
 from coupling.records import limit_text
+from coupling.study.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from shockmodel import hydrodynamic_force, hydrostatic_force, solve_bore, wall_force_history
 from shockmodel.constants import GRAVITY
 
@@ -380,7 +380,7 @@ def load_coefficients(path: str | Path | None = None) -> dict:
     ValueError
         The file is missing, not a fit, or a value of it is out of range (:func:`check_fit`; one line naming it).
     """
-    source = Path(path) if path is not None else resources.files("coupling.analysis") / COEFFICIENTS_FILE
+    source = Path(path) if path is not None else resources.files("coupling.study") / COEFFICIENTS_FILE
     try:
         data = json.loads(source.read_text())
     except (OSError, json.JSONDecodeError, UnicodeDecodeError) as err:
