@@ -24,6 +24,16 @@ from coupling.dem.scene import load_scene
 from coupling.records import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Fragment families no campaign uses, on the small impact scene: a rough bed, cohesion and rolling friction, a
+#: release with a velocity and no settling, a run until arrest, clumps on a rough bed, the contact dumps.
+VARIANTS = {
+    "rough_bed": {"bed": {"kind": "rough"}},
+    "cohesion": {"contacts": {"particle_wall": {"cohesion": 50.0}}},
+    "thrown": {"release": {"mass": 5.0, "settle_time": 0.0, "velocity": 2.0}},
+    "arrest": {"numerics": {"end": "arrest"}},
+    "clumps_rough": {"particles": {"shape": "dimer"}, "bed": {"kind": "rough"}},
+    "stress": {"outputs": {"stress": True, "dump_interval": 0.01}},
+}
 
 
 def _write(scene, folder: Path) -> None:
@@ -50,6 +60,10 @@ def render_all(output: Path) -> int:
             count += 1
     for path in sorted((ROOT / "campaigns" / "scenes").glob("*.toml")) + sorted((ROOT / "tests/scenes").glob("*.toml")):
         _write(load_scene(path), output / f"scene_{path.stem}")
+        count += 1
+    small = load_scene(ROOT / "campaigns" / "scenes" / "impact_small.toml")
+    for name, changes in VARIANTS.items():
+        _write(small.replace(**changes), output / f"variant_{name}")
         count += 1
     return count
 
