@@ -336,22 +336,15 @@ def _walls(scene: Scene, names: list[str]) -> Fragment:
     )
 
 
-def fragments(scene: Scene) -> list[Fragment]:
-    """The deck of a scene as the ordered list of fragments it needs."""
-    g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
-    c = scene.contacts
-    dt = scene.timestep()
+def _domain(scene: Scene) -> list[Fragment]:
+    """The simulation box, atom style, types, time step and gravity along the chute."""
+    g, p, n = scene.geometry, scene.particles, scene.numerics
     alpha = math.radians(g.slope_deg)
     rough = scene.bed.kind == "rough"
-    nx, ny, grain = scene.bed_grid()
+    grain = scene.bed_grid()[2]
     clumps = p.shape != "sphere"
-    mesh_list = meshes(scene)
-    seed_list = seeds(scene, p.classes + 2)
-    margin = p.d_max
-    contacts = (c.particle_particle, c.particle_bed, c.particle_wall)
     types = atom_types(scene)
-    linear = c.law == "linear"
-
+    margin = p.d_max
     domain = {
         "x0": number(-margin),
         "x1": number(g.chute_length + margin),
@@ -360,56 +353,46 @@ def fragments(scene: Scene) -> list[Fragment]:
         "z0": number(-(grain if rough else margin)),
         "z1": number(g.wall_height),
     }
-    out = [
-        Fragment(
-            "base.j2",
-            {
-                "atom_style": word("sphere" if clumps else "granular"),
-                "atom_sort": DeckText(" sort 0 0" if clumps else ""),
-                "y_boundary": word("p" if g.lateral == "periodic" else "f"),
-                "processors": [word("*") if k == 0 else integer(k) for k in n.processors],
-                "domain": domain,
-                "n_types": integer(types.count),
-                "flow_types": [integer(t) for t in sorted(set(types.classes))],
-                "skin": number(n.skin * p.d_max * scene.member_share()),
-                "timestep": number(dt),
-                "gravity": number(GRAVITY),
-                "gravity_x": number(math.sin(alpha)),
-                "gravity_z": number(-math.cos(alpha)),
-            },
-        ),
-    ]
-    n_types = integer(types.count)
-    if linear:
-        out.append(
-            Fragment(
-                "materials_linear.j2",
-                {"n_types": n_types, "friction": _pair_matrix(scene, "friction"), **_linear_matrices(scene)},
-            )
-        )
-    else:
-        if (
-            min(m.youngs_modulus for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall))
-            < SOFT_LIMIT
-        ):
-            out.append(Fragment("soft_particles.j2", {}))
-        out.append(
-            Fragment(
-                "materials.j2",
-                {
-                    "youngs": [
-                        number(m.youngs_modulus)
-                        for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)
-                    ],
-                    "poisson": [
-                        number(m.poisson_ratio)
-                        for m in (scene.materials.particle, scene.materials.bed, scene.materials.wall)
-                    ],
-                    "restitution": _pair_matrix(scene, "restitution"),
-                    "friction": _pair_matrix(scene, "friction"),
-                },
-            )
-        )
+    context = {
+        "atom_style": word("sphere" if clumps else "granular"),
+        "atom_sort": DeckText(" sort 0 0" if clumps else ""),
+        "y_boundary": word("p" if g.lateral == "periodic" else "f"),
+        "processors": [word("*") if k == 0 else integer(k) for k in n.processors],
+        "domain": domain,
+        "n_types": integer(types.count),
+        "flow_types": [integer(t) for t in sorted(set(types.classes))],
+        "skin": number(n.skin * p.d_max * scene.member_share()),
+        "timestep": number(scene.timestep()),
+        "gravity": number(GRAVITY),
+        "gravity_x": number(math.sin(alpha)),
+        "gravity_z": number(-math.cos(alpha)),
+    }
+    return [Fragment("base.j2", context)]
+
+
+def _materials(scene: Scene) -> list[Fragment]:
+    """The material properties: per type-pair stiffness and damping (linear), or moduli and restitution (Hertz)."""
+    n_types = integer(atom_types(scene).count)
+    if scene.contacts.law == "linear":
+        context = {"n_types": n_types, "friction": _pair_matrix(scene, "friction"), **_linear_matrices(scene)}
+        return [Fragment("materials_linear.j2", context)]
+    bodies = (scene.materials.particle, scene.materials.bed, scene.materials.wall)
+    out = [Fragment("soft_particles.j2", {})] if min(m.youngs_modulus for m in bodies) < SOFT_LIMIT else []
+    context = {
+        "youngs": [number(m.youngs_modulus) for m in bodies],
+        "poisson": [number(m.poisson_ratio) for m in bodies],
+        "restitution": _pair_matrix(scene, "restitution"),
+        "friction": _pair_matrix(scene, "friction"),
+    }
+    return [*out, Fragment("materials.j2", context)]
+
+
+def _contacts(scene: Scene) -> list[Fragment]:
+    """Rolling friction and cohesion where any contact has them, then the pair style."""
+    c = scene.contacts
+    contacts = (c.particle_particle, c.particle_bed, c.particle_wall)
+    n_types = integer(atom_types(scene).count)
+    out = []
     if any(k.rolling_friction > 0 for k in contacts):
         out.append(
             Fragment("contact_rolling.j2", {"n_types": n_types, "rolling": _pair_matrix(scene, "rolling_friction")})
@@ -419,92 +402,85 @@ def fragments(scene: Scene) -> list[Fragment]:
     out.append(
         Fragment("contact_model.j2", {"contact_model": _contact_model(scene), "settings": _model_settings(scene)})
     )
-    if rough:
-        out.append(
-            Fragment(
-                "bed_rough.j2",
-                {
-                    "rough": {
-                        "dx": number(g.chute_length / nx),
-                        "dy": number(g.width / ny),
-                        "dz": number(grain),
-                        "length": number(g.chute_length),
-                        "width": number(g.width),
-                        "z_low": number(-0.25 * grain),
-                        "z_high": number(0.25 * grain),
-                        "diameter": number(grain),
-                        "density": number(p.density),
-                        "type": integer(types.grain),
-                    }
-                },
-            )
-        )
+    return out
+
+
+def _rough_bed(scene: Scene) -> list[Fragment]:
+    """The frozen grains of a rough bed, on a lattice jittered in height (none on a smooth bed)."""
+    if scene.bed.kind != "rough":
+        return []
+    g = scene.geometry
+    nx, ny, grain = scene.bed_grid()
+    rough = {
+        "dx": number(g.chute_length / nx),
+        "dy": number(g.width / ny),
+        "dz": number(grain),
+        "length": number(g.chute_length),
+        "width": number(g.width),
+        "z_low": number(-0.25 * grain),
+        "z_high": number(0.25 * grain),
+        "diameter": number(grain),
+        "density": number(scene.particles.density),
+        "type": integer(atom_types(scene).grain),
+    }
+    return [Fragment("bed_rough.j2", {"rough": rough})]
+
+
+def _geometry(scene: Scene) -> list[Fragment]:
+    """The bed and the walls: a rough bed's grains, the meshes, their wall fix, and the gate's own plane."""
+    r = scene.release
+    types = atom_types(scene)
+    mesh_list = meshes(scene)
+    described = [
+        {"id": word(m.name), "style": word(m.style), "file": DeckText(m.file), "type": integer(m.material_type)}
+        for m in mesh_list
+    ]
+    out = _rough_bed(scene)
     out.append(
-        Fragment(
-            "meshes.j2",
-            {
-                "bed_type": integer(types.bed),
-                "wall_type": integer(types.wall),
-                "meshes": [
-                    {
-                        "id": word(m.name),
-                        "style": word(m.style),
-                        "file": DeckText(m.file),
-                        "type": integer(m.material_type),
-                    }
-                    for m in mesh_list
-                ],
-            },
-        )
+        Fragment("meshes.j2", {"bed_type": integer(types.bed), "wall_type": integer(types.wall), "meshes": described})
     )
     out.append(_walls(scene, [m.name for m in mesh_list]))
     if r.settle_time > 0 and r.gate == "own":
-        out.append(
-            Fragment(
-                "gate_plane.j2",
-                {
-                    "contact_model": _contact_model(scene),
-                    "wall_type": integer(types.wall),
-                    "x_gate": number(r.start + r.length),
-                    "settings": _model_settings(scene),
-                },
-            )
-        )
+        context = {
+            "contact_model": _contact_model(scene),
+            "wall_type": integer(types.wall),
+            "x_gate": number(r.start + r.length),
+            "settings": _model_settings(scene),
+        }
+        out.append(Fragment("gate_plane.j2", context))
+    return out
+
+
+def _particles(scene: Scene, seed_list: list[int]) -> Fragment:
+    """The particle templates of the size classes (spheres or clumps) and their distribution."""
+    p = scene.particles
     classes = scene.diameters()
-    if clumps:
-        out.append(
-            Fragment(
-                "particles_clump.j2",
-                {
-                    "classes": _clump_classes(scene, seed_list[: len(classes)]),
-                    "density": number(p.density),
-                    "distribution_seed": integer(seed_list[-2]),
-                    "n_classes": integer(len(classes)),
-                },
-            )
-        )
-    else:
-        out.append(
-            Fragment(
-                "particles_sphere.j2",
-                {
-                    "classes": [
-                        {
-                            "id": DeckText(f"template{i + 1}"),
-                            "seed": integer(s),
-                            "type": integer(types.classes[i]),
-                            "radius": number(d / 2),
-                            "fraction": number(f),
-                        }
-                        for i, ((d, f), s) in enumerate(zip(classes, seed_list))
-                    ],
-                    "density": number(p.density),
-                    "distribution_seed": integer(seed_list[-2]),
-                    "n_classes": integer(len(classes)),
-                },
-            )
-        )
-    z_floor = 0.25 * grain + 0.5 * p.d_max if rough else 0.0
+    common = {
+        "density": number(p.density),
+        "distribution_seed": integer(seed_list[-2]),
+        "n_classes": integer(len(classes)),
+    }
+    if p.shape != "sphere":
+        return Fragment("particles_clump.j2", {"classes": _clump_classes(scene, seed_list[: len(classes)]), **common})
+    types = atom_types(scene)
+    spheres = [
+        {
+            "id": DeckText(f"template{i + 1}"),
+            "seed": integer(s),
+            "type": integer(types.classes[i]),
+            "radius": number(d / 2),
+            "fraction": number(f),
+        }
+        for i, ((d, f), s) in enumerate(zip(classes, seed_list))
+    ]
+    return Fragment("particles_sphere.j2", {"classes": spheres, **common})
+
+
+def _insertion(scene: Scene, seed_list: list[int]) -> Fragment:
+    """The release box and how much is inserted into it (at once, or in waves)."""
+    g, r, p = scene.geometry, scene.release, scene.particles
+    dt = scene.timestep()
+    z_floor = 0.25 * scene.bed_grid()[2] + 0.5 * p.d_max if scene.bed.kind == "rough" else 0.0
     if r.mass is not None:
         amount_keyword, amount = "mass_in_region", number(r.mass)
     else:  # validated: exactly one of mass and particles
@@ -516,103 +492,113 @@ def fragments(scene: Scene) -> list[Fragment]:
             "max_waves": integer(MAX_INSERTION_WAVES),
             "enough_mass": number(scene.insertion_target()),
         }
-    out.append(
-        Fragment(
-            "release_waves.j2" if waves else "release.j2",
-            {
-                **waves,
-                "box": {
-                    "x0": number(r.start),
-                    "x1": number(r.start + r.length),
-                    "y0": number(0.0),
-                    "y1": number(g.width),
-                    "z0": number(z_floor),
-                    "z1": number(z_floor + r.height),
-                },
-                "insert_seed": integer(seed_list[-1]),
-                "amount_keyword": DeckText(amount_keyword),
-                "amount": amount,
-                "integrator": word("multisphere" if clumps else "nve/sphere"),
-            },
-        )
-    )
+    box = {
+        "x0": number(r.start),
+        "x1": number(r.start + r.length),
+        "y0": number(0.0),
+        "y1": number(g.width),
+        "z0": number(z_floor),
+        "z1": number(z_floor + r.height),
+    }
+    context = {
+        **waves,
+        "box": box,
+        "insert_seed": integer(seed_list[-1]),
+        "amount_keyword": DeckText(amount_keyword),
+        "amount": amount,
+        "integrator": word("multisphere" if p.shape != "sphere" else "nve/sphere"),
+    }
+    return Fragment("release_waves.j2" if waves else "release.j2", context)
+
+
+def _release(scene: Scene) -> list[Fragment]:
+    """The particles, their insertion, the settling behind the gate and its opening, the release velocity."""
+    r = scene.release
+    seed_list = seeds(scene, scene.particles.classes + 2)
+    out = [_particles(scene, seed_list), _insertion(scene, seed_list)]
+    settle = {"settle_steps": integer(_steps(r.settle_time, scene.timestep()))}
     if r.settle_time > 0 and r.gate == "own":
-        out.append(Fragment("settle_plane.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
+        out.append(Fragment("settle_plane.j2", settle))
     elif r.settle_time > 0:
-        out.append(Fragment("settle.j2", {"settle_steps": integer(_steps(r.settle_time, dt))}))
+        out.append(Fragment("settle.j2", settle))
         out.append(_walls(scene, contact_meshes(scene)))
     if r.velocity != 0:
         out.append(Fragment("release_velocity.j2", {"release_velocity": number(r.velocity)}))
-    out.append(
-        Fragment(
-            "monitor.j2",
-            {
-                "clumps": clumps,
-                "released_mass": number(r.mass) if clumps and r.mass is not None else DeckText(""),
-                "thermo_steps": integer(_steps(o.thermo_interval, dt)),
-                "rayleigh_check": not linear,
-                "timestep_fraction_warn": number(min(1.0, 1.01 * n.timestep_fraction)),
-            },
-        )
-    )
-    out.append(
-        Fragment(
-            "output_force.j2",
-            {
-                "force_steps": integer(_steps(o.force_interval, dt)),
-                "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
-                "force_file": DeckText(CaseDirectory.FORCE),
-            },
-        )
-    )
+    return out
+
+
+def _contact_dumps(scene: Scene) -> Fragment:
+    """The per-contact dumps that the coarse-grained stress is made of."""
+    dumps = [
+        {
+            "id": DeckText(c.compute_id),
+            "style": DeckText(c.style),
+            "keywords": [DeckText(k) for k in c.keywords],
+            "file": DeckText(c.file),
+            "columns": [DeckText(label) for label in c.labels()],
+            "format": DeckText(" ".join([CONTACT_FORMAT] * len(c.kept))),
+        }
+        for c in CONTACT_DUMPS
+    ]
+    dump_steps = integer(_steps(scene.outputs.dump_interval, scene.timestep()))
+    return Fragment("output_contacts.j2", {"dump_steps": dump_steps, "contact_dumps": dumps})
+
+
+def _outputs(scene: Scene) -> list[Fragment]:
+    """The thermo monitor, the force log, the particle dump and the contact dumps."""
+    r, n, o = scene.release, scene.numerics, scene.outputs
+    dt = scene.timestep()
+    clumps = scene.particles.shape != "sphere"
+    monitor = {
+        "clumps": clumps,
+        "released_mass": number(r.mass) if clumps and r.mass is not None else DeckText(""),
+        "thermo_steps": integer(_steps(o.thermo_interval, dt)),
+        "rayleigh_check": scene.contacts.law != "linear",
+        "timestep_fraction_warn": number(min(1.0, 1.01 * n.timestep_fraction)),
+    }
+    force = {
+        "force_steps": integer(_steps(o.force_interval, dt)),
+        "force_columns": [DeckText(f"f_{name}[{i}]") for name in force_sources(scene) for i in (1, 2, 3)],
+        "force_file": DeckText(CaseDirectory.FORCE),
+    }
+    out = [Fragment("monitor.j2", monitor), Fragment("output_force.j2", force)]
     if o.dump_interval > 0:
-        out.append(
-            Fragment(
-                "output_dump.j2",
-                {
-                    "dump_steps": integer(_steps(o.dump_interval, dt)),
-                    "dump_file": DeckText(CaseDirectory.DUMP),
-                    "dump_columns": [DeckText(col) for col in dump_columns(scene)],
-                },
-            )
-        )
+        dump = {
+            "dump_steps": integer(_steps(o.dump_interval, dt)),
+            "dump_file": DeckText(CaseDirectory.DUMP),
+            "dump_columns": [DeckText(col) for col in dump_columns(scene)],
+        }
+        out.append(Fragment("output_dump.j2", dump))
     if o.stress:
-        out.append(
-            Fragment(
-                "output_contacts.j2",
-                {
-                    "dump_steps": integer(_steps(o.dump_interval, dt)),
-                    "contact_dumps": [
-                        {
-                            "id": DeckText(c.compute_id),
-                            "style": DeckText(c.style),
-                            "keywords": [DeckText(k) for k in c.keywords],
-                            "file": DeckText(c.file),
-                            "columns": [DeckText(label) for label in c.labels()],
-                            "format": DeckText(" ".join([CONTACT_FORMAT] * len(c.kept))),
-                        }
-                        for c in CONTACT_DUMPS
-                    ],
-                },
-            )
-        )
+        out.append(_contact_dumps(scene))
+    return out
+
+
+def _run(scene: Scene) -> list[Fragment]:
+    """The run: for the scene's duration, or in chunks until the flow arrests; then the end."""
+    n = scene.numerics
+    dt = scene.timestep()
     run_steps = _steps(n.duration, dt)
     if n.end == "time":
-        out.append(Fragment("run_time.j2", {"run_steps": integer(run_steps)}))
+        out = [Fragment("run_time.j2", {"run_steps": integer(run_steps)})]
     else:
         chunk = _steps(n.arrest_check, dt)
-        out.append(
-            Fragment(
-                "run_arrest.j2",
-                {
-                    "arrest_speed": number(n.arrest_speed),
-                    "arrest_chunk_steps": integer(chunk),
-                    "arrest_chunks": integer(math.ceil(run_steps / chunk)),
-                },
-            )
-        )
-    out.append(Fragment("end.j2", {}))
-    return out
+        context = {
+            "arrest_speed": number(n.arrest_speed),
+            "arrest_chunk_steps": integer(chunk),
+            "arrest_chunks": integer(math.ceil(run_steps / chunk)),
+        }
+        out = [Fragment("run_arrest.j2", context)]
+    return [*out, Fragment("end.j2", {})]
+
+
+#: The fragment families of a deck, in deck order; each builds the fragments of its part of the scene.
+FAMILIES = (_domain, _materials, _contacts, _geometry, _release, _outputs, _run)
+
+
+def fragments(scene: Scene) -> list[Fragment]:
+    """The deck of a scene as the ordered list of fragments it needs (one builder per family, :data:`FAMILIES`)."""
+    return [fragment for family in FAMILIES for fragment in family(scene)]
 
 
 def force_sources(scene: Scene) -> list[str]:
