@@ -32,7 +32,7 @@ FIT = ROOT / "coupling" / "analysis" / COEFFICIENTS_FILE
 
 
 def table(path: Path) -> list[dict[str, str]]:
-    """The rows of a markdown table written by :func:`coupling.study.study.write_table`, by column title."""
+    """The rows of a markdown table written by :func:`coupling.study.report.write_table`, by column title."""
     lines = [line for line in path.read_text().splitlines() if line.startswith("|")]
     titles = [cell.strip() for cell in lines[0].strip("|").split("|")]
     return [dict(zip(titles, (c.strip() for c in line.strip("|").split("|")), strict=True)) for line in lines[2:]]

@@ -71,6 +71,7 @@ from coupling.analysis.statistics import (
     resolved,
 )
 from coupling.fields.incoming import incoming_flow, jump_measures
+from coupling.study.report import Report
 from coupling.study.study import (
     SCORES,
     SEED_WINDOW,
@@ -79,7 +80,6 @@ from coupling.study.study import (
     model_scores,
     packing_means,
     rise_window,
-    write_table,
 )
 from shockmodel import PHI_MAX
 from shockmodel.jump import COEFFICIENT_MAX, K2_MIN, LENGTH_MAX
@@ -491,31 +491,27 @@ def write_assumptions(slopes: Ensemble, directory: Path, anchors: tuple[str, ...
     ValueError
         The campaign has no finished case.
     """
-    if not slopes.members:
-        raise ValueError(f"campaign {slopes.name}: no finished case to analyse (run it first)")
-    directory.mkdir(parents=True, exist_ok=True)
-    parts = [
+    report = Report.start(
+        directory,
+        "assumptions",
         "# Which assumption costs how much of the peak gap\n\n",
         f"Campaign `{slopes.name}` ({len(slopes.members)} cases), 15 d50 window.  Means and sds over packings; "
         "the decomposition rule is in `coupling/study/assumptions.py`.\n\n",
-    ]
+        ensembles=[slopes],
+    )
     first: list[dict] = []
     for anchor in anchors:
         rows = assumption_rows(slopes, anchor)
         first = first or rows
-        parts += [
-            f"\n## Window anchor `{anchor}`\n\n",
-            write_table(rows, SCORE_COLUMNS, directory / f"assumptions_{anchor}.md"),
-        ]
+        report.text(f"\n## Window anchor `{anchor}`\n\n")
+        report.table(rows, SCORE_COLUMNS, f"assumptions_{anchor}")
     measured: list[dict] = []
     for anchor in anchors:
         rows = measurement_rows(slopes, anchor)
         measured = measured or rows
-        parts += [
-            f"\n## The measured assumptions (window anchor `{anchor}`)\n\n",
-            write_table(rows, MEASUREMENT_COLUMNS, directory / f"assumptions_measured_{anchor}.md"),
-        ]
-    assumptions_figure(first, measured, directory / "assumptions.png")
-    report = directory / "assumptions.md"
-    report.write_text("".join(parts) + "\n![assumptions](assumptions.png)\n")
-    return report
+        report.text(f"\n## The measured assumptions (window anchor `{anchor}`)\n\n")
+        report.table(rows, MEASUREMENT_COLUMNS, f"assumptions_measured_{anchor}")
+    figure = report.path("assumptions.png")
+    assumptions_figure(first, measured, figure)
+    report.figures([figure])
+    return report.finish()

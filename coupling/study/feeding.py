@@ -21,7 +21,8 @@ from coupling.analysis.figure_style import footnote, legend_below, letter_panels
 from coupling.analysis.figures import colours, new_figure, save
 from coupling.analysis.statistics import CLAIM_COLUMNS
 from coupling.fields.incoming import ANCHORS, incoming_flow, jump_measures, jump_toe
-from coupling.study.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows, write_table
+from coupling.study.report import Report
+from coupling.study.study import SEED_WINDOW, members_by_slope, packing_means, rise_window, slope_rows
 from coupling.study.study_report import claims
 
 COLUMNS = [
@@ -218,26 +219,20 @@ def write_feeding(slopes: Ensemble, directory: Path) -> Path:
     ValueError
         The campaign has no finished case.
     """
-    if not slopes.members:
-        raise ValueError(f"campaign {slopes.name}: no finished case to analyse (run it first)")
-    directory.mkdir(parents=True, exist_ok=True)
-    rows, verdicts = feeding_rows(slopes)
-    parts = [
+    report = Report.start(
+        directory,
+        "feeding",
         "# How the model is fed and scored: the window's anchor, a common time base, the bore speed\n\n",
-        f"Campaign `{slopes.name}` ({len(slopes.members)} cases).  Rows: packing means; sd over packings.\n\n",
-        write_table(rows, COLUMNS, directory / "feeding_rows.md"),
-        "\nThe seed's claims under each reading of the window:\n\n",
-        write_table(
-            verdicts,
-            [("anchor", "anchor", ""), *CLAIM_COLUMNS],
-            directory / "feeding_claims.md",
-        ),
-    ]
-    parts += [
-        "\nThe DEM's jump at the peak of its 0.05 s running-mean force (means and sds over packings):\n\n",
-        write_table(jump_rows(slopes), JUMP_COLUMNS, directory / "feeding_jump.md"),
-    ]
-    feeding_figure(rows, directory / "feeding.png")
-    report = directory / "feeding.md"
-    report.write_text("".join(parts) + "\n![feeding](feeding.png)\n")
-    return report
+        ensembles=[slopes],
+    )
+    rows, verdicts = feeding_rows(slopes)
+    report.text(f"Campaign `{slopes.name}` ({len(slopes.members)} cases).  Rows: packing means; sd over packings.\n\n")
+    report.table(rows, COLUMNS, "feeding_rows")
+    report.text("\nThe seed's claims under each reading of the window:\n\n")
+    report.table(verdicts, [("anchor", "anchor", ""), *CLAIM_COLUMNS], "feeding_claims")
+    report.text("\nThe DEM's jump at the peak of its 0.05 s running-mean force (means and sds over packings):\n\n")
+    report.table(jump_rows(slopes), JUMP_COLUMNS, "feeding_jump")
+    figure = report.path("feeding.png")
+    feeding_figure(rows, figure)
+    report.figures([figure])
+    return report.finish()

@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-import json
-import logging
 from pathlib import Path
 
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.measures import PEAK_WINDOW
 from coupling.analysis.statistics import UNDECIDED
 from coupling.study.fidelity import fidelity_rows
-from coupling.study.study import kernel_rows, ladder_rows, members_by_slope, slope_rows, write_table
+from coupling.study.report import Report
+from coupling.study.study import kernel_rows, ladder_rows, members_by_slope, slope_rows
 from coupling.study.study_report import claims, ladder_figure
-
-log = logging.getLogger(__name__)
 
 #: The columns of ``fidelity.md``: (row key, header, format).
 COLUMNS = [
@@ -149,34 +146,29 @@ def write_fidelity(
     Path
         The report, ``fidelity.md``.
     """
-    for given in (shapes, seed, reference, study, ladder):
-        if given is not None and not given.members:
-            raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
-    directory.mkdir(parents=True, exist_ok=True)
+    report = Report.start(directory, "fidelity", ensembles=[shapes, seed, reference, study, ladder])
     rows = fidelity_rows(shapes, seed)
     base = next(m.scene for m in shapes.members if not m.values)
-    parts = [
+    report.text(
         "# The fidelity ladder: particle shape and contact law\n\n",
         f"Campaign `{shapes.name}`"
         + (f" and the {base.geometry.slope_deg:g} degree cases of `{seed.name}`" if seed is not None else "")
         + f": {base.geometry.slope_deg:g} degrees, forces per unit width; means over packings, sd over "
         "packings; differences against the sphere rung, resolved where their 95 % Welch interval excludes zero.\n\n",
-        write_table(rows, COLUMNS, directory / "fidelity_rows.md"),
-    ]
+    )
+    report.table(rows, COLUMNS, "fidelity_rows")
     figure_rows = rows
     kernel: list[dict] = []
     if ladder is not None:
         figure_rows = ladder_rows(ladder) + rows
         kernel = kernel_rows(ladder)
-    ladder_figure(figure_rows, kernel, directory / "ladder_error_cost.png")
-    parts.append("\n![ladder](ladder_error_cost.png)\n")
+    figure = report.path("ladder_error_cost.png")
+    ladder_figure(figure_rows, kernel, figure)
+    report.figures([figure], alt="ladder")
     verdicts: list[dict] = []
     if seed is not None and reference is not None:
         verdicts = claims_at_fidelity(reference, seed, study)
-        parts.append(f"\n## The seed's claims at seed fidelity (`{seed.name}` against `{reference.name}`)\n\n")
-        parts.append(write_table(verdicts, CLAIM_COLUMNS, directory / "fidelity_claims.md"))
-    report = directory / "fidelity.md"
-    report.write_text("".join(parts))
-    (directory / "fidelity.json").write_text(json.dumps({"rows": rows, "claims": verdicts}, indent=1, default=str))
-    log.info("wrote %s", report)
-    return report
+        report.text(f"\n## The seed's claims at seed fidelity (`{seed.name}` against `{reference.name}`)\n\n")
+        report.table(verdicts, CLAIM_COLUMNS, "fidelity_claims")
+    report.json("fidelity", {"rows": rows, "claims": verdicts})
+    return report.finish()

@@ -32,7 +32,7 @@ from coupling.analysis.statistics import (
     summary_interval,
 )
 from coupling.study.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
-from coupling.study.study import write_table
+from coupling.study.report import Report
 
 #: Published ranges of the hydrodynamic coefficient quoted beside the fit: (low, high, label, citation).
 PUBLISHED_C_D = (
@@ -225,26 +225,29 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
     given = [e for e in (runout, slopes) if e is not None and e.members]
     if not given:
         raise ValueError("the design study needs a finished campaign: --runout or --slopes")
-    directory.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     for ensemble in given:
         rows += [case_row(member, ensemble) for member in ensemble.members]
     groups = group_rows(rows)
     if runout is not None and runout.members:
         mine = [g for g in groups if g["campaign"] == runout.name]
-        parts = [
+        sweep = Report.start(
+            directory,
+            "runout",
             "# The run-out sweep: how developed the flow is when it reaches the wall\n\n",
             f"Campaign `{runout.name}` ({len(runout.members)} cases), the slope study's setting.  Arriving flow: "
             "15 d50 upstream of the jump's toe.  Means and sds over packings.\n\n",
-            write_table(mine, RUNOUT_COLUMNS, directory / "runout_rows.md"),
-            "\nThe seed's flow-dependent claims per travel distance and released mass:\n\n",
-            write_table(runout_claims(mine), CLAIM_COLUMNS, directory / "runout_claims.md"),
-        ]
-        (directory / "runout.md").write_text("".join(parts))
+        )
+        sweep.table(mine, RUNOUT_COLUMNS, "runout_rows")
+        sweep.text("\nThe seed's flow-dependent claims per travel distance and released mass:\n\n")
+        sweep.table(runout_claims(mine), CLAIM_COLUMNS, "runout_claims")
+        sweep.finish()
     fit = fit_design(rows)
-    write_coefficients(fit, directory / "design_coefficients.json")
-    design_figure(rows, fit, directory / "design.png")
-    text = [
+    report = Report.start(directory, "design")
+    write_coefficients(fit, report.path("design_coefficients.json"))
+    figure = report.path("design.png")
+    design_figure(rows, fit, figure)
+    report.text(
         "# Design coefficients from the DEM\n\n",
         f"Cases: {fit['cases']} from {', '.join(fit['campaigns'])}.  Arriving flow: {fit['arriving_flow']}; peak: "
         f"{fit['peak']}.\n\n",
@@ -253,11 +256,11 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
         f"(sd; 95 % {100 * fit['relative_scatter_low']:.0f}-{100 * fit['relative_scatter_high']:.0f} %); "
         f"fitted on Fr {fit['froude_range'][0]:.2f}-{fit['froude_range'][1]:.2f}.  So C_d(Fr) = alpha + "
         "kappa / Fr^2 and k(Fr) = 2 (alpha Fr^2 + kappa).\n\n",
-        write_table(groups, DESIGN_COLUMNS, directory / "design_rows.md"),
+    )
+    report.table(groups, DESIGN_COLUMNS, "design_rows")
+    report.text(
         "\nPublished ranges quoted in the figure:\n\n",
         *(f"- C_d {lo:g}-{hi:g}: {citation}\n" for lo, hi, _, citation in PUBLISHED_C_D),
-        "\n![design](design.png)\n",
-    ]
-    report = directory / "design.md"
-    report.write_text("".join(text))
-    return report
+    )
+    report.figures([figure])
+    return report.finish()

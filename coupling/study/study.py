@@ -22,7 +22,6 @@ import json
 import math
 import statistics
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -470,19 +469,3 @@ def rise_rates(times: xr.DataArray, values: xr.DataArray, start: float, end: flo
     if inside.sum() < 3:
         return float("nan")
     return float(np.polyfit(t[inside], np.asarray(values)[inside], 1)[0])
-
-
-def write_table(rows: list[dict], columns: list[tuple[str, str, str]], path: Path) -> str:
-    """A Markdown table of ``rows``: columns are (key, header, format)."""
-    lines = ["| " + " | ".join(h for _, h, _ in columns) + " |", "|" + "---|" * len(columns)]
-    for row in rows:
-        cells = []
-        for key, _, fmt in columns:
-            value = row.get(key, "")
-            cells.append(
-                format(value, fmt) if isinstance(value, int | float) and not isinstance(value, bool) else str(value)
-            )
-        lines.append("| " + " | ".join(cells) + " |")
-    text = "\n".join(lines) + "\n"
-    path.write_text(text)
-    return text

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-import logging
 import math
 from pathlib import Path
 
@@ -47,6 +45,7 @@ from coupling.analysis.statistics import (
     slope_trend,
 )
 from coupling.study.design import load_coefficients
+from coupling.study.report import Column, Report
 from coupling.study.study import (
     SEED_WINDOW,
     TOLERANCE,
@@ -58,10 +57,7 @@ from coupling.study.study import (
     rise_rates,
     rise_window,
     slope_rows,
-    write_table,
 )
-
-log = logging.getLogger(__name__)
 
 
 def _mean_curve(t, runs, colour, label, width=1.2) -> Curve:
@@ -326,165 +322,169 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     return out
 
 
+#: The ladder's table (``ladder.md``): each rung's errors against its knob's finest rung.
+LADDER_COLUMNS = [
+    ("knob", "knob", ""),
+    ("value", "value", "g"),
+    ("packings", "packings", "d"),
+    ("core_s", "core-s", ".1f"),
+    ("dem_wall_s", "wall s", ".1f"),
+    ("peak_error", "peak error", "+.3f"),
+    ("peak_spread", "peak sd", ".3f"),
+    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+    ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
+    ("peak_running_mean_resolved", "resolved", ""),
+    ("model_peak_running_mean_error", "model peak error", "+.3f"),
+    ("surge_mean_error", "surge-mean error", "+.3f"),
+    ("impulse_error", "impulse error", "+.3f"),
+    ("residual_error", "residual error", "+.3f"),
+    ("residual_spread", "residual sd", ".3f"),
+    ("history_l2", "history L2", ".3f"),
+    ("history_l2_packing_noise", "L2 between packings", ".3f"),
+]
+#: The coarse-graining width's table (``kernel.md``).
+KERNEL_COLUMNS = [
+    ("value", "width (d50)", "g"),
+    ("core_s", "conversion s", ".2f"),
+    ("model_peak_error", "model peak error", "+.3f"),
+    ("model_peak_spread", "model peak sd", ".3f"),
+    ("model_residual_error", "model residual error", "+.3f"),
+]
+#: The combined cheap setting's table (``combined.md``).
+COMBINED_COLUMNS = [
+    ("value", "setting", ""),
+    ("packings", "packings", "d"),
+    ("core_s", "core-s", ".0f"),
+    ("peak_error", "peak error", "+.3f"),
+    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
+    ("peak_running_mean_spread", "sd", ".3f"),
+    ("model_peak_running_mean_error", "model peak error", "+.3f"),
+    ("surge_mean_error", "surge-mean error", "+.3f"),
+    ("impulse_error", "impulse error", "+.3f"),
+    ("residual_error", "residual error", "+.3f"),
+    ("history_l2", "history L2", ".3f"),
+    ("history_l2_packing_noise", "L2 between packings", ".3f"),
+]
+#: The slope study's table (``slopes.md``): the model against the DEM at each slope.
+SLOPE_COLUMNS = [
+    ("slope_deg", "slope", "g"),
+    ("packings", "packings", "d"),
+    ("dem_peak", "DEM peak N", ".0f"),
+    ("dem_peak_sd", "sd", ".0f"),
+    ("model_peak", "model peak N", ".0f"),
+    ("peak_error", "peak error", "+.2f"),
+    ("dem_residual", "DEM residual N", ".0f"),
+    ("model_residual", "model residual N", ".0f"),
+    ("residual_error", "residual error", "+.2f"),
+    ("history_l2", "history L2", ".2f"),
+    ("history_l2_sd", "sd", ".2f"),
+    ("dem_runup_max", "DEM max run-up m", ".3f"),
+    ("model_h2_max", "model max h2 m", ".3f"),
+]
+#: The model's parameters measured on the DEM (``parameters.md``).
+PARAMETER_COLUMNS = [
+    ("slope_deg", "slope", "g"),
+    ("phi_dz", "phi_dz", ".3f"),
+    ("phi_dz_sd", "sd", ".3f"),
+    ("c_dz", "c_dz", ".3f"),
+    ("c_dz_sd", "sd", ".3f"),
+    ("h_plus", "h_plus m", ".3f"),
+    ("h_plus_sd", "sd", ".3f"),
+    ("mu_dz", "mu_dz (fit)", ".3f"),
+    ("mu_dz_sd", "sd", ".3f"),
+]
+
+
+def _ladder_section(report: Report, ladder: Ensemble) -> None:
+    """The accuracy ladder: its table, the kernel's, the cheapest rung of each knob, its figure, ``ladder.json``."""
+    rows = ladder_rows(ladder)
+    kernel = kernel_rows(ladder)
+    figure = report.path("ladder_error_cost.png")
+    ladder_figure(rows, kernel, figure)
+    choice = cheapest_within(rows)
+    report.text("## Accuracy against cost (ladder, forces per unit width)\n")
+    report.table(rows, LADDER_COLUMNS, "ladder")
+    report.text("\nCoarse-graining width (conversion only; errors of the model fed with each):\n\n")
+    report.table(kernel, KERNEL_COLUMNS, "kernel")
+    report.text(
+        f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
+        "model fed by it) is within 5 % of its finest rung's: "
+        + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
+        + "\n"
+    )
+    report.figures([figure], alt="ladder")
+    report.json("ladder", {"rows": rows, "kernel": kernel})
+
+
+def _check_section(report: Report, check: Ensemble) -> None:
+    """The combined cheap setting against all the finest rungs at once."""
+    report.text(
+        "\nThe combined cheap setting against all the finest rungs at once (40 degrees, forces per unit width):\n\n"
+    )
+    report.table(combined_check(check), COMBINED_COLUMNS, "combined")
+
+
+def _window_pivot(rows: list[dict]) -> tuple[list[dict], list[Column]]:
+    """The history L2 error by slope (rows) and averaging window (columns), and the columns of its table."""
+    pivot = []
+    for slope in sorted({r["slope_deg"] for r in rows}):
+        pivot.append(
+            {"slope": slope} | {str(r["window_d50"]): r["history_l2"] for r in rows if r["slope_deg"] == slope}
+        )
+    keys = [k for k in pivot[0] if k != "slope"]
+    return pivot, [("slope", "slope", "g")] + [(k, k if k == "section" else f"{k} d50", ".2f") for k in keys]
+
+
+def _slopes_section(report: Report, slopes: Ensemble) -> None:
+    """The slope study: the model against the DEM, its measured parameters, the window sensitivity, the seed's
+    claims, figures 4-6 and ``slopes.json``."""
+    rows, series = slope_rows(slopes)
+    figures = slope_figures(series, rows, report.directory)
+    report.text("\n## Model against DEM across slopes (means over packings, sd in brackets)\n")
+    main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
+    report.table(main, SLOPE_COLUMNS, "slopes")
+    report.text(
+        "\nModel parameters measured on each packing's DEM (mean, sd over packings); mu_dz is a fit to "
+        "the DEM residual force:\n\n"
+    )
+    report.table(main, PARAMETER_COLUMNS, "parameters")
+    report.text("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
+    report.table(*_window_pivot(rows), "windows")
+    checked = claims(rows, series)
+    report.text("\n## The seed's claims\n\n")
+    report.table(checked, CLAIM_COLUMNS, "claims")
+    report.figures(figures)
+    report.json("slopes", {"rows": rows, "claims": checked})
+
+
 def write_study(
     ladder: Ensemble | None, slopes: Ensemble | None, directory: Path, check: Ensemble | None = None
 ) -> Path:
-    """Run the analyses, write the figures, the tables and ``study.md``; return the report's path."""
-    for given in (ladder, slopes, check):
-        if given is not None and not given.members:
-            raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
-    directory.mkdir(parents=True, exist_ok=True)
-    parts = ["# Study: the shock model against the DEM, and what accuracy costs\n"]
+    """Run the analyses, write the figures, the tables and ``study.md``; return the report's path.
+
+    Parameters
+    ----------
+    ladder, slopes, check : Ensemble or None
+        The accuracy ladder, the slope study and the combined cheap setting (``ladder_check``); each section is
+        written for the campaigns given.
+    directory : Path
+        Where the report is written.
+
+    Raises
+    ------
+    ValueError
+        A campaign given has no finished case (before anything is written).
+    """
+    report = Report.start(
+        directory,
+        "study",
+        "# Study: the shock model against the DEM, and what accuracy costs\n",
+        ensembles=[ladder, slopes, check],
+    )
     if ladder is not None:
-        rows = ladder_rows(ladder)
-        kernel = kernel_rows(ladder)
-        ladder_figure(rows, kernel, directory / "ladder_error_cost.png")
-        choice = cheapest_within(rows)
-        parts.append("## Accuracy against cost (ladder, forces per unit width)\n")
-        parts.append(
-            write_table(
-                rows,
-                [
-                    ("knob", "knob", ""),
-                    ("value", "value", "g"),
-                    ("packings", "packings", "d"),
-                    ("core_s", "core-s", ".1f"),
-                    ("dem_wall_s", "wall s", ".1f"),
-                    ("peak_error", "peak error", "+.3f"),
-                    ("peak_spread", "peak sd", ".3f"),
-                    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
-                    ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
-                    ("peak_running_mean_resolved", "resolved", ""),
-                    ("model_peak_running_mean_error", "model peak error", "+.3f"),
-                    ("surge_mean_error", "surge-mean error", "+.3f"),
-                    ("impulse_error", "impulse error", "+.3f"),
-                    ("residual_error", "residual error", "+.3f"),
-                    ("residual_spread", "residual sd", ".3f"),
-                    ("history_l2", "history L2", ".3f"),
-                    ("history_l2_packing_noise", "L2 between packings", ".3f"),
-                ],
-                directory / "ladder.md",
-            )
-        )
-        parts.append("\nCoarse-graining width (conversion only; errors of the model fed with each):\n\n")
-        parts.append(
-            write_table(
-                kernel,
-                [
-                    ("value", "width (d50)", "g"),
-                    ("core_s", "conversion s", ".2f"),
-                    ("model_peak_error", "model peak error", "+.3f"),
-                    ("model_peak_spread", "model peak sd", ".3f"),
-                    ("model_residual_error", "model residual error", "+.3f"),
-                ],
-                directory / "kernel.md",
-            )
-        )
-        parts.append(
-            f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
-            "model fed by it) is within 5 % of its finest rung's: "
-            + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
-            + "\n\n![ladder](ladder_error_cost.png)\n"
-        )
-        (directory / "ladder.json").write_text(json.dumps({"rows": rows, "kernel": kernel}, indent=1, default=str))
+        _ladder_section(report, ladder)
     if check is not None:
-        rows = combined_check(check)
-        parts.append(
-            "\nThe combined cheap setting against all the finest rungs at once (40 degrees, forces per unit width):\n\n"
-        )
-        parts.append(
-            write_table(
-                rows,
-                [
-                    ("value", "setting", ""),
-                    ("packings", "packings", "d"),
-                    ("core_s", "core-s", ".0f"),
-                    ("peak_error", "peak error", "+.3f"),
-                    ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
-                    ("peak_running_mean_spread", "sd", ".3f"),
-                    ("model_peak_running_mean_error", "model peak error", "+.3f"),
-                    ("surge_mean_error", "surge-mean error", "+.3f"),
-                    ("impulse_error", "impulse error", "+.3f"),
-                    ("residual_error", "residual error", "+.3f"),
-                    ("history_l2", "history L2", ".3f"),
-                    ("history_l2_packing_noise", "L2 between packings", ".3f"),
-                ],
-                directory / "combined.md",
-            )
-        )
+        _check_section(report, check)
     if slopes is not None:
-        rows, series = slope_rows(slopes)
-        figures = slope_figures(series, rows, directory)
-        parts.append("\n## Model against DEM across slopes (means over packings, sd in brackets)\n")
-        main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
-        parts.append(
-            write_table(
-                main,
-                [
-                    ("slope_deg", "slope", "g"),
-                    ("packings", "packings", "d"),
-                    ("dem_peak", "DEM peak N", ".0f"),
-                    ("dem_peak_sd", "sd", ".0f"),
-                    ("model_peak", "model peak N", ".0f"),
-                    ("peak_error", "peak error", "+.2f"),
-                    ("dem_residual", "DEM residual N", ".0f"),
-                    ("model_residual", "model residual N", ".0f"),
-                    ("residual_error", "residual error", "+.2f"),
-                    ("history_l2", "history L2", ".2f"),
-                    ("history_l2_sd", "sd", ".2f"),
-                    ("dem_runup_max", "DEM max run-up m", ".3f"),
-                    ("model_h2_max", "model max h2 m", ".3f"),
-                ],
-                directory / "slopes.md",
-            )
-        )
-        parts.append(
-            "\nModel parameters measured on each packing's DEM (mean, sd over packings); mu_dz is a fit to "
-            "the DEM residual force:\n\n"
-        )
-        parts.append(
-            write_table(
-                main,
-                [
-                    ("slope_deg", "slope", "g"),
-                    ("phi_dz", "phi_dz", ".3f"),
-                    ("phi_dz_sd", "sd", ".3f"),
-                    ("c_dz", "c_dz", ".3f"),
-                    ("c_dz_sd", "sd", ".3f"),
-                    ("h_plus", "h_plus m", ".3f"),
-                    ("h_plus_sd", "sd", ".3f"),
-                    ("mu_dz", "mu_dz (fit)", ".3f"),
-                    ("mu_dz_sd", "sd", ".3f"),
-                ],
-                directory / "parameters.md",
-            )
-        )
-        parts.append("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
-        pivot = []
-        for slope in sorted({r["slope_deg"] for r in rows}):
-            pivot.append(
-                {"slope": slope} | {str(r["window_d50"]): r["history_l2"] for r in rows if r["slope_deg"] == slope}
-            )
-        keys = [k for k in pivot[0] if k != "slope"]
-        parts.append(
-            write_table(
-                pivot,
-                [("slope", "slope", "g")] + [(k, k if k == "section" else f"{k} d50", ".2f") for k in keys],
-                directory / "windows.md",
-            )
-        )
-        checked = claims(rows, series)
-        parts.append("\n## The seed's claims\n\n")
-        parts.append(
-            write_table(
-                checked,
-                CLAIM_COLUMNS,
-                directory / "claims.md",
-            )
-        )
-        parts.append("\n" + "\n".join(f"![{p.stem}]({p.name})" for p in figures) + "\n")
-        (directory / "slopes.json").write_text(json.dumps({"rows": rows, "claims": checked}, indent=1, default=str))
-    report = directory / "study.md"
-    report.write_text("".join(parts))
-    log.info("wrote %s", report)
-    return report
+        _slopes_section(report, slopes)
+    return report.finish()

@@ -19,7 +19,8 @@ from pathlib import Path
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.statistics import difference_interval, mean_interval, resolved
-from coupling.study.study import Sample, collect, write_table
+from coupling.study.report import Report
+from coupling.study.study import Sample, collect
 
 #: The force measures compared (DEM and model, N per metre of width), then the deposit's.
 FORCE_MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual")
@@ -142,11 +143,9 @@ def write_variant(reference: Ensemble, variant: Ensemble, knob: str, output: Pat
         The rows.
     """
     rows = variant_rows(reference, variant, knob)
-    output.mkdir(parents=True, exist_ok=True)
+    report = Report.start(output, variant.name)
     counts = sorted({(r["reference_packings"], r["variant_packings"]) for r in rows})
     moved = sorted({f"{r['setting']}: {r['measure']}" for r in rows if r["moved"] == "yes"})
-    path = output / f"{variant.name}.md"
-    table = write_table(rows, COLUMNS, path)
     head = [
         f"# {variant.name} against {reference.name}: what `{knob}` moves",
         "",
@@ -159,5 +158,7 @@ def write_variant(reference: Ensemble, variant: Ensemble, knob: str, output: Pat
         f"Moved beyond the packing spread: {'; '.join(moved) if moved else 'none'}.",
         "",
     ]
-    path.write_text("\n".join(head) + "\n" + table)
+    report.text("\n".join(head) + "\n")
+    report.table(rows, COLUMNS)
+    report.finish()
     return rows
