@@ -18,6 +18,7 @@ import logging
 import math
 import time
 import warnings
+from collections.abc import Hashable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -310,29 +311,31 @@ def case_to_convert(case_dir: str | Path) -> CaseDirectory:
     return case
 
 
-def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr.Dataset:
-    """Depth-averaged fields, impact diagnostics and wall force of a finished case.
+@dataclass(frozen=True)
+class _Finished:
+    """What the conversion reads of a finished case, once checked: its folder, scene, deck and run records, log."""
 
-    Parameters
-    ----------
-    case_dir : str or Path
-        A case directory whose run succeeded (``run.json`` says so).
-    settings : Conversion, optional
-        Kernel, widths and windows; defaults of :class:`Conversion`.
+    case: CaseDirectory
+    scene: Scene
+    record: dict
+    run: dict
+    thermo: dict
 
-    Returns
-    -------
-    xarray.Dataset
-        CF attributes on every variable; the resolved scene, the settings, the
-        kernel and its width, and the LIGGGHTS version in the attributes.
+    @property
+    def stressed(self) -> bool:
+        """Whether the case dumps its contacts (``outputs.stress``)."""
+        return bool(self.record.get("contact_columns"))
+
+
+def _finished_case(case_dir: str | Path, settings: Conversion) -> _Finished:
+    """The case of ``case_dir``, checked to be a successful run that dumps what the conversion needs.
 
     Raises
     ------
     ValueError
-        The run did not succeed, or the dump lacks what the conversion needs.
+        One line naming the case and what is wrong, before any frame is read.
     """
     case = case_to_convert(case_dir)
-    settings = settings or Conversion()
     try:
         scene = verified_scene(case.path)
     except ValueError as err:
@@ -348,20 +351,23 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     thermo = thermo_series(case / case.LOG)
     if not thermo["time"]:
         raise ValueError(f"{case / case.LOG}: no progress lines after the release: not the log of a finished run")
-    d50 = scene.d50
-    g = scene.geometry
-    kernel_width = settings.kernel_width(scene)
+    finished = _Finished(case, scene, record, run, thermo)
+    if finished.stressed and "vz" not in record["dump_columns"]:
+        raise ValueError(f"{case_dir}: the kinetic stress needs the dump's vz: add 'velocity' to outputs.fields")
+    return finished
+
+
+def _convert_frames(done: _Finished, settings: Conversion) -> tuple[dict[str, list], float, float]:
+    """Every dumped frame's fields (and stress) and scalars, by name and frame; the seconds of all and of the stress.
+
+    Logs its progress every :data:`PROGRESS_INTERVAL` seconds.
+    """
+    case, scene, record = done.case, done.scene, done.record
     grid = settings.grid(scene)
     dt = record["timestep"]
-    cos_a = math.cos(math.radians(g.slope_deg))
-
-    stressed = bool(record.get("contact_columns"))  # outputs.stress: the contact dumps
-    if stressed and "vz" not in record["dump_columns"]:
-        raise ValueError(f"{case_dir}: the kinetic stress needs the dump's vz: add 'velocity' to outputs.fields")
-    steps = dump_frame_steps(scene, run.get("arrested_step"))  # what deck.json and run.json say was written
-    contact_frames = iter_contact_frames(case.path, steps) if stressed else iter(())
+    steps = dump_frame_steps(scene, done.run.get("arrested_step"))  # what deck.json and run.json say was written
+    contact_frames = iter_contact_frames(case.path, steps) if done.stressed else iter(())
     stress_seconds = 0.0
-
     work = Workspace()  # scratch memory for every frame
     started = time.perf_counter()
     last_line = started
@@ -369,7 +375,7 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     for index, frame in enumerate(iter_frames(case / case.DUMP, record["dump_columns"], steps=steps)):
         p = _particle_arrays(frame, scene, f"{case / case.DUMP}: frame {index}")
         f, scalars = _frame_fields(p, scene, grid, settings, work)
-        if stressed:
+        if done.stressed:
             contacts = next(contact_frames)  # of the same step: each dump holds exactly the frames of steps
             tick = time.perf_counter()
             contact, kinetic = _frame_stress(p, *contact_segments(contacts), scene, grid, settings, work)
@@ -393,8 +399,13 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
     next(contact_frames, None)  # a contact dump with frames beyond the particle dump's is refused by its reader
     elapsed = time.perf_counter() - started
     log.info("%s: %d frames converted in %.2f s", case.path, len(frames_out["time"]), elapsed)
+    return frames_out, elapsed, stress_seconds
 
-    tx = ("time", "x")
+
+def _stacked_fields(frames_out: dict[str, list], scene: Scene, stressed: bool) -> dict[str, xr.DataArray]:
+    """The frames stacked along time: the fields on (time, x) with the Froude number (and the stress and earth
+    pressure coefficient), and the scalars on time."""
+    cos_a = math.cos(math.radians(scene.geometry.slope_deg))
     stack = {variable: np.array(frames_out[name]) for name, variable in FIELD_VARIABLES.items()}
     h = stack["thickness"]
     stack["froude"] = np.divide(
@@ -405,42 +416,89 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
         stack["earth_pressure_coefficient"] = earth_pressure_coefficient(
             stack["sigma_xx"], stack["sigma_zz"], stack["mass_per_area"]
         )
-    data = {name: xr.DataArray(values, dims=tx, attrs=attrs_of(name)) for name, values in stack.items()}
+    data = {name: xr.DataArray(values, dims=("time", "x"), attrs=attrs_of(name)) for name, values in stack.items()}
     for name in frames_out["scalars"][0]:
         values = np.array([s[name] for s in frames_out["scalars"]])
         data[name] = xr.DataArray(values, dims="time", attrs=attrs_of(name))
     data["particle_count"] = data["particle_count"].astype(np.int64).assign_attrs(attrs_of("particle_count"))
+    return data
+
+
+def _fields_attrs(done: _Finished, settings: Conversion, elapsed: float, stress_seconds: float) -> dict:
+    """The fields file's global attributes: the case, its scene and the settings, the kernel, the costs."""
+    run, scene = done.run, done.scene
     attrs = {
-        "case_id": record["case_id"],
+        "case_id": done.record["case_id"],
         "scene": json.dumps(scene.to_dict(), sort_keys=True),
         "conversion": json.dumps(settings.to_dict(), sort_keys=True),
         "kernel": settings.kernel,
-        "kernel_width_m": kernel_width,
+        "kernel_width_m": settings.kernel_width(scene),
         "kernel_width_d50": settings.width,
-        "cell_length_m": float(grid.widths[0]),
-        "d50_m": d50,
+        "cell_length_m": float(settings.grid(scene).widths[0]),
+        "d50_m": scene.d50,
         "liggghts_version": run["liggghts_version"],
         "dem_wall_time_s": run["wall_time"],
         "dem_cpu_time_s": run["cpu_time"],
         "conversion_time_s": elapsed,
     }
-    if stressed:
+    if done.stressed:
         attrs["stress_time_s"] = stress_seconds  # of conversion_time_s: the contact and kinetic stress
-    coords = {
-        "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
-        "x": xr.DataArray(grid.centres, dims="x", attrs=attrs_of("x")),
-    }
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
-    variables = {name: array.variable for name, array in ds.data_vars.items()}
-    variables["toe_position"] = jump_toe(ds).variable
+    return attrs
+
+
+def _flow_diagnostics(ds: xr.Dataset, settings: Conversion, stressed: bool) -> dict[Hashable, xr.Variable]:
+    """What is read off the fields: the jump's toe and measures, the dead zone's k2, the incoming flow (the
+    conversion's window and a single section)."""
+    variables: dict[Hashable, xr.Variable] = {"toe_position": jump_toe(ds).variable}
     variables |= {name: array.variable for name, array in jump_measures(ds).data_vars.items()}
     if stressed:
         variables["k2"] = dead_zone_pressure_coefficient(ds).variable
     for window, suffix in ((settings.window, ""), (None, "_section")):
         upstream = incoming_flow(ds, window, settings.anchor)
         variables |= {f"{name}{suffix}": array.variable for name, array in upstream.data_vars.items()}
-    force = _force_series(case, record, dt)
+    return variables
+
+
+def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr.Dataset:
+    """Depth-averaged fields, impact diagnostics and wall force of a finished case.
+
+    The stages: check the case (:func:`_finished_case`), convert its frames (:func:`_convert_frames`), stack them
+    (:func:`_stacked_fields`), read the flow off the fields (:func:`_flow_diagnostics`), add the force log and the
+    kinetic energy.
+
+    Parameters
+    ----------
+    case_dir : str or Path
+        A case directory whose run succeeded (``run.json`` says so).
+    settings : Conversion, optional
+        Kernel, widths and windows; defaults of :class:`Conversion`.
+
+    Returns
+    -------
+    xarray.Dataset
+        CF attributes on every variable; the resolved scene, the settings, the
+        kernel and its width, and the LIGGGHTS version in the attributes.
+
+    Raises
+    ------
+    ValueError
+        The run did not succeed, or the dump lacks what the conversion needs.
+    """
+    settings = settings or Conversion()
+    done = _finished_case(case_dir, settings)
+    frames_out, elapsed, stress_seconds = _convert_frames(done, settings)
+    coords = {
+        "time": xr.DataArray(np.array(frames_out["time"]), dims="time", attrs=attrs_of("time")),
+        "x": xr.DataArray(settings.grid(done.scene).centres, dims="x", attrs=attrs_of("x")),
+    }
+    attrs = _fields_attrs(done, settings, elapsed, stress_seconds)
+    data = _stacked_fields(frames_out, done.scene, done.stressed)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)  # incoming_flow reads d50_m and cell_length_m
+    variables = {name: array.variable for name, array in ds.data_vars.items()}
+    variables |= _flow_diagnostics(ds, settings, done.stressed)
+    force = _force_series(done.case, done.record, done.record["timestep"])
     variables |= {name: array.variable for name, array in force.data_vars.items()}
+    thermo = done.thermo
     variables["kinetic_energy"] = xr.Variable("thermo_time", thermo["kinetic_energy"], attrs_of("kinetic_energy"))
     axes = {name: ds[name].variable for name in ("time", "x")} | {
         "force_time": force.force_time.variable,
