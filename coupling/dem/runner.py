@@ -161,6 +161,83 @@ def _tail(text: str, lines: int = 30) -> str:
     return "\n".join(text.splitlines()[-lines:])
 
 
+def _runnable_case(case_dir: str | Path, ranks: int, timeout: float | None) -> tuple[CaseDirectory, dict]:
+    """The case directory, checked before anything is run or removed: a deck that its scene renders, ranks the scene
+    can use, a positive timeout; and its deck record.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        One line naming the case or the argument.
+    """
+    case = CaseDirectory(case_dir)
+    if not case.exists(case.DECK) or not case.is_case():
+        raise FileNotFoundError(f"{case_dir} holds no deck and deck record: write the case first (wallimpact deck)")
+    if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
+        raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
+    try:
+        scene = verified_scene(case.path)
+    except ValueError as err:
+        raise ValueError(f"{case_dir}: {err}: write the case again (wallimpact deck --force)") from None
+    scene.check_ranks(ranks)
+    return case, case.record()
+
+
+def _watch(
+    proc: subprocess.Popen,
+    case: CaseDirectory,
+    received: list[int],
+    start: float,
+    timeout: float | None,
+    progress: Callable[[float], None] | None,
+    poll_interval: float,
+) -> tuple[int, resource.struct_rusage, bool]:
+    """Wait for LIGGGHTS: kill it at the timeout, end it when the runner is asked to stop, report its progress.
+
+    Returns its wait status, its resource usage and whether it timed out.
+    """
+    timed_out = False
+    try:
+        while True:
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if timeout is not None and time.monotonic() - start > timeout:
+                timed_out = True
+                os.killpg(proc.pid, signal.SIGKILL)
+                pid, status, usage = os.wait4(proc.pid, 0)
+                break
+            if received:  # the runner was asked to stop: end LIGGGHTS first
+                status, usage = _end(proc.pid, TERM_GRACE)
+                break
+            if progress is not None:
+                progress(latest_simulated_time(case / case.SCREEN))  # line-buffered; the log is not
+            time.sleep(poll_interval)
+    except BaseException:  # the caller's progress hook failed: no LIGGGHTS is left running
+        _end(proc.pid, TERM_GRACE)
+        raise
+    return status, usage, timed_out
+
+
+def _diagnosed(
+    case: CaseDirectory, record: dict, returncode: int, timed_out: bool, timeout: float | None, interrupted: int
+) -> tuple[str, str, dict, str, str]:
+    """What the run's log and screen say: its state, the reason, the facts read, the texts (log and screen, and
+    the screen's alone).  A run that LIGGGHTS calls a success fails when it released less (or more) than the
+    release asks, or when the runner was interrupted."""
+    screen_text = _read(case / case.SCREEN)
+    text = _read(case / case.LOG) + "\n" + screen_text
+    state, reason, facts = diagnose(text, returncode, timed_out, timeout, record["counts_particles"])
+    if state == "success":
+        release = case.scene().release
+        state, reason = _check_insertion(release.mass, facts.get("released_mass"), "release.mass", "kg")
+        if state == "success":
+            state, reason = _check_insertion(release.particles, facts.get("released"), "release.particles", "")
+    if interrupted:
+        state, reason = "failure", f"interrupted by {signal.Signals(interrupted).name}"
+    return state, reason, facts, text, screen_text
+
+
 def run_case(
     case_dir: str | Path,
     *,
@@ -172,6 +249,9 @@ def run_case(
     poll_interval: float = 0.5,
 ) -> RunResult:
     """Run a case directory with LIGGGHTS and record the outcome in ``run.json``.
+
+    The stages: check the case (:func:`_runnable_case`), start LIGGGHTS and wait for it (:func:`_watch`), read
+    what it says (:func:`_diagnosed`), record the result.
 
     Parameters
     ----------
@@ -194,21 +274,10 @@ def run_case(
     RunResult
         Also written to ``case_dir/run.json``.
     """
-    case = CaseDirectory(case_dir)
-    if not case.exists(case.DECK) or not case.is_case():
-        raise FileNotFoundError(f"{case_dir} holds no deck and deck record: write the case first (wallimpact deck)")
-    if timeout is not None and not (math.isfinite(timeout) and timeout > 0):
-        raise ValueError(f"timeout must be a positive number of seconds; got {timeout!r}")
-    try:
-        scene = verified_scene(case.path)
-    except ValueError as err:
-        raise ValueError(f"{case_dir}: {err}: write the case again (wallimpact deck --force)") from None
-    scene.check_ranks(ranks)
-    record = case.record()
+    case, record = _runnable_case(case_dir, ranks, timeout)
     cmd = command(ranks, liggghts=liggghts, mpirun=mpirun)
     case.clear_products()  # the outputs of an earlier run (named files only)
     start = time.monotonic()
-    timed_out = False
     with open(case.inside(case.SCREEN), "wb") as screen, _signals_caught() as received:
         try:
             proc = subprocess.Popen(
@@ -225,39 +294,12 @@ def run_case(
             return _finish(
                 case, RunResult("failure", f"cannot start LIGGGHTS: {err}", 0.0, 0.0, ranks, "", None, command=cmd)
             )
-        try:
-            while True:
-                pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
-                if pid:
-                    break
-                if timeout is not None and time.monotonic() - start > timeout:
-                    timed_out = True
-                    os.killpg(proc.pid, signal.SIGKILL)
-                    pid, status, usage = os.wait4(proc.pid, 0)
-                    break
-                if received:  # the runner was asked to stop: end LIGGGHTS first
-                    status, usage = _end(proc.pid, TERM_GRACE)
-                    break
-                if progress is not None:
-                    progress(latest_simulated_time(case / case.SCREEN))  # line-buffered; the log is not
-                time.sleep(poll_interval)
-        except BaseException:  # the caller's progress hook failed: no LIGGGHTS is left running
-            _end(proc.pid, TERM_GRACE)
-            raise
+        status, usage, timed_out = _watch(proc, case, received, start, timeout, progress, poll_interval)
         interrupted = received[0] if received else 0  # also when the signal reached LIGGGHTS first
     proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.monotonic() - start
     case.clear_products(tuple(case.forced_restarts()))  # LIGGGHTS told to stop wrote one: the run is not resumed
-    screen_text = _read(case / case.SCREEN)
-    text = _read(case / case.LOG) + "\n" + screen_text
-    state, reason, facts = diagnose(text, proc.returncode, timed_out, timeout, record["counts_particles"])
-    if state == "success":
-        release = case.scene().release
-        state, reason = _check_insertion(release.mass, facts.get("released_mass"), "release.mass", "kg")
-        if state == "success":
-            state, reason = _check_insertion(release.particles, facts.get("released"), "release.particles", "")
-    if interrupted:
-        state, reason = "failure", f"interrupted by {signal.Signals(interrupted).name}"
+    state, reason, facts, text, screen_text = _diagnosed(case, record, proc.returncode, timed_out, timeout, interrupted)
     result = RunResult(
         status=state,
         reason=reason,
