@@ -22,10 +22,10 @@ from coupling.analysis.statistics import difference_interval, mean_interval, res
 from coupling.study.report import Report
 from coupling.study.study import Sample, collect
 
-#: The force measures compared (DEM and model, N per metre of width), then the deposit's.
+#: The force measures compared (DEM and model, N per metre of width); the deposit's (final run-up and surface
+#: angle) are read by :func:`_per_packing`.
 FORCE_MEASURES = ("peak", "peak_running_mean", "surge_mean", "impulse", "residual")
 MODEL_MEASURES = ("peak_running_mean", "residual")
-DEPOSIT_MEASURES = ("final_runup", "deposit_angle")
 LABELS = {
     "peak": "DEM peak (N/m)",
     "peak_running_mean": "DEM 0.05 s peak (N/m)",
