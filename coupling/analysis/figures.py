@@ -152,41 +152,6 @@ def measure_errorbars(ax, x, mean: Callable[[str], Any], sd: Callable[[str], Any
         )
 
 
-def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
-    """Wall force against time per slope, and peak and residual force against slope.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        Result of :func:`coupling.study.model_sweep.evaluate`.
-    path : str or Path
-        Image file to write (format from the suffix).
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
-    fig, (ax_t, ax_s) = new_figure((11, 4.6), 1, 2)
-    for colour, slope in zip(colours("viridis_r", ds.slope_deg.values), ds.slope_deg.values):
-        one = ds.sel(slope_deg=slope)
-        ax_t.plot(one.time, one.force_wall, color=colour, label=setting_text("slope_deg", slope))
-    ax_t.set(xlabel="time since arrival (s)", ylabel=variable_label("force_wall", model=True))
-    ax_t.set_title("shock model: wall force")
-    ax_t.legend(fontsize="small")
-    ax_s.plot(ds.slope_deg, ds.force_peak, "o-", label="model: peak")
-    ax_s.plot(ds.slope_deg, ds.force_residual, "s-", label="model: residual")
-    k = float(ds.k_hydrostatic) if "k_hydrostatic" in ds else 1.0
-    c_d = float(ds.c_hydrodynamic) if "c_hydrodynamic" in ds else 1.0
-    ax_s.plot(ds.slope_deg, ds.force_hydrostatic.max("time"), "--", label=f"hydrostatic ($k$ = {k:g}), peak of $h_1$")
-    ax_s.plot(ds.slope_deg, ds.force_hydrodynamic.max("time"), ":", label=f"hydrodynamic ($C_d$ = {c_d:g}), peak")
-    ax_s.set(xlabel=scene_label("slope_deg"), ylabel="force (N)")
-    ax_s.set_title("peak and residual force")
-    legend_below(ax_s)
-    letter_panels((ax_t, ax_s))
-    return save(fig, path, dpi=120)
-
-
 def value_text(value: Any) -> str:
     """A swept value as a label: numbers in ``g`` format, anything else (a shape, a law, a flag) as it is."""
     return f"{value:g}" if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else str(value)
