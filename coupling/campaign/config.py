@@ -167,6 +167,45 @@ def _apply(base: dict, point: tuple[tuple[str, object], ...], valid: dict, path:
     return data, changed
 
 
+def _case(
+    base_scene: Scene,
+    applied: tuple[dict, set[str]],
+    point: tuple[tuple[str, object], ...],
+    packing: int,
+    settings: CampaignSettings,
+    conversion: Conversion,
+    path: Path,
+) -> Case:
+    """One case of a sweep: the base scene with the point's values (``applied``: the scene's data and the sections
+    changed, by :func:`_apply`) and the packing's seed, validated for the conversion and the ranks.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file and the case.
+    """
+    data, changed = applied
+    if settings.packings > 1:
+        if data["numerics"].get("engine") == "depth_averaged":
+            raise ConfigError(
+                "campaign.packings must be 1 with a depth-averaged case (numerics.engine = "
+                "'depth_averaged' is deterministic: it has no packing)"
+            )
+        data["numerics"] = {**data["numerics"], "seed": packing}
+        changed.add("numerics")
+    try:
+        scene = scene_with(base_scene, data, changed)
+        conversion.check_scene(scene)
+        try:
+            scene.check_ranks(settings.ranks_per_case)
+        except ValueError as err:
+            raise ConfigError(f"campaign.ranks_per_case = {settings.ranks_per_case}: {err}") from None
+    except ConfigError as err:
+        where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
+        raise ConfigError(f"{path}: case {where}: {err}") from None
+    return Case(scene, dict(point), packing)
+
+
 def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Campaign:
     """Read, validate and expand a campaign file.
 
@@ -222,26 +261,7 @@ def load_campaign(path: str | Path, *, output: str | Path | None = None) -> Camp
         cases, seen = [], set()
         for point in points:
             for packing in range(1, settings.packings + 1):
-                data, changed = _apply(base, point, valid, path)
-                if settings.packings > 1:
-                    if data["numerics"].get("engine") == "depth_averaged":
-                        raise ConfigError(
-                            "campaign.packings must be 1 with a depth-averaged case (numerics.engine = "
-                            "'depth_averaged' is deterministic: it has no packing)"
-                        )
-                    data["numerics"] = {**data["numerics"], "seed": packing}
-                    changed.add("numerics")
-                try:
-                    scene = scene_with(base_scene, data, changed)
-                    conversion.check_scene(scene)
-                    try:
-                        scene.check_ranks(settings.ranks_per_case)
-                    except ValueError as err:
-                        raise ConfigError(f"campaign.ranks_per_case = {settings.ranks_per_case}: {err}") from None
-                except ConfigError as err:
-                    where = ", ".join(f"{k} = {v!r}" for k, v in point) or "the base scene"
-                    raise ConfigError(f"{path}: case {where}: {err}") from None
-                case = Case(scene, dict(point), packing)
+                case = _case(base_scene, _apply(base, point, valid, path), point, packing, settings, conversion, path)
                 if ladder and case.case_id in seen:  # a rung at the base value is the base case
                     continue
                 seen.add(case.case_id)
