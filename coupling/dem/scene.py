@@ -731,12 +731,23 @@ def _check_engine(scene: Scene) -> None:
 
 
 def _check_consistency(scene: Scene) -> None:
-    """Cross-field rules; one-line errors naming the field."""
+    """Cross-field rules; one-line errors naming the field (checked in this order: the release, the ranks' split,
+    the contact law, the intervals and steps, the sizes, the outputs)."""
     _check_engine(scene)
     if scene.numerics.engine == "depth_averaged":
         _check_depth_averaged(scene)
         return
-    g, r, p, n, o = scene.geometry, scene.release, scene.particles, scene.numerics, scene.outputs
+    _check_release(scene)
+    _check_processors(scene)
+    _check_law(scene)
+    _check_steps(scene)
+    _check_sizes(scene)
+    _check_outputs(scene)
+
+
+def _check_release(scene: Scene) -> None:
+    """The particle sizes, the release box and what it must hold; one-line errors naming the field."""
+    g, r, p = scene.geometry, scene.release, scene.particles
     if p.d_min > p.d_max:
         raise ConfigError(
             f"particles.d_min must not exceed particles.d_max ({limit_text(p.d_max, upper=True)} m); got {p.d_min:g}"
@@ -795,6 +806,11 @@ def _check_consistency(scene: Scene) -> None:
             f"of the release box are inserted in waves that settle behind the gate (one pass places about "
             f"{scene.one_pass_packing():.3g})"
         )
+
+
+def _check_processors(scene: Scene) -> None:
+    """How the domain may be split across ranks; one-line errors naming the field."""
+    g, p, n = scene.geometry, scene.particles, scene.numerics
     if len(n.processors) != 3:
         raise ConfigError(f"numerics.processors must have 3 entries (x, y, z); got {len(n.processors)}")
     if p.shape != "sphere" and (n.processors[0] != 1 or n.processors[2] != 1):
@@ -807,7 +823,11 @@ def _check_consistency(scene: Scene) -> None:
             f"numerics.processors must be [1, 1, 1] or [1, 0, 1] for clumps with geometry.lateral = {g.lateral!r} "
             f"(only a periodic width may be split across ranks); got {list(n.processors)}"
         )
-    _check_law(scene)
+
+
+def _check_steps(scene: Scene) -> None:
+    """The output intervals and the run's length against the time step; one-line errors naming the field."""
+    n, o = scene.numerics, scene.outputs
     if o.dump_interval > n.duration:
         raise ConfigError(
             f"outputs.dump_interval must not exceed numerics.duration ({limit_text(n.duration, upper=True)} s)"
@@ -829,6 +849,10 @@ def _check_consistency(scene: Scene) -> None:
             )
     if n.duration / dt > 1e9:
         raise ConfigError(f"numerics.duration needs {n.duration / dt:.3g} steps; at most 1e9 are allowed")
+
+
+def _check_sizes(scene: Scene) -> None:
+    """The particle and bed-grain counts against their limits; one-line errors naming the field."""
     if scene.released_count() > MAX_PARTICLES:
         raise ConfigError(
             f"release: {scene.released_count():.3g} particles are asked for; at most {MAX_PARTICLES:.0e} are allowed"
@@ -838,6 +862,11 @@ def _check_consistency(scene: Scene) -> None:
         raise ConfigError(
             f"bed.grain_diameter makes a rough bed of {nx * ny:.3g} grains; at most {MAX_BED_GRAINS:.0e} are allowed"
         )
+
+
+def _check_outputs(scene: Scene) -> None:
+    """What the dumps need: positions, and for the stress the dump, spheres and a smooth bed."""
+    p, o = scene.particles, scene.outputs
     if o.dump_interval and "position" not in o.fields:
         raise ConfigError("outputs.fields must include 'position' when particles are dumped")
     if o.stress:
