@@ -311,7 +311,11 @@ def _allow_large_dumps(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wallimpact`` with its subcommands."""
+    """The argument parser of ``wallimpact`` with its subcommands.
+
+    Long because it is a declaration, not logic: every command's arguments and help in one place, read top to
+    bottom in the order ``wallimpact --help`` lists them.
+    """
     parser = argparse.ArgumentParser(
         prog="wallimpact", description=DESCRIPTION, epilog=EXIT_STATUS, formatter_class=_HelpFormatter
     )

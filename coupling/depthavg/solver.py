@@ -199,6 +199,10 @@ def _friction(m_star: np.ndarray, impulse: np.ndarray) -> np.ndarray:
 def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
     """Integrate a batch from its initial state and record its frames and wall force.
 
+    Long because it is one explicit time loop over the batch: the state (``h``, ``m``, each run's time, frame
+    and sample counters, the wall's impulse) is updated in place each step by the flux, source and friction
+    stages and read by the frame and force records; split, each stage would take and return all of it.
+
     Parameters
     ----------
     batch : Batch

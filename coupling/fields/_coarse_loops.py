@@ -345,6 +345,10 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, slack, total,
     evaluations a root instead of 4.0 from the cell before alone).  A search that has not converged in
     100 steps gives NaN, never a height that is not a root (with the halving rule, 100 steps narrow any
     bracket to its float spacing).
+
+    Long because it is one compiled loop nest: the reach of the windows, the brackets and the safeguarded
+    Newton search share their per-cell state in registers, and a split would pass a dozen arrays between
+    compiled calls on the conversion's hottest path.
     """
     cells = total.size
     low_of = np.full(cells, np.inf)

@@ -104,6 +104,10 @@ def _wall_cluster(x, y, z, r, speed, rest_speed, wall_x, period, gap, members):
     a cell and compared with each of the cell's particles.  A union-find
     forest (the smaller tree joined under the larger) joins the touching pairs, with one node (the
     last) for the wall, which a particle touches when ``x + r >= wall_x - gap``.
+
+    Long because it is one compiled kernel whose stages (the particles at rest, the cell grid, the sort by
+    cell, the joins over the half shell) hand each other a dozen scratch arrays sized by the frame; split into
+    compiled calls they would be passed, and allocated, once per stage.
     """
     rest = np.empty(x.size, dtype=np.int64)
     count = 0
