@@ -255,6 +255,35 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
     return rows
 
 
+def _force_scores(dem_m: xr.Dataset, mod_m: xr.Dataset, common: xr.Dataset) -> dict:
+    """The DEM's and the model's force measures over packings (means, sds, the model's relative error), the
+    model's running-mean peak on the DEM's time base, and the DEM's impact spike (see :func:`slope_rows`)."""
+    row = {}
+    for name in ("peak", "residual", "surge_mean", "impulse", "peak_running_mean"):
+        d, m = dem_m[name], mod_m[name]
+        row[f"dem_{name}"], row[f"model_{name}"] = float(d.mean()), float(m.mean())
+        row[f"dem_{name}_sd"] = float(d.std(ddof=1)) if d.size > 1 else math.nan
+        row[f"model_{name}_sd"] = float(m.std(ddof=1)) if m.size > 1 else math.nan
+        row[f"{name}_error"] = float(m.mean() / d.mean() - 1)
+    c_peak = common["peak_running_mean"]
+    row["model_peak_common"] = float(c_peak.mean())
+    row["model_peak_common_sd"] = float(c_peak.std(ddof=1)) if c_peak.size > 1 else math.nan
+    row["peak_common_error"] = float(c_peak.mean() / dem_m["peak_running_mean"].mean() - 1)
+    row["dem_spike"] = float((dem_m["peak"] / dem_m["peak_running_mean"]).mean())
+    return row
+
+
+def _parameter_means(models: list[xr.Dataset]) -> dict:
+    """The model parameters measured on each packing's DEM (``phi_dz``, ``c_dz``, ``h_plus``, ``mu_dz``): mean
+    and sd over packings."""
+    fitted = [json.loads(m.attrs["model_parameters"]) for m in models]
+    row = {}
+    for name in ("phi_dz", "c_dz", "h_plus", "mu_dz"):
+        row[name] = float(np.mean([p[name] for p in fitted]))
+        row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
+    return row
+
+
 def slope_rows(
     ensemble: Ensemble, windows=(None, 5.0, 10.0, SEED_WINDOW, 20.0, 30.0), anchor: str | None = None
 ) -> tuple[list[dict], dict]:
@@ -306,25 +335,12 @@ def slope_rows(
                 "window_d50": "section" if window is None else window,
                 "packings": len(cases),
             }
-            for name in ("peak", "residual", "surge_mean", "impulse", "peak_running_mean"):
-                d, m = dem_m[name], mod_m[name]
-                row[f"dem_{name}"], row[f"model_{name}"] = float(d.mean()), float(m.mean())
-                row[f"dem_{name}_sd"] = float(d.std(ddof=1)) if d.size > 1 else math.nan
-                row[f"model_{name}_sd"] = float(m.std(ddof=1)) if m.size > 1 else math.nan
-                row[f"{name}_error"] = float(m.mean() / d.mean() - 1)
-            c_peak = common["peak_running_mean"]
-            row["model_peak_common"] = float(c_peak.mean())
-            row["model_peak_common_sd"] = float(c_peak.std(ddof=1)) if c_peak.size > 1 else math.nan
-            row["peak_common_error"] = float(c_peak.mean() / dem_m["peak_running_mean"].mean() - 1)
-            row["dem_spike"] = float((dem_m["peak"] / dem_m["peak_running_mean"]).mean())
+            row |= _force_scores(dem_m, mod_m, common)
             row["history_l2"] = float(np.mean(l2))
             row["history_l2_sd"] = float(np.std(l2, ddof=1)) if len(l2) > 1 else math.nan
             row["history_l2_n"] = int(np.isfinite(l2).sum())
             row["model_h2_max"] = float(np.mean([float(m.h2.max()) for m in models]))
-            fitted = [json.loads(m.attrs["model_parameters"]) for m in models]
-            for name in ("phi_dz", "c_dz", "h_plus", "mu_dz"):
-                row[name] = float(np.mean([p[name] for p in fitted]))
-                row[f"{name}_sd"] = float(np.std([p[name] for p in fitted], ddof=1)) if len(fitted) > 1 else math.nan
+            row |= _parameter_means(models)
             row["dem_runup_max"] = float(np.mean([float(f.runup.max()) for f in fields]))
             for name, (mean, sd) in fronts.items():
                 row[name], row[f"{name}_sd"] = mean, sd
