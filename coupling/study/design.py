@@ -551,6 +551,8 @@ def design_forces(
     with the fit's constant coefficients, and the fitted law (its ``C_d(Fr)``
     and ``k(Fr)``, :func:`fitted_coefficients`, give the same force).
 
+    Long because its twelve keywords and their documentation are: the body is 35 lines, the checks first.
+
     Parameters
     ----------
     h, u, phi : float
