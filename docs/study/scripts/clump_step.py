@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 
-from coupling.analysis.measures import combined_standard_error
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 from coupling.study.fidelity import fidelity_rows
@@ -63,7 +63,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for key, name, unit in MEASURES:
-        se = combined_standard_error(a[f"{key}_sd"], len(coarse), b[f"{key}_sd"], len(fine))
+        se = math.sqrt(a[f"{key}_sd"] ** 2 / len(coarse) + b[f"{key}_sd"] ** 2 / len(fine))  # of the difference
         diff = b[key] - a[key]
         share = f" ({100 * diff / abs(a[key]):+.1f} %)" if a[key] else ""
         lines.append(
