@@ -3,7 +3,7 @@
 Reads the finished cases of ``campaigns/shape_ladder.toml`` (its Hertz-sphere
 rung), ``campaigns/seed_fidelity.toml`` (its 40 degree linear dimers, at the
 scene's 0.25 of the critical time) and ``campaigns/clump_step.toml`` (the same
-at 0.05), computes their fidelity rows (:func:`coupling.analysis.fidelity.fidelity_rows`),
+at 0.05), computes their fidelity rows (:func:`coupling.study.fidelity.fidelity_rows`),
 and writes ``docs/study/clump_step.md``: each measure at both steps with its
 packing sd, the difference, and that difference over the combined standard
 error of the two means.
@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 
-from coupling.analysis.fidelity import fidelity_rows
-from coupling.analysis.measures import combined_standard_error
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
+from coupling.study.fidelity import fidelity_rows
 
 ROOT = Path(__file__).resolve().parents[3]
 MEASURES = [
@@ -63,7 +63,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|",
     ]
     for key, name, unit in MEASURES:
-        se = combined_standard_error(a[f"{key}_sd"], len(coarse), b[f"{key}_sd"], len(fine))
+        se = math.sqrt(a[f"{key}_sd"] ** 2 / len(coarse) + b[f"{key}_sd"] ** 2 / len(fine))  # of the difference
         diff = b[key] - a[key]
         share = f" ({100 * diff / abs(a[key]):+.1f} %)" if a[key] else ""
         lines.append(

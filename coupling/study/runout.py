@@ -1,11 +1,11 @@
 """The run-out sweep (issue 15, section 1) and the design coefficients from every DEM case (section 2).
 
-Per case (:func:`coupling.analysis.design.case_row`): the arriving flow at the
+Per case (:func:`coupling.study.design.case_row`): the arriving flow at the
 first contact and at the DEM peak, the first-spike ratio, the DEM peak, surge
 mean and residual, and the model's scores
-(:func:`coupling.analysis.study.model_scores`, the model fed as the slope
+(:func:`coupling.study.study.model_scores`, the model fed as the slope
 study feeds it); the design coefficients of every case and their fit
-(:func:`coupling.analysis.design.fit_design`).  Per setting (slope, travel distance, released mass): packing
+(:func:`coupling.study.design.fit_design`).  Per setting (slope, travel distance, released mass): packing
 means and sds.  Then the seed's two claims that depend on the flow, per travel
 distance and mass: whether agreement improves with slope (the correlation of
 the history L2 error with slope) and whether the rise is captured at every
@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.analysis.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figure_style import figure_legend, letter_panels, plain_log_ticks
 from coupling.analysis.figures import colours, new_figure, save
@@ -32,7 +31,8 @@ from coupling.analysis.statistics import (
     slope_trend,
     summary_interval,
 )
-from coupling.analysis.study import write_table
+from coupling.study.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
+from coupling.study.report import Report
 
 #: Published ranges of the hydrodynamic coefficient quoted beside the fit: (low, high, label, citation).
 PUBLISHED_C_D = (
@@ -53,7 +53,7 @@ def runout_claims(groups: list[dict]) -> list[dict]:
     Parameters
     ----------
     groups : list of dict
-        :func:`coupling.analysis.design.group_rows` of :func:`runout_rows`.
+        :func:`coupling.study.design.group_rows` of :func:`runout_rows`.
 
     Returns
     -------
@@ -157,9 +157,9 @@ def design_figure(rows: list[dict], fit: dict, path: Path) -> Path:
     Parameters
     ----------
     rows : list of dict
-        Case rows (:func:`coupling.analysis.design.case_row`).
+        Case rows (:func:`coupling.study.design.case_row`).
     fit : dict
-        :func:`coupling.analysis.design.fit_design`.
+        :func:`coupling.study.design.fit_design`.
     path : Path
         The figure file.
 
@@ -225,26 +225,29 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
     given = [e for e in (runout, slopes) if e is not None and e.members]
     if not given:
         raise ValueError("the design study needs a finished campaign: --runout or --slopes")
-    directory.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     for ensemble in given:
         rows += [case_row(member, ensemble) for member in ensemble.members]
     groups = group_rows(rows)
     if runout is not None and runout.members:
         mine = [g for g in groups if g["campaign"] == runout.name]
-        parts = [
+        sweep = Report.start(
+            directory,
+            "runout",
             "# The run-out sweep: how developed the flow is when it reaches the wall\n\n",
             f"Campaign `{runout.name}` ({len(runout.members)} cases), the slope study's setting.  Arriving flow: "
             "15 d50 upstream of the jump's toe.  Means and sds over packings.\n\n",
-            write_table(mine, RUNOUT_COLUMNS, directory / "runout_rows.md"),
-            "\nThe seed's flow-dependent claims per travel distance and released mass:\n\n",
-            write_table(runout_claims(mine), CLAIM_COLUMNS, directory / "runout_claims.md"),
-        ]
-        (directory / "runout.md").write_text("".join(parts))
+        )
+        sweep.table(mine, RUNOUT_COLUMNS, "runout_rows")
+        sweep.text("\nThe seed's flow-dependent claims per travel distance and released mass:\n\n")
+        sweep.table(runout_claims(mine), CLAIM_COLUMNS, "runout_claims")
+        sweep.finish()
     fit = fit_design(rows)
-    write_coefficients(fit, directory / "design_coefficients.json")
-    design_figure(rows, fit, directory / "design.png")
-    text = [
+    report = Report.start(directory, "design")
+    write_coefficients(fit, report.path("design_coefficients.json"))
+    figure = report.path("design.png")
+    design_figure(rows, fit, figure)
+    report.text(
         "# Design coefficients from the DEM\n\n",
         f"Cases: {fit['cases']} from {', '.join(fit['campaigns'])}.  Arriving flow: {fit['arriving_flow']}; peak: "
         f"{fit['peak']}.\n\n",
@@ -253,11 +256,11 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
         f"(sd; 95 % {100 * fit['relative_scatter_low']:.0f}-{100 * fit['relative_scatter_high']:.0f} %); "
         f"fitted on Fr {fit['froude_range'][0]:.2f}-{fit['froude_range'][1]:.2f}.  So C_d(Fr) = alpha + "
         "kappa / Fr^2 and k(Fr) = 2 (alpha Fr^2 + kappa).\n\n",
-        write_table(groups, DESIGN_COLUMNS, directory / "design_rows.md"),
+    )
+    report.table(groups, DESIGN_COLUMNS, "design_rows")
+    report.text(
         "\nPublished ranges quoted in the figure:\n\n",
         *(f"- C_d {lo:g}-{hi:g}: {citation}\n" for lo, hi, _, citation in PUBLISHED_C_D),
-        "\n![design](design.png)\n",
-    ]
-    report = directory / "design.md"
-    report.write_text("".join(text))
-    return report
+    )
+    report.figures([figure])
+    return report.finish()

@@ -26,7 +26,7 @@ parameters was filled is reported.
 Measured values are clipped to the generalised jump's accepted ranges
 (``beta1 >= 1``: a ratio a rounding below 1 is a plug).
 
-**Scores.**  Per packing, as in :func:`coupling.analysis.study.slope_rows`:
+**Scores.**  Per packing, as in :func:`coupling.study.study.slope_rows`:
 the peak error of each record's own maximum, the peak error on a common time
 base (both as 0.05 s running means on the DEM's force samples: the main
 score), the history L2 error and the ratio of the model's rise rate to the
@@ -70,7 +70,9 @@ from coupling.analysis.statistics import (
     ratio_interval,
     resolved,
 )
-from coupling.analysis.study import (
+from coupling.fields.incoming import incoming_flow, jump_measures
+from coupling.study.report import Report
+from coupling.study.study import (
     SCORES,
     SEED_WINDOW,
     mean_sd,
@@ -78,9 +80,7 @@ from coupling.analysis.study import (
     model_scores,
     packing_means,
     rise_window,
-    write_table,
 )
-from coupling.fields.incoming import incoming_flow, jump_measures
 from shockmodel import PHI_MAX
 from shockmodel.jump import COEFFICIENT_MAX, K2_MIN, LENGTH_MAX
 
@@ -208,7 +208,7 @@ def decomposition_rows(slope: float, anchor: str, per_case: list[dict[str, dict]
     anchor : str
         The window's anchor.
     per_case : list of dict
-        Per packing, variant to its :func:`coupling.analysis.study.model_scores` with ``filled_frames`` and
+        Per packing, variant to its :func:`coupling.study.study.model_scores` with ``filled_frames`` and
         ``rise_frames``.
 
     Returns
@@ -491,31 +491,27 @@ def write_assumptions(slopes: Ensemble, directory: Path, anchors: tuple[str, ...
     ValueError
         The campaign has no finished case.
     """
-    if not slopes.members:
-        raise ValueError(f"campaign {slopes.name}: no finished case to analyse (run it first)")
-    directory.mkdir(parents=True, exist_ok=True)
-    parts = [
+    report = Report.start(
+        directory,
+        "assumptions",
         "# Which assumption costs how much of the peak gap\n\n",
         f"Campaign `{slopes.name}` ({len(slopes.members)} cases), 15 d50 window.  Means and sds over packings; "
-        "the decomposition rule is in `coupling/analysis/assumptions.py`.\n\n",
-    ]
+        "the decomposition rule is in `coupling/study/assumptions.py`.\n\n",
+        ensembles=[slopes],
+    )
     first: list[dict] = []
     for anchor in anchors:
         rows = assumption_rows(slopes, anchor)
         first = first or rows
-        parts += [
-            f"\n## Window anchor `{anchor}`\n\n",
-            write_table(rows, SCORE_COLUMNS, directory / f"assumptions_{anchor}.md"),
-        ]
+        report.text(f"\n## Window anchor `{anchor}`\n\n")
+        report.table(rows, SCORE_COLUMNS, f"assumptions_{anchor}")
     measured: list[dict] = []
     for anchor in anchors:
         rows = measurement_rows(slopes, anchor)
         measured = measured or rows
-        parts += [
-            f"\n## The measured assumptions (window anchor `{anchor}`)\n\n",
-            write_table(rows, MEASUREMENT_COLUMNS, directory / f"assumptions_measured_{anchor}.md"),
-        ]
-    assumptions_figure(first, measured, directory / "assumptions.png")
-    report = directory / "assumptions.md"
-    report.write_text("".join(parts) + "\n![assumptions](assumptions.png)\n")
-    return report
+        report.text(f"\n## The measured assumptions (window anchor `{anchor}`)\n\n")
+        report.table(rows, MEASUREMENT_COLUMNS, f"assumptions_measured_{anchor}")
+    figure = report.path("assumptions.png")
+    assumptions_figure(first, measured, figure)
+    report.figures([figure])
+    return report.finish()
