@@ -183,6 +183,11 @@ def test_a_campaign_sweeps_over_the_tiers_keys_without_liggghts(tmp_path):
     ds = xr.open_dataset(tmp_path / "out" / "campaign.nc")
     assert ds.sizes["case"] == 2 and sorted(ds.mu_b.values) == [0.35, 0.45]
     assert np.all(ds.dem_peak > 0) and np.all(ds.model_peak > 0)
+    # the measured force is the tier's, and the file says so: no "DEM" in its names for people
+    assert list(ds.engine.values) == ["depth_averaged", "depth_averaged"] and "engine" in ds.engine.attrs["long_name"]
+    assert ds.dem_peak.attrs["long_name"].startswith("depth-averaged tier: ")
+    assert "DEM" not in ds.dem_peak_mean.attrs["long_name"] and "DEM" not in ds.runup_max_mean.attrs["long_name"]
+    assert "DEM" not in ds.attrs["title"] and "LIGGGHTS" not in ds.attrs["source"]
     again = load_campaign(campaign)
     assert main(["run", str(campaign)]) == 0  # finished cases are recognised, not run again
     assert len(again.cases) == 2

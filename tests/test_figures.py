@@ -131,6 +131,21 @@ def test_long_setting_labels_wrap_and_every_figure_is_laid_out(tmp_path):
     plot_campaign(ds, tmp_path / "f.png", tmp_path / "p.png")  # a collapsed layout would warn: an error here
 
 
+def test_the_measured_force_is_labelled_by_its_settings_tier():
+    """A depth-averaged setting's force is the tier's, not "DEM": by the coordinate, or (older files) by the scene."""
+    ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1)
+    ds.coords["engine"] = ("case", ["dem", "depth_averaged"])
+    labels = [ax.get_lines()[0].get_label() for ax in campaign_forces_figure(ds).axes[:2]]
+    assert labels == ["DEM", "depth-averaged tier"]
+    assert "DEM or depth-averaged tier peak" in texts(campaign_peaks_figure(ds))
+    older = campaign_dataset({"slope_deg": [35.0]}, packings=2)
+    scene = json.dumps({"numerics": {"engine": "depth_averaged"}, "geometry": {"slope_deg": 40.0}})
+    older["scene"] = (("case", "packing"), np.full((1, 2), scene, dtype=object))
+    assert campaign_forces_figure(older).axes[0].get_lines()[0].get_label() == "depth-averaged tier"
+    assert "depth-averaged tier residual" in texts(campaign_peaks_figure(older))
+    assert "DEM peak" in texts(campaign_peaks_figure(campaign_dataset({"slope_deg": [35.0]}, packings=1)))
+
+
 def test_a_case_on_the_union_of_several_grids_is_drawn_as_one_line_through_its_own_samples():
     # two tiers in one campaign: each case holds NaN at the other's sample times (the union of both grids)
     ds = campaign_dataset({"slope_deg": [35.0, 45.0]}, packings=1)

@@ -32,6 +32,7 @@ from coupling.analysis.figure_style import (
     variable_label,
 )
 from coupling.atomic import atomic_output
+from coupling.dem.scene import ENGINE_NAMES, tiers_name
 
 #: Characters per line of a setting's label on a campaign figure (longer labels wrap).
 LABEL_WIDTH = 45
@@ -58,11 +59,12 @@ def colours(name: str, values: np.ndarray) -> np.ndarray:
     return matplotlib.colormaps[name]((values - values.min()) / span)
 
 
-#: How the peak and residual forces of the DEM and of the model are drawn: (measure, marker, colour, label).
+#: How the peak and residual forces measured (by the DEM, or the depth-averaged tier) and of the model are drawn:
+#: (measure, marker, colour, label); ``{measured}`` is the tier that measured (:func:`measure_errorbars`).
 MEASURE_STYLES = (
-    ("dem_peak", "o", "0.3", "DEM peak"),
+    ("dem_peak", "o", "0.3", "{measured} peak"),
     ("model_peak", "x", "C3", "model peak"),
-    ("dem_residual", "s", "0.3", "DEM residual"),
+    ("dem_residual", "s", "0.3", "{measured} residual"),
     ("model_residual", "+", "C3", "model residual"),
 )
 
@@ -139,16 +141,26 @@ def history_figure(panels: Sequence[tuple[str, Sequence[Curve]]], ylabel: str, n
     return fig
 
 
-def measure_errorbars(ax, x, mean: Callable[[str], Any], sd: Callable[[str], Any], line: str = "", **style) -> None:
-    """Peak and residual forces of DEM and model against ``x``, with error bars of their spread over packings.
+def measure_errorbars(
+    ax,
+    x,
+    mean: Callable[[str], Any],
+    sd: Callable[[str], Any],
+    line: str = "",
+    measured: str = "DEM",
+    **style,
+) -> None:
+    """Peak and residual forces measured and of the model against ``x``, with error bars of their packing spread.
 
     ``mean(name)`` and ``sd(name)`` give the values of a measure of
     :data:`MEASURE_STYLES`; ``line`` is appended to each marker (``"-"``
-    joins the points).
+    joins the points); ``measured`` names the tier that measured the ``dem_*``
+    measures (:func:`coupling.dem.scene.tiers_name`).
     """
     for name, marker, colour, label in MEASURE_STYLES:
+        text = label.format(measured=measured)
         ax.errorbar(
-            x, mean(name), yerr=sd(name), fmt=marker + line, color=colour, mfc="none", capsize=3, label=label, **style
+            x, mean(name), yerr=sd(name), fmt=marker + line, color=colour, mfc="none", capsize=3, label=text, **style
         )
 
 
@@ -236,18 +248,36 @@ def campaign_title(ds: xr.Dataset) -> str:
     )
 
 
+def setting_engines(ds: xr.Dataset) -> list[str]:
+    """The tier (``numerics.engine``) of each setting of a campaign Dataset.
+
+    Its coordinate ``engine``; in a campaign file written before it had one,
+    each setting's scene says it (DEM by default).
+    """
+    if "engine" in ds.coords and ds["engine"].dims == ("case",):
+        return [str(e) for e in ds["engine"].values]
+    out = []
+    for i in range(ds.sizes["case"]):
+        texts = [t for t in np.ravel(ds["scene"].isel(case=i).values) if isinstance(t, str) and t]
+        out.append(json.loads(texts[0]).get("numerics", {}).get("engine", "dem"))
+    return out
+
+
 def packing_counts(ds: xr.Dataset) -> np.ndarray:
     """How many packings of each setting of a campaign Dataset finished."""
     return ds["count"].values if "count" in ds else np.ones(ds.sizes["case"])
 
 
 def campaign_forces_figure(ds: xr.Dataset) -> Figure:
-    """Wall force against time, DEM against the shock model, one panel per setting (mean and sd band)."""
+    """Wall force against time, measured against the shock model, one panel per setting (mean and sd band).
+
+    The measured force is labelled by the setting's tier (:func:`setting_engines`): "DEM" or "depth-averaged tier".
+    """
     panels = []
-    for i in range(ds.sizes["case"]):
+    for i, engine in enumerate(setting_engines(ds)):
         one = ds.isel(case=i)
         curves = (
-            Curve(one.force_time, one.force_wall_mean, one.force_wall_std, DEM_COLOUR, 0.8, "DEM"),
+            Curve(one.force_time, one.force_wall_mean, one.force_wall_std, DEM_COLOUR, 0.8, ENGINE_NAMES[engine]),
             Curve(one.time, one.model_force_wall_mean, one.model_force_wall_std, MODEL_COLOUR, 1.6, model_label(ds)),
         )
         panels.append((case_label(ds, i), curves))
@@ -264,7 +294,7 @@ def numeric_sweep(ds: xr.Dataset) -> str | None:
 
 
 def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
-    """Peak and residual force of DEM and model per setting, with their spread over packings.
+    """Peak and residual force measured (by each setting's tier) and of the model per setting, with their spread.
 
     A sweep of one numeric parameter is drawn against its values (a numeric
     axis named by the parameter); any other sweep has one tick per setting.
@@ -278,7 +308,8 @@ def campaign_peaks_figure(ds: xr.Dataset) -> Figure:
     size = (max(6.0, 0.6 * n + 2.0), 4.8 + (0.07 * longest if steep else 0.0) + 0.2 * lines)
     fig, ax = new_figure(size)
     x = ds[numeric].values if numeric is not None else np.arange(n)
-    measure_errorbars(ax, x, lambda m: ds[f"{m}_mean"], lambda m: ds[f"{m}_std"].fillna(0.0), ms=8)
+    measured = tiers_name(setting_engines(ds))
+    measure_errorbars(ax, x, lambda m: ds[f"{m}_mean"], lambda m: ds[f"{m}_std"].fillna(0.0), measured=measured, ms=8)
     if numeric is not None:
         ax.set_xlabel(scene_label(numeric))
     else:

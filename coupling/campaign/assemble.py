@@ -12,8 +12,9 @@ import xarray as xr
 from coupling.analysis.measures import MEASURES, force_measures, over_packings
 from coupling.campaign.config import Campaign, Case
 from coupling.campaign.process import finished_status
+from coupling.dem.scene import tiers_name
 from coupling.fields.cf import write_netcdf
-from coupling.fields.combine import CASE_ID_ATTRS, open_cases
+from coupling.fields.combine import CASE_ID_ATTRS, open_cases, scene_key_attrs
 
 log = logging.getLogger(__name__)
 
@@ -47,14 +48,19 @@ def assemble(campaign: Campaign) -> xr.Dataset:
     Returns
     -------
     xarray.Dataset
-        Dimensions ``case`` (distinct swept settings) and ``packing``: the DEM
-        fields (:func:`coupling.fields.combine.open_cases`), the model's
-        variables prefixed ``model_`` on the DEM frame times, every force
+        Dimensions ``case`` (distinct swept settings) and ``packing``: the
+        fields of each case's tier (:func:`coupling.fields.combine.open_cases`),
+        the model's variables prefixed ``model_`` on the frame times, every force
         measure of :func:`coupling.analysis.measures.force_measures` of both
         (``dem_peak``, ``model_residual``...) per packing and over packings
         (``_mean``, ``_std``, ``_ci_low``, ``_ci_high``), the swept values as
-        coordinates, and in the attributes the campaign name, the conversion and
-        model settings and the cases that failed (JSON).
+        coordinates, the coordinate ``engine`` (each setting's
+        ``numerics.engine``), and in the attributes the campaign name, the
+        conversion and model settings and the cases that failed (JSON).
+
+        The measured wall force's measures keep their names ``dem_*`` whichever
+        tier measured it (the readers of earlier campaign files keep working);
+        their ``long_name`` names the tier, and ``engine`` says which per setting.
     """
     done: list[tuple[Case, dict]] = []
     failed: list[tuple[Case, dict]] = []
@@ -83,15 +89,20 @@ def assemble(campaign: Campaign) -> xr.Dataset:
             {"units": units, "long_name": f"model parameter {name}"},
         )
     ds.coords["packing"] = ("case", np.array([c.packing for c, _ in done]))
-    ds = ds.assign(_case_measures(ds).data_vars)
+    engines = [c.scene.numerics.engine for c, _ in done]
+    measured_by = tiers_name(engines)
+    ds = ds.assign(_case_measures(ds, measured_by).data_vars)
     # the swept scene parameters: the per-case coordinates that open_cases added (not the time axes)
     swept = [str(n) for n, c in fields.coords.items() if c.dims == ("case",) and n not in ("case", "case_id", "seed")]
-    ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], swept)
-    ds = ds.assign(_packing_statistics(ds).data_vars)
+    per_setting = swept if "engine" in swept else [*swept, "engine"]
+    if "engine" not in swept:  # one engine for the whole campaign: recorded all the same
+        ds.coords["engine"] = ("case", engines, {"long_name": scene_key_attrs("numerics.engine")["long_name"]})
+    ds = _by_packing(ds, [json.dumps(c.values, sort_keys=True) for c, _ in done], per_setting)
+    ds = ds.assign(_packing_statistics(ds, measured_by).data_vars)
     ds["count"].attrs = {"units": "1", "long_name": "packings of the case that finished"}
     ds.attrs.update(
         {
-            "title": f"campaign {campaign.name}: granular impact on a rigid wall, DEM and shock model",
+            "title": f"campaign {campaign.name}: granular impact on a rigid wall, {measured_by} and shock model",
             "campaign": campaign.name,
             "swept": json.dumps(list(campaign.axes)),
             "swept_coordinates": json.dumps(swept),
@@ -125,11 +136,12 @@ def _by_packing(ds: xr.Dataset, settings: list[str], swept: list[str]) -> xr.Dat
     return ds
 
 
-def _case_measures(ds: xr.Dataset) -> xr.Dataset:
-    """The force measures of every case, DEM (``dem_*``) and model (``model_*``), each on its own record.
+def _case_measures(ds: xr.Dataset, measured_by: str) -> xr.Dataset:
+    """The force measures of every case, measured (``dem_*``) and model (``model_*``), each on its own record.
 
     Cases are joined on a union of times, so a shorter record is padded with
-    NaN; each case's measures are taken on its own samples only.
+    NaN; each case's measures are taken on its own samples only.  The measured
+    ones' ``long_name`` starts with ``measured_by``, the tiers that measured them.
     """
     out = []
     for i in range(ds.sizes["case"]):
@@ -147,12 +159,12 @@ def _case_measures(ds: xr.Dataset) -> xr.Dataset:
         )
     measures = xr.concat(out, dim="case", coords="minimal", compat="override").assign_coords(case=ds.case)
     for name, variable in measures.data_vars.items():
-        source = "DEM" if str(name).startswith("dem_") else "shock model"
+        source = measured_by if str(name).startswith("dem_") else "shock model"
         variable.attrs["long_name"] = f"{source}: {variable.attrs['long_name']}"
     return measures
 
 
-def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
+def _packing_statistics(ds: xr.Dataset, measured_by: str) -> xr.Dataset:
     """Mean, spread and 95 % interval over the packings of every force measure, run-up and history."""
     measures = [
         n
@@ -164,7 +176,7 @@ def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
     out = [over_packings(ds[measures])]
     heights = xr.Dataset(
         {
-            "runup_max": ds.runup.max("time").assign_attrs(units="m", long_name="largest DEM run-up"),
+            "runup_max": ds.runup.max("time").assign_attrs(units="m", long_name=f"largest run-up ({measured_by})"),
             "model_h2_max": ds.model_h2.max("time").assign_attrs(units="m", long_name="largest bore"),
         }
     )
@@ -172,6 +184,18 @@ def _packing_statistics(ds: xr.Dataset) -> xr.Dataset:
     series = over_packings(ds[["force_wall", "model_force_wall", "runup", "model_h2"]])
     out.append(series.drop_vars("count"))
     return xr.merge(out)
+
+
+#: What produced a case's fields, per engine (the campaign file's ``source``).
+RUNS_TEXT = {
+    "dem": "LIGGGHTS DEM runs and their depth-averaged fields",
+    "depth_averaged": "runs of the depth-averaged tier (coupling.depthavg)",
+}
+
+
+def _runs_text(engines) -> str:
+    present = {str(e) for e in engines}
+    return " and ".join(text for engine, text in RUNS_TEXT.items() if engine in present)
 
 
 def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
@@ -185,8 +209,7 @@ def write_campaign(campaign: Campaign) -> tuple[Path, list[Path]]:
         ds,
         campaign.output / CAMPAIGN_FILE,
         title=ds.attrs["title"],
-        source="LIGGGHTS DEM runs of the campaign's cases, their depth-averaged fields, and the shock model fed "
-        "with each case's incoming flow (wallimpact)",
+        source=f"{_runs_text(ds.engine.values)}, and the shock model fed with each case's incoming flow (wallimpact)",
     )
     figures = plot_campaign(ds, campaign.output / FORCES_FIGURE, campaign.output / PEAKS_FIGURE)
     log.info("%s: wrote %s and %d figure(s)", campaign.name, path, len(figures))

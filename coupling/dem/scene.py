@@ -57,6 +57,9 @@ MAX_BED_GRAINS = 10_000_000
 
 #: The tiers that can simulate a scene (``numerics.engine``).
 ENGINES = ("dem", "depth_averaged")
+#: What a label or a long_name calls each tier: the force it measures at the wall is "the DEM's" or "the
+#: depth-averaged tier's" (a campaign's ``dem_*`` measures hold whichever the case's engine is).
+ENGINE_NAMES = {"dem": "DEM", "depth_averaged": "depth-averaged tier"}
 #: Keys that the depth-averaged tier does not read: a depth-averaged scene must leave them at their defaults
 #: (:func:`carried_to_engine` drops them when a campaign moves a scene to that tier).  Every key of these
 #: sections, and these keys of the others.
@@ -645,6 +648,16 @@ def foreign_keys(scene: Scene) -> list[str]:
     """The dotted keys that the scene's tier does not read but that are set away from their defaults."""
     data, defaults = flatten_keys(to_mapping(scene)), flatten_keys(to_mapping(_default_scene()))
     return [key for key in data if not tier_reads(scene.numerics.engine, key) and data[key] != defaults[key]]
+
+
+def tiers_name(engines: Iterable[str]) -> str:
+    """What measured a set of cases, for a label: one tier's name (:data:`ENGINE_NAMES`), or both in order.
+
+    >>> tiers_name(["dem", "dem"]), tiers_name(["depth_averaged", "dem"])
+    ('DEM', 'DEM or depth-averaged tier')
+    """
+    present = set(engines)
+    return " or ".join(ENGINE_NAMES[e] for e in ENGINES if e in present)
 
 
 def tier_reads(engine: str, key: str) -> bool:
