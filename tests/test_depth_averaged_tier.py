@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
+from coupling.analysis.model_on_dem import ModelSettings, measured_parameters, model_on_dem
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
 from coupling.dem.casedir import CaseDirectory
@@ -132,6 +132,14 @@ def test_the_shock_model_runs_on_the_tiers_fields(impact):
     model = model_on_dem(ds, scene, ModelSettings(mu_dz="bed"))
     assert float(model.force_wall.max()) > 0
     assert np.all(np.isfinite(model.force_wall))
+
+
+def test_the_models_bed_friction_on_the_tier_is_its_mu_b_not_a_dem_contact_key():
+    """The tier reads no contact law: mu_dz = "bed" is depth_averaged.mu_b (it was contacts.particle_bed, 0.5)."""
+    scene = depth_averaged(depth_averaged={"mu_b": 0.35})
+    fields = simulate([scene])[0]
+    p = measured_parameters(fields, scene, ModelSettings(mu_dz="bed"))
+    assert p["mu_dz"] == 0.35 and "depth_averaged.mu_b" in p["notes"]["mu_dz"]
 
 
 def test_a_batch_gives_each_scene_what_it_gives_alone(impact):

@@ -5,7 +5,8 @@ Parameters (:class:`ModelSettings` says where each comes from):
 * ``phi_dz``: the volume fraction of the final dead zone in the DEM;
 * ``c_dz``: the shape coefficient of the final dead zone, area / (l_dz h_dz);
 * ``h_plus``: the final DEM run-up minus the model's highest bore (>= 0);
-* ``mu_dz``: the scene's particle-bed friction coefficient, or fitted so that
+* ``mu_dz``: the scene's particle-bed friction coefficient (a depth-averaged
+  scene's: its ``depth_averaged.mu_b``, the tier reads no contact law), or fitted so that
   the model's residual equals the DEM's: ``mu = (sin a - F_res / W) / cos a``
   with ``W`` the weight of the final dead zone and ``F_res`` the DEM residual
   (:func:`coupling.analysis.measures.residual_force`), recorded as a fit;
@@ -96,7 +97,10 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
         notes["c_dz"] = "shape coefficient of the final DEM dead zone"
     m_tot = float(fields.total_mass[0])
     alpha = math.radians(scene.geometry.slope_deg)
-    if settings.mu_dz == "bed":
+    if settings.mu_dz == "bed" and scene.numerics.engine == "depth_averaged":
+        mu = scene.depth_averaged.mu_b  # the tier's bed friction: it reads no contact law
+        notes["mu_dz"] = "the depth-averaged tier's bed friction depth_averaged.mu_b"
+    elif settings.mu_dz == "bed":
         mu = scene.contacts.particle_bed.friction
         notes["mu_dz"] = "the scene's particle-bed friction coefficient"
     else:
