@@ -183,6 +183,53 @@ def _status(args: argparse.Namespace) -> None:
     print(json.dumps(report, indent=2) if args.json else format_status(report))
 
 
+def _design_from_release(args: argparse.Namespace) -> None:
+    """``wallimpact design --travel ...`` or ``--scene ...``: the depth-averaged tier, then the shock model."""
+    from coupling.analysis.release_design import (
+        design_from_release,
+        load_validation,
+        release_scene,
+        report_lines,
+        scene_on_tier,
+    )
+    from coupling.dem.scene import load_scene
+
+    flow_only = [_option(n) for n, default in FLOW_ONLY.items() if getattr(args, n) not in (None, default)]
+    if flow_only:
+        raise ValueError(f"{flow_only[0]} is an input of a design for an arriving flow, not from a release")
+    if args.travel is not None and args.scene is not None:
+        raise ValueError("give the release either by --scene or by --travel (with --m-tot, --slope, --width)")
+    if args.mu_b is None or args.phi is None:
+        raise ValueError("a design from a release needs the material: --mu-b (bed friction) and --phi")
+    record = load_validation()  # before the run: a missing record is said first
+    if args.scene is not None:
+        names = ("m_tot", "slope", "width", "d50", "release_length", "duration")
+        given = [_option(n) for n in names if getattr(args, n) is not None]
+        if given or args.rho_p != 2500.0:
+            raise ValueError(f"{given[0] if given else '--rho-p'} is read from --scene; leave it out")
+        scene = scene_on_tier(load_scene(args.scene), args.mu_b, args.phi)
+    else:
+        missing = [_option(n) for n in ("m_tot", "slope", "width") if getattr(args, n) is None]
+        if missing:
+            raise ValueError(f"a design from a release needs {', '.join(missing)}")
+        optional = {"release_length": args.release_length, "d50": args.d50, "duration": args.duration}
+        scene = release_scene(
+            args.m_tot,
+            args.travel,
+            args.slope,
+            args.width,
+            args.mu_b,
+            args.phi,
+            rho_p=args.rho_p,
+            **{k: v for k, v in optional.items() if v is not None},
+        )
+    out = design_from_release(scene, record)
+    if args.json:
+        print(json.dumps(out, indent=2, default=lambda v: None))
+        return
+    print("\n".join(report_lines(out)))
+
+
 def _study(args: argparse.Namespace) -> None:
     from coupling.analysis.study_report import write_study
     from coupling.campaign.config import load_campaign
@@ -239,9 +286,32 @@ def _study(args: argparse.Namespace) -> None:
     write_study(ladder, slopes, Path(args.output), check)
 
 
+#: Options of ``wallimpact design`` for an arriving flow only, with their defaults (a release's are measured).
+FLOW_ONLY = {"h": None, "u": None, "phi_dz": 0.6, "mu_dz": 0.4, "c_dz": 0.5, "coefficients": None, "extrapolate": False}
+#: Options of ``wallimpact design`` from a release only.
+RELEASE_ONLY = ("travel", "mu_b", "release_length", "duration", "scene")
+
+
+def _option(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
 def _design(args: argparse.Namespace) -> None:
     from coupling.analysis.design import CASE_RANGES, check_design_inputs, design_forces, load_coefficients, recommend
 
+    if args.travel is not None or args.scene is not None:
+        return _design_from_release(args)
+    given_release = [_option(n) for n in RELEASE_ONLY if getattr(args, n) is not None]
+    if given_release:
+        raise ValueError(f"{given_release[0]} is an input of a design from a release: give --travel or --scene too")
+    missing = [_option(n) for n in ("h", "u", "phi", "slope", "width") if getattr(args, n) is None]
+    if missing:
+        raise ValueError(
+            f"give the arriving flow ({', '.join(missing)} missing), or a release (--travel or --scene, with --mu-b)"
+        )
+    for name, default in FLOW_ONLY.items():
+        if getattr(args, name) is None:
+            setattr(args, name, default)
     given = {"h": args.h, "u": args.u, "phi": args.phi, "slope": args.slope, "width": args.width}
     given |= {"m_tot": args.m_tot, "d50": args.d50, "rho_p": args.rho_p, "phi_dz": args.phi_dz}
     given |= {"mu_dz": args.mu_dz, "c_dz": args.c_dz}
@@ -459,23 +529,38 @@ def build_parser() -> argparse.ArgumentParser:
         "model and the hydrostatic and hydrodynamic formulas with the project's coefficients",
         "The recommended design force of a wall for an arriving flow, and its basis: the larger of the fitted law\n"
         "plus its scatter band and the shock model's peak (docs/design.md).  A flow outside the DEM cases behind\n"
-        "the coefficients (Froude number, h, h/d50, released mass, width) is refused unless --extrapolate.",
-        "wallimpact design --h 0.1 --u 3 --phi 0.5 --slope 40 --width 0.2 --m-tot 40 --d50 0.01875",
+        "the coefficients (Froude number, h, h/d50, released mass, width) is refused unless --extrapolate.\n"
+        "From a release (--travel or --scene) the depth-averaged tier runs in seconds, the shock model is fed with\n"
+        "its arriving flow, and the peak and residual are printed with how far such predictions were from the DEM\n"
+        "on the validation cases nearest the input.",
+        "wallimpact design --h 0.1 --u 3 --phi 0.5 --slope 40 --width 0.2 --m-tot 40 --d50 0.01875\n"
+        "  wallimpact design --m-tot 40 --travel 1.2 --slope 40 --width 0.2 --mu-b 0.33 --phi 0.22",
     )
     for flag, text in (
         ("--h", "thickness of the arriving flow normal to the bed, m"),
         ("--u", "its speed along the bed, m/s"),
-        ("--phi", "its solid volume fraction"),
+        ("--phi", "its solid volume fraction (from a release: the material's, the depth-averaged tier's)"),
         ("--slope", "slope, degrees"),
         ("--width", "wall width, m"),
     ):
-        design.add_argument(flag, type=float, required=True, help=text)
+        design.add_argument(flag, type=float, help=text)
     design.add_argument("--m-tot", type=float, help="released mass, kg (for the model's peak and residual)")
     design.add_argument("--d50", type=float, help="median grain diameter, m (to check h/d50 against the DEM cases)")
     design.add_argument("--rho-p", type=float, default=2500.0, help="particle density, kg/m3 (default 2500)")
-    design.add_argument("--phi-dz", type=float, default=0.6, help="dead-zone volume fraction (default 0.6)")
-    design.add_argument("--mu-dz", type=float, default=0.4, help="dead-zone bed friction coefficient (default 0.4)")
-    design.add_argument("--c-dz", type=float, default=0.5, help="dead-zone shape coefficient (default 0.5)")
+    design.add_argument("--phi-dz", type=float, help="dead-zone volume fraction (default 0.6)")
+    design.add_argument("--mu-dz", type=float, help="dead-zone bed friction coefficient (default 0.4)")
+    design.add_argument("--c-dz", type=float, help="dead-zone shape coefficient (default 0.5)")
+    release = design.add_argument_group(
+        "from a release (docs/depth_averaged.md): the depth-averaged tier gives the arriving flow, the shock model "
+        "the force; with --m-tot, --slope, --width, --phi, --mu-b (and --d50, --rho-p)"
+    )
+    release.add_argument("--travel", type=float, help="distance from the release box's front to the wall, m")
+    release.add_argument("--mu-b", type=float, help="the material's bed friction coefficient")
+    release.add_argument("--release-length", type=float, help="release box length along the chute, m (default 0.8)")
+    release.add_argument("--duration", type=float, help="simulated time, s (default 2)")
+    release.add_argument(
+        "--scene", help="a scene TOML whose release (box, chute, slope, width, grains) the design is for"
+    )
     design.add_argument("--coefficients", help="a design fit (design_coefficients.json; default: the package's)")
     design.add_argument(
         "--extrapolate",

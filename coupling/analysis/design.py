@@ -449,7 +449,8 @@ def write_coefficients(fit: dict, path: Path) -> Path:
 #: Accepted ranges of the design command's inputs: name -> (low, high, unit); every bound is inclusive but the
 #: slope's (> 0, < 90).  The lower bounds keep every product of the inputs (flux, force, the arrival time of the
 #: mass) a normal floating-point number; a flow outside the DEM cases is refused or warned of apart
-#: (:func:`outside_cases`).
+#: (:func:`outside_cases`).  ``travel`` to ``duration``: the inputs of a design from a release
+#: (:mod:`coupling.analysis.release_design`).
 DESIGN_INPUTS = {
     "h": (1e-4, 100.0, "m"),
     "u": (1e-4, 100.0, "m/s"),
@@ -462,6 +463,10 @@ DESIGN_INPUTS = {
     "mu_dz": (0.0, 10.0, ""),
     "c_dz": (1e-3, 1.0, ""),
     "d50": (1e-6, 10.0, "m"),
+    "travel": (0.0, 1e3, "m"),
+    "mu_b": (0.0, 10.0, ""),
+    "release_length": (1e-3, 1e3, "m"),
+    "duration": (1e-2, 600.0, "s"),
 }
 _OPEN = {"slope"}
 #: Samples of the steady arriving flow given to the shock model, over 1.5 times its duration.

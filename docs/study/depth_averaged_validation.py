@@ -14,7 +14,13 @@ wall), and ``h1``, ``u1`` averaged over the frames where the incoming window
 carries flow.  A tier value is "in" when it lies in the DEM's 95 % interval over
 its packings (t = 4.303 for 3 packings).
 
-Usage: ``python docs/study/depth_averaged_validation.py [results/slopes/campaign.nc]``
+It then writes the validation record of ``wallimpact design`` from a release
+(:func:`coupling.analysis.release_design.write_validation`, by default the package's
+``coupling/analysis/release_validation.json``): per slope and calibration, the DEM's
+peak of the 0.05 s running mean and residual over its packings, and the shock model
+fed by the tier's arriving flow and the tier's own force against them.
+
+Usage: ``python docs/study/depth_averaged_validation.py [results/slopes/campaign.nc [record.json]]``
 """
 
 from __future__ import annotations
@@ -27,10 +33,12 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.measures import force_measures
+from coupling.analysis.release_design import VALIDATION_FILE, validation_row, write_validation
 from coupling.dem.scene import carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import simulate
 
 CAMPAIGN = Path(__file__).resolve().parents[3] / "results" / "slopes" / "campaign.nc"
+RECORD = Path(__file__).resolve().parents[2] / "coupling" / "analysis" / VALIDATION_FILE
 MEASURES = ("contact_time", "peak_running_mean", "surge_mean", "impulse", "residual")
 T_95 = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776}
 
@@ -112,6 +120,14 @@ def main() -> None:
     print(f"\nIn the DEM's 95 % interval over {packings} packings (of {len(slopes)} slopes):\n")
     for key, flags in inside.items():
         print(f"- {key}: {sum(flags)}")
+    rows = []
+    for label, mu, volume in (("a priori", 0.4, 0.6), ("calibrated at 40 degrees", fitted, phi)):
+        for i, scene in enumerate(tier_scenes(ds, mu, volume)):
+            dem = {name: ds[f"dem_{name}"].isel(case=i).values for name in ("peak_running_mean", "residual")}
+            rows.append(validation_row(scene, dem, f"{ds.attrs['campaign']} (slope_study scene)", label))
+    record = Path(sys.argv[2]) if len(sys.argv) > 2 else RECORD
+    write_validation(rows, record, f"docs/study/depth_averaged_validation.py on {path.name} of {ds.attrs['campaign']}")
+    print(f"\nwrote {record} ({len(rows)} cases)")
 
 
 if __name__ == "__main__":

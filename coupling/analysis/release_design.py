@@ -1,0 +1,297 @@
+"""The design force of a wall from a release (issue #28, item 6): the depth-averaged tier, then the shock model.
+
+A release (its mass, the travel from the release box's front to the wall, the
+slope, the width and the material's bed friction ``mu_b`` and volume fraction
+``phi``) becomes a scene on the depth-averaged tier (:func:`release_scene`, or a
+scene file moved to the tier, :func:`scene_on_tier`), run in seconds.  The shock
+model is fed with its arriving flow exactly as a campaign feeds it a DEM case's
+(:func:`coupling.analysis.model_on_dem.model_on_dem`: the fields' incoming window,
+15 d50 upstream of the dead zone, from the first wall contact on; ``mu_dz`` the
+tier's ``mu_b``), and the design force is the model's peak of the 0.05 s running
+mean and its residual (:func:`coupling.analysis.measures.force_measures`), with the
+tier's own wall force beside them.
+
+How far such predictions were from the DEM is read from the validation record
+(:data:`VALIDATION_FILE`, package data written by
+``docs/study/depth_averaged_validation.py`` through :func:`write_validation`, read
+by :func:`load_validation` only): the cases nearest the input
+(:func:`nearest_cases`), each with the DEM's packing mean and 95 % interval and
+the relative errors of the model and of the tier.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from coupling.analysis.design import check_design_inputs
+from coupling.analysis.measures import first_contact, force_measures
+from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
+from coupling.analysis.statistics import mean_interval
+from coupling.dem.scene import Scene, carried_to_engine, scene_from_dict
+from coupling.depthavg.tier import released_mass, simulate
+
+#: The validation record, package data beside this module.
+VALIDATION_FILE = "release_validation.json"
+#: The measures a design reports and the record holds (of :func:`coupling.analysis.measures.force_measures`).
+DESIGN_MEASURES = ("peak_running_mean", "residual")
+#: Settings of the shock model fed by the tier: every parameter measured on the tier's fields, mu_dz its mu_b.
+MODEL_SETTINGS = ModelSettings(mu_dz="bed")
+#: Scales of the distance between a design's input and a validation case (:func:`nearest_cases`): slope in
+#: degrees, travel in m, released mass by its logarithm, mu_b and phi as they are.
+DISTANCE_SCALES = {"slope_deg": 5.0, "travel_m": 0.5, "log_mass": math.log(2.0), "mu_b": 0.05, "phi": 0.05}
+#: A run has come to rest when its kinetic energy at the end is below this share of its largest.
+REST_SHARE = 0.01
+
+
+def release_scene(
+    mass: float,
+    travel: float,
+    slope: float,
+    width: float,
+    mu_b: float,
+    phi: float,
+    *,
+    release_length: float = 0.8,
+    rho_p: float = 2500.0,
+    d50: float = 0.01875,
+    duration: float = 2.0,
+) -> Scene:
+    """A release on the depth-averaged tier: the box at the chute's upper end, ``travel`` from its front to the wall.
+
+    Parameters
+    ----------
+    mass, travel, slope, width : float
+        Released mass (kg), travel (m), slope (degrees), width (m).
+    mu_b, phi : float
+        Bed friction coefficient and solid volume fraction of the material.
+    release_length, rho_p, d50, duration : float
+        Release box length (m), particle density (kg/m3), grain diameter (m, the incoming window is 15 d50)
+        and simulated time (s).
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    ValueError
+        An input out of its range (one line naming it and the range), before anything runs.
+    """
+    inputs: dict[str, float | None] = {"m_tot": mass, "travel": travel, "slope": slope, "width": width}
+    inputs |= {"mu_b": mu_b, "phi": phi, "release_length": release_length, "rho_p": rho_p, "d50": d50}
+    check_design_inputs(inputs | {"duration": duration})
+    return scene_from_dict(
+        {
+            "geometry": {"slope_deg": slope, "chute_length": release_length + travel, "width": width},
+            "release": {"mass": mass, "start": 0.0, "length": release_length},
+            "particles": {"d_min": d50, "d_max": d50, "density": rho_p},
+            "numerics": {"engine": "depth_averaged", "duration": duration},
+            "outputs": {"dump_interval": 0.01, "force_interval": 0.002},
+            "depth_averaged": {"mu_b": mu_b, "volume_fraction": phi},
+        }
+    )
+
+
+def scene_on_tier(scene: Scene, mu_b: float, phi: float) -> Scene:
+    """A scene's release (its box, chute, slope, width, grains) on the depth-averaged tier with ``mu_b`` and ``phi``.
+
+    Raises
+    ------
+    ValueError
+        ``mu_b`` or ``phi`` out of range (one line naming it).
+    """
+    check_design_inputs({"mu_b": mu_b, "phi": phi})
+    data = carried_to_engine(scene.to_dict(), "depth_averaged")
+    data["depth_averaged"] = {**data.get("depth_averaged", {}), "mu_b": mu_b, "volume_fraction": phi}
+    return scene_from_dict(data)
+
+
+def travel_of(scene: Scene) -> float:
+    """Distance from the release box's front to the wall, m (the run-out study's travel)."""
+    return scene.geometry.chute_length - scene.release.start - scene.release.length
+
+
+def predict(scene: Scene) -> dict:
+    """Run a scene on the depth-averaged tier and feed the shock model with its arriving flow.
+
+    Parameters
+    ----------
+    scene : Scene
+        A depth-averaged scene (:func:`release_scene`, :func:`scene_on_tier`).
+
+    Returns
+    -------
+    dict
+        ``model_<measure>`` and ``tier_<measure>`` (N) for each of :data:`DESIGN_MEASURES`; ``contact_time``
+        (s, NaN: the flow stops before the wall, every force 0); ``at_rest`` (the run's kinetic energy at the end
+        below :data:`REST_SHARE` of its largest: the residual is final); ``h1, u1, phi1`` (means over the frames
+        where the incoming window carries flow, NaN without); ``seconds`` (the tier's run time) and
+        ``model_seconds`` (CPU time of the shock model and its measures).
+    """
+    (fields,) = simulate([scene])
+    out: dict = {"contact_time": float(first_contact(fields.force_wall))}
+    tier = force_measures(fields.force_wall, dim="force_time")
+    started = time.process_time()
+    if math.isfinite(out["contact_time"]):
+        model = force_measures(model_on_dem(fields, scene, MODEL_SETTINGS).force_wall, dim="time")
+    else:  # nothing reaches the wall: no bore, no load
+        model = xr.zeros_like(tier)
+    out["model_seconds"] = time.process_time() - started
+    for name in DESIGN_MEASURES:
+        out[f"model_{name}"], out[f"tier_{name}"] = float(model[name]), float(tier[name])
+    carried = (fields.h1 > 0) & np.isfinite(fields.u1)
+    for name in ("h1", "u1", "phi1"):
+        out[name] = float(fields[name].where(carried).mean()) if bool(carried.any()) else math.nan
+    energy = fields.kinetic_energy.values
+    out["at_rest"] = bool(energy[-1] <= REST_SHARE * max(float(energy.max()), 0.0))
+    out["seconds"] = float(fields.attrs["dem_cpu_time_s"])  # the tier's run (its wall time, one process)
+    return out
+
+
+def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, calibration: str) -> dict:
+    """One validation case: its inputs, the DEM's packing statistics and the tier's prediction (:func:`predict`).
+
+    Parameters
+    ----------
+    scene : Scene
+        The case on the depth-averaged tier.
+    dem : dict
+        Per measure of :data:`DESIGN_MEASURES`, the DEM's values over its packings.
+    campaign, calibration : str
+        Where the DEM case comes from, and how ``mu_b`` and ``phi`` were chosen.
+
+    Returns
+    -------
+    dict
+        Inputs, ``packings``, ``dem_<m>_mean``, ``dem_<m>_half95`` (half the 95 % interval, statistics home),
+        ``model_<m>``, ``tier_<m>`` and their relative errors ``model_<m>_error``, ``tier_<m>_error``;
+        ``tier_seconds`` and ``model_seconds`` (:func:`predict`).
+    """
+    g = scene.geometry
+    row: dict = {
+        "campaign": campaign,
+        "calibration": calibration,
+        "slope_deg": g.slope_deg,
+        "travel_m": travel_of(scene),
+        "mass_kg": scene.release.mass,
+        "width_m": g.width,
+        "mu_b": scene.depth_averaged.mu_b,
+        "phi": scene.depth_averaged.volume_fraction,
+    }
+    prediction = predict(scene)
+    row["tier_seconds"], row["model_seconds"] = prediction["seconds"], prediction["model_seconds"]
+    for name in DESIGN_MEASURES:
+        interval = mean_interval(dem[name])
+        row["packings"] = interval.count
+        row[f"dem_{name}_mean"], row[f"dem_{name}_half95"] = interval.value, interval.high - interval.value
+        for source in ("model", "tier"):
+            value = prediction[f"{source}_{name}"]
+            row[f"{source}_{name}"] = value
+            row[f"{source}_{name}_error"] = value / interval.value - 1.0
+    return row
+
+
+def write_validation(rows: list[dict], path: str | Path, source: str) -> Path:
+    """Write the validation record (JSON): its rows and what produced them."""
+    path = Path(path)
+    path.write_text(json.dumps({"source": source, "rows": rows}, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def load_validation(path: str | Path | None = None) -> dict:
+    """The validation record: the package's (:data:`VALIDATION_FILE`) or that of ``path``.
+
+    Raises
+    ------
+    ValueError
+        The file is missing, unreadable or lacks rows (one line naming it).
+    """
+    source = Path(path) if path is not None else resources.files("coupling.analysis") / VALIDATION_FILE
+    try:
+        data = json.loads(source.read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{source}: not a readable validation record ({err})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("rows"), list) or not data["rows"]:
+        raise ValueError(f"{source}: not a validation record (a JSON object with a non-empty list 'rows')")
+    return data
+
+
+def distance(row: dict, point: dict) -> float:
+    """Distance between a validation case and a design's input, in the units of :data:`DISTANCE_SCALES`."""
+    parts = [
+        (row["slope_deg"] - point["slope_deg"]) / DISTANCE_SCALES["slope_deg"],
+        (row["travel_m"] - point["travel_m"]) / DISTANCE_SCALES["travel_m"],
+        math.log(row["mass_kg"] / point["mass_kg"]) / DISTANCE_SCALES["log_mass"],
+        (row["mu_b"] - point["mu_b"]) / DISTANCE_SCALES["mu_b"],
+        (row["phi"] - point["phi"]) / DISTANCE_SCALES["phi"],
+    ]
+    return math.hypot(*parts)
+
+
+def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
+    """The ``count`` validation cases nearest a design's input (:func:`distance`), nearest first, with it."""
+    ranked = sorted(record["rows"], key=lambda r: distance(r, point))
+    return [r | {"distance": distance(r, point)} for r in ranked[:count]]
+
+
+def design_from_release(scene: Scene, record: dict | None = None, count: int = 2) -> dict:
+    """The design force of a release and the validation cases nearest it.
+
+    Parameters
+    ----------
+    scene : Scene
+        The release on the depth-averaged tier.
+    record : dict, optional
+        The validation record; by default the package's (:func:`load_validation`).
+    count : int
+        How many nearest validation cases to report.
+
+    Returns
+    -------
+    dict
+        :func:`predict`'s values, the ``inputs`` (slope, travel, mass, width, mu_b, phi) and ``nearest``
+        (:func:`nearest_cases`).
+    """
+    record = load_validation() if record is None else record
+    g, da = scene.geometry, scene.depth_averaged
+    inputs = {"slope_deg": g.slope_deg, "travel_m": travel_of(scene), "mass_kg": released_mass(scene)}
+    inputs |= {"width_m": g.width, "mu_b": da.mu_b, "phi": da.volume_fraction}
+    return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}
+
+
+def report_lines(out: dict) -> list[str]:
+    """The design from a release in words: the force first, then the nearest validation cases."""
+    i = out["inputs"]
+    lines = [
+        "design force (shock model fed by the depth-averaged tier's arriving flow): "
+        f"peak {out['model_peak_running_mean']:.4g} N (0.05 s running mean), residual {out['model_residual']:.4g} N",
+        f"the depth-averaged tier's own wall force: peak {out['tier_peak_running_mean']:.4g} N,"
+        f" residual {out['tier_residual']:.4g} N",
+        f"release: {i['mass_kg']:g} kg, travel {i['travel_m']:g} m, slope {i['slope_deg']:g} degrees, width "
+        f"{i['width_m']:g} m, mu_b {i['mu_b']:g}, phi {i['phi']:g}; arriving flow h1 {out['h1']:.3g} m, "
+        f"u1 {out['u1']:.3g} m/s; tier run {out['seconds']:.2f} s",
+    ]
+    if not math.isfinite(out["contact_time"]):
+        lines.append("the flow stops before the wall: no load")
+    if not out["at_rest"]:
+        lines.append("warning: the flow is not at rest at the end of the run: the residual is not final (--duration)")
+    lines.append("how far such predictions were from the DEM on the nearest validation cases:")
+    for r in out["nearest"]:
+        errors = ", ".join(
+            f"{name} model {100 * r[f'model_{name}_error']:+.0f} %, tier {100 * r[f'tier_{name}_error']:+.0f} % "
+            f"(DEM {r[f'dem_{name}_mean']:.4g} +- {r[f'dem_{name}_half95']:.2g} N)"
+            for name in DESIGN_MEASURES
+        )
+        lines.append(
+            f"  {r['campaign']} {r['slope_deg']:g} degrees, {r['mass_kg']:g} kg, travel {r['travel_m']:g} m, "
+            f"mu_b {r['mu_b']:.3g}, phi {r['phi']:.3g} ({r['calibration']}; {r['packings']} packings, "
+            f"95 % interval): {errors}"
+        )
+    return lines
