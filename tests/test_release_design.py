@@ -7,6 +7,7 @@ import pytest
 
 from coupling.analysis.release_design import (
     DESIGN_MEASURES,
+    RECORDED_MEASURES,
     design_from_release,
     load_validation,
     nearest_cases,
@@ -173,5 +174,6 @@ def test_the_packaged_record_holds_the_slope_studys_cases_with_their_packings():
     assert {r["calibration"] for r in rows} == {"a priori", "calibrated at 40 degrees"}
     assert all(r["packings"] == 3 for r in rows) and len({r["slope_deg"] for r in rows}) == 7
     for r in rows:
-        for name in DESIGN_MEASURES:
+        assert 0 < r["model_seconds"] < r["tier_seconds"] + r["model_seconds"]  # measured CPU seconds
+        for name in RECORDED_MEASURES:
             assert r[f"model_{name}_error"] == pytest.approx(r[f"model_{name}"] / r[f"dem_{name}_mean"] - 1)

@@ -39,8 +39,10 @@ from coupling.depthavg.tier import released_mass, simulate
 
 #: The validation record, package data beside this module.
 VALIDATION_FILE = "release_validation.json"
-#: The measures a design reports and the record holds (of :func:`coupling.analysis.measures.force_measures`).
+#: The measures a design reports (of :func:`coupling.analysis.measures.force_measures`).
 DESIGN_MEASURES = ("peak_running_mean", "residual")
+#: The measures a prediction and the validation record hold: the design's and the impulse (the tier ladder's).
+RECORDED_MEASURES = (*DESIGN_MEASURES, "impulse")
 #: Settings of the shock model fed by the tier: every parameter measured on the tier's fields, mu_dz its mu_b.
 MODEL_SETTINGS = ModelSettings(mu_dz="bed")
 #: Scales of the distance between a design's input and a validation case (:func:`nearest_cases`): slope in
@@ -129,14 +131,15 @@ def predict(scene: Scene) -> dict:
     Returns
     -------
     dict
-        ``model_<measure>`` and ``tier_<measure>`` (N) for each of :data:`DESIGN_MEASURES`; ``contact_time``
+        ``model_<measure>`` and ``tier_<measure>`` (N, N s) for each of :data:`RECORDED_MEASURES`; ``contact_time``
         (s, NaN: the flow stops before the wall, every force 0); ``at_rest`` (the run's kinetic energy at the end
         below :data:`REST_SHARE` of its largest: the residual is final); ``h1, u1, phi1`` (means over the frames
-        where the incoming window carries flow, NaN without); ``seconds`` (the tier's run time) and
-        ``model_seconds`` (CPU time of the shock model and its measures).
+        where the incoming window carries flow, NaN without); ``seconds`` (CPU time of the tier's run, its
+        fields file included) and ``model_seconds`` (CPU time of the shock model and its measures).
     """
+    started = time.process_time()
     (fields,) = simulate([scene])
-    out: dict = {"contact_time": float(first_contact(fields.force_wall))}
+    out: dict = {"seconds": time.process_time() - started, "contact_time": float(first_contact(fields.force_wall))}
     tier = force_measures(fields.force_wall, dim="force_time")
     started = time.process_time()
     if math.isfinite(out["contact_time"]):
@@ -144,14 +147,13 @@ def predict(scene: Scene) -> dict:
     else:  # nothing reaches the wall: no bore, no load
         model = xr.zeros_like(tier)
     out["model_seconds"] = time.process_time() - started
-    for name in DESIGN_MEASURES:
+    for name in RECORDED_MEASURES:
         out[f"model_{name}"], out[f"tier_{name}"] = float(model[name]), float(tier[name])
     carried = (fields.h1 > 0) & np.isfinite(fields.u1)
     for name in ("h1", "u1", "phi1"):
         out[name] = float(fields[name].where(carried).mean()) if bool(carried.any()) else math.nan
     energy = fields.kinetic_energy.values
     out["at_rest"] = bool(energy[-1] <= REST_SHARE * max(float(energy.max()), 0.0))
-    out["seconds"] = float(fields.attrs["dem_cpu_time_s"])  # the tier's run (its wall time, one process)
     return out
 
 
@@ -163,7 +165,7 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
     scene : Scene
         The case on the depth-averaged tier.
     dem : dict
-        Per measure of :data:`DESIGN_MEASURES`, the DEM's values over its packings.
+        Per measure of :data:`RECORDED_MEASURES`, the DEM's values over its packings.
     campaign, calibration : str
         Where the DEM case comes from, and how ``mu_b`` and ``phi`` were chosen.
 
@@ -187,7 +189,7 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
     }
     prediction = predict(scene)
     row["tier_seconds"], row["model_seconds"] = prediction["seconds"], prediction["model_seconds"]
-    for name in DESIGN_MEASURES:
+    for name in RECORDED_MEASURES:
         interval = mean_interval(dem[name])
         row["packings"] = interval.count
         row[f"dem_{name}_mean"], row[f"dem_{name}_half95"] = interval.value, interval.high - interval.value
@@ -276,7 +278,7 @@ def report_lines(out: dict) -> list[str]:
         f" residual {out['tier_residual']:.4g} N",
         f"release: {i['mass_kg']:g} kg, travel {i['travel_m']:g} m, slope {i['slope_deg']:g} degrees, width "
         f"{i['width_m']:g} m, mu_b {i['mu_b']:g}, phi {i['phi']:g}; arriving flow h1 {out['h1']:.3g} m, "
-        f"u1 {out['u1']:.3g} m/s; tier run {out['seconds']:.2f} s",
+        f"u1 {out['u1']:.3g} m/s; tier run {out['seconds']:.2f} s of CPU",
     ]
     if not math.isfinite(out["contact_time"]):
         lines.append("the flow stops before the wall: no load")

@@ -33,7 +33,7 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.measures import force_measures
-from coupling.analysis.release_design import VALIDATION_FILE, validation_row, write_validation
+from coupling.analysis.release_design import RECORDED_MEASURES, VALIDATION_FILE, validation_row, write_validation
 from coupling.dem.scene import carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import simulate
 
@@ -123,7 +123,7 @@ def main() -> None:
     rows = []
     for label, mu, volume in (("a priori", 0.4, 0.6), ("calibrated at 40 degrees", fitted, phi)):
         for i, scene in enumerate(tier_scenes(ds, mu, volume)):
-            dem = {name: ds[f"dem_{name}"].isel(case=i).values for name in ("peak_running_mean", "residual")}
+            dem = {name: ds[f"dem_{name}"].isel(case=i).values for name in RECORDED_MEASURES}
             rows.append(validation_row(scene, dem, f"{ds.attrs['campaign']} (slope_study scene)", label))
     record = Path(sys.argv[2]) if len(sys.argv) > 2 else RECORD
     write_validation(rows, record, f"docs/study/depth_averaged_validation.py on {path.name} of {ds.attrs['campaign']}")

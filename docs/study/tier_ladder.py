@@ -1,0 +1,228 @@
+"""Write docs/study/tier_ladder.md and tier_ladder.png: one accuracy-cost ladder across the tiers (issue #28, item 5).
+
+Rungs, each against the best DEM of its scene and slope, with its cost in core-seconds a case:
+
+* on the fidelity slab (``campaigns/scenes/fidelity.toml``: 20 kg, 0.1 m periodic slab, 30, 40 and 55 degrees):
+  (a) the analytic shock model fed by the depth-averaged tier's arriving flow, (b) the tier's own wall force,
+  (c) DEM Hertz spheres (``fidelity_reference``), (c') the shock model fed by the spheres' own incoming flow
+  (the seed's use of it), and (d) DEM linear-law dimers (``seed_fidelity``), the best DEM there: the
+  clumps of the shape ladder, at the seed's contact law;
+* on the slope study's scene (``campaigns/scenes/slope_study.toml``: 40 kg, 0.2 m slab, 7 slopes): (a) and (b)
+  from the validation record (``coupling/analysis/release_validation.json``, a priori rows) against the Hertz
+  spheres of ``slopes``, the only DEM on that scene (the numerics ladder keeps its setting within 5 % of its
+  finest rungs, docs/study/ladder.md).
+
+The depth-averaged tier is run a priori (``mu_b`` = the scene's particle-bed friction 0.4, volume fraction 0.6:
+calibrated on nothing) and the model fed by it as ``wallimpact design`` from a release feeds it
+(:func:`coupling.analysis.release_design.predict`).  Errors: the relative error of the mean of the peak of the
+0.05 s running mean, the residual and the impulse against the best DEM's packing mean, with the 95 % Fieller
+interval of the ratio (:func:`coupling.analysis.statistics.ratio_interval`, unpaired; a deterministic rung has no
+spread of its own).  Costs: DEM rungs, the median over packings of the ledger's ``dem_cpu_s + convert_s`` (the
+study's rule, :func:`coupling.analysis.study.compare`), plus ``model_s`` for (c'); the tier and the model
+measured here as CPU time (:func:`time.process_time`) of one case at a time, median of ``REPEATS`` runs.
+
+Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default /work/results; read only).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from coupling.analysis.figure_style import COST_LABELS, footnote, legend_below, plain_log_ticks
+from coupling.analysis.figures import new_figure, save
+from coupling.analysis.measures import force_measures
+from coupling.analysis.model_on_dem import model_on_dem
+from coupling.analysis.release_design import load_validation, predict, scene_on_tier
+from coupling.analysis.statistics import ratio_interval
+from coupling.campaign.config import load_campaign
+from coupling.campaign.process import ensemble
+
+HERE = Path(__file__).resolve().parent
+CAMPAIGNS = HERE.parents[1] / "campaigns"
+MEASURES = ("peak_running_mean", "residual", "impulse")
+NAMES = {"peak_running_mean": "0.05 s peak", "residual": "residual", "impulse": "impulse"}
+REPEATS = 3
+#: A priori tier: the scene's particle-bed friction, the tier's default volume fraction.
+PHI_A_PRIORI = 0.6
+
+
+def members_by_slope(name: str, results: Path) -> dict[float, list]:
+    """The finished members of a campaign by slope (read only)."""
+    campaign = load_campaign(CAMPAIGNS / f"{name}.toml", output=results / name)
+    out: dict[float, list] = {}
+    for member in ensemble(campaign).members:
+        out.setdefault(member.scene.geometry.slope_deg, []).append(member)
+    return out
+
+
+def dem_rung(members: list, model: bool, settings) -> dict:
+    """Per-packing measures of a DEM rung (or of the model fed by its flow) and its median cost (and range)."""
+    values: dict[str, list[float]] = {m: [] for m in MEASURES}
+    costs = []
+    for member in members:
+        fields = member.fields()
+        force = model_on_dem(fields, member.scene, settings).force_wall if model else fields.force_wall
+        measured = force_measures(force, dim="time" if model else "force_time")
+        for m in MEASURES:
+            values[m].append(float(measured[m]))
+        t = member.timings()
+        costs.append(t["dem_cpu_s"] + t["convert_s"] + (t["model_s"] if model else 0.0))
+    return {"values": values, "cost": statistics.median(costs), "cost_range": (min(costs), max(costs))}
+
+
+def tier_rungs(scene) -> tuple[dict, dict]:
+    """(a) the model fed by the tier and (b) the tier's own force, a priori, with their measured CPU costs."""
+    tier = scene_on_tier(scene, scene.contacts.particle_bed.friction, PHI_A_PRIORI)
+    runs = [predict(tier) for _ in range(REPEATS)]
+    first = runs[0]
+    tier_cost = [r["seconds"] for r in runs]
+    model_cost = [r["seconds"] + r["model_seconds"] for r in runs]
+    one = {}
+    for source, costs in (("model", model_cost), ("tier", tier_cost)):
+        one[source] = {
+            "values": {m: [first[f"{source}_{m}"]] for m in MEASURES},
+            "cost": statistics.median(costs),
+            "cost_range": (min(costs), max(costs)),
+        }
+    return one["model"], one["tier"]
+
+
+def error(rung: dict, best: dict, measure: str) -> tuple[float, float, float]:
+    """Relative error of a rung's mean against the best DEM's, with its 95 % interval (NaN: not measured)."""
+    a = rung["values"].get(measure)
+    if not a:
+        return math.nan, math.nan, math.nan
+    b = best["values"][measure]
+    numerator = a if len(a) > 1 else [a[0]] * len(b)  # deterministic: its value at every packing, no spread
+    est = ratio_interval(numerator, b, paired=False)
+    return est.value - 1.0, est.low - 1.0, est.high - 1.0
+
+
+def main() -> None:
+    results = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("/work/results")
+    spheres = members_by_slope("fidelity_reference", results)
+    dimers = members_by_slope("seed_fidelity", results)
+    settings = ensemble(load_campaign(CAMPAIGNS / "fidelity_reference.toml", output=results / "fidelity_reference"))
+    rows = []
+    for slope in sorted(spheres):
+        best_members = dimers.get(slope, [])
+        best_name = "DEM dimers, linear (seed_fidelity)"
+        reference = dem_rung(best_members, False, settings.model) if best_members else None
+        sphere = dem_rung(spheres[slope], False, settings.model)
+        if reference is None:  # the dimers have not run at this slope: the spheres are the best DEM there
+            reference, best_name = sphere, "DEM Hertz spheres (fidelity_reference)"
+        model, tier = tier_rungs(spheres[slope][0].scene)
+        rungs = [
+            ("(a) shock model fed by the depth-averaged tier", model, 1),
+            ("(b) depth-averaged tier's wall force", tier, 1),
+            ("(c') shock model fed by the DEM spheres' flow", dem_rung(spheres[slope], True, settings.model), None),
+            ("(c) DEM Hertz spheres", sphere, None),
+        ]
+        if best_members:
+            rungs.append(("(d) DEM dimers, linear", reference, None))
+        for label, rung, _ in rungs:
+            rows.append(
+                row("fidelity slab", slope, best_name, len(reference["values"]["residual"]), label, rung, reference)
+            )
+    record = [r for r in load_validation()["rows"] if r["calibration"] == "a priori"]
+    slopes = members_by_slope("slopes", results)
+    for r in record:
+        members = slopes[r["slope_deg"]]
+        best = dem_rung(members, False, settings.model)
+        for label, source, cost in (
+            ("(a) shock model fed by the depth-averaged tier", "model", r["tier_seconds"] + r["model_seconds"]),
+            ("(b) depth-averaged tier's wall force", "tier", r["tier_seconds"]),
+        ):
+            rung = {"values": {m: [r[f"{source}_{m}"]] for m in MEASURES}, "cost": cost}
+            rung["cost_range"] = (cost, cost)
+            rows.append(
+                row("slope_study", r["slope_deg"], "DEM Hertz spheres (slopes)", r["packings"], label, rung, best)
+            )
+        rows.append(
+            row(
+                "slope_study",
+                r["slope_deg"],
+                "DEM Hertz spheres (slopes)",
+                r["packings"],
+                "(c) DEM Hertz spheres",
+                best,
+                best,
+            )
+        )
+    write_table(rows, HERE / "tier_ladder.md")
+    write_figure(rows, HERE / "tier_ladder.png")
+    (HERE / "tier_ladder.json").write_text(json.dumps(rows, indent=1) + "\n")
+
+
+def row(scene: str, slope: float, best_name: str, best_packings: int, label: str, rung: dict, best: dict) -> dict:
+    out = {"scene": scene, "slope_deg": slope, "best": best_name, "best_packings": best_packings, "rung": label}
+    out["packings"] = max(len(v) for v in rung["values"].values())
+    out["core_s"], (out["core_s_low"], out["core_s_high"]) = rung["cost"], rung["cost_range"]
+    for m in MEASURES:
+        out[m], out[f"{m}_low"], out[f"{m}_high"] = error(rung, best, m)
+    return out
+
+
+def error_text(value: float, low: float, high: float) -> str:
+    """A relative error in per cent with its interval ("-": not measured; no interval: too few packings)."""
+    if not math.isfinite(value):
+        return "-"
+    interval = f" [{100 * low:+.0f}, {100 * high:+.0f}]" if math.isfinite(low) and math.isfinite(high) else ""
+    return f"{100 * value:+.0f} %{interval}"
+
+
+def write_table(rows: list[dict], path: Path) -> None:
+    lines = [
+        "| scene | slope | rung | packings | core-s a case (median, range) | best DEM (packings) | "
+        + " | ".join(f"{NAMES[m]} error [95 %]" for m in MEASURES)
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * len(MEASURES),
+    ]
+    for r in rows:
+        cells = []
+        for m in MEASURES:
+            cells.append(error_text(r[m], r[f"{m}_low"], r[f"{m}_high"]))
+        cost = f"{r['core_s']:.3g} ({r['core_s_low']:.3g}-{r['core_s_high']:.3g})"
+        lines.append(
+            f"| {r['scene']} | {r['slope_deg']:g} | {r['rung']} | {r['packings']} | {cost} | {r['best']} "
+            f"({r['best_packings']}) | " + " | ".join(cells) + " |"
+        )
+    path.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def write_figure(rows: list[dict], path: Path) -> None:
+    fig, axes = new_figure((11, 4.8), 1, 2, sharey=True)
+    rungs = list(dict.fromkeys(r["rung"] for r in rows))
+    markers = dict(zip(rungs, "o^sDvx"))
+    for ax, scene in zip(axes, ("fidelity slab", "slope_study")):
+        for i, label in enumerate(rungs):
+            mine = [
+                r for r in rows if r["scene"] == scene and r["rung"] == label and math.isfinite(r["peak_running_mean"])
+            ]
+            if not mine:
+                continue
+            x = np.array([r["core_s"] for r in mine])
+            y = np.array([abs(r["peak_running_mean"]) for r in mine])
+            ax.scatter(x, 100 * y, marker=markers[label], color=f"C{i}", label=label)
+        ax.set_xscale("log")
+        plain_log_ticks(ax)
+        ax.set(xlabel=COST_LABELS["core_s"], title=f"{scene} (each point: one slope)")
+    axes[0].set_ylabel("|error of the 0.05 s peak| against the best DEM (%)")
+    legend_below(axes[0], extra=axes[1:], ncol=2)
+    footnote(
+        fig,
+        "best DEM: dimers (linear law) on the fidelity slab, Hertz spheres on the slope study's scene "
+        "(packings per slope and the 95 % intervals: docs/study/tier_ladder.md)",
+    )
+    save(fig, path)
+
+
+if __name__ == "__main__":
+    main()
