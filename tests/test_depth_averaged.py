@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from coupling.depthavg.solver import Batch, cell_centres, earth_pressure_coefficients, run
+from coupling.depthavg.solver import Batch, cell_centres, earth_pressure_coefficients, pouliquen_friction, run
 from shockmodel.bore import solve_bore
 
 G = 9.81
@@ -294,3 +294,80 @@ def test_a_savage_hutter_dam_break_spreads_with_the_active_coefficient():
         exact, _ = dam_break_exact(x, 0.5, 30.0, 0.4, 0.1, 2.0, k=k)
         errors[k] = np.abs(h - exact)[moving].sum() / exact[moving].sum()
     assert errors[k_act] < 0.02 < errors[k_pass]
+
+
+#: Pouliquen's law of the tests: glass beads of Pouliquen & Forterre (2002) (delta1 21, delta2 33 degrees,
+#: beta 0.136) with L = 2 cm.
+POULIQUEN = dict(pouliquen=1.0, tan_delta1=math.tan(math.radians(21.0)), tan_delta2=math.tan(math.radians(33.0)))
+POULIQUEN |= dict(beta=0.136, stop_length=0.02)
+
+
+def steady_pouliquen_speed(h, slope_deg):
+    """The exact steady uniform flow on Pouliquen's law: Fr = beta h / h_stop(a), h_stop = L (t2 - t) / (t - t1)."""
+    t = math.tan(math.radians(slope_deg))
+    h_stop = POULIQUEN["stop_length"] * (POULIQUEN["tan_delta2"] - t) / (t - POULIQUEN["tan_delta1"])
+    return POULIQUEN["beta"] * h / h_stop * math.sqrt(G * math.cos(math.radians(slope_deg)) * h)
+
+
+@pytest.mark.parametrize(("h", "slope_deg"), [(0.05, 28.0), (0.1, 24.0), (0.1, 31.0)])
+def test_a_steady_uniform_flow_on_pouliquens_law_follows_the_h_stop_froude_relation(h, slope_deg):
+    """The layer at the speed of Fr = beta h / h_stop stays uniform and steady (the exact fixed point), to 1e-10."""
+    u = steady_pouliquen_speed(h, slope_deg)
+    assert 0.05 < u < 3.0  # a flowing layer, between h_stop and the fast limit
+    cells, ones = 200, np.ones((1, 200))
+    law = batch(cells, slope_deg=slope_deg, duration=0.5, frame_interval=0.25, inflow_h=h, inflow_u=u, **POULIQUEN)
+    result = run(law, h * ones, u * ones)
+    upstream = cell_centres(4.0, cells) < 2.0
+    np.testing.assert_allclose(result.h[0, :, upstream], h, rtol=1e-10)
+    np.testing.assert_allclose(result.u[0, :, upstream], u, rtol=1e-10)
+
+
+def test_a_layer_on_pouliquens_law_relaxes_to_its_steady_speed_as_the_ode_says():
+    """A uniform layer started faster than its steady speed decelerates by du/dt = g cos a (tan a - mu(h, Fr)):
+    its interior (beyond the waves from both ends) against that ODE solved to 1e-10: within 2e-4 at 400 cells,
+    halving with the time step."""
+    from scipy.integrate import solve_ivp
+
+    h, slope_deg, u0 = 0.05, 28.0, 1.2
+    a = math.radians(slope_deg)
+    laws = [POULIQUEN[n] for n in ("tan_delta1", "tan_delta2", "beta", "stop_length")]
+
+    def rate(_, u):
+        mu = pouliquen_friction(np.array([h]), u, G * math.cos(a), *laws)
+        return G * math.cos(a) * (math.tan(a) - mu)
+
+    exact = solve_ivp(rate, (0.0, 0.6), [u0], t_eval=[0.2, 0.4, 0.6], rtol=1e-10, atol=1e-12).y[0]
+    errors = []
+    for cells in (200, 400):
+        ones = np.ones((1, cells))
+        law = batch(cells, slope_deg=slope_deg, duration=0.6, frame_interval=0.2, inflow_h=h, inflow_u=u0, **POULIQUEN)
+        result = run(law, h * ones, u0 * ones)
+        middle = np.abs(cell_centres(4.0, cells) - 2.2) < 0.1  # the inflow's and the wall's waves stay outside
+        u = result.u[0, 1:, middle]
+        assert np.ptp(u, axis=0).max() < 1e-12  # the interior moves as one block
+        errors.append(np.abs(u[0] / exact - 1).max())
+    assert errors[1] < 2e-4  # measured 1.6e-4 at 400 cells (the friction's explicit step: first order in dt)
+    assert 1.9 < errors[0] / errors[1] < 2.1  # first order
+    assert exact[-1] < u0 - 0.3 and exact[-1] > steady_pouliquen_speed(h, slope_deg)  # it does relax
+
+
+def test_a_batch_of_both_laws_gives_each_run_what_it_gives_alone():
+    cells = 100
+    h0 = np.where(cell_centres(4.0, cells) < 1.0, 0.1, 0.0)[None, :]
+    both = run(
+        batch(
+            cells,
+            size=2,
+            duration=0.6,
+            pouliquen=[1.0, 0.0],
+            **{k: v for k, v in POULIQUEN.items() if k != "pouliquen"},
+        ),
+        np.repeat(h0, 2, 0),
+        np.zeros((2, cells)),
+    )
+    pouliquen = run(batch(cells, duration=0.6, **POULIQUEN), h0, np.zeros((1, cells)))
+    coulomb = run(batch(cells, duration=0.6), h0, np.zeros((1, cells)))
+    np.testing.assert_array_equal(both.h[0], pouliquen.h[0])
+    np.testing.assert_array_equal(both.h[1], coulomb.h[0])
+    np.testing.assert_array_equal(both.wall_force[1], coulomb.wall_force[0])
+    assert not np.array_equal(pouliquen.h[0], coulomb.h[0])

@@ -83,6 +83,27 @@ def test_the_tiers_keys_are_checked_like_every_scene_key():
         depth_averaged(depth_averaged={"earth_pressure": "savage_hutter", "mu_b": 0.9, "internal_friction_deg": 30.0})
 
 
+def test_pouliquens_law_is_checked_and_reads_its_own_keys_only():
+    with pytest.raises(ConfigError, match=r"^depth_averaged.delta1_deg must be below depth_averaged.delta2_deg"):
+        depth_averaged(depth_averaged={"friction_law": "pouliquen", "delta1_deg": 33.0, "delta2_deg": 30.0})
+    with pytest.raises(ConfigError, match=r"^depth_averaged.mu_b means nothing to friction_law = 'pouliquen'"):
+        depth_averaged(depth_averaged={"friction_law": "pouliquen", "mu_b": 0.3})
+    with pytest.raises(ConfigError, match=r"at least atan\(tan\(depth_averaged.delta1_deg\)\) = 30 degrees"):
+        law = {"friction_law": "pouliquen", "delta1_deg": 30.0, "delta2_deg": 40.0}
+        depth_averaged(depth_averaged=law | {"earth_pressure": "savage_hutter", "internal_friction_deg": 25.0})
+    assert depth_averaged(depth_averaged={"friction_law": "pouliquen"}).case_id() != depth_averaged().case_id()
+
+
+def test_a_release_on_pouliquens_law_loads_the_wall_and_feeds_the_model_its_friction_at_rest():
+    scene = depth_averaged(depth_averaged={"friction_law": "pouliquen", "delta1_deg": 25.0, "delta2_deg": 35.0})
+    fields = simulate([scene])[0]
+    coulomb = simulate([depth_averaged(depth_averaged={"mu_b": math.tan(math.radians(25.0))})])[0]
+    # faster flows feel more friction than the Coulomb bed at tan(delta1): the impulse on the wall is smaller
+    assert 0 < float(fields.force_wall.sum()) < float(coulomb.force_wall.sum())
+    p = measured_parameters(fields, scene, ModelSettings(mu_dz="bed"))
+    assert p["mu_dz"] == pytest.approx(math.tan(math.radians(25.0)), rel=1e-15) and "delta1" in p["notes"]["mu_dz"]
+
+
 def test_tier_keys_decide_the_case():
     a, b = depth_averaged(), depth_averaged(depth_averaged={"mu_b": 0.45})
     assert a.case_id() != b.case_id() != load_scene(IMPACT_SMALL).case_id()

@@ -98,8 +98,8 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
     m_tot = float(fields.total_mass[0])
     alpha = math.radians(scene.geometry.slope_deg)
     if settings.mu_dz == "bed" and scene.numerics.engine == "depth_averaged":
-        mu = scene.depth_averaged.mu_b  # the tier's bed friction: it reads no contact law
-        notes["mu_dz"] = "the depth-averaged tier's bed friction depth_averaged.mu_b"
+        mu = scene.depth_averaged.rest_friction()  # the tier's bed friction at rest: it reads no contact law
+        notes["mu_dz"] = f"the depth-averaged tier's bed friction at rest {scene.depth_averaged.rest_friction_name()}"
     elif settings.mu_dz == "bed":
         mu = scene.contacts.particle_bed.friction
         notes["mu_dz"] = "the scene's particle-bed friction coefficient"

@@ -367,6 +367,50 @@ class DepthAveraged:
         low_open=True,
         neutral=True,
     )
+    friction_law: str = param(
+        "coulomb",
+        unit="",
+        doc="depth-averaged tier: bed friction law: coulomb (depth_averaged.mu_b) or pouliquen (the mu(I) law of "
+        "Pouliquen & Forterre 2002 in its depth-averaged form mu(h, Fr), from delta1_deg, delta2_deg, beta, "
+        "stop_length)",
+        choices=("coulomb", "pouliquen"),
+        neutral=True,
+    )
+    delta1_deg: float = param(
+        21.0,
+        unit="degree",
+        doc="depth-averaged tier, pouliquen law: friction angle at rest and of thick slow flows (atan mu at Fr = 0)",
+        low=0.0,
+        high=89.0,
+        neutral=True,
+    )
+    delta2_deg: float = param(
+        33.0,
+        unit="degree",
+        doc="depth-averaged tier, pouliquen law: friction angle of thin fast flows (atan mu as h / Fr goes to 0)",
+        low=0.0,
+        high=89.0,
+        low_open=True,
+        neutral=True,
+    )
+    beta: float = param(
+        0.136,
+        unit="1",
+        doc="depth-averaged tier, pouliquen law: slope of the flow rule Fr = beta h / h_stop",
+        low=0.0,
+        high=10.0,
+        low_open=True,
+        neutral=True,
+    )
+    stop_length: float = param(
+        0.02,
+        unit="m",
+        doc="depth-averaged tier, pouliquen law: length L of h_stop = L (tan delta2 - tan a) / (tan a - tan delta1)",
+        low=0.0,
+        high=100.0,
+        low_open=True,
+        neutral=True,
+    )
     cells: int = param(
         200, unit="1", doc="depth-averaged tier: cells along the chute", low=10, high=1_000_000, neutral=True
     )
@@ -379,6 +423,14 @@ class DepthAveraged:
         low_open=True,
         neutral=True,
     )
+
+    def rest_friction(self) -> float:
+        """The bed friction coefficient at rest: ``mu_b`` (Coulomb), or ``tan(delta1_deg)`` (Pouliquen)."""
+        return self.mu_b if self.friction_law == "coulomb" else math.tan(math.radians(self.delta1_deg))
+
+    def rest_friction_name(self) -> str:
+        """What :meth:`rest_friction` is, as a message names it."""
+        return "depth_averaged.mu_b" if self.friction_law == "coulomb" else "tan(depth_averaged.delta1_deg)"
 
 
 @dataclass(frozen=True)
@@ -722,10 +774,21 @@ def _check_depth_averaged(scene: Scene) -> None:
         raise ConfigError(f"outputs.dump_interval must lie in (0, {n.duration:g}] s (numerics.duration) here")
     if o.force_interval > n.duration:
         raise ConfigError(f"outputs.force_interval must not exceed numerics.duration ({n.duration:g} s)")
-    if da.earth_pressure == "savage_hutter" and math.tan(math.radians(da.internal_friction_deg)) < da.mu_b:
+    if da.friction_law == "pouliquen":
+        if da.delta1_deg >= da.delta2_deg:
+            raise ConfigError(
+                f"depth_averaged.delta1_deg must be below depth_averaged.delta2_deg ({da.delta2_deg:g} degrees); "
+                f"got {da.delta1_deg:g}"
+            )
+        if da.mu_b != DepthAveraged().mu_b:
+            raise ConfigError(
+                "depth_averaged.mu_b means nothing to friction_law = 'pouliquen' (its friction at rest is "
+                "tan(delta1_deg)); leave it out"
+            )
+    if da.earth_pressure == "savage_hutter" and math.tan(math.radians(da.internal_friction_deg)) < da.rest_friction():
         raise ConfigError(
-            f"depth_averaged.internal_friction_deg must be at least atan(depth_averaged.mu_b) = "
-            f"{math.degrees(math.atan(da.mu_b)):.4g} degrees with earth_pressure = 'savage_hutter'"
+            f"depth_averaged.internal_friction_deg must be at least atan({da.rest_friction_name()}) = "
+            f"{math.degrees(math.atan(da.rest_friction())):.4g} degrees with earth_pressure = 'savage_hutter'"
         )
     for name, value in (("outputs.dump_interval", o.dump_interval), ("outputs.force_interval", o.force_interval)):
         if n.duration / value > 1e6:

@@ -19,6 +19,13 @@ downslope),
   after the flux and gravity update, a cell whose momentum is smaller than the
   friction impulse ``dt mu_b g cos(a) h`` stops within the step; otherwise the
   impulse is taken off its momentum.  Friction never reverses the flow.
+* **Pouliquen's law as an option** (``pouliquen`` rows): the friction
+  coefficient of a cell is ``mu(h, Fr) = tan d1 + (tan d2 - tan d1) /
+  (1 + beta h / (L Fr))`` (Pouliquen & Forterre 2002, the depth-averaged mu(I)
+  law), evaluated at the step's old velocity (so a steady uniform flow at
+  ``Fr = beta h / h_stop(a)``, ``h_stop = L (tan d2 - tan a) / (tan a -
+  tan d1)``, is an exact fixed point of the update), applied through the same
+  threshold; at rest it is ``tan d1``.
 * **A layer at rest stays at rest**: between two cells that both carry no
   momentum the mass flux is zero (HLL's numerical diffusion would otherwise
   flatten a deposit held by friction) and the momentum flux is the mean of
@@ -89,6 +96,8 @@ class Batch:
     ``inflow_h > 0``; elsewhere the upper end is a wall.  ``frame_interval`` and
     ``force_interval`` are the times between recorded frames and between wall-force
     samples (each one the mean over its interval); ``duration`` the end time.
+    ``pouliquen`` (1 or 0 per run; None: every run Coulomb) chooses Pouliquen's law for a run, with
+    ``tan_delta1``, ``tan_delta2``, ``beta`` and ``stop_length`` (m); ``mu_b`` is then not read.
     """
 
     cells: int
@@ -104,6 +113,11 @@ class Batch:
     gravity: float
     inflow_h: np.ndarray
     inflow_u: np.ndarray
+    pouliquen: np.ndarray | None = None
+    tan_delta1: np.ndarray | None = None
+    tan_delta2: np.ndarray | None = None
+    beta: np.ndarray | None = None
+    stop_length: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -191,6 +205,42 @@ def hll_fluxes(
     return mass, momentum, np.maximum(-s_l, s_r).max(axis=1, keepdims=True)
 
 
+def pouliquen_friction(
+    h: np.ndarray, u: np.ndarray, g_cos: ArrayLike, tan_delta1: ArrayLike, tan_delta2: ArrayLike, beta, stop_length
+) -> np.ndarray:
+    """Pouliquen's depth-averaged friction ``tan d1 + (tan d2 - tan d1) Fr / (Fr + beta h / L)``; ``tan d1`` at rest.
+
+    Parameters
+    ----------
+    h, u : numpy.ndarray
+        Thickness (m, >= 0) and velocity (m/s) per cell.
+    g_cos : array_like
+        Gravity normal to the bed, m/s2.
+    tan_delta1, tan_delta2, beta, stop_length : array_like
+        The law's parameters (``stop_length`` L in m).
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient per cell (``tan d1`` where the cell is dry or at rest).
+    """
+    h = np.asarray(h, dtype=float)
+    froude = np.divide(np.abs(u), np.sqrt(g_cos * h), out=np.zeros(np.broadcast(h, u).shape), where=h > 0)
+    scale = np.asarray(beta, dtype=float) * h / np.asarray(stop_length, dtype=float)
+    total = froude + scale
+    share = np.divide(froude, total, out=np.zeros(total.shape), where=total > 0)
+    return tan_delta1 + (np.asarray(tan_delta2) - tan_delta1) * share
+
+
+def _bed_friction(batch: Batch, h: np.ndarray, u: np.ndarray, g_cos: np.ndarray) -> np.ndarray:
+    """Each cell's bed friction coefficient: the run's ``mu_b`` (Coulomb) or Pouliquen's law at ``h, u``."""
+    mu = batch.column("mu_b")
+    if batch.pouliquen is None or not np.any(batch.pouliquen):
+        return mu
+    laws = [batch.column(n) for n in ("tan_delta1", "tan_delta2", "beta", "stop_length")]
+    return np.where(batch.column("pouliquen") > 0, pouliquen_friction(h, u, g_cos, *laws), mu)
+
+
 def _friction(m_star: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Coulomb friction as a threshold: stop within the step, or take the impulse off; never reverse."""
     return np.where(np.abs(m_star) <= impulse, 0.0, m_star - np.copysign(impulse, m_star))
@@ -224,7 +274,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
     slope = np.radians(batch.column("slope_deg"))
     g_cos, g_sin = g * np.cos(slope), g * np.sin(slope)
     dx = batch.column("length") / batch.cells
-    mu, cfl, end = batch.column("mu_b"), batch.column("cfl"), batch.column("duration")
+    cfl, end = batch.column("cfl"), batch.column("duration")
     frame_dt, force_dt = batch.column("frame_interval"), batch.column("force_interval")
     inflow = batch.column("inflow_h") > 0
     in_h, in_m = batch.column("inflow_h"), batch.column("inflow_h") * batch.column("inflow_u")
@@ -272,6 +322,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
         dt = np.where(active[:, None], np.minimum(stable, event - t), 0.0)
         h_new = h - dt / dx * (mass_flux[:, 1:] - mass_flux[:, :-1])
         m_star = m - dt / dx * (momentum_flux[:, 1:] - momentum_flux[:, :-1]) + dt * g_sin * h_new
+        mu = _bed_friction(batch, h_new, u, g_cos)
         m = np.where(h_new > dry, _friction(m_star, dt * mu * g_cos * h_new), 0.0)
         h = h_new
         impulse_sum += dt * momentum_flux[:, -1:]

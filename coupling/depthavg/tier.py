@@ -78,7 +78,7 @@ def _batch(scenes: Sequence[Scene]) -> Batch:
         da = scene.depth_averaged
         if da.earth_pressure == "constant":
             return da.k
-        return float(earth_pressure_coefficients(da.internal_friction_deg, da.mu_b)[which])
+        return float(earth_pressure_coefficients(da.internal_friction_deg, da.rest_friction())[which])
 
     cells = {s.depth_averaged.cells for s in scenes}
     if len(cells) != 1:
@@ -97,6 +97,11 @@ def _batch(scenes: Sequence[Scene]) -> Batch:
         gravity=GRAVITY,
         inflow_h=np.zeros(len(scenes)),
         inflow_u=np.zeros(len(scenes)),
+        pouliquen=column(lambda s: s.depth_averaged.friction_law == "pouliquen"),
+        tan_delta1=column(lambda s: math.tan(math.radians(s.depth_averaged.delta1_deg))),
+        tan_delta2=column(lambda s: math.tan(math.radians(s.depth_averaged.delta2_deg))),
+        beta=column(lambda s: s.depth_averaged.beta),
+        stop_length=column(lambda s: s.depth_averaged.stop_length),
     )
 
 
