@@ -71,7 +71,10 @@ def test_the_command_prints_the_design_force_and_the_nearest_validation_cases(ca
     assert out[0].startswith("design force (shock model fed by the depth-averaged tier's arriving flow): peak ")
     assert "residual 15.07 N" in out[0]
     record = load_validation()
-    nearest = nearest_cases(record, {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6})
+    nearest = nearest_cases(
+        record,
+        {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6, "friction_law": "coulomb"},
+    )
     lines = [line for line in out if line.startswith("  ")]
     assert len(lines) == 2
     for line, row in zip(lines, nearest):
@@ -91,7 +94,9 @@ def test_the_json_report_holds_the_prediction_and_its_nearest_cases(capsys):
         "width_m": 0.2,
         "mu_b": 0.4,
         "phi": 0.6,
+        "friction_law": "coulomb",
     }
+    assert all(r["friction_law"] == "coulomb" for r in report["nearest"])  # the Pouliquen cases are not candidates
     assert len(report["nearest"]) == 2 and report["nearest"][0]["distance"] <= report["nearest"][1]["distance"]
 
 
@@ -171,7 +176,8 @@ def test_a_validation_record_that_is_not_one_is_refused_naming_the_file(tmp_path
 
 def test_the_packaged_record_holds_the_slope_studys_cases_with_their_packings():
     rows = load_validation()["rows"]
-    assert {r["calibration"] for r in rows} == {"a priori", "calibrated at 40 degrees"}
+    assert {r["calibration"] for r in rows} == {"a priori", "calibrated at 40 degrees", "pouliquen a priori"}
+    assert {r["friction_law"] for r in rows} == {"coulomb", "pouliquen"}
     assert all(r["packings"] == 3 for r in rows) and len({r["slope_deg"] for r in rows}) == 7
     for r in rows:
         assert 0 < r["model_seconds"] < r["tier_seconds"] + r["model_seconds"]  # measured CPU seconds

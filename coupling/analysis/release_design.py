@@ -172,7 +172,8 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
     Returns
     -------
     dict
-        Inputs, ``packings``, ``dem_<m>_mean``, ``dem_<m>_half95`` (half the 95 % interval, statistics home),
+        Inputs (``mu_b``: the friction at rest; ``friction_law``), ``packings``, ``dem_<m>_mean``,
+        ``dem_<m>_half95`` (half the 95 % interval, statistics home),
         ``model_<m>``, ``tier_<m>`` and their relative errors ``model_<m>_error``, ``tier_<m>_error``;
         ``tier_seconds`` and ``model_seconds`` (:func:`predict`).
     """
@@ -184,8 +185,9 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
         "travel_m": travel_of(scene),
         "mass_kg": scene.release.mass,
         "width_m": g.width,
-        "mu_b": scene.depth_averaged.mu_b,
+        "mu_b": scene.depth_averaged.rest_friction(),
         "phi": scene.depth_averaged.volume_fraction,
+        "friction_law": scene.depth_averaged.friction_law,
     }
     prediction = predict(scene)
     row["tier_seconds"], row["model_seconds"] = prediction["seconds"], prediction["model_seconds"]
@@ -238,8 +240,13 @@ def distance(row: dict, point: dict) -> float:
 
 
 def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
-    """The ``count`` validation cases nearest a design's input (:func:`distance`), nearest first, with it."""
-    ranked = sorted(record["rows"], key=lambda r: distance(r, point))
+    """The ``count`` validation cases nearest a design's input (:func:`distance`), nearest first, with it.
+
+    Only the cases of the input's bed friction law (``friction_law``, Coulomb when not given) are candidates.
+    """
+    law = point.get("friction_law", "coulomb")
+    same = [r for r in record["rows"] if r.get("friction_law", "coulomb") == law]
+    ranked = sorted(same, key=lambda r: distance(r, point))
     return [r | {"distance": distance(r, point)} for r in ranked[:count]]
 
 
@@ -263,8 +270,9 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
     """
     record = load_validation() if record is None else record
     g, da = scene.geometry, scene.depth_averaged
-    inputs = {"slope_deg": g.slope_deg, "travel_m": travel_of(scene), "mass_kg": released_mass(scene)}
-    inputs |= {"width_m": g.width, "mu_b": da.mu_b, "phi": da.volume_fraction}
+    inputs: dict[str, float | str] = {"slope_deg": g.slope_deg, "travel_m": travel_of(scene), "mass_kg": released_mass(scene)}
+    inputs |= {"width_m": g.width, "mu_b": da.rest_friction(), "phi": da.volume_fraction}
+    inputs["friction_law"] = da.friction_law
     return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}
 
 

@@ -12,7 +12,9 @@ quantity is measured with the same rule on both tiers: the wall-force measures o
 surge mean, impulse, residual; the first contact is the front's arrival at the
 wall), and ``h1``, ``u1`` averaged over the frames where the incoming window
 carries flow.  A tier value is "in" when it lies in the DEM's 95 % interval over
-its packings (t = 4.303 for 3 packings).
+its packings (:func:`coupling.analysis.statistics.mean_interval`: t = 4.303 for 3 packings).
+A third run puts Pouliquen's mu(h, Fr) law in place of Coulomb's, a priori
+(:func:`pouliquen_a_priori`).
 
 It then writes the validation record of ``wallimpact design`` from a release
 (:func:`coupling.analysis.release_design.write_validation`, by default the package's
@@ -26,6 +28,7 @@ Usage: ``python docs/study/depth_averaged_validation.py [results/slopes/campaign
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -34,24 +37,34 @@ import xarray as xr
 
 from coupling.analysis.measures import force_measures
 from coupling.analysis.release_design import RECORDED_MEASURES, VALIDATION_FILE, validation_row, write_validation
+from coupling.analysis.statistics import mean_interval
 from coupling.dem.scene import carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import simulate
 
 CAMPAIGN = Path(__file__).resolve().parents[3] / "results" / "slopes" / "campaign.nc"
 RECORD = Path(__file__).resolve().parents[2] / "coupling" / "analysis" / VALIDATION_FILE
 MEASURES = ("contact_time", "peak_running_mean", "surge_mean", "impulse", "residual")
-T_95 = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776}
 
 
-def tier_scenes(ds: xr.Dataset, mu_b: float, phi: float) -> list:
-    """The campaign's cases on the depth-averaged tier with bed friction ``mu_b`` and volume fraction ``phi``."""
+def tier_scenes(ds: xr.Dataset, keys: dict) -> list:
+    """The campaign's cases on the depth-averaged tier with the ``[depth_averaged]`` keys ``keys``."""
     scenes = []
     for i in range(ds.sizes["case"]):
         scene = json.loads(str(ds.scene.isel(case=i, packing=0).values))
         data = carried_to_engine(scene, "depth_averaged")
-        data["depth_averaged"] = {"mu_b": mu_b, "volume_fraction": phi}
+        data["depth_averaged"] = dict(keys)
         scenes.append(scene_from_dict(data))
     return scenes
+
+
+def pouliquen_a_priori(ds: xr.Dataset) -> dict:
+    """Pouliquen's law a priori: delta1 = atan of the DEM's particle-bed friction, delta2 = delta1 + 12 degrees
+    (the spread of Pouliquen & Forterre's glass beads, 21 to 33), beta 0.136, L = d50; volume fraction 0.6."""
+    scene = json.loads(str(ds.scene.isel(case=0, packing=0).values))
+    delta1 = math.degrees(math.atan(scene["contacts"]["particle_bed"]["friction"]))
+    d50 = 0.5 * (scene["particles"]["d_min"] + scene["particles"]["d_max"])
+    law = {"friction_law": "pouliquen", "delta1_deg": delta1, "delta2_deg": delta1 + 12.0}
+    return law | {"beta": 0.136, "stop_length": d50, "volume_fraction": 0.6}
 
 
 def incoming(h1: xr.DataArray, u1: xr.DataArray) -> tuple[float, float]:
@@ -81,7 +94,7 @@ def fit_mu(ds: xr.Dataset, case: int, phi: float) -> float:
     low, high = 0.0, 1.5
     for _ in range(12):
         mid = 0.5 * (low + high)
-        fields = simulate(tier_scenes(ds.isel(case=[case]), mid, phi))[0]
+        fields = simulate(tier_scenes(ds.isel(case=[case]), {"mu_b": mid, "volume_fraction": phi}))[0]
         low, high = (mid, high) if tier_values(fields)["impulse"] > target else (low, mid)
     return 0.5 * (low + high)
 
@@ -99,30 +112,35 @@ def main() -> None:
         f"calibrated at {slopes[fit_case]:g} degrees: volume fraction {phi:.4f} (DEM phi1), "
         f"mu_b {fitted:.4f} (impulse)\n"
     )
+    settings = {
+        "a priori": {"mu_b": 0.4, "volume_fraction": 0.6},
+        "calibrated at 40 degrees": {"mu_b": fitted, "volume_fraction": phi},
+        "pouliquen a priori": pouliquen_a_priori(ds),
+    }
+    print(f"pouliquen a priori: {settings['pouliquen a priori']}\n")
     packings = ds.sizes["packing"]
     header = "| tier | slope | " + " | ".join(f"{n}: tier / DEM mean +- 95 %" for n in (*MEASURES, "h1", "u1")) + " |"
     print(header)
     print("|" + "---|" * (2 + len(MEASURES) + 2))
     inside: dict[str, list[int]] = {}
-    for label, mu, volume in (("a priori", 0.4, 0.6), ("calibrated at 40", fitted, phi)):
-        runs = simulate(tier_scenes(ds, mu, volume))
+    for label, keys in settings.items():
+        runs = simulate(tier_scenes(ds, keys))
         for i, fields in enumerate(runs):
             tier, dem = tier_values(fields), dem_values(ds, i)
             cells = []
             for name in (*MEASURES, "h1", "u1"):
-                values = dem[name][np.isfinite(dem[name])]
-                mean = values.mean()
-                half = T_95[values.size] * values.std(ddof=1) / np.sqrt(values.size) if values.size > 1 else np.nan
-                ok = abs(tier[name] - mean) <= half
+                interval = mean_interval(dem[name])
+                half = interval.high - interval.value
+                ok = abs(tier[name] - interval.value) <= half
                 inside.setdefault(f"{label} {name}", []).append(int(ok))
-                cells.append(f"{tier[name]:.3g} / {mean:.3g} +- {half:.2g}{' in' if ok else ''}")
+                cells.append(f"{tier[name]:.3g} / {interval.value:.3g} +- {half:.2g}{' in' if ok else ''}")
             print(f"| {label} | {slopes[i]:g} | " + " | ".join(cells) + " |")
     print(f"\nIn the DEM's 95 % interval over {packings} packings (of {len(slopes)} slopes):\n")
     for key, flags in inside.items():
         print(f"- {key}: {sum(flags)}")
     rows = []
-    for label, mu, volume in (("a priori", 0.4, 0.6), ("calibrated at 40 degrees", fitted, phi)):
-        for i, scene in enumerate(tier_scenes(ds, mu, volume)):
+    for label, keys in settings.items():
+        for i, scene in enumerate(tier_scenes(ds, keys)):
             dem = {name: ds[f"dem_{name}"].isel(case=i).values for name in RECORDED_MEASURES}
             rows.append(validation_row(scene, dem, f"{ds.attrs['campaign']} (slope_study scene)", label))
     record = Path(sys.argv[2]) if len(sys.argv) > 2 else RECORD
