@@ -270,7 +270,11 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
     """
     record = load_validation() if record is None else record
     g, da = scene.geometry, scene.depth_averaged
-    inputs: dict[str, float | str] = {"slope_deg": g.slope_deg, "travel_m": travel_of(scene), "mass_kg": released_mass(scene)}
+    inputs: dict[str, float | str] = {
+        "slope_deg": g.slope_deg,
+        "travel_m": travel_of(scene),
+        "mass_kg": released_mass(scene),
+    }
     inputs |= {"width_m": g.width, "mu_b": da.rest_friction(), "phi": da.volume_fraction}
     inputs["friction_law"] = da.friction_law
     return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}

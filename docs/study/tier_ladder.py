@@ -1,4 +1,4 @@
-"""Write docs/study/tier_ladder.md and tier_ladder.png: one accuracy-cost ladder across the tiers (issue #28, item 5).
+"""Write docs/study/tier_ladder_rows.md and tier_ladder.png: one accuracy-cost ladder across the tiers (#28, 5).
 
 Rungs, each against the best DEM of its scene and slope, with its cost in core-seconds a case:
 
@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.analysis.figure_style import COST_LABELS, footnote, legend_below, plain_log_ticks
+from coupling.analysis.figure_style import COST_LABELS, figure_legend, footnote, plain_log_ticks
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.measures import force_measures
 from coupling.analysis.model_on_dem import model_on_dem
@@ -155,13 +155,14 @@ def main() -> None:
                 best,
             )
         )
-    write_table(rows, HERE / "tier_ladder.md")
+    write_table(rows, HERE / "tier_ladder_rows.md")
     write_figure(rows, HERE / "tier_ladder.png")
     (HERE / "tier_ladder.json").write_text(json.dumps(rows, indent=1) + "\n")
 
 
 def row(scene: str, slope: float, best_name: str, best_packings: int, label: str, rung: dict, best: dict) -> dict:
     out = {"scene": scene, "slope_deg": slope, "best": best_name, "best_packings": best_packings, "rung": label}
+    out["reference"] = rung is best
     out["packings"] = max(len(v) for v in rung["values"].values())
     out["core_s"], (out["core_s_low"], out["core_s_high"]) = rung["cost"], rung["cost_range"]
     for m in MEASURES:
@@ -198,28 +199,32 @@ def write_table(rows: list[dict], path: Path) -> None:
 
 
 def write_figure(rows: list[dict], path: Path) -> None:
-    fig, axes = new_figure((11, 4.8), 1, 2, sharey=True)
+    """Signed error of the 0.05 s peak against the cost, a panel per scene, 95 % intervals as bars."""
+    fig, axes = new_figure((11, 5.2), 1, 2, sharey=True)
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     markers = dict(zip(rungs, "o^sDvx"))
     for ax, scene in zip(axes, ("fidelity slab", "slope_study")):
+        ax.axhline(0.0, color="0.6", lw=0.8)
         for i, label in enumerate(rungs):
-            mine = [
-                r for r in rows if r["scene"] == scene and r["rung"] == label and math.isfinite(r["peak_running_mean"])
-            ]
+            mine = [r for r in rows if r["scene"] == scene and r["rung"] == label]
+            mine = [r for r in mine if math.isfinite(r["peak_running_mean"]) and not r["reference"]]
             if not mine:
                 continue
             x = np.array([r["core_s"] for r in mine])
-            y = np.array([abs(r["peak_running_mean"]) for r in mine])
-            ax.scatter(x, 100 * y, marker=markers[label], color=f"C{i}", label=label)
+            y = 100 * np.array([r["peak_running_mean"] for r in mine])
+            low = 100 * np.array([r["peak_running_mean_low"] for r in mine])
+            high = 100 * np.array([r["peak_running_mean_high"] for r in mine])
+            bars = np.nan_to_num(np.vstack([y - low, high - y]))
+            ax.errorbar(x, y, yerr=bars, fmt=markers[label], color=f"C{i}", mfc="none", capsize=3, label=label)
         ax.set_xscale("log")
         plain_log_ticks(ax)
-        ax.set(xlabel=COST_LABELS["core_s"], title=f"{scene} (each point: one slope)")
-    axes[0].set_ylabel("|error of the 0.05 s peak| against the best DEM (%)")
-    legend_below(axes[0], extra=axes[1:], ncol=2)
+        ax.set(xlabel=COST_LABELS["core_s"], title=f"{scene}: one point per slope")
+    axes[0].set_ylabel("error of the 0.05 s peak against the best DEM (%)")
+    figure_legend(fig, axes, ncol=2)
     footnote(
         fig,
-        "best DEM: dimers (linear law) on the fidelity slab, Hertz spheres on the slope study's scene "
-        "(packings per slope and the 95 % intervals: docs/study/tier_ladder.md)",
+        "best DEM (not drawn): linear-law dimers on the fidelity slab (Hertz spheres at a slope without dimers), "
+        "Hertz spheres on the slope study's scene; bars: 95 % intervals over its packings (tier_ladder_rows.md)",
     )
     save(fig, path)
 
