@@ -21,7 +21,8 @@ spread of its own).  Costs: DEM rungs, the median over packings of the ledger's 
 study's rule, :func:`coupling.analysis.study.compare`), plus ``model_s`` for (c'); the tier and the model
 measured here as CPU time (:func:`time.process_time`) of one case at a time, median of ``REPEATS`` runs.
 
-Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default /work/results; read only).
+Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default /work/results; read only), or
+``python docs/study/tier_ladder.py --figure`` to redraw the figure from ``tier_ladder.json``.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.analysis.figure_style import COST_LABELS, figure_legend, footnote, plain_log_ticks
+from coupling.analysis.figure_style import COST_LABELS, figure_legend, plain_log_ticks
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.measures import force_measures
 from coupling.analysis.model_on_dem import model_on_dem
@@ -105,6 +106,9 @@ def error(rung: dict, best: dict, measure: str) -> tuple[float, float, float]:
 
 
 def main() -> None:
+    if sys.argv[1:] == ["--figure"]:  # redraw the figure from the rows written before
+        write_figure(json.loads((HERE / "tier_ladder.json").read_text()), HERE / "tier_ladder.png")
+        return
     results = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("/work/results")
     spheres = members_by_slope("fidelity_reference", results)
     dimers = members_by_slope("seed_fidelity", results)
@@ -199,15 +203,18 @@ def write_table(rows: list[dict], path: Path) -> None:
 
 
 def write_figure(rows: list[dict], path: Path) -> None:
-    """Signed error of the 0.05 s peak against the cost, a panel per scene, 95 % intervals as bars."""
-    fig, axes = new_figure((11, 5.2), 1, 2, sharey=True)
+    """Signed error of the 0.05 s peak against the cost, a panel per scene, 95 % intervals as bars.
+
+    The best DEM is drawn at 0 with its own packing interval (the bar a rung's error is read against).
+    """
+    fig, axes = new_figure((11, 5.4), 1, 2, sharex=True, sharey=True)
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     markers = dict(zip(rungs, "o^sDvx"))
     for ax, scene in zip(axes, ("fidelity slab", "slope_study")):
         ax.axhline(0.0, color="0.6", lw=0.8)
         for i, label in enumerate(rungs):
             mine = [r for r in rows if r["scene"] == scene and r["rung"] == label]
-            mine = [r for r in mine if math.isfinite(r["peak_running_mean"]) and not r["reference"]]
+            mine = [r for r in mine if math.isfinite(r["peak_running_mean"])]
             if not mine:
                 continue
             x = np.array([r["core_s"] for r in mine])
@@ -221,10 +228,10 @@ def write_figure(rows: list[dict], path: Path) -> None:
         ax.set(xlabel=COST_LABELS["core_s"], title=f"{scene}: one point per slope")
     axes[0].set_ylabel("error of the 0.05 s peak against the best DEM (%)")
     figure_legend(fig, axes, ncol=2)
-    footnote(
-        fig,
-        "best DEM (not drawn): linear-law dimers on the fidelity slab (Hertz spheres at a slope without dimers), "
-        "Hertz spheres on the slope study's scene; bars: 95 % intervals over its packings (tier_ladder_rows.md)",
+    fig.suptitle(
+        "error against the best DEM (at 0: linear-law dimers on the fidelity slab, Hertz spheres on the slope "
+        "study's scene)\nbars: 95 % intervals of the ratio over 3 packings each (tier_ladder_rows.md)",
+        fontsize="medium",
     )
     save(fig, path)
 
