@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
+from coupling.analysis.model_on_dem import ModelSettings, measured_parameters, model_on_dem
 from coupling.campaign.config import load_campaign
 from coupling.cli import main
 from coupling.dem.casedir import CaseDirectory
@@ -83,6 +83,27 @@ def test_the_tiers_keys_are_checked_like_every_scene_key():
         depth_averaged(depth_averaged={"earth_pressure": "savage_hutter", "mu_b": 0.9, "internal_friction_deg": 30.0})
 
 
+def test_pouliquens_law_is_checked_and_reads_its_own_keys_only():
+    with pytest.raises(ConfigError, match=r"^depth_averaged.delta1_deg must be below depth_averaged.delta2_deg"):
+        depth_averaged(depth_averaged={"friction_law": "pouliquen", "delta1_deg": 33.0, "delta2_deg": 30.0})
+    with pytest.raises(ConfigError, match=r"^depth_averaged.mu_b means nothing to friction_law = 'pouliquen'"):
+        depth_averaged(depth_averaged={"friction_law": "pouliquen", "mu_b": 0.3})
+    with pytest.raises(ConfigError, match=r"at least atan\(tan\(depth_averaged.delta1_deg\)\) = 30 degrees"):
+        law = {"friction_law": "pouliquen", "delta1_deg": 30.0, "delta2_deg": 40.0}
+        depth_averaged(depth_averaged=law | {"earth_pressure": "savage_hutter", "internal_friction_deg": 25.0})
+    assert depth_averaged(depth_averaged={"friction_law": "pouliquen"}).case_id() != depth_averaged().case_id()
+
+
+def test_a_release_on_pouliquens_law_loads_the_wall_and_feeds_the_model_its_friction_at_rest():
+    scene = depth_averaged(depth_averaged={"friction_law": "pouliquen", "delta1_deg": 25.0, "delta2_deg": 35.0})
+    fields = simulate([scene])[0]
+    coulomb = simulate([depth_averaged(depth_averaged={"mu_b": math.tan(math.radians(25.0))})])[0]
+    # faster flows feel more friction than the Coulomb bed at tan(delta1): the impulse on the wall is smaller
+    assert 0 < float(fields.force_wall.sum()) < float(coulomb.force_wall.sum())
+    p = measured_parameters(fields, scene, ModelSettings(mu_dz="bed"))
+    assert p["mu_dz"] == pytest.approx(math.tan(math.radians(25.0)), rel=1e-15) and "delta1" in p["notes"]["mu_dz"]
+
+
 def test_tier_keys_decide_the_case():
     a, b = depth_averaged(), depth_averaged(depth_averaged={"mu_b": 0.45})
     assert a.case_id() != b.case_id() != load_scene(IMPACT_SMALL).case_id()
@@ -134,6 +155,14 @@ def test_the_shock_model_runs_on_the_tiers_fields(impact):
     assert np.all(np.isfinite(model.force_wall))
 
 
+def test_the_models_bed_friction_on_the_tier_is_its_mu_b_not_a_dem_contact_key():
+    """The tier reads no contact law: mu_dz = "bed" is depth_averaged.mu_b (it was contacts.particle_bed, 0.5)."""
+    scene = depth_averaged(depth_averaged={"mu_b": 0.35})
+    fields = simulate([scene])[0]
+    p = measured_parameters(fields, scene, ModelSettings(mu_dz="bed"))
+    assert p["mu_dz"] == 0.35 and "depth_averaged.mu_b" in p["notes"]["mu_dz"]
+
+
 def test_a_batch_gives_each_scene_what_it_gives_alone(impact):
     scene, alone = impact
     steeper = depth_averaged(geometry={"slope_deg": 45.0})
@@ -183,6 +212,11 @@ def test_a_campaign_sweeps_over_the_tiers_keys_without_liggghts(tmp_path):
     ds = xr.open_dataset(tmp_path / "out" / "campaign.nc")
     assert ds.sizes["case"] == 2 and sorted(ds.mu_b.values) == [0.35, 0.45]
     assert np.all(ds.dem_peak > 0) and np.all(ds.model_peak > 0)
+    # the measured force is the tier's, and the file says so: no "DEM" in its names for people
+    assert list(ds.engine.values) == ["depth_averaged", "depth_averaged"] and "engine" in ds.engine.attrs["long_name"]
+    assert ds.dem_peak.attrs["long_name"].startswith("depth-averaged tier: ")
+    assert "DEM" not in ds.dem_peak_mean.attrs["long_name"] and "DEM" not in ds.runup_max_mean.attrs["long_name"]
+    assert "DEM" not in ds.attrs["title"] and "LIGGGHTS" not in ds.attrs["source"]
     again = load_campaign(campaign)
     assert main(["run", str(campaign)]) == 0  # finished cases are recognised, not run again
     assert len(again.cases) == 2
