@@ -12,6 +12,7 @@ with DataArrays is refused, because there is no name to broadcast it by.
 from __future__ import annotations
 
 import functools
+import math
 import reprlib
 from collections.abc import Callable, Mapping
 
@@ -246,6 +247,34 @@ def apply_elementwise(
     return tuple(func(*arrays))
 
 
+def broadcast_flat(operands: tuple[npt.ArrayLike, ...]) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Broadcast float64 operands and flatten each to one dimension.
+
+    Parameters
+    ----------
+    operands : tuple of array_like
+        The inputs, float64, broadcastable.
+
+    Returns
+    -------
+    shape : tuple of int
+        The broadcast shape.
+    views : list of ndarray
+        Each operand as a one-dimensional array of the broadcast size: an
+        operand of one element as a read-only view of stride 0, any other
+        broadcast to the full shape and flattened (a view where numpy can make
+        one, else a copy).
+    """
+    arrays = [np.asarray(a) for a in operands]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    size = math.prod(shape)
+    views = [
+        np.broadcast_to(a.reshape(-1), (size,)) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1)
+        for a in arrays
+    ]
+    return shape, views
+
+
 def evaluate_in_blocks(
     block: Callable[[list, list], None], operands: tuple[np.ndarray, ...], *, outputs: int, flow: int
 ) -> tuple[np.ndarray, ...]:
@@ -274,9 +303,9 @@ def evaluate_in_blocks(
     tuple of ndarray
         The outputs, of the broadcast shape.
     """
-    shape = np.broadcast_shapes(*(a.shape for a in operands))
-    size = int(np.prod(shape))
-    flat = [float(a.reshape(-1)[0]) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1) for a in operands]
+    shape, views = broadcast_flat(operands)
+    size = math.prod(shape)
+    flat = [float(a.reshape(-1)[0]) if a.size == 1 else view for a, view in zip(operands, views)]
     results = [np.empty(size) for _ in range(outputs)]
     for start in range(0, size, BLOCK):
         stop = min(start + BLOCK, size)

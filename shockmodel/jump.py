@@ -149,15 +149,16 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from numba import njit, types
 
 from shockmodel._arrays import (
     Array,
     RealLike,
     apply_elementwise,
     as_real,
+    broadcast_flat,
     check_range,
     check_slope_and_gravity,
-    evaluate_in_blocks,
     is_xarray,
     real_inputs,
     relative_imbalance,
@@ -181,64 +182,142 @@ NEWTON_LIMIT = 100
 _STEP_TOLERANCE = 4.0 * np.finfo(np.float64).eps
 
 
-def _upper_bound(c2: np.ndarray, c1: np.ndarray, c0: np.ndarray) -> np.ndarray:
+#: Options of every compiled function here: those of :mod:`coupling.fields._jit` (which shockmodel, below coupling,
+#: cannot import): compiled once and cached on disk, IEEE division (a quotient is NaN or infinite, never an error);
+#: the helpers of the lanes are copied into their callers (``inline``), so that the loop over a chunk vectorises.
+_OPTIONS = {"cache": True, "error_model": "numpy"}
+_compiled = njit(**_OPTIONS)
+_inlined = njit(inline="always", **_OPTIONS)
+#: Any one-dimensional float64 view (contiguous, strided, broadcast with stride 0, read-only): one signature for all.
+_IN = types.Array(types.float64, 1, "A", readonly=True)
+_OUT = types.Array(types.float64, 1, "C")
+#: Elements a chunk: its inputs are copied into contiguous buffers, where the loop over them vectorises.
+_CHUNK = 512
+#: Newton steps taken in the vectorised pass; an element whose root still moves after them is redone alone.
+_LANE_STEPS = 4
+_INPUTS = 13
+
+
+@_compiled
+def _upper_bound(c2: float, c1: float, c0: float) -> float:
     """Upper bound of the positive root of ``w^3 + c2 w^2 - c1 w - c0``, c0 > 0: Cauchy's rule per positive term."""
-    n2 = np.maximum(-c2, 0.0)
-    n1 = np.maximum(c1, 0.0)
-    bound = np.maximum(np.maximum(3.0 * n2, np.sqrt(3.0 * n1)), np.cbrt(3.0 * c0))
-    quadratic = c2 > 0.0  # then w^3 + c2 w^2 >= c2 w^2 outweighs 2 x each of -c1 w, -c0
-    if quadratic.any():
-        safe = np.where(quadratic, c2, 1.0)
-        by_c2 = np.maximum(2.0 * n1 / safe, np.sqrt(2.0 * c0 / safe))
-        bound = np.where(quadratic, np.minimum(bound, by_c2), bound)
-    linear = (c2 >= 0.0) & (c1 < 0.0)  # then -c0 is the only negative term
-    if linear.any():
-        bound = np.where(linear, np.minimum(bound, c0 / np.where(linear, -c1, 1.0)), bound)
+    n2 = max(-c2, 0.0)
+    n1 = max(c1, 0.0)
+    bound = max(max(3.0 * n2, np.sqrt(3.0 * n1)), np.cbrt(3.0 * c0))
+    if c2 > 0.0:  # then w^3 + c2 w^2 >= c2 w^2 outweighs 2 x each of -c1 w, -c0
+        bound = min(bound, max(2.0 * n1 / c2, np.sqrt(2.0 * c0 / c2)))
+    if c2 >= 0.0 and c1 < 0.0:  # then -c0 is the only negative term
+        bound = min(bound, c0 / -c1)
     return bound
 
 
-def positive_root(c2: np.ndarray, c1: np.ndarray, c0: np.ndarray) -> np.ndarray:
+@_inlined
+def _quadratic_root(b: float, c: float) -> float:
+    """Positive root of ``v^2 + b v - c``, c > 0, without cancellation."""
+    s = np.sqrt(b * b + 4.0 * c)
+    return 2.0 * c / (b + s) if b >= 0.0 else 0.5 * (s - b)
+
+
+@_inlined
+def _newton_start(c2: float, c1: float, c0: float) -> tuple[float, bool]:
+    """Start of Newton's method on ``p(w) = w^3 + c2 w^2 - c1 w - c0`` from two quadratics, and whether it holds.
+
+    Without ``w^3``: the positive root ``v`` of ``c2 v^2 - c1 v - c0`` (c2 > 0)
+    has ``p(v) = v^3 > 0``.  Without ``c0``: the positive root ``v`` of ``v^2 +
+    c2 v - c1`` (c1 > 0) has ``p(v) = -c0 < 0``, and the positive root ``u`` of
+    ``u^2 + c2 u - c1 - c0 / v`` has ``p(u) = c0 (u / v - 1) > 0``.  Where
+    ``p > 0`` the root is passed, so the least of the two is an upper bound
+    (``c2 <= 0`` needs ``Q >= 1`` and then ``c1 > 0``: one always applies); both
+    are exact to leading order in the limits (a weak jump: ``c0`` and ``w``
+    small; a strong one: ``c0 / w`` small).  Rounding may put it a little
+    below the root; it holds wherever ``p`` is convex and increasing there
+    (then a Newton step from it lands at or above the root).
+    """
+    w = np.inf
+    if c2 > 0.0:
+        w = _quadratic_root(-c1 / c2, c0 / c2)
+    if c1 > 0.0:
+        w = min(w, _quadratic_root(c2, c1 + c0 / _quadratic_root(c2, c1)))
+    return w, np.isfinite(w) and 3.0 * w + c2 > 0.0 and (3.0 * w + 2.0 * c2) * w - c1 > 0.0
+
+
+@_inlined
+def _newton_step(w: float, c2: float, c1: float, c0: float, first: bool) -> tuple[float, bool]:
+    """One Newton step on ``w^3 + c2 w^2 - c1 w - c0``, and whether the root still moves (the step's size > 4 ulps).
+
+    From above the steps are >= 0 until rounding, and a negative one is not
+    taken; the first step is taken whatever its sign (from a start that
+    rounding put below the root, it lands above).
+    """
+    step = (((w + c2) * w - c1) * w - c0) / ((3.0 * w + 2.0 * c2) * w - c1)
+    moving = (abs(step) if first else step) > _STEP_TOLERANCE * w
+    return (w - step if step > 0.0 or first else w), moving
+
+
+@_compiled
+def positive_root(c2: float, c1: float, c0: float) -> float:
     """Positive root ``w`` of ``w^3 + c2 w^2 - c1 w - c0 = 0`` where it is unique and on the convex branch.
+
+    Compiled (numba), for compiled callers.  Newton's method from the bound
+    of :func:`_newton_start`, or from Cauchy's bound where that does not hold.
 
     Parameters
     ----------
-    c2, c1 : ndarray
+    c2, c1 : float
         Coefficients, any sign.
-    c0 : ndarray
+    c0 : float
         Coefficient, > 0.
 
     Returns
     -------
-    ndarray
+    float
         The root to a few ulps, NaN where a coefficient is NaN or Newton's
         method has not stopped after :data:`NEWTON_LIMIT` steps.
     """
-    w = _upper_bound(c2, c1, c0)
-    active = np.isfinite(w)
-    w[~active] = np.nan
-    for _ in range(NEWTON_LIMIT):
-        if not active.any():
-            break
-        wa, b2, b1, b0 = w[active], c2[active], c1[active], c0[active]
-        value = ((wa + b2) * wa - b1) * wa - b0
-        slope = (3.0 * wa + 2.0 * b2) * wa - b1
-        step = value / slope
-        moving = step > _STEP_TOLERANCE * wa  # from above the steps are >= 0 until rounding
-        w[active] = np.where(step > 0.0, wa - step, wa)
-        active[active] = moving
-    w[active] = np.nan
-    return w
+    if np.isnan(c2) or np.isnan(c1) or np.isnan(c0):
+        return np.nan
+    w, holds = _newton_start(c2, c1, c0)
+    if not holds:
+        w = _upper_bound(c2, c1, c0)
+        if not np.isfinite(w):
+            return np.nan
+    for k in range(NEWTON_LIMIT):
+        w, moving = _newton_step(w, c2, c1, c0, k == 0)
+        if not moving:
+            return w
+    return np.nan
 
 
-def _jump_values(h1, u1, phi1, phi2, rho_p, width, g_cos, fr, beta1, k1, k2, length, phi_jump, drag):
-    """``h2, vn, force`` of flows with ``h1, u1, phi1 > 0``; ``drag = tan(slope) - mu_jump``."""
-    with np.errstate(over="ignore", invalid="ignore"):  # beyond float64 the ratio is inf: NaN by the documented rule
-        q = 0.5 * (phi_jump / phi1) * (length / h1) * drag
-    q[(length == 0.0) | (drag == 0.0)] = 0.0  # no source, however dilute or thin the flow
-    q[np.abs(q) > SOURCE_RATIO_MAX] = np.nan
+@_inlined
+def _root(c2: float, c1: float, c0: float, alone: bool) -> tuple[float, bool]:
+    """The positive root and whether it is final: by :func:`positive_root` (``alone``), else by
+    :data:`_LANE_STEPS` steps from :func:`_newton_start` without a branch (not final where it still moves)."""
+    if alone:
+        return positive_root(c2, c1, c0), True
+    w, active = _newton_start(c2, c1, c0)
+    final = active
+    for k in range(_LANE_STEPS):
+        stepped, moving = _newton_step(w, c2, c1, c0, k == 0)
+        w = stepped if active else w
+        active = active and moving
+    return w, final and not active
+
+
+@_inlined
+def _source_ratio(h1: float, phi1: float, length: float, phi_jump: float, drag: float) -> float:
+    """The source ratio ``q`` (module docstring), NaN beyond :data:`SOURCE_RATIO_MAX`."""
+    q = 0.5 * (phi_jump / phi1) * (length / h1) * drag  # beyond float64 the ratio is inf: NaN by the documented rule
+    q = 0.0 if length == 0.0 or drag == 0.0 else q  # no source, however dilute or thin the flow
+    return np.nan if abs(q) > SOURCE_RATIO_MAX else q
+
+
+@_inlined
+def _coefficients(phi1, phi2, fr, beta1, k1, k2, q):
+    """``rho, sigma, 1 / sigma, c2, c1, c0`` of the cubic in ``w = z / sigma`` (module docstring)."""
     rho = np.sqrt(phi1) / np.sqrt(phi2)
     big_q = q / k2
-    sigma = np.maximum(np.maximum(1.0, fr), big_q)  # a source that holds the jump back keeps z small: no scaling by it
+    sigma = max(fr, 1.0)
+    sigma = big_q if big_q > sigma or np.isnan(big_q) else sigma  # a source that holds the jump back: no scaling by it
     inv = 1.0 / sigma
     fr_scaled = fr * inv  # Fr / sigma <= 1
     c2 = 2.0 * rho * (inv - big_q * inv)
@@ -246,75 +325,104 @@ def _jump_values(h1, u1, phi1, phi2, rho_p, width, g_cos, fr, beta1, k1, k2, len
     constant = (k1 * phi2 - k2 * phi1) / (k2 * phi2) * inv + 2.0 * (big_q * inv) * (1.0 + rho * rho)
     c1 = constant * inv + (2.0 * beta1 / k2) * (fr_scaled * fr_scaled)
     c0 = (2.0 * rho / k2) * (fr_scaled * fr_scaled) * inv
-    with np.errstate(invalid="ignore"):  # NaN coefficients (NaN inputs) stay NaN, silently
-        w = positive_root(c2, c1, c0)
-    z = sigma * w
-    thick = h1 * (rho + z)  # h2 / rho
+    return rho, sigma, inv, c2, c1, c0
+
+
+@_inlined
+def _jump(h1, u1, phi1, phi2, g_cos, fr, beta1, k1, k2, q, alone):
+    """``h2, vn, h2 / rho`` and whether final, of a flow with ``h1, u1, phi1 > 0`` and source ratio ``q``."""
+    rho, sigma, inv, c2, c1, c0 = _coefficients(phi1, phi2, fr, beta1, k1, k2, q)
+    w, final = _root(c2, c1, c0, alone)
+    thick = h1 * (rho + sigma * w)  # h2 / rho
     h2 = rho * thick
     # vn = -u1 rho / z; where c1 < 0 the root can underflow (a weak flow into a jump held back by friction), and
-    # 1/z = (w^2 + c2 w - c1) / (sigma c0) from the cubic itself, a sum of positive terms there (c1 < 0 needs Q < 1/2)
-    held = c1 < 0.0
-    vn = np.divide(-(u1 * inv) * rho, w, out=np.empty_like(w), where=~held)
-    if held.any():  # vn = -(k2/2) (z^2 + b2 z - b1) g cos h1 / u1, with sigma = max(1, Fr) there
-        wh, sh = w[held], sigma[held]
-        vn[held] = (
-            -(0.5 * k2[held]) * (((wh + c2[held]) * wh - c1[held]) * sh) * sh * (g_cos[held] * h1[held] / u1[held])
-        )
-    fast = -vn > np.sqrt(k2 * g_cos) * np.sqrt(h2)  # outruns the downstream characteristic (NaN: not)
-    if fast.any():
-        h2[fast], vn[fast], thick[fast] = _characteristic_jump(h1[fast], u1[fast], rho[fast], k2[fast], g_cos[fast])
-    force = (0.5 * rho_p * width) * k2 * (g_cos * thick) * thick * phi1
-    return h2, vn, force
-
-
-def _characteristic_jump(h1, u1, rho, k2, g_cos):
-    """``h2, vn, h2 / rho`` of a jump at the downstream characteristic speed (module docstring, "Weak flows")."""
+    # 1/z = (w^2 + c2 w - c1) / (sigma c0) from the cubic itself, a sum of positive terms there (c1 < 0 needs Q < 1/2):
+    # vn = -(k2/2) (z^2 + b2 z - b1) g cos h1 / u1, with sigma = max(1, Fr) there
+    held = -(0.5 * k2) * (((w + c2) * w - c1) * sigma) * sigma * (g_cos * h1 / u1)
+    vn = held if c1 < 0.0 else -(u1 * inv) * rho / w
+    # the jump at the downstream characteristic speed (module docstring, "Weak flows"), where this one outruns it
     scale = np.sqrt(k2 * g_cos) * (np.sqrt(h1) * rho)  # sqrt(k2 g cos h1 phi1 / phi2)
     r = u1 / scale
-    y = positive_root(np.zeros_like(r), np.ones_like(r), r)  # y^3 - y - r = 0
-    thick = h1 * rho * (1.0 + r / y)
-    return rho * thick, -scale * y, thick
+    y, final_y = _root(0.0, 1.0, r, alone)  # y^3 - y - r = 0
+    fast = -vn > np.sqrt(k2 * g_cos) * np.sqrt(h2)  # (NaN: not)
+    thick_c = h1 * rho * (1.0 + r / y)
+    if fast:
+        return rho * thick_c, -scale * y, thick_c, final_y and final
+    return h2, vn, thick, final
 
 
-def _no_jump_values(h1, phi1, phi2, rho_p, width, g_cos, k1, k2):
-    """``h2, vn, force`` where no jump forms (see the module docstring)."""
-    h2 = h1 * (np.sqrt(k1 * phi1) / np.sqrt(k2 * phi2))
-    force = (0.5 * rho_p * width) * k1 * (g_cos * h1) * h1 * phi1
-    return h2, np.zeros_like(h2), force
+@_inlined
+def _point(h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump, alone):
+    """``h2, vn, force, froude`` of one input by the rules of the module docstring, and whether final.
+
+    ``drag = tan(slope) - mu_jump``.  Every value is computed, then the
+    applicable one picked, so that the loop over a chunk has no branch.
+    """
+    empty = h1 == 0.0 or phi1 == 0.0  # no mass: 0 whatever u1 is
+    fr = 0.0 if empty else u1 / (np.sqrt(h1) * np.sqrt(g_cos))
+    froude = np.nan if np.isnan(h1) or np.isnan(phi1) else fr
+    q = _source_ratio(h1, phi1, length, phi_jump, drag)
+    h2, vn, thick, final = _jump(h1, u1, phi1, phi2, g_cos, fr, beta1, k1, k2, q, alone)
+    if empty:
+        return 0.0, 0.0, 0.0, froude, True
+    if fr >= FR_AT_REST:  # a jump forms (NaN: not)
+        return h2, vn, (0.5 * rho_p * width) * k2 * (g_cos * thick) * thick * phi1, froude, final
+    if np.isnan(u1) or np.isnan(h1) or np.isnan(phi1):  # a section with mass and no velocity, as solve_bore
+        return np.nan, np.nan, np.nan, froude, True
+    h2 = h1 * (np.sqrt(k1 * phi1) / np.sqrt(k2 * phi2))  # no jump: the incoming layer compacted at equal thrust
+    return h2, 0.0, (0.5 * rho_p * width) * k1 * (g_cos * h1) * h1 * phi1, froude, True
 
 
-def _jump_block(inputs, outputs, g):
-    """Fill ``h2, vn, force, froude`` from one block of inputs (order of :func:`solve_jump`'s kernel)."""
-    h1, u1, phi1, phi2, slope_deg, rho_p, width, beta1, k1, k2, length, phi_jump, mu_jump = inputs
+@_compiled
+def _lanes(h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump, h2, vn, force, froude, final):
+    """:func:`_point` of each element of contiguous arrays (a loop that vectorises), ``final`` where it is."""
+    for i in range(h2.size):
+        h2[i], vn[i], force[i], froude[i], final[i] = _point(
+            h1[i], u1[i], phi1[i], phi2[i], g_cos[i], drag[i], rho_p[i], width[i], beta1[i], k1[i], k2[i], length[i],
+            phi_jump[i], False,
+        )
+
+
+@njit(types.void(types.UniTuple(_IN, _INPUTS), *(_OUT,) * 4), **_OPTIONS)
+def _jump_loop(inputs, h2, vn, force, froude):
+    """Fill ``h2, vn, force, froude`` from the inputs of :func:`_point`, views of their length, chunk by chunk.
+
+    Each chunk's inputs are copied into contiguous buffers and solved by
+    :func:`_lanes`; an element whose root is not final there is solved again
+    alone, by :func:`positive_root`, which takes the same steps and goes on.
+    """
+    h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump = inputs
+    b = [np.empty(_CHUNK) for _ in range(_INPUTS)]
+    final = np.empty(_CHUNK, dtype=np.bool_)
+    for start in range(0, h2.size, _CHUNK):
+        stop = min(start + _CHUNK, h2.size)
+        n = stop - start
+        for k in range(_INPUTS):
+            source, buffer = inputs[k], b[k]
+            for i in range(n):
+                buffer[i] = source[start + i]
+        _lanes(
+            b[0][:n], b[1][:n], b[2][:n], b[3][:n], b[4][:n], b[5][:n], b[6][:n], b[7][:n], b[8][:n], b[9][:n],
+            b[10][:n], b[11][:n], b[12][:n], h2[start:stop], vn[start:stop], force[start:stop], froude[start:stop],
+            final,
+        )
+        for i in range(start, stop):
+            if not final[i - start]:
+                h2[i], vn[i], force[i], froude[i], _ = _point(
+                    h1[i], u1[i], phi1[i], phi2[i], g_cos[i], drag[i], rho_p[i], width[i], beta1[i], k1[i], k2[i],
+                    length[i], phi_jump[i], True,
+                )
+
+
+def _jump_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, beta1, k1, k2, length, phi_jump, mu_jump, *, g):
+    """Broadcasting evaluation of the generalised jump on float64 numpy arrays, by one compiled loop."""
     alpha = np.deg2rad(slope_deg)
     g_cos = g * np.cos(alpha)
-    empty = (h1 == 0.0) | (phi1 == 0.0)
-    fr = np.divide(u1, np.sqrt(h1) * np.sqrt(g_cos), out=np.zeros_like(h1), where=~empty)
     drag = np.tan(alpha) - mu_jump
-    bore = (fr >= FR_AT_REST) & ~empty
-    rest = ~bore & ~empty
-    full = [np.broadcast_to(a, h1.shape) for a in (h1, u1, phi1, phi2, rho_p, width, g_cos, fr)]
-    h1b, u1b, phi1b, phi2b, rho_pb, widthb, g_cosb, _ = full
-    jump = [np.broadcast_to(a, h1.shape) for a in (beta1, k1, k2, length, phi_jump, drag)]
-    h2, vn, force, froude = outputs
-    froude[:] = np.where(np.isnan(h1) | np.isnan(phi1), np.nan, fr)
-    h2[empty], vn[empty], force[empty] = 0.0, 0.0, 0.0
-    if bore.any():
-        picked = [a[bore] for a in (*full, *jump)]
-        h2[bore], vn[bore], force[bore] = _jump_values(*picked)
-    if rest.any():
-        picked = [a[rest] for a in (h1b, phi1b, phi2b, rho_pb, widthb, g_cosb, jump[1], jump[2])]
-        h2[rest], vn[rest], force[rest] = _no_jump_values(*picked)
-        undefined = np.isnan(u1b[rest]) | np.isnan(h1b[rest]) | np.isnan(phi1b[rest])  # as solve_bore
-        for out in (h2, vn, force):
-            part = out[rest]
-            part[undefined] = np.nan
-            out[rest] = part
-
-
-def _jump_kernel(*operands, g):
-    """Blocked, broadcasting evaluation of the generalised jump on float64 numpy arrays."""
-    return evaluate_in_blocks(functools.partial(_jump_block, g=g), operands, outputs=4, flow=3)
+    shape, flat = broadcast_flat((h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump))
+    outputs = tuple(np.empty(flat[0].size) for _ in range(4))
+    _jump_loop(tuple(flat), *outputs)
+    return tuple(out.reshape(shape) for out in outputs)
 
 
 def check_jump_parameters(
