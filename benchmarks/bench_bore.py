@@ -33,7 +33,7 @@ from shockmodel import BoreSolution, generalised_jump_residuals, jump_residuals,
 from shockmodel.constants import GRAVITY as G
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from reference import numpy_jump as reference  # noqa: E402  (the frozen numpy kernel, a test oracle)
+from reference import numpy_jump as reference
 
 RHO, WIDTH, PHI2 = 2500.0, 0.2, 0.64
 #: Input counts at which solve_jump is timed against solve_bore.

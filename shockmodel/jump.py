@@ -78,12 +78,20 @@ at most (a negative :math:`Q`, a jump held back by friction, makes the root
 small, :math:`z \approx \rho F / (k_2 |Q| (1 + \rho^2))`, and is left
 unscaled); no coefficient forms :math:`F` when :math:`Fr_1 > 1` (so no
 overflow up to the largest accepted speed) and no strong-bore asymptote is needed.  The
-root is found by Newton's method from an upper bound (Cauchy's rule applied to
-each positive term in turn: the smallest value at which one positive term
-outweighs three times every negative term), from which Newton's steps
-decrease monotonically to the root on the convex branch; they stop when a step
-is below 4 ulps (at most :data:`NEWTON_LIMIT` steps; 10 were the most needed over the
-hard cases of the tests, Froude numbers 1e-149 to 1e250).  Then :math:`h_2 = h_1 \rho (\rho + z)`, :math:`v_n =
+root is found by Newton's method from an upper bound: the lesser of the positive
+roots of two quadratics that each leave out one term of the cubic (the cubic
+term, exact for a weak jump; the constant term, put back as :math:`c_0/v` at
+the root :math:`v` of the first quadratic, exact for a strong one; derivation
+in ``_newton_start``).  Where rounding puts it a little below the root, the
+first step, taken whatever its sign, lands above it; where it does not hold
+(the cubic not convex and increasing there: never seen in the tests) the start
+is Cauchy's rule applied to each positive term in turn (the smallest value at
+which one positive term outweighs three times every negative term).  From
+above, Newton's steps decrease monotonically to the root on the convex branch;
+they stop when a step is below 4 ulps (at most :data:`NEWTON_LIMIT` steps; 1.6
+on average and 21 at most over the hard cases of the tests and the benchmark's
+random inputs, Froude numbers 1e-149 to 1e250, where Cauchy's bound alone took
+6.7 on average).  Then :math:`h_2 = h_1 \rho (\rho + z)`, :math:`v_n =
 -u_1 \rho / z` (where the linear coefficient is negative, :math:`1/z` is taken
 from the cubic as :math:`(z^2 + b_2 z - b_1)/b_0`, a sum of positive terms, so
 that a root that underflows still gives the bore speed), and the force of the jump on the dead zone is the downstream
@@ -125,6 +133,18 @@ the same jump.  Momentum does not balance across the bounded front (the step
 of thrust it cannot carry is left to the dead zone behind it): its
 :func:`generalised_jump_residuals` momentum residual is not zero there, its mass
 residual is.
+
+Evaluation
+----------
+One compiled loop (numba, cached on disk) evaluates the jump element by element.
+Each chunk of :data:`_CHUNK` inputs is copied into contiguous buffers and
+solved without a branch (every case computed, the applicable one picked;
+:data:`_LANE_STEPS` Newton steps), so that the loop vectorises; the few
+elements whose root still moves after those steps are solved again alone, by
+:func:`positive_root`, which takes the same steps and goes on, so the result
+does not depend on the chunking.  The numpy kernel this replaced is kept as the
+test oracle (``tests/reference/numpy_jump.py``): both agree to 1e-13 relative
+wherever the older one solves its jump conditions (``tests/test_jump_compiled.py``).
 
 Inputs without a bore
 ---------------------
@@ -185,9 +205,8 @@ _STEP_TOLERANCE = 4.0 * np.finfo(np.float64).eps
 #: Options of every compiled function here: those of :mod:`coupling.fields._jit` (which shockmodel, below coupling,
 #: cannot import): compiled once and cached on disk, IEEE division (a quotient is NaN or infinite, never an error);
 #: the helpers of the lanes are copied into their callers (``inline``), so that the loop over a chunk vectorises.
-_OPTIONS = {"cache": True, "error_model": "numpy"}
-_compiled = njit(**_OPTIONS)
-_inlined = njit(inline="always", **_OPTIONS)
+_compiled = njit(cache=True, error_model="numpy")
+_inlined = njit(cache=True, error_model="numpy", inline="always")
 #: Any one-dimensional float64 view (contiguous, strided, broadcast with stride 0, read-only): one signature for all.
 _IN = types.Array(types.float64, 1, "A", readonly=True)
 _OUT = types.Array(types.float64, 1, "C")
@@ -238,7 +257,7 @@ def _newton_start(c2: float, c1: float, c0: float) -> tuple[float, bool]:
         w = _quadratic_root(-c1 / c2, c0 / c2)
     if c1 > 0.0:
         w = min(w, _quadratic_root(c2, c1 + c0 / _quadratic_root(c2, c1)))
-    return w, np.isfinite(w) and 3.0 * w + c2 > 0.0 and (3.0 * w + 2.0 * c2) * w - c1 > 0.0
+    return w, bool(np.isfinite(w) and 3.0 * w + c2 > 0.0 and (3.0 * w + 2.0 * c2) * w - c1 > 0.0)
 
 
 @_inlined
@@ -250,7 +269,7 @@ def _newton_step(w: float, c2: float, c1: float, c0: float, first: bool) -> tupl
     rounding put below the root, it lands above).
     """
     step = (((w + c2) * w - c1) * w - c0) / ((3.0 * w + 2.0 * c2) * w - c1)
-    moving = (abs(step) if first else step) > _STEP_TOLERANCE * w
+    moving = bool((abs(step) if first else step) > _STEP_TOLERANCE * w)
     return (w - step if step > 0.0 or first else w), moving
 
 
@@ -373,45 +392,45 @@ def _point(h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length,
     return h2, 0.0, (0.5 * rho_p * width) * k1 * (g_cos * h1) * h1 * phi1, froude, True
 
 
+@_inlined
+def _point_at(arrays, i, alone):
+    """:func:`_point` of element ``i`` of the inputs (a tuple of arrays, in its order)."""
+    h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump = arrays
+    return _point(
+        h1[i], u1[i], phi1[i], phi2[i], g_cos[i], drag[i], rho_p[i], width[i], beta1[i], k1[i], k2[i], length[i],
+        phi_jump[i], alone,
+    )  # fmt: skip
+
+
 @_compiled
-def _lanes(h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump, h2, vn, force, froude, final):
-    """:func:`_point` of each element of contiguous arrays (a loop that vectorises), ``final`` where it is."""
-    for i in range(h2.size):
-        h2[i], vn[i], force[i], froude[i], final[i] = _point(
-            h1[i], u1[i], phi1[i], phi2[i], g_cos[i], drag[i], rho_p[i], width[i], beta1[i], k1[i], k2[i], length[i],
-            phi_jump[i], False,
-        )
+def _lanes(buffers, n, h2, vn, force, froude, final):
+    """:func:`_point` of the first ``n`` elements of contiguous buffers (a loop that vectorises)."""
+    for i in range(n):
+        h2[i], vn[i], force[i], froude[i], final[i] = _point_at(buffers, i, False)
 
 
-@njit(types.void(types.UniTuple(_IN, _INPUTS), *(_OUT,) * 4), **_OPTIONS)
+@njit(types.void(types.UniTuple(_IN, _INPUTS), *(_OUT,) * 4), cache=True, error_model="numpy")
 def _jump_loop(inputs, h2, vn, force, froude):
     """Fill ``h2, vn, force, froude`` from the inputs of :func:`_point`, views of their length, chunk by chunk.
 
-    Each chunk's inputs are copied into contiguous buffers and solved by
+    Each chunk's inputs are copied into contiguous rows and solved by
     :func:`_lanes`; an element whose root is not final there is solved again
     alone, by :func:`positive_root`, which takes the same steps and goes on.
     """
-    h1, u1, phi1, phi2, g_cos, drag, rho_p, width, beta1, k1, k2, length, phi_jump = inputs
-    b = [np.empty(_CHUNK) for _ in range(_INPUTS)]
+    rows = np.empty((_INPUTS, _CHUNK))
+    buffers = (rows[0], rows[1], rows[2], rows[3], rows[4], rows[5], rows[6], rows[7], rows[8], rows[9], rows[10],
+               rows[11], rows[12])  # fmt: skip
     final = np.empty(_CHUNK, dtype=np.bool_)
     for start in range(0, h2.size, _CHUNK):
         stop = min(start + _CHUNK, h2.size)
-        n = stop - start
         for k in range(_INPUTS):
-            source, buffer = inputs[k], b[k]
-            for i in range(n):
-                buffer[i] = source[start + i]
-        _lanes(
-            b[0][:n], b[1][:n], b[2][:n], b[3][:n], b[4][:n], b[5][:n], b[6][:n], b[7][:n], b[8][:n], b[9][:n],
-            b[10][:n], b[11][:n], b[12][:n], h2[start:stop], vn[start:stop], force[start:stop], froude[start:stop],
-            final,
-        )
+            source = inputs[k]
+            for i in range(start, stop):
+                rows[k, i - start] = source[i]
+        _lanes(buffers, stop - start, h2[start:stop], vn[start:stop], force[start:stop], froude[start:stop], final)
         for i in range(start, stop):
             if not final[i - start]:
-                h2[i], vn[i], force[i], froude[i], _ = _point(
-                    h1[i], u1[i], phi1[i], phi2[i], g_cos[i], drag[i], rho_p[i], width[i], beta1[i], k1[i], k2[i],
-                    length[i], phi_jump[i], True,
-                )
+                h2[i], vn[i], force[i], froude[i], _ = _point_at(inputs, i, True)
 
 
 def _jump_kernel(h1, u1, phi1, phi2, slope_deg, rho_p, width, beta1, k1, k2, length, phi_jump, mu_jump, *, g):

@@ -15,9 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import shockmodel.jump as jump
-from reference import numpy_jump as reference
 from shockmodel import generalised_jump_residuals, solve_jump
 from shockmodel.constants import GRAVITY as G
+
+from reference import numpy_jump as reference
 
 #: Largest relative difference allowed between the compiled and the reference outputs.
 RTOL = 1e-13
@@ -79,8 +80,13 @@ def test_far_beyond_the_physical_range_the_jump_equals_the_numpy_kernel_where_th
     # flow 1e-300 dilute barely moves (Fr < 1e-140) the cubic's c0 underflows and neither kernel solves its jump
     # conditions (160 inputs of 51 840): there the compiled one is the nearer to a solution.
     fr, phi1, k1, k2, beta1, length, mu = grid(
-        np.logspace(-149, 250, 120), [1e-300, 1e-6, 0.3, PHI2], [0.0, 1.0, 1e3], [1e-3, 1.0, 1e3], [1.0, 1e3],
-        [0.0, 1e-6, 1e4], [0.0, 10.0],
+        np.logspace(-149, 250, 120),
+        [1e-300, 1e-6, 0.3, PHI2],
+        [0.0, 1.0, 1e3],
+        [1e-3, 1.0, 1e3],
+        [1.0, 1e3],
+        [0.0, 1e-6, 1e4],
+        [0.0, 10.0],
     )
     u1 = np.minimum(fr * np.sqrt(G * h1 * np.cos(np.radians(1.0))), 1e100)
     kw = {"beta1": beta1, "k1": k1, "k2": k2, "jump_length": length, "mu_jump": mu, "phi2": PHI2, "slope_deg": 1.0}

@@ -162,8 +162,23 @@ def _jump_kernel(*operands, g):
     return evaluate_in_blocks(functools.partial(_jump_block, g=g), operands, outputs=4, flow=3)
 
 
-def solve_jump(h1, u1, phi1, *, phi2, slope_deg, rho_p, width, beta1=1.0, k1=1.0, k2=1.0, jump_length=0.0,
-               phi_jump=None, mu_jump=0.0, g=GRAVITY) -> BoreSolution:
+def solve_jump(
+    h1,
+    u1,
+    phi1,
+    *,
+    phi2,
+    slope_deg,
+    rho_p,
+    width,
+    beta1=1.0,
+    k1=1.0,
+    k2=1.0,
+    jump_length=0.0,
+    phi_jump=None,
+    mu_jump=0.0,
+    g=GRAVITY,
+) -> BoreSolution:
     """:func:`shockmodel.solve_jump` by this kernel, for inputs that pass its checks (none are made here)."""
     flow = {"h1": h1, "u1": u1, "phi1": phi1, "phi2": phi2, "slope_deg": slope_deg, "rho_p": rho_p, "width": width}
     jump = _jump_parameters(phi1, phi2, beta1, k1, k2, jump_length, phi_jump, mu_jump)
