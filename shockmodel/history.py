@@ -125,6 +125,50 @@ def _frames_without_jump(bore: xr.Dataset) -> tuple[xr.Dataset, int]:
     return bore, count
 
 
+def _checked_parameters(values: dict[str, RealLike], g: float) -> dict[str, xr.DataArray]:
+    """The model's parameters as DataArrays, each checked against its range (first offender named)."""
+    p = {name: _as_parameter(name, value) for name, value in values.items()}
+    check_range("phi_dz", p["phi_dz"], 0.0, PHI_MAX)
+    check_range("mu_dz", p["mu_dz"], 0.0, FRICTION_MAX, low_open=False)
+    check_range("c_dz", p["c_dz"], 0.0, 1.0)
+    check_range("h_plus", p["h_plus"], 0.0, None, low_open=False)
+    check_range("m_tot", p["m_tot"], 0.0, None)
+    check_range("k_hydrostatic", p["k_hydrostatic"], 0.0, None)
+    check_range("c_hydrodynamic", p["c_hydrodynamic"], 0.0, None)
+    check_flow_parameters(p["slope_deg"], p["rho_p"], p["width"], g)
+    return p
+
+
+def _jump_series(given: dict[str, RealLike | None], time: np.ndarray, p: dict[str, xr.DataArray]) -> dict:
+    """The generalised jump's parameters that are given, on the incoming flow's times, checked (the others neutral)."""
+    jump = {name: _as_series(name, value, time) for name, value in given.items() if value is not None}
+    neutral: dict[str, RealLike] = {"beta1": 1.0, "k1": 1.0, "k2": 1.0, "jump_length": 0.0}
+    neutral |= {"phi_jump": p["phi_dz"], "mu_jump": p["mu_dz"]}
+    check_jump_parameters(*[jump.get(name, neutral[name]) for name in JUMP_PARAMETERS])
+    return jump
+
+
+def _dead_zone(bore: xr.Dataset, p: dict[str, xr.DataArray], g: float) -> dict[str, xr.DataArray]:
+    """The dead zone the jump leaves behind and the wall force (module docstring): its fields by name."""
+    shock_distance = np.abs(bore.vn).cumulative_integrate("time")
+    highest = _running_max(bore.h2, "time")
+    runup = xr.where(highest > 0, highest + p["h_plus"], 0.0)
+    weight_per_length = g * p["rho_p"] * p["phi_dz"] * p["c_dz"] * runup * p["width"]
+    full_weight = p["m_tot"] * g
+    capped = weight_per_length * shock_distance > full_weight
+    weight = xr.where(capped, full_weight, weight_per_length * shock_distance)
+    length = xr.where(capped, full_weight / weight_per_length.where(capped), shock_distance)
+    alpha = np.deg2rad(p["slope_deg"])
+    wall = np.maximum(bore.force_jump + weight * (np.sin(alpha) - p["mu_dz"] * np.cos(alpha)), 0.0)
+    return {
+        "shock_distance": shock_distance,
+        "dead_zone_length": length,
+        "runup": runup,
+        "dead_zone_weight": weight,
+        "force_wall": wall,
+    }
+
+
 def wall_force_history(
     incoming: xr.Dataset,
     *,
@@ -152,7 +196,8 @@ def wall_force_history(
     sweep (cases x time x model parameters) is one call.  The incoming
     variables, the time coordinate and the parameters may have any integer or
     floating dtype (a parameter may be a Python or numpy scalar); the model
-    computes in float64.
+    computes in float64.  (Over 80 lines for its 19 parameters and their
+    documentation; its stages are the helpers it calls.)
 
     Parameters
     ----------
@@ -208,61 +253,20 @@ def wall_force_history(
         raised before any computation.
     """
     h1, u1, phi1 = _incoming_flow(incoming)
-    values = {
-        "phi_dz": phi_dz,
-        "mu_dz": mu_dz,
-        "c_dz": c_dz,
-        "h_plus": h_plus,
-        "m_tot": m_tot,
-        "slope_deg": slope_deg,
-        "rho_p": rho_p,
-        "width": width,
-        "k_hydrostatic": k_hydrostatic,
-        "c_hydrodynamic": c_hydrodynamic,
-    }
-    p = {name: _as_parameter(name, value) for name, value in values.items()}
-    check_range("phi_dz", p["phi_dz"], 0.0, PHI_MAX)
-    check_range("mu_dz", p["mu_dz"], 0.0, FRICTION_MAX, low_open=False)
-    check_range("c_dz", p["c_dz"], 0.0, 1.0)
-    check_range("h_plus", p["h_plus"], 0.0, None, low_open=False)
-    check_range("m_tot", p["m_tot"], 0.0, None)
-    check_range("k_hydrostatic", p["k_hydrostatic"], 0.0, None)
-    check_range("c_hydrodynamic", p["c_hydrodynamic"], 0.0, None)
-    check_flow_parameters(p["slope_deg"], p["rho_p"], p["width"], g)
+    values = {"phi_dz": phi_dz, "mu_dz": mu_dz, "c_dz": c_dz, "h_plus": h_plus, "m_tot": m_tot}
+    values |= {"slope_deg": slope_deg, "rho_p": rho_p, "width": width}
+    p = _checked_parameters(values | {"k_hydrostatic": k_hydrostatic, "c_hydrodynamic": c_hydrodynamic}, g)
     g = float(g)
     given = dict(zip(JUMP_PARAMETERS, (beta1, k1, k2, jump_length, phi_jump, mu_jump)))
-    jump = {name: _as_series(name, value, h1["time"].values) for name, value in given.items() if value is not None}
-    neutral: dict[str, RealLike] = {"beta1": 1.0, "k1": 1.0, "k2": 1.0, "jump_length": 0.0}
-    neutral |= {"phi_jump": p["phi_dz"], "mu_jump": p["mu_dz"]}
-    check_jump_parameters(*[jump.get(name, neutral[name]) for name in JUMP_PARAMETERS])
+    jump = _jump_series(given, h1["time"].values, p)
 
     bore, conditions = _jump(h1, u1, phi1, p, jump, g)
     bore, without = _frames_without_jump(bore)
-    shock_distance = np.abs(bore.vn).cumulative_integrate("time")
-    highest = _running_max(bore.h2, "time")
-    runup = xr.where(highest > 0, highest + p["h_plus"], 0.0)
-    weight_per_length = g * p["rho_p"] * p["phi_dz"] * p["c_dz"] * runup * p["width"]
-    full_weight = p["m_tot"] * g
-    capped = weight_per_length * shock_distance > full_weight
-    weight = xr.where(capped, full_weight, weight_per_length * shock_distance)
-    length = xr.where(capped, full_weight / weight_per_length.where(capped), shock_distance)
-    alpha = np.deg2rad(p["slope_deg"])
-    wall = np.maximum(bore.force_jump + weight * (np.sin(alpha) - p["mu_dz"] * np.cos(alpha)), 0.0)
     rho_bulk = p["rho_p"] * phi1
     kw = {"width": p["width"]}
-    fields = {
-        "h1": h1,
-        "u1": u1,
-        "phi1": phi1,
-        "froude": bore.froude,
-        "h2": bore.h2,
-        "vn": bore.vn,
-        "force_jump": bore.force_jump,
-        "shock_distance": shock_distance,
-        "dead_zone_length": length,
-        "runup": runup,
-        "dead_zone_weight": weight,
-        "force_wall": wall,
+    fields = {"h1": h1, "u1": u1, "phi1": phi1, "froude": bore.froude, "h2": bore.h2, "vn": bore.vn}
+    fields |= {"force_jump": bore.force_jump, **_dead_zone(bore, p, g)}
+    fields |= {
         "force_hydrostatic": hydrostatic_force(h1, rho_bulk, slope_deg=p["slope_deg"], k=p["k_hydrostatic"], g=g, **kw),
         "force_hydrodynamic": hydrodynamic_force(h1, u1, rho_bulk, c_d=p["c_hydrodynamic"], **kw),
     }

@@ -80,26 +80,27 @@ def incoming_surge(
         None, complex...), a numpy array as a parameter, or a value outside its
         range; one line naming the input.
     """
+    given = {"m_tot": m_tot, "slope_deg": slope_deg, "rho_p": rho_p, "width": width, "phi1": phi1}
+    time, p = _checked_inputs(time, given | {"travel": travel, "mu_bed": mu_bed, "rise_time": rise_time}, g)
+    return _surge(time, p, float(g))
+
+
+def _checked_inputs(time: RealLike, given: dict[str, RealLike], g: float) -> tuple[np.ndarray, dict[str, xr.DataArray]]:
+    """The sample times and the parameters as DataArrays, each checked against its range (first offender named)."""
     time = np.asarray(as_real("time", time))
     if time.ndim != 1 or time.size < 2 or not np.all(np.diff(time) > 0) or time[0] < 0:
         raise ValueError("time must be a 1-D, strictly increasing array of at least 2 samples from 0 s")
-    given = {
-        "m_tot": m_tot,
-        "slope_deg": slope_deg,
-        "rho_p": rho_p,
-        "width": width,
-        "phi1": phi1,
-        "travel": travel,
-        "mu_bed": mu_bed,
-        "rise_time": rise_time,
-    }
     p = {name: as_named(name, value) for name, value in given.items()}
     for name in ("m_tot", "rho_p", "width", "travel", "rise_time"):
         check_range(name, p[name], 0.0, None)
     check_range("phi1", p["phi1"], 0.0, PHI_MAX)
     check_range("mu_bed", p["mu_bed"], 0.0, None, low_open=False)
     check_slope_and_gravity(p["slope_deg"], g)
-    g = float(g)
+    return time, p
+
+
+def _surge(time: np.ndarray, p: dict[str, xr.DataArray], g: float) -> xr.Dataset:
+    """``h1, u1, phi1`` of the surge (module docstring) from checked inputs."""
     alpha = np.deg2rad(p["slope_deg"])
     drive = np.maximum(np.sin(alpha) - p["mu_bed"] * np.cos(alpha), 0.0)
     u0 = np.sqrt(2.0 * g * p["travel"] * drive)
