@@ -196,7 +196,7 @@ def wall_force_history(
     sweep (cases x time x model parameters) is one call.  The incoming
     variables, the time coordinate and the parameters may have any integer or
     floating dtype (a parameter may be a Python or numpy scalar); the model
-    computes in float64.  (Over 80 lines for its 19 parameters and their
+    computes in float64.  (Long because of its 19 parameters and their
     documentation; its stages are the helpers it calls.)
 
     Parameters

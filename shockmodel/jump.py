@@ -489,7 +489,7 @@ def solve_jump(
     Inputs broadcast as in :func:`shockmodel.solve_bore` (by shape for numpy,
     by dimension name for :class:`xarray.DataArray`), computed in float64.
     With ``beta1 = k1 = k2 = 1`` and ``jump_length = 0`` the result is
-    :func:`shockmodel.solve_bore`'s to rounding.  (Over 80 lines for its 14
+    :func:`shockmodel.solve_bore`'s to rounding.  (Long because of its 14
     parameters and their documentation; the work is in the compiled loop.)
 
     Parameters

@@ -1,8 +1,7 @@
 """Short functions: no function of the package over :data:`LIMIT` lines unless its docstring says why.
 
 A function (or method) longer than the limit, decorators and docstring included, must carry the words
-:data:`REASON` in its docstring followed by the reason.  Covered for now: :data:`PACKAGES` (add ``"shockmodel"``
-there once its long functions are split or explained).
+:data:`REASON` in its docstring followed by the reason.  Covered: :data:`PACKAGES`.
 """
 
 import ast
@@ -16,7 +15,7 @@ LIMIT = 80
 #: What a long function's docstring says, followed by why.
 REASON = "Long because"
 #: The packages whose every function is measured.
-PACKAGES = ("coupling",)
+PACKAGES = ("coupling", "shockmodel")
 
 
 def long_functions(path: Path, limit: int = LIMIT) -> list[tuple[str, int, int]]:
