@@ -239,6 +239,17 @@ def _study(args: argparse.Namespace) -> None:
     write_study(ladder, slopes, Path(args.output), check)
 
 
+def _band(args: argparse.Namespace) -> None:
+    from coupling.analysis.band_report import write_band
+    from coupling.campaign.config import load_campaign
+    from coupling.campaign.process import ensemble
+
+    if args.base < 2 or args.base & (args.base - 1):
+        raise ValueError(f"--base must be a power of 2, >= 2; got {args.base}")
+    written = write_band(ensemble(load_campaign(args.campaign, output=args.results)), Path(args.output), args.base)
+    logging.getLogger("wallimpact").info("wrote %d files to %s", len(written), args.output)
+
+
 def _design(args: argparse.Namespace) -> None:
     from coupling.analysis.design import CASE_RANGES, check_design_inputs, design_forces, load_coefficients, recommend
 
@@ -453,6 +464,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     study.add_argument("-o", "--output", default="results/study", help="where the study is written")
     study.set_defaults(func=_study)
+    band = command(
+        "band",
+        "the shock model's band (5th-95th percentiles) from its input uncertainty against a finished campaign's DEM, "
+        "with Sobol indices",
+        "Per slope: the model's inputs drawn from their packing distributions (phi_dz, mu_dz, c_dz, h_plus, the\n"
+        "window over 10-20 d50 at both anchors, k1 and k2 as measured), the model run on every draw, its 90 % band\n"
+        "against the DEM, the share of the DEM's rise and plateau inside it, first- and total-order Sobol indices\n"
+        "of its peak and residual (docs/study/band.md): band.md, inside.md, sobol.md (each with .json), band.nc\n"
+        "and band_slope_<slope>.png.",
+        "wallimpact band campaigns/slopes.toml --results ../results/slopes -o results/band",
+    )
+    band.add_argument("campaign", help="the campaign TOML (finished, at least 2 packings a slope)")
+    band.add_argument("--results", help="its results directory (default: its campaign.output)")
+    band.add_argument("--base", type=int, default=4096, help="Saltelli base points a slope (a power of 2)")
+    band.add_argument("-o", "--output", default="results/band", help="where the band is written")
+    band.set_defaults(func=_band)
     design = command(
         "design",
         "the design force of a wall for an arriving flow: the recommendation first, then the fitted law, the shock "

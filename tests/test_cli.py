@@ -22,7 +22,7 @@ from conftest import IMPACT, ROOT
 
 SCRIPT = Path(sys.executable).parent / "wallimpact"
 TINY = ROOT / "tests" / "scenes" / "tiny_impact.toml"
-COMMANDS = ("model", "deck", "simulate", "convert", "run", "status", "study", "design", "scene-keys")
+COMMANDS = ("model", "deck", "simulate", "convert", "run", "status", "study", "band", "design", "scene-keys")
 
 
 def wallimpact(*args, cwd=None):

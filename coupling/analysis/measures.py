@@ -42,11 +42,14 @@ def _window_mean(force: xr.DataArray, dim: str, start: xr.DataArray, length: flo
     return force.where(inside).mean(dim)
 
 
+def late_samples(t, share: float = RESIDUAL_SHARE):
+    """The samples of the record's last ``share``, ``t >= t_end - share (t_end - t_start)``: the residual's window."""
+    return t >= float(t[-1]) - share * float(t[-1] - t[0])
+
+
 def residual_force(force: xr.DataArray, dim: str = "force_time", share: float = RESIDUAL_SHARE) -> xr.DataArray:
-    """Mean force over the last ``share`` of the record (``t >= t_end - share (t_end - t_start)``), N."""
-    t = force[dim]
-    late = t >= float(t[-1]) - share * float(t[-1] - t[0])
-    return force.where(late).mean(dim)
+    """Mean force over the last ``share`` of the record (:func:`late_samples`), N."""
+    return force.where(late_samples(force[dim], share)).mean(dim)
 
 
 def first_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD) -> xr.DataArray:

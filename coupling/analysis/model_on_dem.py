@@ -107,6 +107,38 @@ def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSetting
     return {"phi_dz": phi_dz, "c_dz": c_dz, "mu_dz": mu, "m_tot": m_tot, "notes": notes}
 
 
+def arrived_flow(fields: xr.Dataset, incoming: xr.Dataset | None = None) -> tuple[xr.Dataset, float]:
+    """The incoming ``h1, u1, phi1`` that feed the model: none before the first wall contact in the DEM.
+
+    Parameters
+    ----------
+    fields : xarray.Dataset
+        The case's fields (its ``force_wall`` gives the first contact).
+    incoming : xarray.Dataset, optional
+        Another window's incoming flow on the same frames; by default the fields' own.
+
+    Returns
+    -------
+    tuple
+        The flow (a copy) with ``h1 = phi1 = 0`` before the first contact (every frame if there is none), and the
+        first contact's time, s (NaN without contact).
+    """
+    incoming = (fields if incoming is None else incoming)[["h1", "u1", "phi1"]].copy()
+    contact = float(first_contact(fields.force_wall))
+    before = fields.time < contact if np.isfinite(contact) else xr.ones_like(fields.time, dtype=bool)
+    incoming["h1"] = incoming.h1.where(~before, 0.0)  # no bore before the flow reaches the wall
+    incoming["phi1"] = incoming.phi1.where(~before, 0.0)
+    return incoming, contact
+
+
+def capped_phi1(phi1, phi_dz):
+    """The incoming ``phi1`` capped at ``phi_dz`` (a window that caught a denser patch than the deposit's mean).
+
+    ``phi1`` and ``phi_dz`` are numpy arrays or DataArrays that broadcast; NaN stays NaN.
+    """
+    return phi1.clip(max=phi_dz)
+
+
 def model_on_dem(
     fields: xr.Dataset,
     scene: Scene,
@@ -142,13 +174,9 @@ def model_on_dem(
         how they were obtained in the attributes.
     """
     p = measured_parameters(fields, scene, settings)
-    incoming = (fields if incoming is None else incoming)[["h1", "u1", "phi1"]].copy()
-    contact = float(first_contact(fields.force_wall))
-    before = fields.time < contact if np.isfinite(contact) else xr.ones_like(fields.time, dtype=bool)
-    incoming["h1"] = incoming.h1.where(~before, 0.0)  # no bore before the flow reaches the wall
-    incoming["phi1"] = incoming.phi1.where(~before, 0.0)
+    incoming, contact = arrived_flow(fields, incoming)
     capped = int((incoming.phi1 > p["phi_dz"]).sum())
-    incoming["phi1"] = incoming.phi1.clip(max=p["phi_dz"])
+    incoming["phi1"] = capped_phi1(incoming.phi1, p["phi_dz"])
     common = {
         "phi_dz": p["phi_dz"],
         "mu_dz": p["mu_dz"],

@@ -499,3 +499,97 @@ def slope_trend(rows: list[dict]) -> tuple[Estimate, str]:
         [r.get("history_l2_n", r["packings"]) for r in rows],
     )
     return trend, verdict(trend, high=IMPROVES_WITH_SLOPE)
+
+
+def saltelli_design(dimensions: int, base: int, seed: int = 0) -> np.ndarray:
+    """Saltelli's design for first- and total-order Sobol indices, on the unit hypercube.
+
+    The matrices ``A``, ``B`` and the ``dimensions`` matrices ``AB_i`` (``A`` with
+    its column ``i`` from ``B``) of a scrambled Sobol sequence (SALib's
+    ``sobol.sample``, second-order terms left out), one after the other per base
+    point: ``base * (dimensions + 2)`` rows.  Every row is a draw from the uniform
+    distribution on ``[0, 1)^dimensions``; a caller maps each column to its input
+    by that input's inverse distribution function (the indices do not change).
+
+    Parameters
+    ----------
+    dimensions : int
+        The number of independent inputs, >= 1.
+    base : int
+        Base points ``N``: a power of 2 (the Sobol sequence's balance), >= 2.
+    seed : int
+        The scrambling's seed (the same seed gives the same design).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(base * (dimensions + 2), dimensions)`` points in ``[0, 1)``.
+
+    Raises
+    ------
+    ValueError
+        ``dimensions`` below 1, or ``base`` not a power of 2 of at least 2.
+    """
+    from SALib.sample import sobol as sobol_sample
+
+    if dimensions < 1:
+        raise ValueError(f"Sobol design: dimensions must be >= 1; got {dimensions}")
+    if base < 2 or base & (base - 1):
+        raise ValueError(f"Sobol design: base must be a power of 2, >= 2; got {base}")
+    return sobol_sample.sample(_unit_problem(dimensions), base, calc_second_order=False, scramble=True, seed=seed)
+
+
+def _unit_problem(dimensions: int) -> dict:
+    return {"num_vars": dimensions, "names": [f"x{i}" for i in range(dimensions)], "bounds": [[0.0, 1.0]] * dimensions}
+
+
+def sobol_indices(
+    outputs: Iterable[float], dimensions: int, confidence: float = CONFIDENCE, seed: int = 0
+) -> dict[str, np.ndarray]:
+    """First- and total-order Sobol indices of a model output on :func:`saltelli_design`, with bootstrap intervals.
+
+    SALib's ``sobol.analyze``: Saltelli's (2010) estimator of the first-order
+    index ``S1_i = V[E(Y | X_i)] / V[Y]`` and Jansen's of the total-order
+    ``ST_i = E[V(Y | X_~i)] / V[Y]``; ``*_conf`` is the half-width of their
+    ``confidence`` interval from a bootstrap over the base points (seeded).  An
+    input without effect has ``ST = 0`` exactly and ``S1`` within its interval
+    of 0.  **Rule:** an output without variance (every draw the same value) has
+    nothing to apportion: every index and interval is NaN.
+
+    Parameters
+    ----------
+    outputs : iterable of float
+        The model output at each row of the design, in its order (finite).
+    dimensions : int
+        The design's number of inputs.
+    confidence : float
+        The intervals' confidence, in (0, 1).
+    seed : int
+        The bootstrap's seed.
+
+    Returns
+    -------
+    dict
+        ``S1, S1_conf, ST, ST_conf``: arrays of ``dimensions`` values.
+
+    Raises
+    ------
+    ValueError
+        A non-finite output, a count that is not ``base * (dimensions + 2)``, or a confidence outside (0, 1).
+    """
+    from SALib.analyze import sobol as sobol_analyze
+
+    y = np.asarray(list(outputs), dtype=float).ravel()
+    if not 0 < confidence < 1:
+        raise ValueError(f"Sobol indices: confidence must be in (0, 1); got {confidence}")
+    if dimensions < 1 or y.size == 0 or y.size % (dimensions + 2):
+        raise ValueError(f"Sobol indices: {y.size} outputs are not base x (dimensions + 2 = {dimensions + 2})")
+    if not np.all(np.isfinite(y)):
+        raise ValueError(f"Sobol indices: {int((~np.isfinite(y)).sum())} of the {y.size} outputs are not finite")
+    if np.ptp(y) == 0:
+        nan = np.full(dimensions, math.nan)
+        return {"S1": nan, "S1_conf": nan.copy(), "ST": nan.copy(), "ST_conf": nan.copy()}
+    found = sobol_analyze.analyze(
+        _unit_problem(dimensions), y, calc_second_order=False, conf_level=confidence, seed=seed
+    )
+    return {key: np.asarray(found[key], dtype=float) for key in ("S1", "S1_conf", "ST", "ST_conf")}
