@@ -11,7 +11,10 @@ import xarray as xr
 from scipy import stats
 
 from coupling.analysis.band import (
+    INPUTS,
+    BandResult,
     CaseTables,
+    band_dataset,
     check_tables,
     draw_inputs,
     inside_fraction,
@@ -21,8 +24,11 @@ from coupling.analysis.band import (
 )
 from coupling.analysis.statistics import saltelli_design, sobol_indices
 from coupling.cli import main
+from coupling.fields.cf import write_netcdf
 from shockmodel import wall_force_history
 from shockmodel.constants import GRAVITY
+
+from conftest import cf_problems
 
 SLOPE, RHO, WIDTH = 40.0, 2500.0, 0.2
 TIME = np.linspace(0.0, 2.0, 101)
@@ -178,3 +184,16 @@ def test_the_band_command_refuses_a_bad_base_and_a_missing_campaign_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("wallimpact band: error: ") and "nowhere.toml" in err[0]
     assert not out.exists()  # nothing written
+
+
+def test_the_band_file_is_cf_clean_and_holds_every_input_nan_where_not_drawn(tmp_path):
+    tables = synthetic(packings=3, mu_dz=[0.25, 0.3, 0.35])
+    run = propagate(tables, base=16)
+    dem = np.vstack([run["quantiles"][1]] * 3)
+    result = BandResult(tables, run["quantiles"], dem, (0.2, 1.0), run["peaks"], run["residuals"], run["sobol"], 144)
+    ds = band_dataset([result, dataclasses.replace(result, tables=dataclasses.replace(tables, slope_deg=45.0))])
+    assert list(ds.input_name.values) == list(INPUTS) and ds.sizes["slope_deg"] == 2
+    assert np.isnan(ds.sobol_ST.sel(slope_deg=40.0).values[:, -2:]).all()  # no k1, k2 without the stress
+    assert float(ds.inside_rise.sel(slope_deg=40.0)) == 1.0  # the median lies inside its own band
+    path = write_netcdf(ds, tmp_path / "band.nc", title=ds.attrs["title"], source="a synthetic band")
+    assert cf_problems(path) == []

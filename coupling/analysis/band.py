@@ -458,13 +458,14 @@ def band_dataset(results: list[BandResult]) -> xr.Dataset:
     """The bands of a campaign as one CF-described Dataset along ``slope_deg`` and ``time``."""
     parts = []
     for r in results:
-        names = list(r.tables.inputs())
+        drawn = [INPUTS.index(name) for name in r.tables.inputs()]
         frames = r.frames()
         mean = packing_mean(r.dem)
-        sobol = {
-            key: (("output", "input"), np.array([r.sobol[o][key] for o in OUTPUTS]))
-            for key in ("S1", "S1_conf", "ST", "ST_conf")
-        }
+        sobol = {}
+        for key in ("S1", "S1_conf", "ST", "ST_conf"):  # every input of INPUTS, NaN for one not drawn
+            values = np.full((len(OUTPUTS), len(INPUTS)), np.nan)
+            values[:, drawn] = [r.sobol[o][key] for o in OUTPUTS]
+            sobol[key] = (("output", "input"), values)
         ds = xr.Dataset(
             {
                 "model_force_low": (("time",), r.quantiles[0]),
@@ -480,10 +481,14 @@ def band_dataset(results: list[BandResult]) -> xr.Dataset:
                 "draws": ((), r.draws),
                 **{f"sobol_{key}": value for key, value in sobol.items()},
             },
-            coords={"time": r.tables.time, "output": list(OUTPUTS), "input": names},
+            coords={
+                "time": r.tables.time,
+                "output_name": ("output", list(OUTPUTS)),
+                "input_name": ("input", list(INPUTS)),
+            },
         )
         parts.append(ds.expand_dims(slope_deg=[r.tables.slope_deg]))
-    out = xr.concat(parts, "slope_deg", join="outer")
+    out = xr.concat(parts, "slope_deg", join="outer", coords="minimal")
     return _described(out)
 
 
@@ -528,7 +533,7 @@ ATTRIBUTES = {
 def _described(ds: xr.Dataset) -> xr.Dataset:
     for name, (units, long_name) in ATTRIBUTES.items():
         ds[name].attrs = {"units": units, "long_name": long_name}
-    ds["output"].attrs = {"long_name": "model output of the Sobol indices (peak, residual wall force)"}
-    ds["input"].attrs = {"long_name": "model input of the Sobol indices"}
+    ds["output_name"].attrs = {"long_name": "model output of the Sobol indices (peak, residual wall force)"}
+    ds["input_name"].attrs = {"long_name": "model input of the Sobol indices (NaN indices: not drawn)"}
     ds.attrs["title"] = "the shock model's 90 % band from its input uncertainty, against the DEM"
     return ds

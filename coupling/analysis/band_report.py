@@ -2,6 +2,7 @@
 
 Into its output folder, each file written atomically:
 
+* ``inputs.md`` / ``inputs.json``: per slope, the packing mean and sd of each scalar input, and the jump used;
 * ``band.md`` / ``band.json``: per slope, the DEM's and the model's peak and
   residual (the DEM: packing mean and sd of its running-mean history at the
   frames; the model: median and 5-95 % range over the draws);
@@ -24,6 +25,7 @@ import numpy as np
 from coupling.analysis.band import (
     BAND,
     OUTPUTS,
+    SCALARS,
     BandResult,
     band_dataset,
     campaign_band,
@@ -65,6 +67,30 @@ INSIDE_COLUMNS = [
     ("plateau_frames", "plateau frames", "d"),
     ("inside_plateau", "DEM mean's plateau inside", ".2f"),
     ("inside_plateau_packings", "packings' plateau inside (min-max)", ""),
+]
+
+
+def input_rows(results: list[BandResult]) -> list[dict]:
+    """One row per slope of ``inputs.md``: each scalar input's packing mean and sd, what else is drawn."""
+    rows = []
+    for r in results:
+        t = r.tables
+        row: dict = {"slope_deg": t.slope_deg, "packings": t.packings, "windows": t.windows.size}
+        for name in SCALARS:
+            row[name] = f"{np.mean(t.scalars[name]):.3g} ± {np.std(t.scalars[name], ddof=1):.2g}"
+        row["m_tot"] = f"{np.mean(t.m_tot):.4g} ± {np.std(t.m_tot, ddof=1):.2g}"
+        row["jump"] = "generalised, measured k1, k2" if t.k1 is not None else "the seed's (no stress fields)"
+        rows.append(row)
+    return rows
+
+
+INPUT_COLUMNS = [
+    ("slope_deg", "slope (degrees)", "g"),
+    ("packings", "packings", "d"),
+    ("windows", "window levels (10-20 d50)", "d"),
+    *[(name, f"{name} (mean ± sd)", "") for name in SCALARS],
+    ("m_tot", "released mass (kg)", ""),
+    ("jump", "jump", ""),
 ]
 
 
@@ -242,6 +268,7 @@ def write_band(ensemble: Ensemble, directory: Path, base: int | None = None, see
     )
     written = []
     for name, rows, columns in (
+        ("inputs.md", input_rows(results), INPUT_COLUMNS),
         ("band.md", band_rows(results), BAND_COLUMNS),
         ("inside.md", inside_rows(results), INSIDE_COLUMNS),
         ("sobol.md", sobol_rows(results), sobol_columns(results)),
