@@ -5,6 +5,8 @@ import math
 
 import pytest
 
+from coupling.cli import main
+from coupling.dem.scene import load_scene
 from coupling.study.release_design import (
     DESIGN_MEASURES,
     RECORDED_MEASURES,
@@ -16,8 +18,6 @@ from coupling.study.release_design import (
     scene_on_tier,
     write_validation,
 )
-from coupling.cli import main
-from coupling.dem.scene import load_scene
 from shockmodel.constants import GRAVITY
 
 from conftest import ROOT

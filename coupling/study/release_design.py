@@ -30,12 +30,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from coupling.study.design import check_design_inputs
 from coupling.analysis.measures import first_contact, force_measures
 from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
 from coupling.analysis.statistics import mean_interval
 from coupling.dem.scene import Scene, carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import released_mass, simulate
+from coupling.study.design import check_design_inputs
 
 #: The validation record, package data beside this module.
 VALIDATION_FILE = "release_validation.json"

@@ -36,10 +36,10 @@ import numpy as np
 import xarray as xr
 
 from coupling.analysis.measures import force_measures
-from coupling.study.release_design import RECORDED_MEASURES, VALIDATION_FILE, validation_row, write_validation
 from coupling.analysis.statistics import mean_interval
 from coupling.dem.scene import carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import simulate
+from coupling.study.release_design import RECORDED_MEASURES, VALIDATION_FILE, validation_row, write_validation
 
 CAMPAIGN = Path(__file__).resolve().parents[3] / "results" / "slopes" / "campaign.nc"
 RECORD = Path(__file__).resolve().parents[2] / "coupling" / "analysis" / VALIDATION_FILE

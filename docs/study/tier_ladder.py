@@ -39,10 +39,10 @@ from coupling.analysis.figure_style import COST_LABELS, figure_legend, plain_log
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.measures import force_measures
 from coupling.analysis.model_on_dem import model_on_dem
-from coupling.study.release_design import load_validation, predict, scene_on_tier
 from coupling.analysis.statistics import ratio_interval
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
+from coupling.study.release_design import load_validation, predict, scene_on_tier
 
 HERE = Path(__file__).resolve().parent
 CAMPAIGNS = HERE.parents[1] / "campaigns"
