@@ -355,3 +355,15 @@ def test_the_design_command_runs_on_the_packages_fit(capsys):
     done = run_design(capsys, *flow, "--m-tot", "40", "--d50", "0.01875")
     assert done.returncode == 0 and done.stderr == ""
     assert done.stdout.startswith("design force ") and "EXTRAPOLATED" not in done.stdout
+
+
+def test_a_run_out_campaign_without_finished_cases_is_refused_not_left_out(tmp_path):
+    """`--runout` naming an unfinished campaign was silently dropped and the fit made of the slopes alone."""
+    from types import SimpleNamespace
+
+    from coupling.study.runout import write_runout
+
+    empty = SimpleNamespace(name="runout", members=())
+    with pytest.raises(ValueError, match="campaign runout: no finished case"):
+        write_runout(empty, None, tmp_path / "out")
+    assert not (tmp_path / "out").exists()

@@ -28,7 +28,7 @@ def sample(values, peak, residual):
 def ensembles(monkeypatch, reference, variant_):
     samples = {"reference": reference, "variant": variant_}
     monkeypatch.setattr(variant, "collect", lambda ensemble: samples[ensemble.name])
-    return SimpleNamespace(name="reference"), SimpleNamespace(name="variant")
+    return SimpleNamespace(name="reference", members=(object(),)), SimpleNamespace(name="variant", members=(object(),))
 
 
 def test_a_shift_beyond_the_packing_spread_moves_and_one_inside_it_does_not(monkeypatch):
@@ -53,3 +53,15 @@ def test_a_variant_setting_without_its_reference_setting_is_refused(monkeypatch)
         variant.variant_rows(*ensembles(monkeypatch, reference, other), "release.gate")
     with pytest.raises(ValueError, match="does not sweep the knob"):
         variant.variant_rows(*ensembles(monkeypatch, reference, reference), "release.gate")
+
+
+def test_a_campaign_without_finished_cases_is_refused_not_compared_as_empty(tmp_path):
+    """A reference read from a results folder that holds no finished case wrote an empty table that read as
+    "moved: none"; it is refused by name before anything is written."""
+    empty = SimpleNamespace(name="reference", members=())
+    full = SimpleNamespace(name="variant", members=(object(),))
+    with pytest.raises(ValueError, match="campaign reference: no finished case"):
+        variant.variant_rows(empty, full, "release.gate")
+    with pytest.raises(ValueError, match="campaign reference: no finished case"):
+        variant.write_variant(empty, full, "release.gate", tmp_path / "out")
+    assert not (tmp_path / "out").exists()

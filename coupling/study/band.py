@@ -79,6 +79,7 @@ from coupling.analysis.model_on_dem import arrived_flow, capped_phi1, model_on_d
 from coupling.analysis.statistics import finite, saltelli_design, sobol_indices
 from coupling.fields.incoming import incoming_flow
 from coupling.study.assumptions import variant_jump
+from coupling.study.report import check_finished
 from coupling.study.study import members_by_slope, rise_window
 from shockmodel import PHI_MAX, wall_force_history
 from shockmodel.jump import FRICTION_MAX
@@ -447,8 +448,7 @@ def campaign_band(ensemble: Ensemble, base: int = BASE, seed: int = 0) -> list[B
     ValueError
         The campaign has no finished case, or a slope cannot be drawn from (:func:`check_tables`).
     """
-    if not ensemble.members:
-        raise ValueError(f"campaign {ensemble.name}: no finished case to analyse (run it first)")
+    check_finished(ensemble)
     if base < 2 or base & (base - 1):
         raise ValueError(f"band: base must be a power of 2, >= 2; got {base}")
     return [slope_band(cases, ensemble, base, seed) for cases in members_by_slope(ensemble).values()]

@@ -32,7 +32,7 @@ from coupling.analysis.statistics import (
     summary_interval,
 )
 from coupling.study.design import case_row, fit_design, fitted_coefficients, group_rows, write_coefficients
-from coupling.study.report import Report
+from coupling.study.report import Report, check_finished
 
 #: Published ranges of the hydrodynamic coefficient quoted beside the fit: (low, high, label, citation).
 PUBLISHED_C_D = (
@@ -220,16 +220,17 @@ def write_runout(runout: Ensemble | None, slopes: Ensemble | None, directory: Pa
     Raises
     ------
     ValueError
-        Neither campaign has a finished case.
+        Neither campaign is given, or one given has no finished case (it is not silently left out).
     """
-    given = [e for e in (runout, slopes) if e is not None and e.members]
+    check_finished(runout, slopes)
+    given = [e for e in (runout, slopes) if e is not None]
     if not given:
         raise ValueError("the design study needs a finished campaign: --runout or --slopes")
     rows: list[dict] = []
     for ensemble in given:
         rows += [case_row(member, ensemble) for member in ensemble.members]
     groups = group_rows(rows)
-    if runout is not None and runout.members:
+    if runout is not None:
         mine = [g for g in groups if g["campaign"] == runout.name]
         sweep = Report.start(
             directory,

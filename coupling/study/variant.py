@@ -19,7 +19,7 @@ from pathlib import Path
 from coupling.analysis.deposit import deposit_angle
 from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.statistics import difference_interval, mean_interval, resolved
-from coupling.study.report import Report
+from coupling.study.report import Report, check_finished
 from coupling.study.study import Sample, collect
 
 #: The force measures compared (DEM and model, N per metre of width); the deposit's (final run-up and surface
@@ -76,8 +76,10 @@ def variant_rows(reference: Ensemble, variant: Ensemble, knob: str) -> list[dict
     Raises
     ------
     ValueError
-        A variant setting without a reference setting of the same swept values, or a variant without the knob.
+        A campaign without a finished case (an empty comparison is not one), a variant setting without a
+        reference setting of the same swept values, or a variant without the knob.
     """
+    check_finished(reference, variant)
     references = {_point(s.values, knob): s for s in collect(reference).values()}
     rows = []
     for sample in collect(variant).values():
@@ -142,6 +144,7 @@ def write_variant(reference: Ensemble, variant: Ensemble, knob: str, output: Pat
     list of dict
         The rows.
     """
+    check_finished(reference, variant)
     rows = variant_rows(reference, variant, knob)
     report = Report.start(output, variant.name)
     counts = sorted({(r["reference_packings"], r["variant_packings"]) for r in rows})
