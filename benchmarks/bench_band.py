@@ -19,10 +19,10 @@ import time
 
 import numpy as np
 
-from coupling.analysis.study import members_by_slope
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 from coupling.study.band import case_tables, draw_inputs, model_forces
+from coupling.study.study import members_by_slope
 
 
 def main() -> None:

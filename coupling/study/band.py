@@ -44,7 +44,7 @@ distribution, so all of them are used.
 packing's :data:`~coupling.analysis.measures.PEAK_WINDOW` running mean of the
 wall force per unit width, at the frame times; the DEM mean is their packing
 mean.  The **rise** is from the mean's first contact to the peak of its running
-mean (:func:`coupling.analysis.study.rise_window`), the **plateau** is the
+mean (:func:`coupling.study.study.rise_window`), the **plateau** is the
 last :data:`~coupling.analysis.measures.RESIDUAL_SHARE` of the record, the
 residual force's window (:func:`coupling.analysis.measures.late_samples`).
 The fraction inside is the share of those frames where the DEM mean lies in the
@@ -359,7 +359,7 @@ def dem_histories(
     -------
     tuple
         ``(packing, time)`` N/m (NaN where the running mean is undefined), and the rise ``(start, end)``, s, of the
-        packing-mean force (:func:`coupling.analysis.study.rise_window`).
+        packing-mean force (:func:`coupling.study.study.rise_window`).
     """
     forces = xr.concat([f.force_wall / c.scene.geometry.width for f, c in zip(fields, cases)], "packing")
     smooth = running_mean(forces, "force_time", PEAK_WINDOW)

@@ -18,7 +18,7 @@ calibrated on nothing) and the model fed by it as ``wallimpact design`` from a r
 0.05 s running mean, the residual and the impulse against the best DEM's packing mean, with the 95 % Fieller
 interval of the ratio (:func:`coupling.analysis.statistics.ratio_interval`, unpaired; a deterministic rung has no
 spread of its own).  Costs: DEM rungs, the median over packings of the ledger's ``dem_cpu_s + convert_s`` (the
-study's rule, :func:`coupling.analysis.study.compare`), plus ``model_s`` for (c'); the tier and the model
+study's rule, :func:`coupling.study.study.compare`), plus ``model_s`` for (c'); the tier and the model
 measured here as CPU time (:func:`time.process_time`) of one case at a time, median of ``REPEATS`` runs.
 
 Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default /work/results; read only), or
