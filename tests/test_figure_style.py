@@ -70,6 +70,12 @@ def test_scene_keys_are_labelled_from_their_one_declaration():
     assert scene_label("not_a_key") == "not_a_key"
 
 
+def test_the_tier_of_a_setting_is_named_in_words_not_by_its_code_value():
+    """Panel titles read "the tier that simulates the scene = depth_averaged" before."""
+    assert setting_text("engine", "depth_averaged") == "tier = depth-averaged tier"
+    assert setting_text("numerics.engine", "dem") == "tier = DEM"
+
+
 def test_a_label_follows_the_declaration_when_it_changes(monkeypatch):
     field = next(f for f in dataclasses.fields(Geometry) if f.name == "chute_length")
     assert scene_label("chute_length") == f"{field.metadata['doc']} (m)"

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from nbclient import NotebookClient
 
+from coupling.dem.scene import ENGINE_NAMES
+
 from conftest import ROOT
 
 NOTEBOOK = ROOT / "notebooks" / "campaign.ipynb"
@@ -35,12 +37,12 @@ def test_the_notebook_forces_no_backend():
     assert "matplotlib.use" not in text and "%matplotlib" not in text and "savefig" not in text
 
 
-@pytest.mark.slow  # real LIGGGHTS runs (the smoke campaign)
 def found_settings(ds):
-    """The (slope, tier) of each setting of the smoke campaign, in its order."""
-    return list(zip(ds.slope_deg.values.tolist(), ds.engine.values.tolist()))
+    """The (slope, tier in words) of each setting of the smoke campaign, in its order."""
+    return [(slope, ENGINE_NAMES[engine]) for slope, engine in zip(ds.slope_deg.values.tolist(), ds.engine.values)]
 
 
+@pytest.mark.slow  # real LIGGGHTS runs (the smoke campaign)
 def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke, tmp_path, monkeypatch):
     out, ds = smoke
     monkeypatch.setenv("WALLIMPACT_CAMPAIGN", str(out))
@@ -57,7 +59,7 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     assert re.search(r"swept parameters: slope_deg \(slope \(degrees\)\), engine \([^)]*\)\n", printed), printed[:300]
     assert "thermo_time" not in printed.split("swept parameters:")[1].split("\n")[0]
     assert "campaign smoke: 4 settings, 1 packing each" in printed
-    found = re.findall(r"model / DEM peak at slope = (\S+) degrees, [^:]* = (\w+): (\S+)", printed)
+    found = re.findall(r"model / DEM peak at slope = (\S+) degrees, tier = ([^:]+): (\S+)", printed)
     expected = (ds.model_peak / ds.dem_peak).values.ravel()
     assert [(float(a), b) for a, b, _ in found] == found_settings(ds)
     np.testing.assert_allclose([float(v) for *_, v in found], expected, atol=0.005)
@@ -69,19 +71,16 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     fields = figures["fields"][0]
     assert fields["xlabel"] == "position along the chute from its upper end $x$ (m)"
     assert fields["ylabel"] == "time since the release (s)"
-    assert fields["title"] == "slope = 35 degrees, the tier that simulates the scene = dem, packing 1 shown"
+    assert fields["title"] == "slope = 35 degrees, tier = DEM, packing 1 shown"
     assert figures["fields"][1]["ylabel"] == "flow thickness (m)"  # the colour bar
 
     forces = [p for p in figures["forces"] if "title" in p]
-    tiers = [f"slope = {a:g} degrees, the tier that simulates\nthe scene = {b}" for a, b in found_settings(ds)]
-    assert [p["title"] for p in forces] == tiers
+    tiers = [f"slope = {a:g} degrees, tier = {b}" for a, b in found_settings(ds)]
+    assert [p["title"].replace("\n", " ") for p in forces] == tiers  # long titles wrap
     assert [p["letter"] for p in forces] == ["(a)", "(b)", "(c)", "(d)"]
     assert forces[0]["sharey"] == [0, 1, 2, 3]
     assert forces[0]["ylabel"] == "total wall-normal force on the wall F (N)" and forces[1]["ylabel"] == ""
-    assert (
-        "4 settings sweeping slope, the tier that simulates the scene, 1 packing each"
-        in (figures["forces"][-1]["suptitle"])
-    )
+    assert "4 settings sweeping slope, tier, 1 packing each" in (figures["forces"][-1]["suptitle"])
     assert figures["forces"][-1]["note"] == "one packing per setting: no spread is drawn"
 
     measures = figures["measures"][0]

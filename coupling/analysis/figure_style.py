@@ -26,7 +26,7 @@ from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from coupling.dem.scene import Scene
+from coupling.dem.scene import ENGINE_NAMES, Scene
 from coupling.fields.variables import VARIABLES as FIELD_VARIABLES
 from coupling.records import describe
 from shockmodel.variables import JUMP_PARAMETERS, PARAMETERS
@@ -37,6 +37,7 @@ SHORT_NAMES = {
     "geometry.slope_deg": "slope",
     "numerics.timestep_fraction": "time step / critical time",
     "particles.shape": "particle shape",
+    "numerics.engine": "tier",
     "contacts.law": "contact law",
     "contacts.stiffness_ratio": "$k_t / k_n$",
     "geometry.width": "chute width",
@@ -146,6 +147,8 @@ def setting_text(name: str, value: Any) -> str:
     """One swept value as words: ``slope = 35 degrees``, ``particle shape = dimer``."""
     key = scene_key(name)
     shown = f"{value:g}" if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else str(value)
+    if key == "numerics.engine":
+        shown = ENGINE_NAMES.get(shown, shown)
     unit = unit_text(scene_declarations()[key][0]) if key is not None and not isinstance(value, str) else ""
     return f"{scene_name(name)} = {shown}" + (f" {unit}" if unit else "")
 

@@ -98,6 +98,8 @@ class Curve:
 
 #: How the DEM's history is drawn beside the model's.
 DEM_COLOUR, MODEL_COLOUR = "0.35", "C3"
+#: The measured force of each tier (the depth-averaged tier's apart from the DEM's grey).
+MEASURED_COLOURS = {"dem": DEM_COLOUR, "depth_averaged": "C0"}
 
 
 def history_figure(panels: Sequence[tuple[str, Sequence[Curve]]], ylabel: str, note: str, title: str = "") -> Figure:
@@ -242,7 +244,14 @@ def campaign_forces_figure(ds: xr.Dataset) -> Figure:
     for i, engine in enumerate(setting_engines(ds)):
         one = ds.isel(case=i)
         curves = (
-            Curve(one.force_time, one.force_wall_mean, one.force_wall_std, DEM_COLOUR, 0.8, ENGINE_NAMES[engine]),
+            Curve(
+                one.force_time,
+                one.force_wall_mean,
+                one.force_wall_std,
+                MEASURED_COLOURS[engine],
+                0.8,
+                ENGINE_NAMES[engine],
+            ),
             Curve(one.time, one.model_force_wall_mean, one.model_force_wall_std, MODEL_COLOUR, 1.6, model_label(ds)),
         )
         panels.append((case_label(ds, i), curves))
