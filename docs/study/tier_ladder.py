@@ -21,7 +21,7 @@ spread of its own).  Costs: DEM rungs, the median over packings of the ledger's 
 study's rule, :func:`coupling.study.study.compare`), plus ``model_s`` for (c'); the tier and the model
 measured here as CPU time (:func:`time.process_time`) of one case at a time, median of ``REPEATS`` runs.
 
-Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default /work/results; read only), or
+Usage: ``python docs/study/tier_ladder.py [results-folder]`` (default: the repository's results/; read only), or
 ``python docs/study/tier_ladder.py --figure`` to redraw the figure from ``tier_ladder.json``.
 """
 
@@ -109,7 +109,7 @@ def main() -> None:
     if sys.argv[1:] == ["--figure"]:  # redraw the figure from the rows written before
         write_figure(json.loads((HERE / "tier_ladder.json").read_text()), HERE / "tier_ladder.png")
         return
-    results = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("/work/results")
+    results = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "results"
     spheres = members_by_slope("fidelity_reference", results)
     dimers = members_by_slope("seed_fidelity", results)
     settings = ensemble(load_campaign(CAMPAIGNS / "fidelity_reference.toml", output=results / "fidelity_reference"))
