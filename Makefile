@@ -36,7 +36,7 @@ demo: setup
 model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
-# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 12 min; 2 863 tests in 11 min 38 s on 2026-12-23).
+# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 11 min; 2 974 tests in 10 min 30 s on 2026-12-24, a fresh clone).
 test: setup
 	$(PYTHON) -m pytest
 
