@@ -287,12 +287,12 @@ def _study(args: argparse.Namespace) -> None:
 
 
 def _band(args: argparse.Namespace) -> None:
+    from coupling.analysis.statistics import check_sobol_base
     from coupling.campaign.config import load_campaign
     from coupling.campaign.process import ensemble
     from coupling.study.band_report import write_band
 
-    if args.base < 2 or args.base & (args.base - 1):
-        raise ValueError(f"--base must be a power of 2, >= 2; got {args.base}")
+    check_sobol_base(args.base, "--base")  # before the campaign is loaded
     written = write_band(ensemble(load_campaign(args.campaign, output=args.results)), Path(args.output), args.base)
     logging.getLogger("wallimpact").info("wrote %d files to %s", len(written), args.output)
 

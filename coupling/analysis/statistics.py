@@ -501,6 +501,12 @@ def slope_trend(rows: list[dict]) -> tuple[Estimate, str]:
     return trend, verdict(trend, high=IMPROVES_WITH_SLOPE)
 
 
+def check_sobol_base(base: int, name: str) -> None:
+    """Refuse a Saltelli base that is not a power of 2 of at least 2 (the Sobol sequence's balance), naming it."""
+    if base < 2 or base & (base - 1):
+        raise ValueError(f"{name} must be a power of 2, >= 2; got {base}")
+
+
 def saltelli_design(dimensions: int, base: int, seed: int = 0) -> np.ndarray:
     """Saltelli's design for first- and total-order Sobol indices, on the unit hypercube.
 
@@ -534,8 +540,7 @@ def saltelli_design(dimensions: int, base: int, seed: int = 0) -> np.ndarray:
 
     if dimensions < 1:
         raise ValueError(f"Sobol design: dimensions must be >= 1; got {dimensions}")
-    if base < 2 or base & (base - 1):
-        raise ValueError(f"Sobol design: base must be a power of 2, >= 2; got {base}")
+    check_sobol_base(base, "Sobol design: base")
     return sobol_sample.sample(_unit_problem(dimensions), base, calc_second_order=False, scramble=True, seed=seed)
 
 

@@ -76,7 +76,7 @@ from scipy import stats
 from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.measures import PEAK_WINDOW, late_samples, residual_force, running_mean
 from coupling.analysis.model_on_dem import arrived_flow, capped_phi1, model_on_dem
-from coupling.analysis.statistics import finite, saltelli_design, sobol_indices
+from coupling.analysis.statistics import check_sobol_base, finite, saltelli_design, sobol_indices
 from coupling.fields.incoming import incoming_flow
 from coupling.study.assumptions import variant_jump
 from coupling.study.report import check_finished
@@ -449,8 +449,7 @@ def campaign_band(ensemble: Ensemble, base: int = BASE, seed: int = 0) -> list[B
         The campaign has no finished case, or a slope cannot be drawn from (:func:`check_tables`).
     """
     check_finished(ensemble)
-    if base < 2 or base & (base - 1):
-        raise ValueError(f"band: base must be a power of 2, >= 2; got {base}")
+    check_sobol_base(base, "band: base")
     return [slope_band(cases, ensemble, base, seed) for cases in members_by_slope(ensemble).values()]
 
 

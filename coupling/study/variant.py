@@ -144,8 +144,7 @@ def write_variant(reference: Ensemble, variant: Ensemble, knob: str, output: Pat
     list of dict
         The rows.
     """
-    check_finished(reference, variant)
-    rows = variant_rows(reference, variant, knob)
+    rows = variant_rows(reference, variant, knob)  # refuses an unfinished campaign before anything is written
     report = Report.start(output, variant.name)
     counts = sorted({(r["reference_packings"], r["variant_packings"]) for r in rows})
     moved = sorted({f"{r['setting']}: {r['measure']}" for r in rows if r["moved"] == "yes"})
