@@ -205,7 +205,7 @@ def _design_from_release(args: argparse.Namespace) -> None:
     if args.scene is not None:
         names = ("m_tot", "slope", "width", "d50", "release_length", "duration")
         given = [_option(n) for n in names if getattr(args, n) is not None]
-        if given or args.rho_p != 2500.0:
+        if given or args.rho_p is not None:
             raise ValueError(f"{given[0] if given else '--rho-p'} is read from --scene; leave it out")
         scene = scene_on_tier(load_scene(args.scene), args.mu_b, args.phi)
     else:
@@ -220,7 +220,7 @@ def _design_from_release(args: argparse.Namespace) -> None:
             args.width,
             args.mu_b,
             args.phi,
-            rho_p=args.rho_p,
+            **({"rho_p": args.rho_p} if args.rho_p is not None else {}),
             **{k: v for k, v in optional.items() if v is not None},
         )
     out = design_from_release(scene, record)
@@ -323,6 +323,10 @@ def _design(args: argparse.Namespace) -> None:
     for name, default in FLOW_ONLY.items():
         if getattr(args, name) is None:
             setattr(args, name, default)
+    if args.rho_p is None:
+        from coupling.dem.scene import Particles
+
+        args.rho_p = Particles.density
     given = {"h": args.h, "u": args.u, "phi": args.phi, "slope": args.slope, "width": args.width}
     given |= {"m_tot": args.m_tot, "d50": args.d50, "rho_p": args.rho_p, "phi_dz": args.phi_dz}
     given |= {"mu_dz": args.mu_dz, "c_dz": args.c_dz}
@@ -577,7 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
         design.add_argument(flag, type=float, help=text)
     design.add_argument("--m-tot", type=float, help="released mass, kg (for the model's peak and residual)")
     design.add_argument("--d50", type=float, help="median grain diameter, m (to check h/d50 against the DEM cases)")
-    design.add_argument("--rho-p", type=float, default=2500.0, help="particle density, kg/m3 (default 2500)")
+    design.add_argument("--rho-p", type=float, help="particle density, kg/m3 (default: a scene's, 2500)")
     design.add_argument("--phi-dz", type=float, help="dead-zone volume fraction (default 0.6)")
     design.add_argument("--mu-dz", type=float, help="dead-zone bed friction coefficient (default 0.4)")
     design.add_argument("--c-dz", type=float, help="dead-zone shape coefficient (default 0.5)")

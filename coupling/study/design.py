@@ -50,6 +50,7 @@ from coupling.analysis.ensemble import Ensemble, Member
 from coupling.analysis.measures import first_contact, force_measures, on_force_samples
 from coupling.analysis.model_on_dem import model_on_dem
 from coupling.analysis.statistics import sd_interval
+from coupling.dem.scene import Particles
 from coupling.fields.incoming import incoming_flow
 from coupling.records import limit_text
 from coupling.study.study import SEED_WINDOW, model_scores, packing_means, rise_window
@@ -538,7 +539,7 @@ def design_forces(
     *,
     m_tot: float | None = None,
     d50: float | None = None,
-    rho_p: float = 2500.0,
+    rho_p: float = Particles.density,
     phi_dz: float = 0.6,
     mu_dz: float = 0.4,
     c_dz: float = 0.5,

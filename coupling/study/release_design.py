@@ -33,7 +33,7 @@ import xarray as xr
 from coupling.analysis.measures import first_contact, force_measures
 from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
 from coupling.analysis.statistics import mean_interval
-from coupling.dem.scene import Scene, carried_to_engine, scene_from_dict
+from coupling.dem.scene import Particles, Scene, carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import released_mass, simulate
 from coupling.study.design import check_design_inputs
 
@@ -61,7 +61,7 @@ def release_scene(
     phi: float,
     *,
     release_length: float = 0.8,
-    rho_p: float = 2500.0,
+    rho_p: float = Particles.density,
     d50: float = 0.01875,
     duration: float = 2.0,
 ) -> Scene:
