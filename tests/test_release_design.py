@@ -95,8 +95,10 @@ def test_the_json_report_holds_the_prediction_and_its_nearest_cases(capsys):
         "mu_b": 0.4,
         "phi": 0.6,
         "friction_law": "coulomb",
+        "volume_fraction_law": "constant",
     }
     assert all(r["friction_law"] == "coulomb" for r in report["nearest"])  # the Pouliquen cases are not candidates
+    assert all(r.get("volume_fraction_law", "constant") == "constant" for r in report["nearest"])
     assert len(report["nearest"]) == 2 and report["nearest"][0]["distance"] <= report["nearest"][1]["distance"]
 
 
@@ -118,6 +120,17 @@ def test_a_scene_is_designed_for_with_its_own_release(tmp_path):
     write_validation(rows, record, "test")
     out = design_from_release(scene, load_validation(record), count=1)
     assert [r["name"] for r in out["nearest"]] == ["45"]  # the slope study's scene is at 40 degrees: nearer 45
+
+
+def test_a_constant_phi_design_is_not_compared_with_carried_phi_cases(tmp_path):
+    """A validation case run with the dilatancy law is no evidence for a design at a constant phi, however near."""
+    scene = release_scene(10.0, 0.5, 30.0, 0.2, 0.4, 0.6, duration=0.5)
+    near = {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6}
+    rows = [near | {"name": "carried", "volume_fraction_law": "dilatancy"}, near | {"slope_deg": 45.0, "name": "far"}]
+    record = tmp_path / "record.json"
+    write_validation(rows, record, "test")
+    out = design_from_release(scene, load_validation(record), count=1)
+    assert [r["name"] for r in out["nearest"]] == ["far"]
 
 
 @pytest.mark.parametrize(
@@ -176,8 +189,12 @@ def test_a_validation_record_that_is_not_one_is_refused_naming_the_file(tmp_path
 
 def test_the_packaged_record_holds_the_slope_studys_cases_with_their_packings():
     rows = load_validation()["rows"]
-    assert {r["calibration"] for r in rows} == {"a priori", "calibrated at 40 degrees", "pouliquen a priori"}
+    calibrations = {"a priori", "calibrated at 40 degrees", "pouliquen a priori", "carried phi, mu_b 0.4"}
+    calibrations |= {"carried phi, calibrated at 40 degrees", "constant phi 0.6, that mu_b"}
+    assert {r["calibration"] for r in rows} == calibrations
     assert {r["friction_law"] for r in rows} == {"coulomb", "pouliquen"}
+    assert {r["volume_fraction_law"] for r in rows} == {"constant", "dilatancy"}
+    assert {r["phi"] for r in rows if r["volume_fraction_law"] == "dilatancy"} == {0.582}  # the fitted packed phi
     assert all(r["packings"] == 3 for r in rows) and len({r["slope_deg"] for r in rows}) == 7
     for r in rows:
         assert 0 < r["model_seconds"] < r["tier_seconds"] + r["model_seconds"]  # measured CPU seconds

@@ -360,10 +360,38 @@ class DepthAveraged:
     volume_fraction: float = param(
         0.6,
         unit="1",
-        doc="depth-averaged tier: solid volume fraction of the layer (constant); the release's thickness is "
-        "release.mass over density, width, release.length and this",
+        doc="depth-averaged tier: solid volume fraction of the layer (volume_fraction_law = constant), or of the "
+        "layer at rest (dilatancy: its packed value); the release's thickness is release.mass over density, width, "
+        "release.length and this",
         low=0.0,
         high=0.74,
+        low_open=True,
+        neutral=True,
+    )
+    volume_fraction_law: str = param(
+        "constant",
+        unit="",
+        doc="depth-averaged tier: volume fraction law: constant (depth_averaged.volume_fraction) or dilatancy (phi = "
+        "phi_min + (volume_fraction - phi_min) / (1 + I / dilatancy_scale), I = d50 |u| / (hp sqrt(g cos(a) hp)) on "
+        "the packed thickness hp; particle volume and momentum are carried)",
+        choices=("constant", "dilatancy"),
+        neutral=True,
+    )
+    phi_min: float = param(
+        0.2,
+        unit="1",
+        doc="depth-averaged tier, dilatancy law: the dilute limit of the volume fraction (below volume_fraction)",
+        low=0.0,
+        high=0.74,
+        low_open=True,
+        neutral=True,
+    )
+    dilatancy_scale: float = param(
+        1.0,
+        unit="1",
+        doc="depth-averaged tier, dilatancy law: the inertial number I_c at which the layer has dilated half-way",
+        low=0.0,
+        high=100.0,
         low_open=True,
         neutral=True,
     )
@@ -785,6 +813,7 @@ def _check_depth_averaged(scene: Scene) -> None:
                 "depth_averaged.mu_b means nothing to friction_law = 'pouliquen' (its friction at rest is "
                 "tan(delta1_deg)); leave it out"
             )
+    _check_volume_fraction_law(da)
     if da.earth_pressure == "savage_hutter" and math.tan(math.radians(da.internal_friction_deg)) < da.rest_friction():
         raise ConfigError(
             f"depth_averaged.internal_friction_deg must be at least atan({da.rest_friction_name()}) = "
@@ -793,6 +822,22 @@ def _check_depth_averaged(scene: Scene) -> None:
     for name, value in (("outputs.dump_interval", o.dump_interval), ("outputs.force_interval", o.force_interval)):
         if n.duration / value > 1e6:
             raise ConfigError(f"{name} makes {n.duration / value:.3g} records; at most 1e6 are allowed")
+
+
+def _check_volume_fraction_law(da: DepthAveraged) -> None:
+    """The dilatancy law's keys: read by it only, and ``phi_min`` below the packed ``volume_fraction``."""
+    if da.volume_fraction_law == "constant":
+        for key in ("phi_min", "dilatancy_scale"):
+            if getattr(da, key) != getattr(DepthAveraged(), key):
+                raise ConfigError(
+                    f"depth_averaged.{key} means nothing to volume_fraction_law = 'constant'; leave it out "
+                    "or set volume_fraction_law = 'dilatancy'"
+                )
+    elif da.phi_min >= da.volume_fraction:
+        raise ConfigError(
+            f"depth_averaged.phi_min must be below depth_averaged.volume_fraction ({da.volume_fraction:g}, the "
+            f"packed value) with volume_fraction_law = 'dilatancy'; got {da.phi_min:g}"
+        )
 
 
 def _check_engine(scene: Scene) -> None:

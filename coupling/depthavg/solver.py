@@ -1,13 +1,27 @@
 """A shock-capturing finite-volume solver of the Savage-Hutter equations along a chute, batched over scenes.
 
-The layer (thickness ``h`` normal to the bed, depth-averaged velocity ``u``
-along it, constant volume fraction) obeys, in the frame of the bed (x
-downslope),
+The layer (depth-averaged velocity ``u`` along the bed, volume fraction
+``phi``, particle volume per unit bed area ``q = phi h`` with ``h`` the
+thickness normal to the bed) obeys, in the frame of the bed (x downslope),
 
-    d_t h + d_x (h u) = 0
-    d_t (h u) + d_x (h u^2 + k g cos(a) h^2 / 2) = g h sin(a) - mu_b g h cos(a) sign(u)
+    d_t q + d_x (q u) = 0
+    d_t (q u) + d_x (q u^2 + k g cos(a) q h / 2) = g q sin(a) - mu_b g q cos(a) sign(u)
 
-(Savage & Hutter 1989, momentum shape factor 1).  The scheme:
+(Savage & Hutter 1989, momentum shape factor 1; the bulk's depth-integrated
+pressure is ``rho_p k g cos(a) phi h^2 / 2 = rho_p k g cos(a) q h / 2``).  The
+solver's variable is the *packed thickness* ``hp = q / phi_rest``: the
+thickness the layer would have at its rest volume fraction ``phi_rest``
+(``Batch.phi_rest``; with a constant volume fraction it is the thickness).  In
+it the equations are Savage-Hutter's with the earth pressure ``k`` scaled by
+``phi_rest / phi``:
+
+    d_t hp + d_x (hp u) = 0
+    d_t (hp u) + d_x (hp u^2 + (k phi_rest / phi) g cos(a) hp^2 / 2) = g hp sin(a) - mu_b g hp cos(a) sign(u)
+
+so that particle volume and momentum are conserved exactly whatever ``phi``
+does, and a constant ``phi = phi_rest`` is the constant-phi solver bit for bit
+(the scale is exactly 1).  ``phi`` is the rest value, or the dilatancy closure
+of :func:`dilatancy_volume_fraction` (``dilatancy`` rows).  The scheme:
 
 * **HLL fluxes** (Harten, Lax & van Leer; Einfeldt's wave speeds
   ``u -+ sqrt(k g cos(a) h)``), first order, explicit, with the time step of
@@ -31,6 +45,12 @@ downslope),
   flatten a deposit held by friction) and the momentum flux is the mean of
   their pressures; a cell whose net pressure and gravity force stays below
   the friction threshold keeps zero momentum, so a deposit is exactly steady.
+* **Dilatancy** (``dilatancy`` rows): ``phi`` follows the local state
+  through :func:`dilatancy_volume_fraction`; the HLL wave speeds are then the
+  exact characteristic speeds of the closed system (:func:`_wave_speeds`),
+  so the positivity argument is unchanged.  At rest ``phi = phi_rest``: a
+  deposit stays at rest at its packed volume fraction, and the rest rule and
+  the wall's static load are those of the constant-phi layer.
 * **Walls** reflect (a ghost cell of equal thickness and opposite momentum).
   The wall force per unit width is the HLL momentum flux through the wall
   face: depth-integrated pressure plus the momentum flux that the wall
@@ -98,6 +118,11 @@ class Batch:
     samples (each one the mean over its interval); ``duration`` the end time.
     ``pouliquen`` (1 or 0 per run; None: every run Coulomb) chooses Pouliquen's law for a run, with
     ``tan_delta1``, ``tan_delta2``, ``beta`` and ``stop_length`` (m); ``mu_b`` is then not read.
+    ``dilatancy`` (1 or 0 per run; None: every run at its constant ``phi_rest``) chooses the dilatancy
+    closure (:func:`dilatancy_volume_fraction`) for a run, with ``phi_rest``, ``phi_min``,
+    ``inertial_scale`` and ``grain`` (the grain diameter, m).  ``phi_rest`` (None: 1) only scales the
+    recorded volume fraction of a constant run: its thickness variable is then the thickness itself.
+    The initial state, the inflow and the recorded ``h`` are packed thicknesses ``q / phi_rest``.
     """
 
     cells: int
@@ -118,6 +143,11 @@ class Batch:
     tan_delta2: np.ndarray | None = None
     beta: np.ndarray | None = None
     stop_length: np.ndarray | None = None
+    dilatancy: np.ndarray | None = None
+    phi_rest: np.ndarray | None = None
+    phi_min: np.ndarray | None = None
+    inertial_scale: np.ndarray | None = None
+    grain: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -132,8 +162,9 @@ class Batch:
 class Result:
     """The recorded history of a batch.
 
-    ``frame_time`` ``(B, F)``, ``h`` and ``u`` ``(B, F, cells)`` at the frames
-    (NaN beyond a run's last frame); ``force_time`` ``(B, S)`` and
+    ``frame_time`` ``(B, F)``, ``h`` (the packed thickness ``q / phi_rest``, m), ``u`` and ``phi``
+    (the volume fraction) ``(B, F, cells)`` at the frames (NaN beyond a run's last frame; ``phi`` is
+    ``phi_rest`` in dry cells); ``force_time`` ``(B, S)`` and
     ``wall_force`` ``(B, S)``: the mean over each force interval of the wall
     face's momentum flux per unit width and bulk density, m3 s-2 (NaN beyond a
     run's last sample); ``steps`` ``(B,)`` the time steps each run took.
@@ -145,6 +176,7 @@ class Result:
     force_time: np.ndarray
     wall_force: np.ndarray
     steps: np.ndarray
+    phi: np.ndarray
 
 
 def _velocity(h: np.ndarray, m: np.ndarray, dry: np.ndarray) -> np.ndarray:
@@ -169,14 +201,107 @@ def _earth_pressure(batch: Batch, u: np.ndarray, u_left: np.ndarray, wet: np.nda
     return np.where(right + left >= -tolerance, k_act, k_pass)
 
 
+def dilatancy_volume_fraction(
+    h: ArrayLike, u: ArrayLike, g_cos: ArrayLike, phi_rest: ArrayLike, phi_min: ArrayLike, inertial_scale, grain
+) -> np.ndarray:
+    """The dilatancy closure: the volume fraction of a layer of packed thickness ``h`` sliding at ``u``.
+
+    ``phi = phi_min + (phi_rest - phi_min) / (1 + I / I_c)`` with the layer's inertial number
+    ``I = d |u| / (h sqrt(g cos(a) h))`` taken on its packed thickness ``h = q / phi_rest``.
+
+    Derivation.  Forterre & Pouliquen (2008) measure, in steady dense flows, a volume fraction that
+    falls linearly with the inertial number, ``phi = phi_max - (phi_max - phi_min) I`` (Da Cruz et al.
+    2005; the law of ``phi`` in the mu(I) rheology); Pailha & Pouliquen (2009) and Iverson & George
+    (2014) carry it into depth-averaged models as a volume fraction that relaxes towards that
+    equilibrium ``phi_eq(I)``.  Here the relaxation is taken as instantaneous (the layer is at
+    ``phi_eq`` everywhere: its relaxation length, a few grains, is below a cell), and the depth-averaged
+    inertial number of a Bagnold profile, ``u = (2/5) I sqrt(phi g cos h) h / d``, is
+    ``I = (5/2) d u / (h sqrt(phi g cos h))``; its constants (5/2, ``sqrt(phi)``) and the use of the
+    packed thickness, which keeps the closure explicit in the conserved variables (no inner
+    iteration per step), are absorbed in ``I_c``.  To first order in ``I`` the closure is the linear
+    law with slope ``(phi_rest - phi_min) / I_c``; unlike it, it stays in ``(phi_min, phi_rest]`` for
+    every ``I`` (thin, fast fronts dilate towards ``phi_min`` and never to zero or below), and
+    ``I = 0`` (rest, or a dry cell) gives ``phi_rest``: a deposit is packed.
+
+    Parameters
+    ----------
+    h : array_like
+        Packed thickness ``q / phi_rest`` per cell, m (>= 0).
+    u : array_like
+        Depth-averaged velocity per cell, m/s.
+    g_cos : array_like
+        Gravity normal to the bed, m/s2.
+    phi_rest, phi_min : array_like
+        Volume fraction at rest and the dilute limit (``0 < phi_min <= phi_rest``).
+    inertial_scale : array_like
+        ``I_c`` (> 0): the inertial number at which the layer has dilated half-way.
+    grain : array_like
+        Grain diameter d, m.
+
+    Returns
+    -------
+    numpy.ndarray
+        The volume fraction per cell (``phi_rest`` where ``h = 0``).
+
+    Examples
+    --------
+    >>> round(float(dilatancy_volume_fraction(0.01, 0.5, 9.81, 0.6, 0.2, 0.5, 0.01)), 6)
+    0.295403
+    """
+    return _dilatancy(h, u, g_cos, phi_rest, phi_min, inertial_scale, grain)[0]
+
+
+def _dilatancy(h, u, g_cos, phi_rest, phi_min, inertial_scale, grain) -> tuple[np.ndarray, np.ndarray]:
+    """The closure's volume fraction and its spread rate ``r = -d ln(phi) / d ln(I) / |u|`` (s/m) per cell.
+
+    ``r`` is finite at ``u = 0`` (``ln phi`` falls linearly with ``|u|`` there); it is 0 in dry cells.
+    """
+    h = np.asarray(h, dtype=float)
+    shape = np.broadcast(h, u).shape
+    per_speed = np.divide(
+        np.asarray(grain, dtype=float) / inertial_scale,
+        h * np.sqrt(g_cos * h),
+        out=np.zeros(shape),
+        where=np.broadcast_to(h > 0, shape),
+    )
+    x = per_speed * np.abs(u)
+    drop = np.asarray(phi_rest, dtype=float) - phi_min
+    phi = phi_min + drop / (1.0 + x)
+    return phi, drop * per_speed / ((1.0 + x) ** 2 * phi)
+
+
+def _wave_speeds(
+    u: np.ndarray, h: np.ndarray, k: np.ndarray, g_cos: np.ndarray, spread: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The slow and fast characteristic speeds of a cell of the dilatant layer.
+
+    With the pressure ``P = k g cos hp^2 / 2`` (``k`` already scaled by ``phi_rest / phi``) and
+    ``eps = -d ln(phi) / d ln(I) = spread |u|``, ``I`` going as ``|m| hp^(-5/2)``: ``dP/dhp = c2 (1 - 5 eps / 4)``
+    and ``dP/dm = c2 eps / (2 u)``, ``c2 = k g cos hp``; the Jacobian's eigenvalues are
+    ``u + s -+ sqrt(c2 (1 - 3 eps / 4) + s^2)``, ``s = dP/dm / 2``.  The closure keeps ``eps < 1``, so
+    the system is hyperbolic; with ``spread = 0`` these are ``u -+ sqrt(k g cos hp)`` bit for bit.
+    """
+    c2 = k * g_cos * h
+    shift = 0.25 * c2 * spread * np.sign(u)
+    root = np.sqrt(c2 * (1.0 - 0.75 * spread * np.abs(u)) + shift * shift)
+    return u + shift - root, u + shift + root
+
+
 def hll_fluxes(
-    h: np.ndarray, m: np.ndarray, k: np.ndarray, g_cos: np.ndarray, left: tuple, dry: np.ndarray
+    h: np.ndarray,
+    m: np.ndarray,
+    k: np.ndarray,
+    g_cos: np.ndarray,
+    left: tuple,
+    dry: np.ndarray,
+    spread: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mass and momentum fluxes through every face ``(B, cells + 1)``, and the fastest wave of each run.
 
-    ``left`` is the ghost state ``(h, m, k)`` beyond the upper end; the lower
-    end is a reflecting wall.  Between two cells without momentum the mass flux
-    is zero and the momentum flux the mean of their pressures (the rest rule of
+    ``left`` is the ghost state ``(h, m, k)`` beyond the upper end (``(h, m, k, spread)`` with a
+    ``spread``: the dilatancy closure's per cell, :func:`_dilatancy`, whose wave speeds
+    :func:`_wave_speeds` then gives); the lower end is a reflecting wall.  Between two cells without
+    momentum the mass flux is zero and the momentum flux the mean of their pressures (the rest rule of
     the module docstring).
     """
     h_l = np.concatenate([left[0], h], axis=1)
@@ -186,12 +311,17 @@ def hll_fluxes(
     m_r = np.concatenate([m, -m[:, -1:]], axis=1)
     k_r = np.concatenate([k, k[:, -1:]], axis=1)
     u_l, u_r = _velocity(h_l, m_l, dry), _velocity(h_r, m_r, dry)
-    c_l, c_r = np.sqrt(k_l * g_cos * h_l), np.sqrt(k_r * g_cos * h_r)
     p_l, p_r = 0.5 * k_l * g_cos * h_l**2, 0.5 * k_r * g_cos * h_r**2
     f_l = (m_l, m_l * u_l + p_l)
     f_r = (m_r, m_r * u_r + p_r)
-    s_l = np.minimum(np.minimum(u_l - c_l, u_r - c_r), 0.0)
-    s_r = np.maximum(np.maximum(u_l + c_l, u_r + c_r), 0.0)
+    if spread is None:
+        c_l, c_r = np.sqrt(k_l * g_cos * h_l), np.sqrt(k_r * g_cos * h_r)
+        slow_l, fast_l, slow_r, fast_r = u_l - c_l, u_l + c_l, u_r - c_r, u_r + c_r
+    else:
+        slow_l, fast_l = _wave_speeds(u_l, h_l, k_l, g_cos, np.concatenate([left[3], spread], axis=1))
+        slow_r, fast_r = _wave_speeds(u_r, h_r, k_r, g_cos, np.concatenate([spread, spread[:, -1:]], axis=1))
+    s_l = np.minimum(np.minimum(slow_l, slow_r), 0.0)
+    s_r = np.maximum(np.maximum(fast_l, fast_r), 0.0)
     span = s_r - s_l
     wet = span > 0
     safe = np.where(wet, span, 1.0)
@@ -241,6 +371,15 @@ def _bed_friction(batch: Batch, h: np.ndarray, u: np.ndarray, g_cos: np.ndarray)
     return np.where(batch.column("pouliquen") > 0, pouliquen_friction(h, u, g_cos, *laws), mu)
 
 
+def _volume_fraction(batch: Batch, h: np.ndarray, u: np.ndarray, g_cos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each cell's volume fraction and the closure's spread rate (:func:`_dilatancy`; 0 for a constant run)."""
+    rest = batch.column("phi_rest")
+    laws = [batch.column(n) for n in ("phi_min", "inertial_scale", "grain")]
+    phi, spread = _dilatancy(h, u, g_cos, rest, *laws)
+    on = batch.column("dilatancy") > 0
+    return np.where(on, phi, rest), np.where(on, spread, 0.0)
+
+
 def _friction(m_star: np.ndarray, impulse: np.ndarray) -> np.ndarray:
     """Coulomb friction as a threshold: stop within the step, or take the impulse off; never reverse."""
     return np.where(np.abs(m_star) <= impulse, 0.0, m_star - np.copysign(impulse, m_star))
@@ -258,7 +397,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
     batch : Batch
         The runs' parameters.
     h0, u0 : numpy.ndarray
-        Initial thickness (m) and velocity (m/s) per cell, ``(B, cells)``.
+        Initial packed thickness ``q / phi_rest`` (m) and velocity (m/s) per cell, ``(B, cells)``.
 
     Returns
     -------
@@ -284,11 +423,14 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
     in_h, in_m = batch.column("inflow_h"), batch.column("inflow_h") * batch.column("inflow_u")
     reference = np.maximum(h0.max(axis=1, keepdims=True), in_h)
     dry = DRY * np.where(reference > 0, reference, 1.0)
+    dilatant = batch.dilatancy is not None and bool(np.any(batch.dilatancy))
+    phi_rest = batch.column("phi_rest") if batch.phi_rest is not None else np.full((batch.size, 1), np.nan)
 
     n_frames = int(np.max(np.floor(end / frame_dt + 1e-9))) + 1
     n_forces = int(np.max(np.floor(end / force_dt + 1e-9)))
     frames_h = np.full((batch.size, n_frames, batch.cells), np.nan)
     frames_u = np.full_like(frames_h, np.nan)
+    frames_phi = np.full_like(frames_h, np.nan)
     frame_time = np.full((batch.size, n_frames), np.nan)
     forces = np.full((batch.size, max(n_forces, 1)), np.nan)
     force_time = np.full_like(forces, np.nan)
@@ -305,7 +447,10 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
     def record_frames(mask: np.ndarray) -> None:
         which = rows[mask]
         frames_h[which, frame[which]] = h[which]
-        frames_u[which, frame[which]] = _velocity(h[which], m[which], dry[which])
+        u_now = _velocity(h, m, dry)
+        frames_u[which, frame[which]] = u_now[which]
+        phi = _volume_fraction(batch, h, u_now, g_cos)[0] if dilatant else np.broadcast_to(phi_rest, h.shape)
+        frames_phi[which, frame[which]] = phi[which]
         frame_time[which, frame[which]] = t[which, 0]
         frame[which] += 1
 
@@ -317,8 +462,17 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
         u = _velocity(h, m, dry)
         u_ghost = np.where(inflow, batch.column("inflow_u"), -u[:, :1])
         k = _earth_pressure(batch, u, u_ghost, h > dry)
-        left = (np.where(inflow, in_h, h[:, :1]), np.where(inflow, in_m, -m[:, :1]), k[:, :1])
-        mass_flux, momentum_flux, fastest = hll_fluxes(h, m, k, g_cos, left, dry)
+        left_h, left_m = np.where(inflow, in_h, h[:, :1]), np.where(inflow, in_m, -m[:, :1])
+        spread, thickness = None, 1.0  # the layer's thickness over its packed thickness
+        if dilatant:
+            phi, spread = _volume_fraction(batch, h, u, g_cos)
+            ghost_phi, ghost_spread = _volume_fraction(batch, left_h, u_ghost, g_cos)
+            thickness = phi_rest / phi
+            left: tuple = (left_h, left_m, k[:, :1] * (phi_rest / ghost_phi), ghost_spread)
+            k = k * thickness
+        else:
+            left = (left_h, left_m, k[:, :1])
+        mass_flux, momentum_flux, fastest = hll_fluxes(h, m, k, g_cos, left, dry, spread)
         stable = np.where(fastest > 0, cfl * dx / np.where(fastest > 0, fastest, 1.0), np.inf)
         event = np.minimum(np.minimum(next_frame, next_force), end)
         event = np.where(end - event < 1e-9 * np.minimum(frame_dt, force_dt), end, event)  # no sliver of a step
@@ -326,7 +480,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
         dt = np.where(active[:, None], np.minimum(stable, event - t), 0.0)
         h_new = h - dt / dx * (mass_flux[:, 1:] - mass_flux[:, :-1])
         m_star = m - dt / dx * (momentum_flux[:, 1:] - momentum_flux[:, :-1]) + dt * g_sin * h_new
-        mu = _bed_friction(batch, h_new, u, g_cos)
+        mu = _bed_friction(batch, h_new * thickness, u, g_cos)
         m = np.where(h_new > dry, _friction(m_star, dt * mu * g_cos * h_new), 0.0)
         h = h_new
         impulse_sum += dt * momentum_flux[:, -1:]
@@ -345,7 +499,7 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
         if at_frame.any():
             record_frames(at_frame)
         active = (t < end)[:, 0]
-    return Result(frame_time, frames_h, frames_u, force_time, forces, steps)
+    return Result(frame_time, frames_h, frames_u, force_time, forces, steps, frames_phi)
 
 
 def cell_centres(length: float, cells: int) -> np.ndarray:

@@ -12,14 +12,18 @@ and the dead zone are measured by the DEM conversion's own functions.
 
 The release: the released mass (``release.mass``, or ``release.particles``
 spheres of the scene's mean volume) spread evenly over the release box's
-length at the tier's volume fraction, at rest (or at ``release.velocity``),
-from t = 0, the gate's opening.  Rules of the measures:
+length at the tier's volume fraction (``depth_averaged.volume_fraction``, the
+packed value of the dilatancy law), at rest (or at ``release.velocity``),
+from t = 0, the gate's opening.  The solver carries the packed thickness
+``hp = q / volume_fraction`` (``q`` the particle volume per unit area); the
+fields hold the layer's thickness ``h = q / phi`` and its volume fraction
+``phi`` (the constant, or the dilatancy law's).  Rules of the measures:
 
 * ``runup``: the thickness of the cell at the wall;
 * the dead zone: the cells next to the wall, and each one upslope of them
   without a gap, at rest (slower than the conversion's ``rest_speed``) and at
-  least :data:`DEAD_ZONE_THICKNESS` d50 thick; its volume fraction is the
-  tier's;
+  least :data:`DEAD_ZONE_THICKNESS` d50 thick; its volume fraction is its
+  particle volume over its area;
 * ``force_wall``: the wall face's momentum flux (pressure plus momentum flux)
   times the bulk density and the width; ``force_wall_y`` and ``force_wall_z``
   are 0 (the tier has no wall friction nor cross-slope flow);
@@ -102,6 +106,11 @@ def _batch(scenes: Sequence[Scene]) -> Batch:
         tan_delta2=column(lambda s: math.tan(math.radians(s.depth_averaged.delta2_deg))),
         beta=column(lambda s: s.depth_averaged.beta),
         stop_length=column(lambda s: s.depth_averaged.stop_length),
+        dilatancy=column(lambda s: s.depth_averaged.volume_fraction_law == "dilatancy"),
+        phi_rest=column(lambda s: s.depth_averaged.volume_fraction),
+        phi_min=column(lambda s: s.depth_averaged.phi_min),
+        inertial_scale=column(lambda s: s.depth_averaged.dilatancy_scale),
+        grain=column(lambda s: s.d50),
     )
 
 
@@ -116,20 +125,21 @@ def _frame_variables(scene: Scene, result: Result, row: int, conversion: Convers
     """The (time, x) fields and the per-frame scalars of one run."""
     g, da = scene.geometry, scene.depth_averaged
     frames = int(np.isfinite(result.frame_time[row]).sum())
-    h, u = result.h[row, :frames], result.u[row, :frames]
+    packed, u, phi = result.h[row, :frames], result.u[row, :frames], result.phi[row, :frames]
+    h = packed * (da.volume_fraction / phi)  # the ratio first: exactly 1 at a constant volume fraction
     dx = g.chute_length / da.cells
     bulk = scene.particles.density * da.volume_fraction
     wet = h > 0
-    mass = bulk * h
+    mass = bulk * packed
     momentum = np.where(wet, mass * u, 0.0)
     cos_a = math.cos(math.radians(g.slope_deg))
     fields = {
         "mass_per_area": mass,
         "momentum_per_area": momentum,
-        "solid_volume_per_area": da.volume_fraction * h,
+        "solid_volume_per_area": da.volume_fraction * packed,
         "thickness": h,
         "velocity": np.where(wet, u, np.nan),
-        "volume_fraction": np.where(wet, da.volume_fraction, 0.0),
+        "volume_fraction": np.where(wet, phi, 0.0),
         "momentum_flux_per_area": momentum * np.where(wet, u, 0.0),
         "shape_factor": np.where(momentum != 0, 1.0, np.nan),
         "froude": np.divide(u, np.sqrt(GRAVITY * cos_a * h), out=np.full(h.shape, np.nan), where=wet),
@@ -138,22 +148,24 @@ def _frame_variables(scene: Scene, result: Result, row: int, conversion: Convers
     dead = _dead_zone(h, u, scene, conversion.rest_speed)
     length = dead.sum(axis=1) * dx
     area = np.where(dead, h, 0.0).sum(axis=1) * dx
+    held = np.where(dead, packed, 0.0).sum(axis=1) * dx  # the dead zone's packed area: its particle volume / phi_rest
     runup = h[:, -1]
     scalars = {
         "runup": runup,
         "dead_zone_length": length,
         "dead_zone_area": area,
-        "dead_zone_mass": bulk * g.width * area,
-        "dead_zone_volume_fraction": np.where(length > 0, da.volume_fraction, np.nan),
+        "dead_zone_mass": bulk * g.width * held,
+        "dead_zone_volume_fraction": da.volume_fraction
+        * np.divide(held, area, out=np.full(frames, np.nan), where=length > 0),  # exact at a constant phi
         "dead_zone_shape_coefficient": np.divide(
             area, length * runup, out=np.full(frames, np.nan), where=(length > 0) & (runup > 0)
         ),
         "bore_position": g.chute_length - length,
-        "total_mass": bulk * g.width * h.sum(axis=1) * dx,
+        "total_mass": bulk * g.width * packed.sum(axis=1) * dx,
     }
     out |= {name: xr.Variable("time", values, attrs_of(name)) for name, values in scalars.items()}
     out["particle_count"] = xr.Variable("time", np.zeros(frames, dtype=np.int64), attrs_of("particle_count"))
-    kinetic = 0.5 * bulk * g.width * np.where(wet, h * np.nan_to_num(u) ** 2, 0.0).sum(axis=1) * dx
+    kinetic = 0.5 * bulk * g.width * np.where(wet, packed * np.nan_to_num(u) ** 2, 0.0).sum(axis=1) * dx
     out["kinetic_energy"] = xr.Variable("thermo_time", kinetic, attrs_of("kinetic_energy"))
     return out
 

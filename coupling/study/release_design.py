@@ -172,8 +172,8 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
     Returns
     -------
     dict
-        Inputs (``mu_b``: the friction at rest; ``friction_law``), ``packings``, ``dem_<m>_mean``,
-        ``dem_<m>_half95`` (half the 95 % interval, statistics home),
+        Inputs (``mu_b``: the friction at rest; ``friction_law``; ``volume_fraction_law``), ``packings``,
+        ``dem_<m>_mean``, ``dem_<m>_half95`` (half the 95 % interval, statistics home),
         ``model_<m>``, ``tier_<m>`` and their relative errors ``model_<m>_error``, ``tier_<m>_error``;
         ``tier_seconds`` and ``model_seconds`` (:func:`predict`).
     """
@@ -188,6 +188,7 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
         "mu_b": scene.depth_averaged.rest_friction(),
         "phi": scene.depth_averaged.volume_fraction,
         "friction_law": scene.depth_averaged.friction_law,
+        "volume_fraction_law": scene.depth_averaged.volume_fraction_law,
     }
     prediction = predict(scene)
     row["tier_seconds"], row["model_seconds"] = prediction["seconds"], prediction["model_seconds"]
@@ -242,10 +243,12 @@ def distance(row: dict, point: dict) -> float:
 def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
     """The ``count`` validation cases nearest a design's input (:func:`distance`), nearest first, with it.
 
-    Only the cases of the input's bed friction law (``friction_law``, Coulomb when not given) are candidates.
+    Only the cases of the input's bed friction law (``friction_law``, Coulomb when not given) and volume
+    fraction law (``volume_fraction_law``, constant when not given) are candidates.
     """
-    law = point.get("friction_law", "coulomb")
-    same = [r for r in record["rows"] if r.get("friction_law", "coulomb") == law]
+    laws = {"friction_law": "coulomb", "volume_fraction_law": "constant"}
+    wanted = {key: point.get(key, default) for key, default in laws.items()}
+    same = [r for r in record["rows"] if all(r.get(key, default) == wanted[key] for key, default in laws.items())]
     ranked = sorted(same, key=lambda r: distance(r, point))
     return [r | {"distance": distance(r, point)} for r in ranked[:count]]
 
@@ -276,7 +279,7 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
         "mass_kg": released_mass(scene),
     }
     inputs |= {"width_m": g.width, "mu_b": da.rest_friction(), "phi": da.volume_fraction}
-    inputs["friction_law"] = da.friction_law
+    inputs["friction_law"], inputs["volume_fraction_law"] = da.friction_law, da.volume_fraction_law
     return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}
 
 
