@@ -62,6 +62,11 @@ def synthetic_rows():
                     "peak_running_mean_spread": math.nan if i == 2 else 0.04,
                     "model_peak_running_mean_error": 0.01 * i,
                 }
+                | {  # the ratios' intervals the equivalence verdict reads (coupling.study.study.within_verdict)
+                    f"{name}{end}": value
+                    for name in ("peak_ratio", "model_peak_ratio")
+                    for end, value in (("", 1.0), ("_low", 1.0 - 0.02 * i), ("_high", 1.0 + 0.02 * i), ("_count", 3))
+                }
             )
     kernel = [
         {"knob": "conversion.width (d50)", "value": w, "core_s": 0.3, "reference": w == 1.0}

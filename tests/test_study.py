@@ -3,9 +3,11 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from figure_checks import label_problems
 
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
@@ -62,10 +64,13 @@ def test_ladder_rows_compare_every_rung_with_its_finest(campaigns):
         assert row["packings"] == 2 and row["core_s"] > 0
         assert np.isfinite(row["peak_running_mean_error"]) and np.isfinite(row["model_peak_running_mean_error"])
         assert row["history_l2_packing_noise"] > 0
-    chosen = cheapest_within(rows, tolerance=10.0)  # everything qualifies: the cheapest rung wins
     steps = [r for r in rows if r["knob"] == "numerics.timestep_fraction"]
-    assert chosen["numerics.timestep_fraction"]["core_s"] == min(r["core_s"] for r in steps)
-    assert cheapest_within(rows, tolerance=-1.0) == {}  # nothing qualifies
+    bounded = [r for r in steps if all(np.isfinite([r["peak_ratio_high"], r["model_peak_ratio_high"]]))]
+    chosen = cheapest_within(rows, tolerance=1e6)  # every bounded interval is inside: the cheapest of them wins
+    assert chosen["numerics.timestep_fraction"]["core_s"] == min(r["core_s"] for r in bounded)
+    finest_only = cheapest_within(rows, tolerance=0.0)  # no interval of a cheaper rung fits: the finest holds alone
+    assert all(r["reference"] for r in finest_only.values()) and set(finest_only) == knobs
+    assert all(r["within"] == "holds" for r in rows if r["reference"])
     check = combined_check(ladder)
     assert any(r["history_l2"] == 0.0 for r in check)
 
@@ -80,7 +85,23 @@ def test_slope_rows_feed_the_model_with_every_window(campaigns):
         assert 0 < row["phi_dz"] <= 0.74 and row["mu_dz"] >= 0
 
 
-def test_the_report_is_written(campaigns):
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures the study's reports save, by file name (each is still written)."""
+    from coupling.study import feeding, runout, study_report
+
+    figures = {}
+    for module in (feeding, runout, study_report):
+
+        def keep(fig, path, *args, _save=module.save, **kwargs):
+            figures[Path(path).name] = fig
+            return _save(fig, path, *args, **kwargs)
+
+        monkeypatch.setattr(module, "save", keep)
+    return figures
+
+
+def test_the_report_is_written(campaigns, drawn):
     tmp, ladder, slopes = campaigns
     report = write_study(ladder, slopes, tmp / "report", check=ladder)
     text = report.read_text()
@@ -97,9 +118,15 @@ def test_the_report_is_written(campaigns):
         "ladder_error_cost",
     ):
         assert (tmp / "report" / f"{name}.png").stat().st_size > 10_000
+    unitless = (  # pure numbers, and the window in d50 (its unit inside the label)
+        "normalised $L_2$ error of $F(t)$",
+        "averaging window upstream of the bore ($d_{50}$); × at 2: single section",
+    )
+    problems = {name: label_problems(fig, unitless) for name, fig in drawn.items()}
+    assert {name: found for name, found in problems.items() if found} == {}
 
 
-def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaigns):
+def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaigns, drawn):
     from coupling.fields.incoming import ANCHORS
     from coupling.study.feeding import write_feeding
 
@@ -117,6 +144,7 @@ def test_the_feeding_report_compares_every_anchor_on_a_common_time_base(campaign
     for anchor in ANCHORS:
         assert f"| {anchor} |" in text
     assert (tmp / "feeding" / "feeding.png").stat().st_size > 10_000
+    assert label_problems(drawn["feeding.png"], unitless=("model / DEM $-$ 1, 0.05 s peaks",)) == []
     from coupling.study.feeding import jump_rows
 
     for row in jump_rows(slopes):
@@ -146,7 +174,7 @@ def test_the_assumptions_report_feeds_each_measured_assumption_and_decomposes_th
     assert (tmp / "assumptions" / "assumptions.png").stat().st_size > 10_000
 
 
-def test_the_design_report_fits_the_coefficients_of_every_case(campaigns):
+def test_the_design_report_fits_the_coefficients_of_every_case(campaigns, drawn):
     from coupling.study.design import case_row, design_forces, fitted_coefficients, load_coefficients
     from coupling.study.runout import write_runout
 
@@ -169,3 +197,9 @@ def test_the_design_report_fits_the_coefficients_of_every_case(campaigns):
     assert all(np.isfinite(v) for v in out.values() if isinstance(v, float))
     assert any(phrase.startswith("released mass = 3 kg (the cases' ") for phrase in out["outside"])
     assert (tmp / "design" / "design.png").stat().st_size > 10_000
+    pure_numbers = (
+        "Froude number $Fr$ of the arriving flow",
+        r"$C_d = F \,/\, (\rho u^2 h w)$",
+        r"$k = 2 F \,/\, (\rho g \cos\theta\, h^2 w)$",
+    )
+    assert label_problems(drawn["design.png"], unitless=pure_numbers) == []

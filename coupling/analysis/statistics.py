@@ -61,10 +61,6 @@ class Estimate:
     high: float
     count: int
 
-    def as_row(self, name: str) -> dict:
-        """Columns ``name``, ``name_low``, ``name_high`` and ``name_packings`` of a table row."""
-        return {name: self.value, f"{name}_low": self.low, f"{name}_high": self.high, f"{name}_packings": self.count}
-
 
 def finite(values: Iterable[float]) -> np.ndarray:
     """The finite values of a sequence, as a float array (NaN and infinities left out)."""

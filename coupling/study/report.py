@@ -20,6 +20,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from coupling.analysis.ensemble import Ensemble
 
 log = logging.getLogger(__name__)
@@ -41,21 +43,24 @@ def check_finished(*ensembles: Ensemble | None) -> None:
             raise ValueError(f"campaign {given.name}: no finished case to analyse (run it first)")
 
 
+def _cell(value: object, fmt: str) -> str:
+    """One table cell: ``yes`` / ``no`` for a boolean, a number in ``fmt``, anything else as text."""
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | float | np.integer | np.floating):
+        return format(value, fmt)
+    return str(value)
+
+
 def write_table(rows: list[dict], columns: list[Column], path: Path | None) -> str:
     """A Markdown table of ``rows`` (columns are (key, header, format)), written to ``path`` unless it is ``None``.
 
-    Numbers (not booleans) are formatted with their column's format; anything else, and a missing key (an empty
-    cell), as text.
+    Booleans (Python's or numpy's) read ``yes`` / ``no``; other numbers are formatted with their column's format;
+    anything else, and a missing key (an empty cell), as text.
     """
     lines = ["| " + " | ".join(h for _, h, _ in columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
-        cells = []
-        for key, _, fmt in columns:
-            value = row.get(key, "")
-            cells.append(
-                format(value, fmt) if isinstance(value, int | float) and not isinstance(value, bool) else str(value)
-            )
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(_cell(row.get(key, ""), fmt) for key, _, fmt in columns) + " |")
     text = "\n".join(lines) + "\n"
     if path is not None:
         path.write_text(text)

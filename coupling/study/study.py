@@ -9,7 +9,10 @@ fed with each window upstream of the bore by
 * :func:`ladder_rows` gives, for every rung of the accuracy ladder, its cost
   and the error of its DEM wall force (per unit width) against the finest rung
   of the same knob, with both packing spreads and whether the difference is
-  resolved (its 95 % Welch interval excludes zero, :mod:`coupling.analysis.statistics`).
+  resolved (its 95 % Welch interval excludes zero, :mod:`coupling.analysis.statistics`), and the
+  ratio of its 0.05 s peak (DEM, and the model fed by it) to the finest's with Fieller's interval;
+  :func:`cheapest_within` picks per knob the cheapest rung whose two ratios are shown inside
+  ``1 +- TOLERANCE`` at 95 % (an equivalence verdict: holds, fails or undecided).
 * :func:`slope_rows` gives, for every slope, DEM and model peak and residual
   force and the normalised L2 error of the whole history, for the packing
   means, with the spreads.
@@ -35,7 +38,17 @@ from coupling.analysis.measures import (
     running_mean,
 )
 from coupling.analysis.model_on_dem import model_on_dem
-from coupling.analysis.statistics import difference_interval, resolved
+from coupling.analysis.statistics import (
+    HOLDS,
+    UNDECIDED,
+    Estimate,
+    all_hold,
+    difference_interval,
+    packings_to_decide,
+    ratio_interval,
+    resolved,
+    verdict,
+)
 from coupling.fields.convert import convert_case
 from coupling.fields.incoming import incoming_flow, jump_toe
 
@@ -43,6 +56,8 @@ from coupling.fields.incoming import incoming_flow, jump_toe
 SEED_WINDOW = 15.0
 #: The ladder's accuracy criterion: a rung within this share of its finest rung's 0.05 s peak is good enough.
 TOLERANCE = 0.05
+#: The ratios a ladder row's equivalence verdict reads: the DEM's 0.05 s peak, and the model's fed by it.
+RATIOS = ("peak_ratio", "model_peak_ratio")
 #: Which end of each ladder knob is the finest (most accurate) rung.
 FINEST = {
     "numerics.timestep_fraction": min,
@@ -132,8 +147,16 @@ def ladder_rows(ensemble: Ensemble) -> list[dict]:
         rungs[_lookup(base_scene, knob)] = base
         finest = rungs[pick(rungs)]
         for value in sorted(rungs):
-            rows.append(compare(knob, value, rungs[value], finest) | {"reference": rungs[value] is finest})
+            rows.append(
+                with_verdict(compare(knob, value, rungs[value], finest) | {"reference": rungs[value] is finest})
+            )
     return rows
+
+
+def with_verdict(row: dict) -> dict:
+    """A ladder row with its :func:`within_verdict`: ``within`` and ``within_packings_to_decide``."""
+    outcome, needed = within_verdict(row)
+    return row | {"within": outcome, "within_packings_to_decide": needed}
 
 
 def _lookup(scene, dotted: str):
@@ -163,8 +186,11 @@ def compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
         ``<measure>_error`` of the packing means, both relative sds
         (``_spread``, ``_finest_spread``) and ``_resolved`` (the Welch
         interval of the difference excludes zero); the model's ``model_peak_running_mean_error`` and
-        ``model_residual_error``; ``history_l2`` of the mean histories and
-        ``history_l2_packing_noise`` between the reference's packings.
+        ``model_residual_error``; the ratios of the 0.05 s peak's packing means to the reference's, DEM's
+        and model's, with their Fieller intervals (paired by packing where both have the same packings, as the
+        same seeds are; ``<ratio>``, ``<ratio>_low``, ``<ratio>_high``
+        for each name of :data:`RATIOS`; exactly 1 for the reference itself); ``history_l2`` of the mean
+        histories and ``history_l2_packing_noise`` between the reference's packings.
     """
     row = {
         "knob": knob,
@@ -182,10 +208,21 @@ def compare(knob: str, value, rung: Sample, finest: Sample) -> dict:
     for measure in ("peak_running_mean", "residual"):
         a, b = rung.model_measures[measure], finest.model_measures[measure]
         row[f"model_{measure}_error"] = float(a.mean() / b.mean() - 1.0)
+    paired = _packings(rung) == _packings(finest)  # the same seeds: pairs by design
+    for name, (a, b) in {
+        "peak_ratio": (rung.measures.peak_running_mean, finest.measures.peak_running_mean),
+        "model_peak_ratio": (rung.model_measures.peak_running_mean, finest.model_measures.peak_running_mean),
+    }.items():
+        ratio = Estimate(1.0, 1.0, 1.0, a.size) if rung is finest else ratio_interval(a.values, b.values, paired)
+        row |= {name: ratio.value, f"{name}_low": ratio.low, f"{name}_high": ratio.high, f"{name}_count": ratio.count}
     row["history_l2"] = l2_error(rung.mean_force(), finest.mean_force())
     pairs = [l2_error(p, q) for i, p in enumerate(finest.forces) for q in finest.forces[i + 1 :]]
     row["history_l2_packing_noise"] = statistics.mean(pairs) if pairs else float("nan")
     return row
+
+
+def _packings(sample: Sample) -> list[int]:
+    return [member.packing for member, _, _ in sample.runs]
 
 
 def combined_check(ensemble: Ensemble) -> list[dict]:
@@ -194,23 +231,48 @@ def combined_check(ensemble: Ensemble) -> list[dict]:
     finest = min(samples, key=lambda s: s.values.get("numerics.timestep_fraction", math.inf))
     label = ", ".join
     return [
-        compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
+        with_verdict(
+            compare("combined", label(f"{k.rsplit('.', 1)[-1]} = {v:g}" for k, v in s.values.items()), s, finest)
+        )
         for s in samples
     ]
 
 
+def within_verdict(row: dict, tolerance: float = TOLERANCE) -> tuple[str, int | None]:
+    """Whether a ladder row's 0.05 s peak, the DEM's and the model's fed by it, is within ``tolerance`` of its
+    reference's at 95 %: both ratios' intervals inside ``1 +- tolerance`` hold, either wholly outside fails, else
+    undecided (:func:`coupling.analysis.statistics.verdict` and ``all_hold``).
+
+    Returns
+    -------
+    tuple
+        The verdict and, where it is undecided, the packings that would decide it at the measured spreads (the
+        largest over the bounds the intervals straddle; None where no count up to 1000 would, or it is unknown).
+    """
+    verdicts, needed = [], []
+    for name in RATIOS:
+        estimate = Estimate(row[name], row[f"{name}_low"], row[f"{name}_high"], row[f"{name}_count"])
+        verdicts.append(verdict(estimate, 1.0 - tolerance, 1.0 + tolerance))
+        if verdicts[-1] == UNDECIDED:
+            for bound in (1.0 - tolerance, 1.0 + tolerance):
+                if estimate.low < bound < estimate.high:
+                    needed.append(packings_to_decide(estimate, bound))
+    outcome = all_hold(verdicts)
+    if outcome != UNDECIDED:
+        return outcome, None
+    counts = [n for n in needed if n is not None]
+    return outcome, max(counts) if needed and len(counts) == len(needed) else None
+
+
 def cheapest_within(rows: list[dict], tolerance: float = TOLERANCE) -> dict[str, dict]:
-    """Per knob, the cheapest rung whose mean peak force (of the DEM, and of the model fed by it) is within
-    ``tolerance`` of the finest rung's; the peak is that of the :data:`PEAK_WINDOW` running mean."""
+    """Per knob, the cheapest rung shown within ``tolerance`` of the finest rung (:func:`within_verdict` holds).
+
+    The finest rung holds by definition, so every knob present gets a rung: the finest itself where no cheaper
+    rung is shown within at 95 % (with three packings and a few per cent of packing spread, none can be).
+    """
     out = {}
     for knob in FINEST:
-        ok = [
-            r
-            for r in rows
-            if r["knob"] == knob
-            and abs(r["peak_running_mean_error"]) <= tolerance
-            and abs(r["model_peak_running_mean_error"]) <= tolerance
-        ]
+        ok = [r for r in rows if r["knob"] == knob and within_verdict(r, tolerance)[0] == HOLDS]
         if ok:
             out[knob] = min(ok, key=lambda r: r["core_s"])
     return out

@@ -36,6 +36,7 @@ from coupling.analysis.figures import (
 from coupling.analysis.measures import PEAK_WINDOW, running_mean
 from coupling.analysis.statistics import (
     CLAIM_COLUMNS,
+    FAILS,
     UNDECIDED,
     claim_at_every_slope,
     claim_row,
@@ -99,7 +100,7 @@ def _knob_panel(ax, rows: list[dict], cheapest: dict | None, error: str, spread:
     if reference is not None:
         ax.plot([reference[along]], [100 * reference[error]], "*", color="k", ms=11, label="reference")
     if cheapest is not None and cheapest is not reference:
-        ring = {"mfc": "none", "mec": "C2", "ms": 14, "mew": 2, "label": "cheapest within 5 %"}
+        ring = {"mfc": "none", "mec": "C2", "ms": 14, "mew": 2, "label": "cheapest shown within 5 % (95 %)"}
         ax.plot([cheapest[along]], [100 * cheapest[error]], "o", **ring)
     ax.margins(y=0.12)
     ax.set_xscale("log")
@@ -334,6 +335,8 @@ LADDER_COLUMNS = [
     ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
     ("peak_running_mean_spread", f"{PEAK_WINDOW:g} s peak sd", ".3f"),
     ("peak_running_mean_resolved", "resolved", ""),
+    ("within", f"within {100 * TOLERANCE:g} % (95 %)", ""),
+    ("within_packings_to_decide", "packings to decide", ""),
     ("model_peak_running_mean_error", "model peak error", "+.3f"),
     ("surge_mean_error", "surge-mean error", "+.3f"),
     ("impulse_error", "impulse error", "+.3f"),
@@ -345,6 +348,7 @@ LADDER_COLUMNS = [
 #: The coarse-graining width's table (``kernel.md``).
 KERNEL_COLUMNS = [
     ("value", "width (d50)", "g"),
+    ("packings", "packings", "d"),
     ("core_s", "conversion s", ".2f"),
     ("model_peak_error", "model peak error", "+.3f"),
     ("model_peak_spread", "model peak sd", ".3f"),
@@ -358,6 +362,7 @@ COMBINED_COLUMNS = [
     ("peak_error", "peak error", "+.3f"),
     ("peak_running_mean_error", f"{PEAK_WINDOW:g} s peak error", "+.3f"),
     ("peak_running_mean_spread", "sd", ".3f"),
+    ("within", f"within {100 * TOLERANCE:g} % (95 %)", ""),
     ("model_peak_running_mean_error", "model peak error", "+.3f"),
     ("surge_mean_error", "surge-mean error", "+.3f"),
     ("impulse_error", "impulse error", "+.3f"),
@@ -384,6 +389,7 @@ SLOPE_COLUMNS = [
 #: The model's parameters measured on the DEM (``parameters.md``).
 PARAMETER_COLUMNS = [
     ("slope_deg", "slope", "g"),
+    ("packings", "packings", "d"),
     ("phi_dz", "phi_dz", ".3f"),
     ("phi_dz_sd", "sd", ".3f"),
     ("c_dz", "c_dz", ".3f"),
@@ -406,14 +412,31 @@ def _ladder_section(report: Report, ladder: Ensemble) -> None:
     report.table(rows, LADDER_COLUMNS, "ladder")
     report.text("\nCoarse-graining width (conversion only; errors of the model fed with each):\n\n")
     report.table(kernel, KERNEL_COLUMNS, "kernel")
-    report.text(
-        f"\nCheapest rung of each knob whose mean peak force ({PEAK_WINDOW:g} s running mean, DEM and "
-        "model fed by it) is within 5 % of its finest rung's: "
-        + "; ".join(f"{k} = {r['value']:g} ({r['core_s']:.0f} core-s)" for k, r in choice.items())
-        + "\n"
-    )
+    report.text(_cheapest_text(rows, choice))
     report.figures([figure], alt="ladder")
     report.json("ladder", {"rows": rows, "kernel": kernel})
+
+
+def _cheapest_text(rows: list[dict], choice: dict[str, dict]) -> str:
+    """The ladder's answer in words: per knob the cheapest rung shown within the tolerance, or why none is."""
+    counts = sorted({r["packings"] for r in rows})
+    parts = []
+    for knob, chosen in choice.items():
+        if not chosen["reference"]:
+            parts.append(f"{knob} = {value_text(chosen['value'])} ({chosen['core_s']:.0f} core-s)")
+            continue
+        cheaper = [r for r in rows if r["knob"] == knob and not r["reference"] and r["within"] == UNDECIDED]
+        needed = [r["within_packings_to_decide"] for r in cheaper if r["within_packings_to_decide"] is not None]
+        to_decide = f"; {min(needed)} packings would decide the nearest" if needed else ""
+        parts.append(
+            f"{knob}: none cheaper than the finest ({len(cheaper)} rung(s) undecided, "
+            f"{sum(r['within'] == FAILS for r in rows if r['knob'] == knob)} fail{to_decide})"
+        )
+    return (
+        f"\nCheapest rung of each knob shown within {100 * TOLERANCE:g} % of its finest rung at 95 % over packings "
+        f"(the ratios of the {PEAK_WINDOW:g} s peak's packing means, the DEM's and the model's fed by it, with "
+        f"Fieller's interval; packings per rung: {', '.join(map(str, counts))}): " + "; ".join(parts) + "\n"
+    )
 
 
 def _check_section(report: Report, check: Ensemble) -> None:
