@@ -105,3 +105,42 @@ def test_frames_where_no_jump_was_found_count_as_filled():
     jump, filled = variant_jump("jump_length", measured, phi_dz=0.61)
     assert int(filled["jump_length"].sum()) == 4
     np.testing.assert_array_equal(jump["jump_length"], [0.0, 0.0, 0.0, 0.0, 0.12])
+
+
+def test_the_assumptions_figure_names_its_variants_and_axes_in_words(tmp_path, monkeypatch):
+    """Its legend read the variants' code keys (``k1_k2``, ``jump_length``, ``all``) before."""
+    from coupling.analysis.figure_style import footnote_of
+    from coupling.study import assumptions
+
+    drawn = {}
+    monkeypatch.setattr(assumptions, "save", lambda fig, path: drawn.setdefault("fig", fig))
+    slopes = (30.0, 40.0)
+    rows = [
+        {"variant": v, "slope_deg": s, "peak_common_error": -0.1, "peak_common_error_sd": 0.02, "packings": 3}
+        for v in assumptions.VARIANTS
+        for s in slopes
+    ]
+    measured = [
+        {
+            f"{n}{suffix}": 1.0
+            for n in ("beta1", "k1", "k2", "jump_length", "phi_jump", "phi2")
+            for suffix in ("", "_sd")
+        }
+        | {f"{n}_peak{suffix}": 1.0 for n in ("beta1", "k1", "k2", "jump_length") for suffix in ("", "_sd")}
+        | {"slope_deg": s, "phi_dz": 0.61, "phi_jump_peak": 0.55, "phi_jump_peak_sd": 0.01}
+        | {"phi2_peak": 0.5, "phi2_peak_sd": 0.01}
+        for s in slopes
+    ]
+    assumptions.assumptions_figure(rows, measured, tmp_path / "a.png")
+    fig = drawn["fig"]
+    left = fig.axes[0]
+    assert [t.get_text() for t in left.get_legend().get_texts()] == [
+        "the seed's assumptions",
+        r"measured $\beta_{1}$",
+        "measured $k_{1}$, $k_{2}$",
+        "measured jump length",
+        r"measured $\beta_{1}$, $k_{1}$, $k_{2}$, jump length",
+    ]
+    assert [ax.get_xlabel() for ax in fig.axes[:3]] == ["slope (degrees)"] * 3
+    assert [ax.get_title(loc="left") for ax in fig.axes[:3]] == ["(a)", "(b)", "(c)"]
+    assert footnote_of(fig) == "bars: sd over 3 packings (sample sd, ddof 1)"

@@ -92,6 +92,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "jump_length": ("jump_length",),
     "all": ("beta1", "k1", "k2", "jump_length"),
 }
+
 #: Neutral value of each measured parameter: the seed's assumption.
 NEUTRAL = {"beta1": 1.0, "k1": 1.0, "k2": 1.0, "jump_length": 0.0}
 #: Accepted range of each measured parameter (those of :func:`shockmodel.solve_jump`).
@@ -139,6 +140,18 @@ def _undefined(name: str, series: xr.DataArray) -> xr.DataArray:
 def _filled(name: str, series: xr.DataArray) -> xr.DataArray:
     low, high = RANGES[name]
     return series.fillna(NEUTRAL[name]).clip(low, high)
+
+
+def variant_label(variant: str) -> str:
+    """A variant as a figure names it: what it feeds the model, as symbols (``k1_k2`` -> ``measured $k_{1}$, $k_{2}$``).
+
+    >>> variant_label("seed"), variant_label("jump_length")
+    ("the seed's assumptions", 'measured jump length')
+    """
+    names = VARIANTS[variant]
+    if not names:
+        return "the seed's assumptions"
+    return "measured " + ", ".join(symbol(n) if symbol(n) != n else n.replace("_", " ") for n in names)
 
 
 def variant_jump(
@@ -422,7 +435,7 @@ def assumptions_figure(rows: list[dict], measured: list[dict], path: Path) -> Pa
             fmt="o-",
             color=colour,
             capsize=3,
-            label=variant,
+            label=variant_label(variant),
         )
     left.axhline(0.0, color="0.5", lw=0.8)
     left.set(xlabel=scene_label("slope_deg"), ylabel="model / DEM $-$ 1, 0.05 s peaks")

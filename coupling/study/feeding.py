@@ -29,6 +29,7 @@ COLUMNS = [
     ("slope_deg", "slope", "g"),
     ("anchor", "anchor", ""),
     ("window_d50", "window d50", ""),
+    ("packings", "packings", "d"),
     ("u1_rise", "u1 m/s (rise)", ".2f"),
     ("froude1_rise", "Fr1 (rise)", ".2f"),
     ("dem_peak", "DEM peak N", ".0f"),

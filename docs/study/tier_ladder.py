@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coupling.analysis.figure_style import COST_LABELS, figure_legend, plain_log_ticks
+from coupling.analysis.figure_style import COST_LABELS, figure_legend, letter_panels, plain_log_ticks
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.measures import force_measures
 from coupling.analysis.model_on_dem import model_on_dem
@@ -210,7 +210,8 @@ def write_figure(rows: list[dict], path: Path) -> None:
     fig, axes = new_figure((11, 5.4), 1, 2, sharex=True, sharey=True)
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
     markers = dict(zip(rungs, "o^sDvx"))
-    for ax, scene in zip(axes, ("fidelity slab", "slope_study")):
+    titles = {"fidelity slab": "fidelity slab (0.1 m, 20 kg)", "slope_study": "slope study's scene (0.2 m, 40 kg)"}
+    for ax, scene in zip(axes, titles):
         ax.axhline(0.0, color="0.6", lw=0.8)
         for i, label in enumerate(rungs):
             mine = [r for r in rows if r["scene"] == scene and r["rung"] == label]
@@ -222,15 +223,20 @@ def write_figure(rows: list[dict], path: Path) -> None:
             low = 100 * np.array([r["peak_running_mean_low"] for r in mine])
             high = 100 * np.array([r["peak_running_mean_high"] for r in mine])
             bars = np.nan_to_num(np.vstack([y - low, high - y]))
-            ax.errorbar(x, y, yerr=bars, fmt=markers[label], color=f"C{i}", mfc="none", capsize=3, label=label)
+            name = label.split(") ", 1)[-1]  # the rung's words: the panels carry the letters
+            ax.errorbar(x, y, yerr=bars, fmt=markers[label], color=f"C{i}", mfc="none", capsize=3, label=name)
         ax.set_xscale("log")
         plain_log_ticks(ax)
-        ax.set(xlabel=COST_LABELS["core_s"], title=f"{scene}: one point per slope")
+        ax.set(xlabel=COST_LABELS["core_s"])
+        ax.set_title(f"{titles[scene]}: one point per slope", fontsize="medium")
     axes[0].set_ylabel("error of the 0.05 s peak against the best DEM (%)")
+    letter_panels(axes)
     figure_legend(fig, axes, ncol=2)
+    counts = sorted({int(r["best_packings"]) for r in rows})  # a tier rung is deterministic: the DEM's packings
+    count = str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
     fig.suptitle(
         "error against the best DEM (at 0: linear-law dimers on the fidelity slab, Hertz spheres on the slope "
-        "study's scene)\nbars: 95 % intervals of the ratio over 3 packings each (tier_ladder_rows.md)",
+        f"study's scene)\nbars: 95 % intervals of the ratio over the DEM's {count} packings (tier_ladder_rows.md)",
         fontsize="medium",
     )
     save(fig, path)
