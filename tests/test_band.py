@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
+from figure_checks import label_problems
 from scipy import stats
 
 from coupling.analysis.statistics import saltelli_design, sobol_indices
@@ -197,3 +198,18 @@ def test_the_band_file_is_cf_clean_and_holds_every_input_nan_where_not_drawn(tmp
     assert float(ds.inside_rise.sel(slope_deg=40.0)) == 1.0  # the median lies inside its own band
     path = write_netcdf(ds, tmp_path / "band.nc", title=ds.attrs["title"], source="a synthetic band")
     assert cf_problems(path) == []
+
+
+def test_the_band_figure_reads_as_a_papers(tmp_path, monkeypatch):
+    import coupling.study.band_report as band_report
+
+    tables = synthetic(packings=3, mu_dz=[0.25, 0.3, 0.35])
+    run = propagate(tables, base=16)
+    dem = np.vstack([run["quantiles"][1]] * 3)
+    result = BandResult(tables, run["quantiles"], dem, (0.2, 1.0), run["peaks"], run["residuals"], run["sobol"], 144)
+    drawn = []
+    monkeypatch.setattr(band_report, "save", lambda fig, path, dpi=110: drawn.append(fig) or path)
+    band_report.band_figure(result, tmp_path / "band.png")
+    (fig,) = drawn
+    assert label_problems(fig, unitless=("model input", "Sobol index")) == []
+    assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]

@@ -367,3 +367,18 @@ def test_a_run_out_campaign_without_finished_cases_is_refused_not_left_out(tmp_p
     with pytest.raises(ValueError, match="campaign runout: no finished case"):
         write_runout(empty, None, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+def test_the_design_ranges_script_rewrites_the_fit_the_package_reads():
+    """``docs/study/scripts/design_ranges.py`` read ``coupling/analysis/`` after the fit had moved to the study."""
+    import runpy
+    from importlib import resources
+    from pathlib import Path
+
+    from coupling.study.design import COEFFICIENTS_FILE
+
+    root = Path(__file__).resolve().parents[1]
+    script = runpy.run_path(str(root / "docs" / "study" / "scripts" / "design_ranges.py"), run_name="not_main")
+    packaged = Path(str(resources.files("coupling.study") / COEFFICIENTS_FILE))
+    assert script["FIT"].resolve() == packaged.resolve() and packaged.is_file()
+    assert script["ROWS"].is_file()

@@ -45,3 +45,36 @@ def test_the_scene_reference_is_the_one_the_code_generates():
     assert (ROOT / "docs" / "scene-keys.md").read_text() == describe_markdown(Scene, "Scene keys"), (
         "docs/scene-keys.md is stale: regenerate it with `wallimpact scene-keys --markdown > docs/scene-keys.md`"
     )
+
+
+#: A documented command line of ``wallimpact design`` (in a code block or inline code), up to its end or a comment.
+DESIGN_COMMAND = re.compile(r"wallimpact design(?P<args> +--[^`#\n]*)")
+
+
+def design_commands(text: str) -> list[str]:
+    """Every concrete ``wallimpact design`` command of a page (placeholders such as ``H`` or ``[...]``: left out)."""
+    found = [m["args"].strip() for m in DESIGN_COMMAND.finditer(text)]
+    return [args for args in found if not re.search(r"\[|\s[A-Z]+(\s|$)", args)]
+
+
+def test_the_design_command_finder_sees_concrete_commands_only():
+    text = (
+        "```sh\nwallimpact design --h 0.1 --u 3 --json   # a comment\n```\n"
+        "`wallimpact design --h H --u U` and `wallimpact design --m-tot 40 [--d50 0.01]` and "
+        "`wallimpact design --scene a.toml --mu-b 0.33` prints"
+    )
+    assert design_commands(text) == ["--h 0.1 --u 3 --json", "--scene a.toml --mu-b 0.33"]
+
+
+@pytest.mark.parametrize(
+    ("page", "args"),
+    [(page, args) for page in PAGES for args in design_commands(page.read_text())],
+    ids=lambda v: str(v.relative_to(ROOT)) if isinstance(v, Path) else v,
+)
+def test_every_documented_design_command_runs(page, args, monkeypatch, capsys):
+    """A design command a page tells its reader to type succeeds (exit 0) as written, from the repository's root."""
+    from coupling.cli import main
+
+    monkeypatch.chdir(ROOT)
+    status = main(["-q", "design", *args.split()])
+    assert status == 0, f"{page.name}: wallimpact design {args}: {capsys.readouterr().err}"

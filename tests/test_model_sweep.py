@@ -6,10 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from figure_checks import label_problems
 
 from coupling.atomic import atomic_output, is_temporary
 from coupling.cli import main
-from coupling.study.model_sweep import load_config
+from coupling.study.model_sweep import evaluate, load_config, plot_model_sweep
 from shockmodel.constants import GRAVITY
 
 CONFIG = str(Path(__file__).resolve().parents[1] / "campaigns" / "model_slopes.toml")
@@ -30,6 +31,37 @@ def test_shipped_config_runs_end_to_end(tmp_path):
         assert np.all(ds.force_residual > 0)
         assert np.all(ds.force_residual <= load * (1 + 1e-12))
     assert not [p for p in tmp_path.glob("*") if is_temporary(p)]
+
+
+def test_the_sweep_figure_reads_as_a_papers(tmp_path, monkeypatch):
+    import coupling.analysis.figures as figures
+
+    drawn = []
+    monkeypatch.setattr(figures, "save", lambda fig, path, dpi=110: drawn.append(fig) or path)
+    plot_model_sweep(evaluate(load_config(CONFIG)), tmp_path / "model.png")
+    (fig,) = drawn
+    assert label_problems(fig) == []
+    left, right = fig.axes
+    assert right.get_xlabel() == "slope (degrees)"
+    legend = [t.get_text() for t in left.get_legend().get_texts()]
+    assert legend[0] == "slope = 30 degrees" and len(legend) == len(load_config(CONFIG)["sweep"]["slope_deg"])
+
+
+def test_the_label_check_finds_what_a_debugging_plot_shows():
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ax, bx = fig.subplots(1, 2)
+    ax.set(xlabel="slope_deg", ylabel="force (N)")
+    bx.plot([0, 1], [0, 1], label="dem_cpu_s")
+    bx.legend()
+    assert label_problems(fig) == [
+        "panel 0: letter '', not (a)",
+        "panel (a): x label 'slope_deg' has no unit",
+        "panel (a): code key in 'slope_deg'",
+        "panel 1: letter '', not (b)",
+        "panel (b): code key in 'dem_cpu_s'",
+    ]
 
 
 def write(tmp_path, text):

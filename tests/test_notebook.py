@@ -24,6 +24,8 @@ def _describe(fig):
             "title": ax.get_title(), "letter": ax.get_title(loc="left"), "xlabel": ax.get_xlabel(),
             "ylabel": ax.get_ylabel(), "xlim": list(ax.get_xlim()), "visible": ax.get_visible(),
             "sharey": [j for j, other in enumerate(fig.axes) if ax.get_shared_y_axes().joined(ax, other)],
+            "legend": [t.get_text() for t in ax.get_legend().get_texts()] if ax.get_legend() else [],
+            "lines_x": [[float(v) for v in c.lines[0].get_xdata()] for c in ax.containers if c.get_label()[0] != "_"],
         }
         for ax in fig.axes
     ] + [{"suptitle": fig.get_suptitle(), "note": footnote_of(fig)}]
@@ -59,13 +61,18 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     assert re.search(r"swept parameters: slope_deg \(slope \(degrees\)\), engine \([^)]*\)\n", printed), printed[:300]
     assert "thermo_time" not in printed.split("swept parameters:")[1].split("\n")[0]
     assert "campaign smoke: 4 settings, 1 packing each" in printed
-    found = re.findall(r"model / DEM peak at slope = (\S+) degrees, tier = ([^:]+): (\S+)", printed)
+    found = re.findall(r"model / measured peak at slope = (\S+) degrees, tier = ([^:]+): (\S+)", printed)
     expected = (ds.model_peak / ds.dem_peak).values.ravel()
     assert [(float(a), b) for a, b, _ in found] == found_settings(ds)
     np.testing.assert_allclose([float(v) for *_, v in found], expected, atol=0.005)
-    change = expected[-1] - expected[0]
-    assert f"answer: the model's share of the DEM peak changes by {change:+.2f} from the first setting" in printed
-    assert "one packing each, so not resolved" in printed
+    # the share is followed along the slope within each tier, never from one tier at one slope to the other's
+    for engine in ("dem", "depth_averaged"):
+        mine = expected[ds.engine.values == engine]
+        assert (
+            f"answer (tier = {ENGINE_NAMES[engine]}): the model's share of the measured peak changes by "
+            f"{mine[-1] - mine[0]:+.2f} from slope = 35 degrees to slope = 45 degrees; "
+            "one packing each, so not resolved"
+        ) in printed
 
     figures = json.loads(printed.split("PROBE ", 1)[1])
     fields = figures["fields"][0]
@@ -89,4 +96,8 @@ def test_the_notebook_analyses_the_smoke_campaign_with_its_figures_inline(smoke,
     share = figures["share"][0]
     assert share["xlabel"] == "slope (degrees)" and share["letter"] == "(a)"
     assert share["xlim"][0] < 35.0 < 45.0 < share["xlim"][1] < 50.0
-    assert figures["share"][-1]["note"] == "one packing per setting: no spread is drawn"
+    assert share["legend"] == [f"tier = {ENGINE_NAMES[e]}" for e in ("dem", "depth_averaged")]
+    assert share["lines_x"] == [[35.0, 45.0], [35.0, 45.0]]  # one line a tier, along the slope
+    assert figures["share"][-1]["note"] == (
+        "one packing per setting: no spread is drawn; measured: by the setting's own tier"
+    )
