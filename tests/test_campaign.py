@@ -74,11 +74,12 @@ def test_bad_campaigns_fail_at_once_with_one_line(tmp_path, capsys, sweep, campa
 def test_the_member_damping_seed_fidelity_campaign_differs_from_seed_fidelity_in_the_clump_damping_only():
     body = load_campaign(ROOT / "campaigns" / "seed_fidelity.toml")
     member = load_campaign(ROOT / "campaigns" / "seed_fidelity_member.toml")
-    assert len(member.cases) == len(body.cases) == 9  # 3 slopes, 3 packings
+    assert len(member.cases) == 9 and len(body.cases) == 12  # 3 slopes; 3 packings, 4 since 2026-12-24
+    shared = [c for c in body.cases if c.packing <= 3]  # the packings the member campaign has
     assert member.output != body.output
     assert (member.conversion, member.model) == (body.conversion, body.model)
-    assert dataclasses.replace(member.settings, output=body.settings.output) == body.settings
-    for b, m in zip(body.cases, member.cases, strict=True):
+    assert dataclasses.replace(member.settings, output=body.settings.output, packings=4) == body.settings
+    for b, m in zip(shared, member.cases, strict=True):
         assert m.packing == b.packing and m.scene.contacts.clump_damping == "member"
         assert m.scene.replace(contacts={"clump_damping": "body"}) == b.scene
         assert m.scene.timestep() == b.scene.timestep() and m.case_id != b.case_id

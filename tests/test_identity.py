@@ -39,10 +39,16 @@ RECORDED = json.loads(CASE_IDS.read_text())["case_ids"]
 @pytest.mark.parametrize("name", sorted(RECORDED))
 def test_every_shipped_campaign_keeps_its_case_ids(name):
     """The ids made by tests/fixtures/make_case_ids.py with the code before identity by layer (0cfe97c), for every
-    campaign that existed then (campaigns added since are not in the fixture)."""
+    campaign that existed then (campaigns added since are not in the fixture).  A campaign may have grown by
+    packings since (``seed_fidelity.toml``: 4 since 2026-12-24): every recorded id is kept, and an added case is a
+    further packing of a recorded setting."""
     campaign = load_campaign(ROOT / "campaigns" / name, output="/nonexistent")
-    dem = [c.case_id for c in campaign.cases if c.scene.numerics.engine == "dem"]  # the tier's cases are new
-    assert sorted(dem) == RECORDED[name]
+    dem = [c for c in campaign.cases if c.scene.numerics.engine == "dem"]  # the tier's cases are new
+    recorded = set(RECORDED[name])
+    assert recorded <= {c.case_id for c in dem}
+    kept = [c for c in dem if c.case_id in recorded]
+    for case in (c for c in dem if c.case_id not in recorded):
+        assert case.packing > max(c.packing for c in kept) and case.values in [c.values for c in kept], case.case_id
 
 
 @pytest.mark.parametrize("path", dem_campaigns(), ids=lambda p: p.name)
