@@ -86,3 +86,24 @@ def test_every_table_with_a_spread_over_packings_states_its_packing_count():
     ]
     # variant.py states its (reference, variant) packing counts in the report's heading, for every row at once
     assert silent == ["variant.COLUMNS"], silent
+
+
+def test_the_json_records_are_strict_json_with_null_where_a_number_is_not_finite(tmp_path):
+    """Report.json wrote Python's ``NaN``, which a strict JSON reader (any other language's) refuses."""
+    report = Report.start(tmp_path, "question")
+    data = {"rows": [{"ratio": float("nan"), "high": np.float64("inf"), "count": np.int64(3), "ok": np.bool_(True)}]}
+    path = report.json("question", data)
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    parsed = json.loads(path.read_text(), parse_constant=refuse)
+    assert parsed == {"rows": [{"ratio": None, "high": None, "count": 3, "ok": True}]}
+    assert path.read_text().endswith("}\n") and sorted(p.name for p in tmp_path.iterdir()) == ["question.json"]
+
+
+def test_a_table_file_is_written_whole_with_its_heading_and_the_text_returned_without_it(tmp_path):
+    rows = [{"name": "a", "value": 1.0}]
+    text = write_table(rows, COLUMNS, tmp_path / "t.md", heading="Campaign `c`.\n\n")
+    assert (tmp_path / "t.md").read_text() == "Campaign `c`.\n\n" + text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.md"]  # no temporary left beside it

@@ -16,8 +16,6 @@ Into its output folder, each file written atomically:
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +24,6 @@ from coupling.analysis.ensemble import Ensemble
 from coupling.analysis.figure_style import footnote, legend_below, letter_panels, spread_note, symbol, with_unit
 from coupling.analysis.figures import new_figure, save
 from coupling.analysis.measures import late_samples
-from coupling.atomic import atomic_output
 from coupling.fields.cf import write_netcdf
 from coupling.study.band import (
     BAND,
@@ -39,7 +36,7 @@ from coupling.study.band import (
     packing_mean,
     packing_sd,
 )
-from coupling.study.report import write_table
+from coupling.study.report import write_json, write_table
 
 BAND_COLUMNS = [
     ("slope_deg", "slope (degrees)", "g"),
@@ -223,19 +220,6 @@ def band_figure(r: BandResult, path: Path) -> Path:
     return save(fig, path)
 
 
-def _json(rows: list[dict], path: Path) -> None:
-    clean = [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in rows]
-    with atomic_output(path) as tmp:
-        Path(tmp).write_text(json.dumps(clean, indent=1) + "\n")
-
-
-def _table(rows: list[dict], columns: list[tuple[str, str, str]], path: Path, heading: str) -> None:
-    text = heading + write_table(rows, columns, path)
-    with atomic_output(path) as tmp:
-        Path(tmp).write_text(text)
-    _json(rows, path.with_suffix(".json"))
-
-
 def write_band(ensemble: Ensemble, directory: Path, base: int | None = None, seed: int = 0) -> list[Path]:
     """Compute the band of every slope of a campaign and write its tables, ``band.nc`` and the figures.
 
@@ -273,7 +257,8 @@ def write_band(ensemble: Ensemble, directory: Path, base: int | None = None, see
         ("inside.md", inside_rows(results), INSIDE_COLUMNS),
         ("sobol.md", sobol_rows(results), sobol_columns(results)),
     ):
-        _table(rows, columns, directory / name, heading)
+        write_table(rows, columns, directory / name, heading)
+        write_json(rows, (directory / name).with_suffix(".json"))
         written += [directory / name, (directory / name).with_suffix(".json")]
     source = f"the shock model (shockmodel) on input draws from the packings of campaign {ensemble.name}"
     dataset = band_dataset(results)

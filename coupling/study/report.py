@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from coupling.analysis.ensemble import Ensemble
+from coupling.atomic import atomic_output
 
 log = logging.getLogger(__name__)
 
@@ -52,19 +54,54 @@ def _cell(value: object, fmt: str) -> str:
     return str(value)
 
 
-def write_table(rows: list[dict], columns: list[Column], path: Path | None) -> str:
+def write_table(rows: list[dict], columns: list[Column], path: Path | None, heading: str = "") -> str:
     """A Markdown table of ``rows`` (columns are (key, header, format)), written to ``path`` unless it is ``None``.
 
     Booleans (Python's or numpy's) read ``yes`` / ``no``; other numbers are formatted with their column's format;
-    anything else, and a missing key (an empty cell), as text.
+    anything else, and a missing key (an empty cell), as text.  ``heading`` is written before the table in the
+    file (not in the returned text); the file is replaced whole or not at all.
     """
     lines = ["| " + " | ".join(h for _, h, _ in columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
         lines.append("| " + " | ".join(_cell(row.get(key, ""), fmt) for key, _, fmt in columns) + " |")
     text = "\n".join(lines) + "\n"
     if path is not None:
-        path.write_text(text)
+        with atomic_output(path) as tmp:
+            tmp.write_text(heading + text)
     return text
+
+
+def plain(value: object) -> object:
+    """``value`` as strict JSON holds it: a non-finite number as ``None`` (``null``), numpy scalars and arrays as
+    Python's, containers element by element, anything else JSON cannot hold as its text.
+
+    >>> plain({"a": [1.5, float("nan")], "b": np.float64("inf"), "c": np.int64(3), "d": Path("x")})
+    {'a': [1.5, None], 'b': None, 'c': 3, 'd': 'x'}
+    """
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [plain(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def write_json(data: object, path: Path) -> Path:
+    """Write ``data`` to ``path`` as strict JSON (:func:`plain`: NaN and infinities as ``null``), whole or not at all.
+
+    The one JSON writer of the study's records (a reader in any language can parse them; Python's ``NaN`` is not
+    JSON).
+    """
+    with atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(plain(data), indent=1, allow_nan=False) + "\n")
+    return path
 
 
 @dataclass
@@ -101,10 +138,8 @@ class Report:
         self.parts.append("\n" + "\n".join(f"![{alt or p.stem}]({p.name})" for p in paths) + "\n")
 
     def json(self, name: str, data: dict) -> Path:
-        """Write ``data`` as ``<name>.json`` beside the report (numbers as they are, anything else as text)."""
-        path = self.path(f"{name}.json")
-        path.write_text(json.dumps(data, indent=1, default=str))
-        return path
+        """Write ``data`` as ``<name>.json`` beside the report (:func:`write_json`)."""
+        return write_json(data, self.path(f"{name}.json"))
 
     def finish(self) -> Path:
         """Write ``<name>.md`` and return its path."""

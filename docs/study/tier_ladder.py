@@ -43,6 +43,8 @@ from coupling.analysis.statistics import ratio_interval
 from coupling.campaign.config import load_campaign
 from coupling.campaign.process import ensemble
 from coupling.study.release_design import load_validation, predict, scene_on_tier
+from coupling.study.report import write_json
+from coupling.study.report import write_table as report_table
 
 HERE = Path(__file__).resolve().parent
 CAMPAIGNS = HERE.parents[1] / "campaigns"
@@ -161,7 +163,7 @@ def main() -> None:
         )
     write_table(rows, HERE / "tier_ladder_rows.md")
     write_figure(rows, HERE / "tier_ladder.png")
-    (HERE / "tier_ladder.json").write_text(json.dumps(rows, indent=1) + "\n")
+    write_json(rows, HERE / "tier_ladder.json")
 
 
 def row(scene: str, slope: float, best_name: str, best_packings: int, label: str, rung: dict, best: dict) -> dict:
@@ -183,23 +185,18 @@ def error_text(value: float, low: float, high: float) -> str:
 
 
 def write_table(rows: list[dict], path: Path) -> None:
-    lines = [
-        "| scene | slope | rung | packings | core-s a case (median, range) | best DEM (packings) | "
-        + " | ".join(f"{NAMES[m]} error [95 %]" for m in MEASURES)
-        + " |",
-        "|---|---|---|---|---|---|" + "---|" * len(MEASURES),
+    """The rows as ``tier_ladder_rows.md`` (the study's one table writer), errors with their intervals."""
+    columns = [("scene", "scene", ""), ("slope_deg", "slope", "g"), ("rung", "rung", ""), ("packings", "packings", "d")]
+    columns += [("cost", "core-s a case (median, range)", ""), ("best_text", "best DEM (packings)", "")]
+    columns += [(m, f"{NAMES[m]} error [95 %]", "") for m in MEASURES]
+    cells = [
+        r
+        | {m: error_text(r[m], r[f"{m}_low"], r[f"{m}_high"]) for m in MEASURES}
+        | {"cost": f"{r['core_s']:.3g} ({r['core_s_low']:.3g}-{r['core_s_high']:.3g})"}
+        | {"best_text": f"{r['best']} ({r['best_packings']})"}
+        for r in rows
     ]
-    for r in rows:
-        cells = []
-        for m in MEASURES:
-            cells.append(error_text(r[m], r[f"{m}_low"], r[f"{m}_high"]))
-        cost = f"{r['core_s']:.3g} ({r['core_s_low']:.3g}-{r['core_s_high']:.3g})"
-        lines.append(
-            f"| {r['scene']} | {r['slope_deg']:g} | {r['rung']} | {r['packings']} | {cost} | {r['best']} "
-            f"({r['best_packings']}) | " + " | ".join(cells) + " |"
-        )
-    path.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print(report_table(cells, columns, path), end="")
 
 
 def write_figure(rows: list[dict], path: Path) -> None:
@@ -218,10 +215,10 @@ def write_figure(rows: list[dict], path: Path) -> None:
             mine = [r for r in mine if math.isfinite(r["peak_running_mean"])]
             if not mine:
                 continue
-            x = np.array([r["core_s"] for r in mine])
-            y = 100 * np.array([r["peak_running_mean"] for r in mine])
-            low = 100 * np.array([r["peak_running_mean_low"] for r in mine])
-            high = 100 * np.array([r["peak_running_mean_high"] for r in mine])
+            x = np.array([r["core_s"] for r in mine], dtype=float)
+            y = 100 * np.array([r["peak_running_mean"] for r in mine], dtype=float)
+            low = 100 * np.array([r["peak_running_mean_low"] for r in mine], dtype=float)
+            high = 100 * np.array([r["peak_running_mean_high"] for r in mine], dtype=float)
             bars = np.nan_to_num(np.vstack([y - low, high - y]))
             name = label.split(") ", 1)[-1]  # the rung's words: the panels carry the letters
             ax.errorbar(x, y, yerr=bars, fmt=markers[label], color=f"C{i}", mfc="none", capsize=3, label=name)
