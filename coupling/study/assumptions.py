@@ -1,4 +1,4 @@
-"""Which of the model's assumptions costs how much of the peak gap (issue 14, section 3).
+"""Which of the model's assumptions costs how much of the peak gap.
 
 The seed's jump assumes plug flow (``beta1 = 1``), hydrostatic pressure on both
 sides (``k1 = k2 = 1``) and a jump of zero length.  Each is measured in the

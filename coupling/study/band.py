@@ -1,4 +1,4 @@
-"""The model's own uncertainty band: its inputs drawn from their packing distributions (issue 24, item 6).
+"""The model's own uncertainty band: its inputs drawn from their packing distributions.
 
 The study feeds the shock model point values of inputs that are themselves
 uncertain.  Here, for each slope of a campaign, the inputs are drawn from what

@@ -1,4 +1,4 @@
-"""Design coefficients from the DEM: the C_d and k that reproduce each case's peak force (issue 15, section 2).
+"""Design coefficients from the DEM: the C_d and k that reproduce each case's peak force.
 
 **The arriving flow.**  Engineers size a wall from the flow that arrives, not
 from the jump in front of it; here that flow is the seed's 15 d50 window

@@ -1,4 +1,4 @@
-"""How the model is fed and scored (issue 14, section 0): the window's anchor, a common time base, the bore speed.
+"""How the model is fed and scored: the window's anchor, a common time base, the bore speed.
 
 For each reading of the incoming-flow window (:data:`coupling.fields.incoming.ANCHORS`:
 upstream of the dead-zone edge, upstream of the jump's toe, from the toe

@@ -1,4 +1,4 @@
-"""The design force of a wall from a release (issue #28, item 6): the depth-averaged tier, then the shock model.
+"""The design force of a wall from a release: the depth-averaged tier, then the shock model.
 
 A release (its mass, the travel from the release box's front to the wall, the
 slope, the width and the material's bed friction ``mu_b`` and volume fraction

@@ -1,4 +1,4 @@
-"""The run-out sweep (issue 15, section 1) and the design coefficients from every DEM case (section 2).
+"""The run-out sweep and the design coefficients from every DEM case.
 
 Per case (:func:`coupling.study.design.case_row`): the arriving flow at the
 first contact and at the DEM peak, the first-spike ratio, the DEM peak, surge
