@@ -1,4 +1,4 @@
-"""``wallimpact design`` from a release: the depth-averaged tier's arriving flow fed to the shock model (#28, 6)."""
+"""``wallimpact design`` from a release: the depth-averaged tier's arriving flow fed to the shock model."""
 
 import json
 import math
@@ -7,6 +7,7 @@ import pytest
 
 from coupling.cli import main
 from coupling.dem.scene import load_scene
+from coupling.records import ConfigError
 from coupling.study.release_design import (
     DESIGN_MEASURES,
     RECORDED_MEASURES,
@@ -200,3 +201,26 @@ def test_the_packaged_record_holds_the_slope_studys_cases_with_their_packings():
         assert 0 < r["model_seconds"] < r["tier_seconds"] + r["model_seconds"]  # measured CPU seconds
         for name in RECORDED_MEASURES:
             assert r[f"model_{name}_error"] == pytest.approx(r[f"model_{name}"] / r[f"dem_{name}_mean"] - 1)
+
+
+def test_a_records_law_moves_another_scene_onto_the_same_tier_physics():
+    """The validation record carries each row's tier keys as run (law_of), so a rung can rerun its law elsewhere."""
+    from coupling.study.release_design import NUMERICS_KEYS, law_of
+
+    slope_study = load_scene(ROOT / "campaigns" / "scenes" / "slope_study.toml")
+    carried = {"volume_fraction_law": "dilatancy", "phi_min": 0.2554, "dilatancy_scale": 1.763}
+    ran = scene_on_tier(slope_study, 0.4, 0.582, carried)
+    law = law_of(ran)
+    assert law | carried == law and law["mu_b"] == 0.4 and law["volume_fraction"] == 0.582
+    assert not set(NUMERICS_KEYS) & set(law)
+    fidelity = load_scene(ROOT / "campaigns" / "scenes" / "fidelity.toml")
+    moved = scene_on_tier(fidelity, law["mu_b"], law["volume_fraction"], law)
+    assert law_of(moved) == law and moved.geometry == scene_on_tier(fidelity, 0.4, 0.6).geometry
+    with pytest.raises(ConfigError, match=r"depth_averaged\.phi_min must be below"):
+        scene_on_tier(fidelity, 0.4, 0.2, law)  # the packed phi below the law's dilute limit: refused by the scene
+
+
+def test_the_record_is_strict_json_written_whole(tmp_path):
+    path = write_validation([{"slope_deg": 30.0, "tier_residual_error": float("nan")}], tmp_path / "r.json", "test")
+    assert '"tier_residual_error": null' in path.read_text() and load_validation(path)["rows"][0]["slope_deg"] == 30.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]

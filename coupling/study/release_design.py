@@ -36,6 +36,7 @@ from coupling.analysis.statistics import mean_interval
 from coupling.dem.scene import Particles, Scene, carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import released_mass, simulate
 from coupling.study.design import check_design_inputs
+from coupling.study.report import write_json
 
 #: The validation record, package data beside this module.
 VALIDATION_FILE = "release_validation.json"
@@ -101,17 +102,27 @@ def release_scene(
     )
 
 
-def scene_on_tier(scene: Scene, mu_b: float, phi: float) -> Scene:
+def scene_on_tier(scene: Scene, mu_b: float, phi: float, law: dict | None = None) -> Scene:
     """A scene's release (its box, chute, slope, width, grains) on the depth-averaged tier with ``mu_b`` and ``phi``.
+
+    Parameters
+    ----------
+    scene : Scene
+        Any scene (a DEM one's DEM-only keys are dropped).
+    mu_b, phi : float
+        Bed friction and volume fraction (the packed one of the dilatancy law).
+    law : dict, optional
+        Further ``[depth_averaged]`` keys (for example a validation row's ``volume_fraction_law``, ``phi_min``,
+        ``dilatancy_scale``), checked by the scene.
 
     Raises
     ------
     ValueError
-        ``mu_b`` or ``phi`` out of range (one line naming it).
+        ``mu_b`` or ``phi`` out of range (one line naming it); a key of ``law`` the scene refuses (ConfigError).
     """
     check_design_inputs({"mu_b": mu_b, "phi": phi})
     data = carried_to_engine(scene.to_dict(), "depth_averaged")
-    data["depth_averaged"] = {**data.get("depth_averaged", {}), "mu_b": mu_b, "volume_fraction": phi}
+    data["depth_averaged"] = {**data.get("depth_averaged", {}), **(law or {}), "mu_b": mu_b, "volume_fraction": phi}
     return scene_from_dict(data)
 
 
@@ -157,6 +168,19 @@ def predict(scene: Scene) -> dict:
     return out
 
 
+#: The ``[depth_averaged]`` keys that are numerics, not the tier's physics (not part of :func:`law_of`).
+NUMERICS_KEYS = ("cells", "cfl")
+
+
+def law_of(scene: Scene) -> dict:
+    """The tier's physics keys of a scene as run: its ``[depth_averaged]`` table without :data:`NUMERICS_KEYS`.
+
+    A scene moved to the tier with them (:func:`scene_on_tier`) runs the same friction, earth pressure and volume
+    fraction laws with the same constants.
+    """
+    return {k: v for k, v in scene.to_dict()["depth_averaged"].items() if k not in NUMERICS_KEYS}
+
+
 def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, calibration: str) -> dict:
     """One validation case: its inputs, the DEM's packing statistics and the tier's prediction (:func:`predict`).
 
@@ -172,7 +196,8 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
     Returns
     -------
     dict
-        Inputs (``mu_b``: the friction at rest; ``friction_law``; ``volume_fraction_law``), ``packings``,
+        Inputs (``mu_b``: the friction at rest; ``friction_law``; ``volume_fraction_law``; ``law``: the tier's
+        physics keys as run, :func:`law_of`), ``packings``,
         ``dem_<m>_mean``, ``dem_<m>_half95`` (half the 95 % interval, statistics home),
         ``model_<m>``, ``tier_<m>`` and their relative errors ``model_<m>_error``, ``tier_<m>_error``;
         ``tier_seconds`` and ``model_seconds`` (:func:`predict`).
@@ -189,6 +214,7 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
         "phi": scene.depth_averaged.volume_fraction,
         "friction_law": scene.depth_averaged.friction_law,
         "volume_fraction_law": scene.depth_averaged.volume_fraction_law,
+        "law": law_of(scene),
     }
     prediction = predict(scene)
     row["tier_seconds"], row["model_seconds"] = prediction["seconds"], prediction["model_seconds"]
@@ -205,9 +231,7 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
 
 def write_validation(rows: list[dict], path: str | Path, source: str) -> Path:
     """Write the validation record (JSON): its rows and what produced them."""
-    path = Path(path)
-    path.write_text(json.dumps({"source": source, "rows": rows}, indent=2, sort_keys=True) + "\n")
-    return path
+    return write_json({"source": source, "rows": rows}, Path(path), indent=2, sort_keys=True)
 
 
 def load_validation(path: str | Path | None = None) -> dict:

@@ -93,14 +93,14 @@ def plain(value: object) -> object:
     return str(value)
 
 
-def write_json(data: object, path: Path) -> Path:
+def write_json(data: object, path: Path, indent: int = 1, sort_keys: bool = False) -> Path:
     """Write ``data`` to ``path`` as strict JSON (:func:`plain`: NaN and infinities as ``null``), whole or not at all.
 
     The one JSON writer of the study's records (a reader in any language can parse them; Python's ``NaN`` is not
-    JSON).
+    JSON); ``indent`` and ``sort_keys`` as :func:`json.dumps` takes them.
     """
     with atomic_output(path) as tmp:
-        tmp.write_text(json.dumps(plain(data), indent=1, allow_nan=False) + "\n")
+        tmp.write_text(json.dumps(plain(data), indent=indent, sort_keys=sort_keys, allow_nan=False) + "\n")
     return path
 
 

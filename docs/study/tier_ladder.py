@@ -1,19 +1,22 @@
-"""Write docs/study/tier_ladder_rows.md and tier_ladder.png: one accuracy-cost ladder across the tiers (#28, 5).
+"""Write docs/study/tier_ladder_rows.md and tier_ladder.png: one accuracy-cost ladder across the tiers.
 
 Rungs, each against the best DEM of its scene and slope, with its cost in core-seconds a case:
 
 * on the fidelity slab (``campaigns/scenes/fidelity.toml``: 20 kg, 0.1 m periodic slab, 30, 40 and 55 degrees):
   (a) the analytic shock model fed by the depth-averaged tier's arriving flow, (b) the tier's own wall force,
-  (c) DEM Hertz spheres (``fidelity_reference``), (c') the shock model fed by the spheres' own incoming flow
-  (the seed's use of it), and (d) DEM linear-law dimers (``seed_fidelity``), the best DEM there: the
-  clumps of the shape ladder, at the seed's contact law;
-* on the slope study's scene (``campaigns/scenes/slope_study.toml``: 40 kg, 0.2 m slab, 7 slopes): (a) and (b)
-  from the validation record (``coupling/study/release_validation.json``, a priori rows) against the Hertz
+  (a2) and (b2) the same with a carried volume fraction, (c) DEM Hertz spheres (``fidelity_reference``),
+  (c') the shock model fed by the spheres' own incoming flow (the seed's use of it), and (d) DEM linear-law
+  dimers (``seed_fidelity``), the best DEM there: the clumps of the shape ladder, at the seed's contact law;
+* on the slope study's scene (``campaigns/scenes/slope_study.toml``: 40 kg, 0.2 m slab, 7 slopes): (a), (b),
+  (a2) and (b2) from the validation record (``coupling/study/release_validation.json``, its a priori and
+  carried-phi rows) against the Hertz
   spheres of ``slopes``, the only DEM on that scene (the numerics ladder keeps its setting within 5 % of its
   finest rungs, docs/study/ladder.md).
 
-The depth-averaged tier is run a priori (``mu_b`` = the scene's particle-bed friction 0.4, volume fraction 0.6:
-calibrated on nothing) and the model fed by it as ``wallimpact design`` from a release feeds it
+The depth-averaged tier is run a priori in (a) and (b) (``mu_b`` = the scene's particle-bed friction 0.4, volume
+fraction 0.6: calibrated on nothing), and in (a2) and (b2) with the record's carried-phi law (:data:`CARRIED`:
+the dilatancy law fitted on the slope study's 40 degree DEM fields, the same friction; on the fidelity slab a
+transfer to another scene), and the model fed by it as ``wallimpact design`` from a release feeds it
 (:func:`coupling.study.release_design.predict`).  Errors: the relative error of the mean of the peak of the
 0.05 s running mean, the residual and the impulse against the best DEM's packing mean, with the 95 % Fieller
 interval of the ratio (:func:`coupling.analysis.statistics.ratio_interval`, unpaired; a deterministic rung has no
@@ -53,6 +56,17 @@ NAMES = {"peak_running_mean": "0.05 s peak", "residual": "residual", "impulse": 
 REPEATS = 3
 #: A priori tier: the scene's particle-bed friction, the tier's default volume fraction.
 PHI_A_PRIORI = 0.6
+#: The validation record's carried-phi setting: the dilatancy law fitted on the slope study's 40 degree DEM fields,
+#: the a priori friction (docs/study/depth_averaged.md).
+CARRIED = "carried phi, mu_b 0.4"
+#: The tier's rungs, by the validation record's setting: (the model fed by the tier, the tier's own force).
+TIER_RUNGS = {
+    "a priori": ("(a) shock model fed by the depth-averaged tier", "(b) depth-averaged tier's wall force"),
+    CARRIED: (
+        "(a2) shock model fed by the tier, carried phi",
+        "(b2) the tier's wall force, carried phi",
+    ),
+}
 
 
 def members_by_slope(name: str, results: Path) -> dict[float, list]:
@@ -79,9 +93,9 @@ def dem_rung(members: list, model: bool, settings) -> dict:
     return {"values": values, "cost": statistics.median(costs), "cost_range": (min(costs), max(costs))}
 
 
-def tier_rungs(scene) -> tuple[dict, dict]:
-    """(a) the model fed by the tier and (b) the tier's own force, a priori, with their measured CPU costs."""
-    tier = scene_on_tier(scene, scene.contacts.particle_bed.friction, PHI_A_PRIORI)
+def tier_rungs(scene, law: dict) -> tuple[dict, dict]:
+    """The model fed by the tier and the tier's own force, with ``law``'s keys, and their measured CPU costs."""
+    tier = scene_on_tier(scene, law["mu_b"], law["volume_fraction"], law)
     runs = [predict(tier) for _ in range(REPEATS)]
     first = runs[0]
     tier_cost = [r["seconds"] for r in runs]
@@ -94,6 +108,16 @@ def tier_rungs(scene) -> tuple[dict, dict]:
             "cost_range": (min(costs), max(costs)),
         }
     return one["model"], one["tier"]
+
+
+def carried_law(record: dict) -> dict:
+    """The carried-phi setting's tier keys, as the validation record ran them (one law at every slope)."""
+    laws = {json.dumps(r.get("law"), sort_keys=True) for r in record["rows"] if r["calibration"] == CARRIED}
+    if len(laws) != 1 or "null" in laws:
+        raise ValueError(
+            f"the validation record holds no single law for {CARRIED!r} (rerun docs/study/depth_averaged_validation.py)"
+        )
+    return json.loads(laws.pop())
 
 
 def error(rung: dict, best: dict, measure: str) -> tuple[float, float, float]:
@@ -115,6 +139,8 @@ def main() -> None:
     spheres = members_by_slope("fidelity_reference", results)
     dimers = members_by_slope("seed_fidelity", results)
     settings = ensemble(load_campaign(CAMPAIGNS / "fidelity_reference.toml", output=results / "fidelity_reference"))
+    record = load_validation()
+    carried = carried_law(record)
     rows = []
     for slope in sorted(spheres):
         best_members = dimers.get(slope, [])
@@ -123,10 +149,15 @@ def main() -> None:
         sphere = dem_rung(spheres[slope], False, settings.model)
         if reference is None:  # the dimers have not run at this slope: the spheres are the best DEM there
             reference, best_name = sphere, "DEM Hertz spheres (fidelity_reference)"
-        model, tier = tier_rungs(spheres[slope][0].scene)
+        scene = spheres[slope][0].scene
+        a_priori = {"mu_b": scene.contacts.particle_bed.friction, "volume_fraction": PHI_A_PRIORI}
+        model, tier = tier_rungs(scene, a_priori)
+        carried_model, carried_tier = tier_rungs(scene, carried)
         rungs = [
-            ("(a) shock model fed by the depth-averaged tier", model, 1),
-            ("(b) depth-averaged tier's wall force", tier, 1),
+            (TIER_RUNGS["a priori"][0], model, 1),
+            (TIER_RUNGS["a priori"][1], tier, 1),
+            (TIER_RUNGS[CARRIED][0], carried_model, 1),
+            (TIER_RUNGS[CARRIED][1], carried_tier, 1),
             ("(c') shock model fed by the DEM spheres' flow", dem_rung(spheres[slope], True, settings.model), None),
             ("(c) DEM Hertz spheres", sphere, None),
         ]
@@ -136,30 +167,21 @@ def main() -> None:
             rows.append(
                 row("fidelity slab", slope, best_name, len(reference["values"]["residual"]), label, rung, reference)
             )
-    record = [r for r in load_validation()["rows"] if r["calibration"] == "a priori"]
     slopes = members_by_slope("slopes", results)
-    for r in record:
-        members = slopes[r["slope_deg"]]
-        best = dem_rung(members, False, settings.model)
-        for label, source, cost in (
-            ("(a) shock model fed by the depth-averaged tier", "model", r["tier_seconds"] + r["model_seconds"]),
-            ("(b) depth-averaged tier's wall force", "tier", r["tier_seconds"]),
-        ):
-            rung = {"values": {m: [r[f"{source}_{m}"]] for m in MEASURES}, "cost": cost}
-            rung["cost_range"] = (cost, cost)
-            rows.append(
-                row("slope_study", r["slope_deg"], "DEM Hertz spheres (slopes)", r["packings"], label, rung, best)
-            )
+    for slope in sorted({r["slope_deg"] for r in record["rows"]}):
+        best = dem_rung(slopes[slope], False, settings.model)
+        packings = 0
+        for setting, (model_label, tier_label) in TIER_RUNGS.items():
+            r = next(r for r in record["rows"] if (r["calibration"], r["slope_deg"]) == (setting, slope))
+            packings = r["packings"]
+            for label, source, cost in (
+                (model_label, "model", r["tier_seconds"] + r["model_seconds"]),
+                (tier_label, "tier", r["tier_seconds"]),
+            ):
+                rung = {"values": {m: [r[f"{source}_{m}"]] for m in MEASURES}, "cost": cost, "cost_range": (cost, cost)}
+                rows.append(row("slope_study", slope, "DEM Hertz spheres (slopes)", packings, label, rung, best))
         rows.append(
-            row(
-                "slope_study",
-                r["slope_deg"],
-                "DEM Hertz spheres (slopes)",
-                r["packings"],
-                "(c) DEM Hertz spheres",
-                best,
-                best,
-            )
+            row("slope_study", slope, "DEM Hertz spheres (slopes)", packings, "(c) DEM Hertz spheres", best, best)
         )
     write_table(rows, HERE / "tier_ladder_rows.md")
     write_figure(rows, HERE / "tier_ladder.png")
@@ -206,7 +228,7 @@ def write_figure(rows: list[dict], path: Path) -> None:
     """
     fig, axes = new_figure((11, 5.4), 1, 2, sharex=True, sharey=True)
     rungs = list(dict.fromkeys(r["rung"] for r in rows))
-    markers = dict(zip(rungs, "o^sDvx"))
+    markers = dict(zip(rungs, "o^<>sDvx"))
     titles = {"fidelity slab": "fidelity slab (0.1 m, 20 kg)", "slope_study": "slope study's scene (0.2 m, 40 kg)"}
     for ax, scene in zip(axes, titles):
         ax.axhline(0.0, color="0.6", lw=0.8)
