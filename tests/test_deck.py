@@ -613,3 +613,24 @@ def test_write_case_keeps_an_existing_case_unless_told(tmp_path):
     resolved = json.loads((tmp_path / "scene.json").read_text())
     assert resolved["geometry"]["slope_deg"] == 35.0
     assert not [p for p in tmp_path.rglob("*") if is_temporary(p)]
+
+
+def test_a_depth_averaged_scene_gets_no_liggghts_deck(tmp_path):
+    """`wallimpact deck` and `simulate` ran LIGGGHTS on a scene of `numerics.engine = "depth_averaged"`."""
+    scene = scene_from_dict({"release": {"mass": 5.0}, "numerics": {"engine": "depth_averaged"}})
+    with pytest.raises(ValueError, match=r"^numerics\.engine = 'depth_averaged'"):
+        render_deck(scene)
+    with pytest.raises(ValueError, match=r"numerics\.engine"):
+        write_case(scene, tmp_path / "case")
+    assert not (tmp_path / "case").exists()
+
+
+def test_the_deck_command_refuses_a_depth_averaged_scene(tmp_path, capsys):
+    from coupling.cli import main
+
+    path = tmp_path / "tier.toml"
+    path.write_text('[release]\nmass = 5.0\n[numerics]\nengine = "depth_averaged"\n')
+    assert main(["deck", str(path), "-o", str(tmp_path / "case")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "numerics.engine = 'depth_averaged'" in err[0], err
+    assert not (tmp_path / "case").exists()
