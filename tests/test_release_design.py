@@ -94,6 +94,7 @@ def test_the_json_report_holds_the_prediction_and_its_nearest_cases(capsys):
         "width_m": 0.2,
         "mu_b": 0.4,
         "phi": 0.6,
+        "duration_s": 3.0,
         "friction_law": "coulomb",
         "volume_fraction_law": "constant",
     }
@@ -200,3 +201,15 @@ def test_the_packaged_record_holds_the_slope_studys_cases_with_their_packings():
         assert 0 < r["model_seconds"] < r["tier_seconds"] + r["model_seconds"]  # measured CPU seconds
         for name in RECORDED_MEASURES:
             assert r[f"model_{name}_error"] == pytest.approx(r[f"model_{name}"] / r[f"dem_{name}_mean"] - 1)
+
+
+def test_a_flow_still_on_its_way_is_not_reported_as_stopped(capsys):
+    """tan(30 degrees) = 0.58 > mu_b = 0.33: the flow cannot stop, it has only not arrived in 0.5 s.
+
+    The command printed ``design force ... peak 0 N`` and "the flow stops before the wall: no load".
+    """
+    args = ["design", "--m-tot", "40", "--travel", "5", "--slope", "30", "--width", "0.2", "--mu-b", "0.33"]
+    assert main([*args, "--phi", "0.6", "--duration", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "stops before the wall" not in out and "peak 0 N" not in out
+    assert out.startswith("no design force: the flow has not reached the wall in the simulated 0.5 s (--duration)")

@@ -268,8 +268,8 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
     Returns
     -------
     dict
-        :func:`predict`'s values, the ``inputs`` (slope, travel, mass, width, mu_b, phi) and ``nearest``
-        (:func:`nearest_cases`).
+        :func:`predict`'s values, the ``inputs`` (slope, travel, mass, width, mu_b, phi, the simulated time
+        ``duration_s``) and ``nearest`` (:func:`nearest_cases`).
     """
     record = load_validation() if record is None else record
     g, da = scene.geometry, scene.depth_averaged
@@ -279,25 +279,39 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
         "mass_kg": released_mass(scene),
     }
     inputs |= {"width_m": g.width, "mu_b": da.rest_friction(), "phi": da.volume_fraction}
+    inputs["duration_s"] = scene.numerics.duration
     inputs["friction_law"], inputs["volume_fraction_law"] = da.friction_law, da.volume_fraction_law
     return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}
 
 
 def report_lines(out: dict) -> list[str]:
-    """The design from a release in words: the force first, then the nearest validation cases."""
+    """The design from a release in words: the force first, then the nearest validation cases.
+
+    A run in which nothing reaches the wall while the flow still moves at its end has no design force (the
+    flow has not arrived yet) and says so first; nothing reaching the wall with the flow at rest is a flow
+    that stops before the wall.
+    """
     i = out["inputs"]
-    lines = [
+    on_its_way = not math.isfinite(out["contact_time"]) and not out["at_rest"]
+    forces = [
         "design force (shock model fed by the depth-averaged tier's arriving flow): "
         f"peak {out['model_peak_running_mean']:.4g} N (0.05 s running mean), residual {out['model_residual']:.4g} N",
         f"the depth-averaged tier's own wall force: peak {out['tier_peak_running_mean']:.4g} N,"
         f" residual {out['tier_residual']:.4g} N",
+    ]
+    unarrived = [
+        f"no design force: the flow has not reached the wall in the simulated {i['duration_s']:g} s "
+        "(--duration); run it longer"
+    ]
+    lines = unarrived if on_its_way else forces
+    lines += [
         f"release: {i['mass_kg']:g} kg, travel {i['travel_m']:g} m, slope {i['slope_deg']:g} degrees, width "
         f"{i['width_m']:g} m, mu_b {i['mu_b']:g}, phi {i['phi']:g}; arriving flow h1 {out['h1']:.3g} m, "
         f"u1 {out['u1']:.3g} m/s; tier run {out['seconds']:.2f} s of CPU",
     ]
-    if not math.isfinite(out["contact_time"]):
+    if not math.isfinite(out["contact_time"]) and out["at_rest"]:
         lines.append("the flow stops before the wall: no load")
-    if not out["at_rest"]:
+    if not out["at_rest"] and math.isfinite(out["contact_time"]):
         lines.append("warning: the flow is not at rest at the end of the run: the residual is not final (--duration)")
     lines.append("how far such predictions were from the DEM on the nearest validation cases:")
     for r in out["nearest"]:
