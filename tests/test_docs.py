@@ -78,3 +78,20 @@ def test_every_documented_design_command_runs(page, args, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     status = main(["-q", "design", *args.split()])
     assert status == 0, f"{page.name}: wallimpact design {args}: {capsys.readouterr().err}"
+
+
+def test_the_readmes_sweep_of_your_own_validates_as_written(tmp_path):
+    """The README's first recipe, saved as it says (campaigns/my_sweep.toml), is a valid campaign.
+
+    It swept ``release.mass = [20, 40]`` on impact_small, whose release box holds at most 21 kg: exit 2.
+    """
+    from coupling.campaign.config import load_campaign
+
+    text = (ROOT / "README.md").read_text()
+    snippet = re.search(r"```toml\n(# my_sweep\.toml\n.*?)```", text, flags=re.S)
+    assert snippet, "the README's sweep recipe (a toml block starting '# my_sweep.toml') is gone"
+    (tmp_path / "campaigns").mkdir()
+    (tmp_path / "campaigns" / "scenes").symlink_to(ROOT / "campaigns" / "scenes")
+    (tmp_path / "campaigns" / "my_sweep.toml").write_text(snippet[1])
+    campaign = load_campaign(tmp_path / "campaigns" / "my_sweep.toml", output=tmp_path / "out")
+    assert len(campaign.cases) > 0
