@@ -95,6 +95,7 @@ def test_the_json_report_holds_the_prediction_and_its_nearest_cases(capsys):
         "width_m": 0.2,
         "mu_b": 0.4,
         "phi": 0.6,
+        "duration_s": 3.0,
         "friction_law": "coulomb",
         "volume_fraction_law": "constant",
     }
@@ -224,3 +225,15 @@ def test_the_record_is_strict_json_written_whole(tmp_path):
     path = write_validation([{"slope_deg": 30.0, "tier_residual_error": float("nan")}], tmp_path / "r.json", "test")
     assert '"tier_residual_error": null' in path.read_text() and load_validation(path)["rows"][0]["slope_deg"] == 30.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
+
+
+def test_a_flow_still_on_its_way_is_not_reported_as_stopped(capsys):
+    """tan(30 degrees) = 0.58 > mu_b = 0.33: the flow cannot stop, it has only not arrived in 0.5 s.
+
+    The command printed ``design force ... peak 0 N`` and "the flow stops before the wall: no load".
+    """
+    args = ["design", "--m-tot", "40", "--travel", "5", "--slope", "30", "--width", "0.2", "--mu-b", "0.33"]
+    assert main([*args, "--phi", "0.6", "--duration", "0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "stops before the wall" not in out and "peak 0 N" not in out
+    assert out.startswith("no design force: the flow has not reached the wall in the simulated 0.5 s (--duration)")
