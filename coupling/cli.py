@@ -223,7 +223,9 @@ def _design_from_release(args: argparse.Namespace) -> None:
             **({"rho_p": args.rho_p} if args.rho_p is not None else {}),
             **{k: v for k, v in optional.items() if v is not None},
         )
-    out = design_from_release(scene, record)
+    out = design_from_release(scene, record, extrapolate=args.extrapolate)
+    for phrase in out["outside"]:
+        print(f"wallimpact design: warning: {phrase} lies outside the validation cases", file=sys.stderr)
     if args.json:
         print(json.dumps(out, indent=2, default=lambda v: None))
         return
@@ -298,7 +300,7 @@ def _band(args: argparse.Namespace) -> None:
 
 
 #: Options of ``wallimpact design`` for an arriving flow only, with their defaults (a release's are measured).
-FLOW_ONLY = {"h": None, "u": None, "phi_dz": 0.6, "mu_dz": 0.4, "c_dz": 0.5, "coefficients": None, "extrapolate": False}
+FLOW_ONLY = {"h": None, "u": None, "phi_dz": 0.6, "mu_dz": 0.4, "c_dz": 0.5, "coefficients": None}
 #: Options of ``wallimpact design`` from a release only.
 RELEASE_ONLY = ("travel", "mu_b", "release_length", "duration", "scene")
 
@@ -566,8 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
         "plus its scatter band and the shock model's peak (docs/design.md).  A flow outside the DEM cases behind\n"
         "the coefficients (Froude number, h, h/d50, released mass, width) is refused unless --extrapolate.\n"
         "From a release (--travel or --scene) the depth-averaged tier runs in seconds, the shock model is fed with\n"
-        "its arriving flow, and the peak and residual are printed with how far such predictions were from the DEM\n"
-        "on the validation cases nearest the input.",
+        "its arriving flow, and the design force is the larger of the two predictions, each corrected by its worst\n"
+        "error on the validation cases nearest the input (printed with them); a release outside the validation\n"
+        "cases (slope, travel, released mass, width) is refused unless --extrapolate.",
         "wallimpact design --h 0.1 --u 3 --phi 0.5 --slope 40 --width 0.2 --m-tot 40 --d50 0.01875\n"
         "  wallimpact design --m-tot 40 --travel 1.2 --slope 40 --width 0.2 --mu-b 0.33 --phi 0.22",
     )
@@ -601,7 +604,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--extrapolate",
         action="store_true",
         help="allow a flow outside the DEM cases behind the coefficients (Froude number, h, h/d50, released mass, "
-        "width): warned of instead of refused",
+        "width), or a release outside the validation cases (slope, travel, released mass, width): warned of "
+        "instead of refused",
     )
     design.add_argument("--json", action="store_true", help="print the recommendation and every force as JSON")
     design.set_defaults(func=_design)

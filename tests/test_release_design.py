@@ -25,13 +25,20 @@ from conftest import ROOT
 
 #: The hand-checked release: 10 kg, 0.5 m of travel at 30 degrees, mu_b 0.4, phi 0.6, 5 mm grains, 3 s.
 HAND = ["--m-tot", "10", "--travel", "0.5", "--slope", "30", "--width", "0.2", "--mu-b", "0.4", "--phi", "0.6"]
-HAND += ["--d50", "0.005", "--duration", "3"]
+HAND += ["--d50", "0.005", "--duration", "3", "--extrapolate"]  # 10 kg, 0.5 m: outside the validation cases
 
 
 def hand_residual(mass: float, slope: float, mu_b: float) -> float:
     """The whole mass at rest against the wall on a Coulomb bed: W (sin a - mu_b cos a)."""
     a = math.radians(slope)
     return mass * GRAVITY * (math.sin(a) - mu_b * math.cos(a))
+
+
+#: A validation row's measures, for synthetic records: the model 40 % low, the tier 20 % low.
+SYNTHETIC = {"travel_m": 1.2, "mass_kg": 40.0, "width_m": 0.2, "packings": 3, "campaign": "test", "calibration": "test"}
+SYNTHETIC |= {
+    f"{s}_{m}_error": e for s, e in (("model", -0.4), ("tier", -0.2)) for m in ("peak_running_mean", "residual")
+}
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +75,20 @@ def test_the_design_force_of_a_release_checked_by_hand(hand):
 
 def test_the_command_prints_the_design_force_and_the_nearest_validation_cases(capsys):
     assert main(["design", *HAND]) == 0
-    out = capsys.readouterr().out.splitlines()
-    assert out[0].startswith("design force (shock model fed by the depth-averaged tier's arriving flow): peak ")
-    assert "residual 15.07 N" in out[0]
+    printed = capsys.readouterr()
+    out = printed.out.splitlines()
+    assert out[0].startswith("design force: peak ") and out[0].endswith("; EXTRAPOLATED beyond the validation cases")
+    assert out[1].startswith("shock model fed by the depth-averaged tier's arriving flow: peak ")
+    assert "residual 15.07 N" in out[1]
+    assert printed.err.splitlines() == [
+        "wallimpact design: warning: travel = 0.5 m (the validation cases' 1.2 m) lies outside the validation cases",
+        "wallimpact design: warning: released mass = 10 kg (the validation cases' 40 kg) lies outside the validation "
+        "cases",
+    ]
     record = load_validation()
     nearest = nearest_cases(
         record,
-        {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6, "friction_law": "coulomb"},
+        {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "width_m": 0.2, "mu_b": 0.4, "phi": 0.6},
     )
     lines = [line for line in out if line.startswith("  ")]
     assert len(lines) == 2
@@ -102,6 +116,18 @@ def test_the_json_report_holds_the_prediction_and_its_nearest_cases(capsys):
     assert all(r["friction_law"] == "coulomb" for r in report["nearest"])  # the Pouliquen cases are not candidates
     assert all(r.get("volume_fraction_law", "constant") == "constant" for r in report["nearest"])
     assert len(report["nearest"]) == 2 and report["nearest"][0]["distance"] <= report["nearest"][1]["distance"]
+    assert report["outside"] == [
+        "travel = 0.5 m (the validation cases' 1.2 m)",
+        "released mass = 10 kg (the validation cases' 40 kg)",
+    ]
+    best = report["recommended"]
+    for name, key in (("peak", "peak_running_mean"), ("residual", "residual")):
+        corrected = {
+            s: report[f"{s}_{key}"] / (1 + min(0.0, *(r[f"{s}_{key}_error"] for r in report["nearest"])))
+            for s in ("model", "tier")
+        }
+        assert best[name] == pytest.approx(max(corrected.values()))
+        assert corrected[best[f"{name}_source"]] == pytest.approx(best[name])
 
 
 def test_a_release_that_friction_holds_loads_nothing():
@@ -116,9 +142,7 @@ def test_a_scene_is_designed_for_with_its_own_release(tmp_path):
     assert scene.numerics.engine == "depth_averaged" and scene.release.mass == 40.0
     assert scene.depth_averaged.mu_b == 0.35 and scene.depth_averaged.volume_fraction == 0.3
     record = tmp_path / "record.json"
-    rows = [
-        {"slope_deg": s, "travel_m": 1.2, "mass_kg": 40.0, "mu_b": 0.35, "phi": 0.3, "name": str(s)} for s in (30, 45)
-    ]
+    rows = [SYNTHETIC | {"slope_deg": s, "mu_b": 0.35, "phi": 0.3, "name": str(s)} for s in (30, 45)]
     write_validation(rows, record, "test")
     out = design_from_release(scene, load_validation(record), count=1)
     assert [r["name"] for r in out["nearest"]] == ["45"]  # the slope study's scene is at 40 degrees: nearer 45
@@ -127,11 +151,11 @@ def test_a_scene_is_designed_for_with_its_own_release(tmp_path):
 def test_a_constant_phi_design_is_not_compared_with_carried_phi_cases(tmp_path):
     """A validation case run with the dilatancy law is no evidence for a design at a constant phi, however near."""
     scene = release_scene(10.0, 0.5, 30.0, 0.2, 0.4, 0.6, duration=0.5)
-    near = {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6}
+    near = SYNTHETIC | {"slope_deg": 30.0, "travel_m": 0.5, "mass_kg": 10.0, "mu_b": 0.4, "phi": 0.6}
     rows = [near | {"name": "carried", "volume_fraction_law": "dilatancy"}, near | {"slope_deg": 45.0, "name": "far"}]
     record = tmp_path / "record.json"
     write_validation(rows, record, "test")
-    out = design_from_release(scene, load_validation(record), count=1)
+    out = design_from_release(scene, load_validation(record), count=1, extrapolate=True)  # 30 degrees: only 45 is run
     assert [r["name"] for r in out["nearest"]] == ["far"]
 
 
@@ -232,8 +256,49 @@ def test_a_flow_still_on_its_way_is_not_reported_as_stopped(capsys):
 
     The command printed ``design force ... peak 0 N`` and "the flow stops before the wall: no load".
     """
-    args = ["design", "--m-tot", "40", "--travel", "5", "--slope", "30", "--width", "0.2", "--mu-b", "0.33"]
+    args = [
+        "design",
+        "--m-tot",
+        "40",
+        "--travel",
+        "5",
+        "--slope",
+        "30",
+        "--width",
+        "0.2",
+        "--mu-b",
+        "0.33",
+        "--extrapolate",
+    ]
     assert main([*args, "--phi", "0.6", "--duration", "0.5"]) == 0
     out = capsys.readouterr().out
     assert "stops before the wall" not in out and "peak 0 N" not in out
     assert out.startswith("no design force: the flow has not reached the wall in the simulated 0.5 s (--duration)")
+
+
+def test_a_release_outside_the_validation_cases_is_refused_in_one_line_before_the_tier_runs(capsys, monkeypatch):
+    import coupling.study.release_design as release_design
+
+    monkeypatch.setattr(release_design, "predict", lambda scene: pytest.fail("the tier ran"))
+    args = ["design", "--m-tot", "4000", "--travel", "30", "--slope", "30", "--width", "5", "--mu-b", "0.33"]
+    assert main([*args, "--phi", "0.6"]) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line == (
+        "wallimpact design: error: the release lies outside the validation cases: travel = 30 m (the validation "
+        "cases' 1.2 m); released mass = 4e+03 kg (the validation cases' 40 kg); width = 5 m (the validation cases' "
+        "0.2 m); pass --extrapolate to design beyond them"
+    )
+
+
+def test_the_design_force_corrects_each_prediction_by_its_worst_error_on_the_nearest_cases():
+    """By hand: the model's peak 100 N, 40 % low on the nearest cases -> 166.7 N, the tier's 120 N, 20 % low -> 150
+    N: the design peak is the model's; each measure is decided on its own (residuals 83.3 N against 75 N)."""
+    from coupling.study.release_design import recommend
+
+    nearest = [SYNTHETIC, SYNTHETIC | {"model_peak_running_mean_error": -0.1, "tier_residual_error": 0.3}]
+    out = {"model_peak_running_mean": 100.0, "tier_peak_running_mean": 120.0, "model_residual": 50.0}
+    best = recommend(out | {"tier_residual": 60.0, "nearest": nearest})
+    assert best["peak_source"] == "model" and best["peak"] == pytest.approx(100.0 / 0.6)
+    assert best["residual_source"] == "model" and best["residual"] == pytest.approx(50.0 / 0.6)  # 83.3 > 60 x 1.25
+    assert best["factors"]["tier_residual"] == pytest.approx(1.25)
+    assert recommend(out | {"tier_residual": 60.0, "nearest": []})["peak"] == 120.0  # no cases: as predicted

@@ -47,8 +47,22 @@ RECORDED_MEASURES = (*DESIGN_MEASURES, "impulse")
 #: Settings of the shock model fed by the tier: every parameter measured on the tier's fields, mu_dz its mu_b.
 MODEL_SETTINGS = ModelSettings(mu_dz="bed")
 #: Scales of the distance between a design's input and a validation case (:func:`nearest_cases`): slope in
-#: degrees, travel in m, released mass by its logarithm, mu_b and phi as they are.
-DISTANCE_SCALES = {"slope_deg": 5.0, "travel_m": 0.5, "log_mass": math.log(2.0), "mu_b": 0.05, "phi": 0.05}
+#: degrees, travel in m, released mass and width by their logarithms, mu_b and phi as they are.
+DISTANCE_SCALES = {
+    "slope_deg": 5.0,
+    "travel_m": 0.5,
+    "log_mass": math.log(2.0),
+    "log_width": math.log(2.0),
+    "mu_b": 0.05,
+    "phi": 0.05,
+}
+#: The inputs of a design from a release checked against its validation cases' ranges: (name, unit).
+VALIDATED = {
+    "slope_deg": ("slope", "degrees"),
+    "travel_m": ("travel", "m"),
+    "mass_kg": ("released mass", "kg"),
+    "width_m": ("width", "m"),
+}
 #: A run has come to rest when its kinetic energy at the end is below this share of its largest.
 REST_SHARE = 0.01
 
@@ -260,6 +274,7 @@ def distance(row: dict, point: dict) -> float:
         math.log(row["mass_kg"] / point["mass_kg"]) / DISTANCE_SCALES["log_mass"],
         (row["mu_b"] - point["mu_b"]) / DISTANCE_SCALES["mu_b"],
         (row["phi"] - point["phi"]) / DISTANCE_SCALES["phi"],
+        math.log(row["width_m"] / point["width_m"]) / DISTANCE_SCALES["log_width"],
     ]
     return math.hypot(*parts)
 
@@ -270,14 +285,78 @@ def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
     Only the cases of the input's bed friction law (``friction_law``, Coulomb when not given) and volume
     fraction law (``volume_fraction_law``, constant when not given) are candidates.
     """
-    laws = {"friction_law": "coulomb", "volume_fraction_law": "constant"}
-    wanted = {key: point.get(key, default) for key, default in laws.items()}
-    same = [r for r in record["rows"] if all(r.get(key, default) == wanted[key] for key, default in laws.items())]
-    ranked = sorted(same, key=lambda r: distance(r, point))
+    ranked = sorted(same_laws(record, point), key=lambda r: distance(r, point))
     return [r | {"distance": distance(r, point)} for r in ranked[:count]]
 
 
-def design_from_release(scene: Scene, record: dict | None = None, count: int = 2) -> dict:
+def same_laws(record: dict, point: dict) -> list[dict]:
+    """The validation rows of a design's bed friction law (``friction_law``, Coulomb when not given) and volume
+    fraction law (``volume_fraction_law``, constant when not given): the only cases it is compared with."""
+    laws = {"friction_law": "coulomb", "volume_fraction_law": "constant"}
+    wanted = {key: point.get(key, default) for key, default in laws.items()}
+    return [r for r in record["rows"] if all(r.get(key, default) == wanted[key] for key, default in laws.items())]
+
+
+def outside_validation(record: dict, point: dict) -> list[str]:
+    """A phrase for each input of a design (:data:`VALIDATED`) outside the range of its validation cases.
+
+    Parameters
+    ----------
+    record : dict
+        The validation record (:func:`load_validation`).
+    point : dict
+        The design's inputs (``slope_deg``, ``travel_m``, ``mass_kg``, ``width_m`` and the laws).
+
+    Returns
+    -------
+    list of str
+        ``"released mass = 4000 kg (the validation cases' 40 kg)"``, one per quantity outside; empty inside.
+    """
+    rows = same_laws(record, point)
+    outside = []
+    for key, (name, unit) in VALIDATED.items():
+        values = [r[key] for r in rows]
+        low, high = min(values), max(values)
+        if not low * (1 - 1e-9) <= point[key] <= high * (1 + 1e-9):
+            cases = f"{low:.3g}" if low == high else f"{low:.3g}-{high:.3g}"
+            outside.append(f"{name} = {point[key]:.3g} {unit} (the validation cases' {cases} {unit})")
+    return outside
+
+
+def recommend(out: dict) -> dict:
+    """The design force of a release: each prediction over (1 + its worst error on the nearest cases), the larger.
+
+    The shock model fed by the tier and the tier's own force are both low on the validation cases (39-57 % and
+    19-53 % for the peak a priori): each prediction of the peak and of the residual is divided by (1 + e), e
+    the most negative relative error of that source and measure among the nearest validation cases
+    (``out["nearest"]``; no correction where none is negative), and for each measure the larger of the two
+    corrected predictions is the design value.
+
+    Parameters
+    ----------
+    out : dict
+        :func:`design_from_release`'s result.
+
+    Returns
+    -------
+    dict
+        ``peak`` and ``residual`` (N) with their ``peak_source`` and ``residual_source`` (``"model"`` or
+        ``"tier"``) and, per source and measure, the ``factors`` applied.
+    """
+    factors: dict[str, float] = {}
+    best: dict = {}
+    for name, measure in (("peak", "peak_running_mean"), ("residual", "residual")):
+        corrected = {}
+        for source in ("model", "tier"):
+            worst = min((r[f"{source}_{measure}_error"] for r in out["nearest"]), default=0.0)
+            factors[f"{source}_{measure}"] = 1.0 / (1.0 + worst) if worst < 0 else 1.0
+            corrected[source] = out[f"{source}_{measure}"] * factors[f"{source}_{measure}"]
+        best[f"{name}_source"] = max(corrected, key=lambda s: corrected[s])
+        best[name] = corrected[best[f"{name}_source"]]
+    return best | {"factors": factors}
+
+
+def design_from_release(scene: Scene, record: dict | None = None, count: int = 2, *, extrapolate: bool = False) -> dict:
     """The design force of a release and the validation cases nearest it.
 
     Parameters
@@ -288,12 +367,22 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
         The validation record; by default the package's (:func:`load_validation`).
     count : int
         How many nearest validation cases to report.
+    extrapolate : bool
+        Design for a release outside the validation cases' ranges (:func:`outside_validation`), with the
+        quantities outside listed in ``outside``; otherwise such a release is refused before the tier runs.
 
     Returns
     -------
     dict
         :func:`predict`'s values, the ``inputs`` (slope, travel, mass, width, mu_b, phi, the simulated time
-        ``duration_s``) and ``nearest`` (:func:`nearest_cases`).
+        ``duration_s``), ``nearest`` (:func:`nearest_cases`), ``outside`` and ``recommended``
+        (:func:`recommend`).
+
+    Raises
+    ------
+    ValueError
+        The release lies outside the validation cases and ``extrapolate`` is not set (one line naming each
+        quantity and the cases' range).
     """
     record = load_validation() if record is None else record
     g, da = scene.geometry, scene.depth_averaged
@@ -305,7 +394,18 @@ def design_from_release(scene: Scene, record: dict | None = None, count: int = 2
     inputs |= {"width_m": g.width, "mu_b": da.rest_friction(), "phi": da.volume_fraction}
     inputs["duration_s"] = scene.numerics.duration
     inputs["friction_law"], inputs["volume_fraction_law"] = da.friction_law, da.volume_fraction_law
-    return predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count)}
+    outside = outside_validation(record, inputs)
+    if outside and not extrapolate:
+        raise ValueError(
+            f"the release lies outside the validation cases: {'; '.join(outside)}; pass --extrapolate to design "
+            "beyond them"
+        )
+    out = predict(scene) | {"inputs": inputs, "nearest": nearest_cases(record, inputs, count), "outside": outside}
+    return out | {"recommended": recommend(out)}
+
+
+#: The two predictions of a design from a release, in words.
+SOURCE_NAMES = {"model": "the shock model's", "tier": "the tier's"}
 
 
 def report_lines(out: dict) -> list[str]:
@@ -317,9 +417,17 @@ def report_lines(out: dict) -> list[str]:
     """
     i = out["inputs"]
     on_its_way = not math.isfinite(out["contact_time"]) and not out["at_rest"]
+    best = out["recommended"]
+    basis = []
+    for name, measure in (("peak", "peak_running_mean"), ("residual", "residual")):
+        source = best[f"{name}_source"]
+        basis.append(f"{SOURCE_NAMES[source]} x {best['factors'][f'{source}_{measure}']:.3g}")
     forces = [
-        "design force (shock model fed by the depth-averaged tier's arriving flow): "
-        f"peak {out['model_peak_running_mean']:.4g} N (0.05 s running mean), residual {out['model_residual']:.4g} N",
+        f"design force: peak {best['peak']:.4g} N (0.05 s running mean; {basis[0]}), residual {best['residual']:.4g} N"
+        f" ({basis[1]}): the larger prediction over (1 + its worst error on the {len(out['nearest'])} nearest"
+        " validation cases)" + ("; EXTRAPOLATED beyond the validation cases" if out["outside"] else ""),
+        "shock model fed by the depth-averaged tier's arriving flow: "
+        f"peak {out['model_peak_running_mean']:.4g} N, residual {out['model_residual']:.4g} N",
         f"the depth-averaged tier's own wall force: peak {out['tier_peak_running_mean']:.4g} N,"
         f" residual {out['tier_residual']:.4g} N",
     ]
