@@ -28,7 +28,9 @@ length that the jump's source ratio passes
 carries no jump, as a frame without mass does: ``h2 = vn = force_jump = 0``
 there, so ``L_s`` does not grow in it and the run-up keeps its earlier maximum,
 and the history goes on from the next defined frame.  The count of such frames
-is the attribute ``frames_without_jump``; no input makes a history NaN.
+is the attribute ``frames_without_jump``; no input makes a history NaN.  A jump
+parameter that is NaN in every frame (a NaN constant) is refused: it would
+leave a history with no jump at all, the wall loaded by nothing.
 
 The engineering formulas of :mod:`shockmodel.formulas` are evaluated on the
 same incoming flow, with the bulk density :math:`\rho_p \phi_1`.
@@ -142,6 +144,13 @@ def _checked_parameters(values: dict[str, RealLike], g: float) -> dict[str, xr.D
 def _jump_series(given: dict[str, RealLike | None], time: np.ndarray, p: dict[str, xr.DataArray]) -> dict:
     """The generalised jump's parameters that are given, on the incoming flow's times, checked (the others neutral)."""
     jump = {name: _as_series(name, value, time) for name, value in given.items() if value is not None}
+    for name, series in jump.items():
+        along = "time" if "time" in getattr(series, "dims", ()) else None  # a constant is every frame's value
+        if time.size and bool(np.any(xr.DataArray(series).isnull().all(along))):
+            raise ValueError(
+                f"{name} is NaN in every frame: give a number, or a series that is NaN only in the frames where the "
+                "jump is undefined"
+            )
     neutral: dict[str, RealLike] = {"beta1": 1.0, "k1": 1.0, "k2": 1.0, "jump_length": 0.0}
     neutral |= {"phi_jump": p["phi_dz"], "mu_jump": p["mu_dz"]}
     check_jump_parameters(*[jump.get(name, neutral[name]) for name in JUMP_PARAMETERS])

@@ -376,6 +376,19 @@ def test_one_undefined_parameter_frame_costs_that_frame_only():
     np.testing.assert_allclose(np.delete(grown, [19, 20]), np.delete(np.diff(whole.shock_distance.values), [19, 20]))
 
 
+@pytest.mark.parametrize("name", ["beta1", "k1", "k2", "jump_length", "phi_jump", "mu_jump"])
+def test_a_parameter_nan_in_every_frame_is_refused_not_a_history_with_no_jump(name):
+    """A NaN constant made every frame one without a jump: 0 N in all 50 frames, no error (a review found it)."""
+    inc = surge(50)
+    for value in (np.nan, xr.DataArray(np.full(50, np.nan), dims="time")):
+        with pytest.raises(ValueError, match=rf"^{name} is NaN in every frame: give a number"):
+            wall_force_history(inc, **MODEL, **{name: value})
+    sweep = xr.DataArray(np.array([[0.9] * 50, [np.nan] * 50]), dims=("case", "time"))  # one member all NaN
+    if name == "k1":
+        with pytest.raises(ValueError, match=r"^k1 is NaN in every frame"):
+            wall_force_history(inc, **MODEL, k1=sweep)
+
+
 def test_the_dead_zone_friction_has_the_jump_frictions_bound():
     with pytest.raises(ValueError, match=r"^mu_dz must lie in \[0, 100\]"):
         wall_force_history(surge(), **(MODEL | {"mu_dz": 1e300}))
