@@ -397,15 +397,21 @@ def _allow_large_dumps(parser: argparse.ArgumentParser) -> None:
     )
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (``wallimpact design: error: ... (see --help)``), exit 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        """Print the error in one line naming the command and where its usage is, and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wallimpact`` with its subcommands.
 
     Long because it is a declaration, not logic: every command's arguments and help in one place, read top to
     bottom in the order ``wallimpact --help`` lists them.
     """
-    parser = argparse.ArgumentParser(
-        prog="wallimpact", description=DESCRIPTION, epilog=EXIT_STATUS, formatter_class=_HelpFormatter
-    )
+    parser = _Parser(prog="wallimpact", description=DESCRIPTION, epilog=EXIT_STATUS, formatter_class=_HelpFormatter)
     parser.add_argument("--version", action=_Version, help="print the package's version and git commit, and exit")
     parser.add_argument("-q", "--quiet", action="store_true", help="log warnings and errors only")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from coupling.cli import build_parser
+from coupling.cli import build_parser, main
 from coupling.dem.runner import child_environment
 from coupling.fields.convert import Conversion
 from coupling.provenance import package_commit, package_version
@@ -137,3 +137,22 @@ def test_a_run_that_fails_exits_1(tmp_path):
     done = wallimpact("-q", "simulate", case, "--timeout", "0.5")  # killed long before the end
     assert done.returncode == 1, done.stderr
     assert "timeout" in one_error_line(done, "simulate", logged=1)  # the runner's warning, then the error
+
+
+@pytest.mark.parametrize(
+    ("argv", "start"),
+    [
+        (["design", "--travel", "abc"], "wallimpact design: error: argument --travel: invalid float value: 'abc'"),
+        (["design", "--travel"], "wallimpact design: error: argument --travel: expected one argument"),
+        (["status"], "wallimpact status: error: the following arguments are required: campaign"),
+        (["nonsense"], "wallimpact: error: argument COMMAND: invalid choice: 'nonsense'"),
+        ([], "wallimpact: error: the following arguments are required: COMMAND"),
+    ],
+)
+def test_a_usage_error_is_one_line_naming_the_command_with_exit_2(capsys, argv, start):
+    """argparse printed its usage lines before the error; now one line, with where the usage is."""
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    assert stop.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith(start) and line.endswith("--help)")

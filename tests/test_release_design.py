@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import pytest
 
@@ -302,3 +303,25 @@ def test_the_design_force_corrects_each_prediction_by_its_worst_error_on_the_nea
     assert best["residual_source"] == "model" and best["residual"] == pytest.approx(50.0 / 0.6)  # 83.3 > 60 x 1.25
     assert best["factors"]["tier_residual"] == pytest.approx(1.25)
     assert recommend(out | {"tier_residual": 60.0, "nearest": []})["peak"] == 120.0  # no cases: as predicted
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            ["--m-tot", "1e9", "--travel", "1.2"],
+            r"--m-tot \(release\.mass\) must lie in \(0, 1e\+07\] kg; got 1000000000\.0",
+        ),
+        (
+            ["--m-tot", "40", "--travel", "1000"],
+            r"--travel plus --release-length \(geometry\.chute_length\) must lie in",
+        ),
+        (["--m-tot", "40", "--travel", "1.2", "--d50", "1"], r"--d50 must be at most 0\.08 m: the incoming window"),
+    ],
+)
+def test_a_limit_of_the_scene_is_said_with_the_option_that_set_it(capsys, extra, message):
+    """The scene's errors named its keys (release.mass, geometry.chute_length), not the options a user gave."""
+    args = ["design", *extra, "--slope", "40", "--width", "0.2", "--mu-b", "0.33", "--phi", "0.22", "--extrapolate"]
+    assert main(args) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert re.search(message, line), line

@@ -35,6 +35,8 @@ from coupling.analysis.model_on_dem import ModelSettings, model_on_dem
 from coupling.analysis.statistics import mean_interval
 from coupling.dem.scene import Particles, Scene, carried_to_engine, scene_from_dict
 from coupling.depthavg.tier import released_mass, simulate
+from coupling.fields.convert import Conversion
+from coupling.records import ConfigError, limit_text
 from coupling.study.design import check_design_inputs
 from coupling.study.report import write_json
 
@@ -65,6 +67,20 @@ VALIDATED = {
 }
 #: A run has come to rest when its kinetic energy at the end is below this share of its largest.
 REST_SHARE = 0.01
+
+
+#: The scene keys a design from a release sets, by the options that set them (to name those in the scene's errors).
+OPTION_OF_KEY = {
+    "release.mass": "--m-tot",
+    "release.length": "--release-length",
+    "geometry.chute_length": "--travel plus --release-length",
+    "geometry.slope_deg": "--slope",
+    "geometry.width": "--width",
+    "particles.d_min": "--d50",
+    "particles.d_max": "--d50",
+    "particles.density": "--rho-p",
+    "numerics.duration": "--duration",
+}
 
 
 def release_scene(
@@ -104,16 +120,27 @@ def release_scene(
     inputs: dict[str, float | None] = {"m_tot": mass, "travel": travel, "slope": slope, "width": width}
     inputs |= {"mu_b": mu_b, "phi": phi, "release_length": release_length, "rho_p": rho_p, "d50": d50}
     check_design_inputs(inputs | {"duration": duration})
-    return scene_from_dict(
-        {
-            "geometry": {"slope_deg": slope, "chute_length": release_length + travel, "width": width},
-            "release": {"mass": mass, "start": 0.0, "length": release_length},
-            "particles": {"d_min": d50, "d_max": d50, "density": rho_p},
-            "numerics": {"engine": "depth_averaged", "duration": duration},
-            "outputs": {"dump_interval": 0.01, "force_interval": 0.002},
-            "depth_averaged": {"mu_b": mu_b, "volume_fraction": phi},
-        }
-    )
+    window = Conversion().window * d50
+    if window > travel:
+        raise ValueError(
+            f"--d50 must be at most {limit_text(travel / Conversion().window, upper=True)} m: the incoming window "
+            f"({Conversion().window:g} d50 = {window:.3g} m) must fit in the travel ({travel:g} m); got {d50!r}"
+        )
+    data = {
+        "geometry": {"slope_deg": slope, "chute_length": release_length + travel, "width": width},
+        "release": {"mass": mass, "start": 0.0, "length": release_length},
+        "particles": {"d_min": d50, "d_max": d50, "density": rho_p},
+        "numerics": {"engine": "depth_averaged", "duration": duration},
+        "outputs": {"dump_interval": 0.01, "force_interval": 0.002},
+        "depth_averaged": {"mu_b": mu_b, "volume_fraction": phi},
+    }
+    try:
+        return scene_from_dict(data)
+    except ConfigError as err:  # a limit of the scene's: said with the option that set the key
+        key = next((k for k in OPTION_OF_KEY if str(err).startswith(k + " ")), None)
+        if key is None:
+            raise
+        raise ValueError(f"{OPTION_OF_KEY[key]} ({key}) {str(err)[len(key) + 1 :]}") from None
 
 
 def scene_on_tier(scene: Scene, mu_b: float, phi: float, law: dict | None = None) -> Scene:
