@@ -45,7 +45,7 @@ from shockmodel._arrays import RealLike, as_named, as_real, check_range
 from shockmodel.bore import PHI_MAX, check_flow_parameters, solve_bore
 from shockmodel.constants import GRAVITY
 from shockmodel.formulas import hydrodynamic_force, hydrostatic_force
-from shockmodel.jump import FRICTION_MAX, check_jump_parameters, solve_jump
+from shockmodel.jump import FRICTION_MAX, at_characteristic, check_jump_parameters, solve_jump
 from shockmodel.variables import JUMP_PARAMETERS, attrs_of
 
 INCOMING = ("h1", "u1", "phi1")
@@ -250,8 +250,11 @@ def wall_force_history(
         dead_zone_length, runup, dead_zone_weight, force_wall,
         force_hydrostatic, force_hydrodynamic``, with ``units`` and
         ``long_name``; the parameters are coordinates, the attribute
-        ``jump_conditions`` names the jump used and ``frames_without_jump``
-        counts the frames whose jump was undefined.
+        ``jump_conditions`` names the jump used, ``frames_without_jump``
+        counts the frames whose jump was undefined and
+        ``frames_at_characteristic`` those whose generalised jump travelled at
+        the downstream characteristic speed (:func:`shockmodel.jump.at_characteristic`;
+        0 for the seed's bore).
 
     Raises
     ------
@@ -270,6 +273,7 @@ def wall_force_history(
     jump = _jump_series(given, h1["time"].values, p)
 
     bore, conditions = _jump(h1, u1, phi1, p, jump, g)
+    bounded = at_characteristic(bore.h2, bore.vn, jump.get("k2", 1.0), p["slope_deg"], g) if jump else False
     bore, without = _frames_without_jump(bore)
     rho_bulk = p["rho_p"] * phi1
     kw = {"width": p["width"]}
@@ -286,4 +290,5 @@ def wall_force_history(
     out.attrs["title"] = "depth-averaged shock model of a granular impact on a rigid wall"
     out.attrs["jump_conditions"] = conditions
     out.attrs["frames_without_jump"] = without
+    out.attrs["frames_at_characteristic"] = int(np.sum(bounded))
     return out.transpose("time", ...)

@@ -621,3 +621,33 @@ def generalised_jump_residuals(
         functools.partial(_residual_kernel, g=float(g)), inputs, tuple(RESIDUALS), RESIDUALS.__getitem__
     )
     return mass, momentum
+
+
+#: Relative tolerance of :func:`at_characteristic`: a bounded jump's speed equals ``c2`` to rounding.
+CHARACTERISTIC_RTOL = 1e-9
+
+
+def at_characteristic(h2, vn, k2, slope_deg, g: float = GRAVITY):
+    """Where a jump travels at the downstream characteristic speed: the bound of weak flows (module docstring).
+
+    A jump whose Rankine-Hugoniot root would outrun ``c2 = sqrt(k2 g cos(a) h2)`` travels at ``c2``; every other
+    jump is slower (``|vn| < c2``).  So the bound held where ``|vn| >= c2 (1 - CHARACTERISTIC_RTOL)``.
+
+    Parameters
+    ----------
+    h2, vn : array_like or xarray.DataArray
+        A jump's height (m) and speed (m/s, negative upslope), as :func:`solve_jump` returns them.
+    k2 : float or array_like
+        The downstream pressure coefficient the jump was solved with.
+    slope_deg : float or array_like
+        Slope, degrees.
+    g : float
+        Gravitational acceleration, m/s2.
+
+    Returns
+    -------
+    bool array or xarray.DataArray
+        True where the bound held; False where the jump is slower, and where ``h2`` is 0 or NaN.
+    """
+    c2 = np.sqrt(k2 * (g * np.cos(np.deg2rad(slope_deg))) * h2)
+    return (h2 > 0) & (np.abs(vn) >= c2 * (1.0 - CHARACTERISTIC_RTOL))

@@ -59,6 +59,8 @@ def scored(errors):
                 "rise_rate_ratio": 1.0,
                 "filled_frames": 0,
                 "rise_frames": 10,
+                "bounded_frames": 1,
+                "frames": 101,
             }
             for variant, e in errors.items()
         }
@@ -88,6 +90,7 @@ def test_no_share_is_claimed_where_the_seeds_gap_is_within_its_t_interval(monkey
     # mean 0.038, sd 0.024 over 3 packings: 2.74 standard errors, inside t(2) = 4.30
     seed = [0.038 - 0.024, 0.038, 0.038 + 0.024]
     rows = decompose(monkeypatch, {"seed": seed, "k1_k2": [e - 0.03 for e in seed]})
+    assert [(r["bounded_frames"], r["frames"]) for r in rows.values()] == [(3, 303)] * 2  # over the 3 packings
     assert rows["k1_k2"]["gap_closed"] == "" and rows["k1_k2"]["closes"] == ""
     assert rows["k1_k2"]["seed_gap_resolved"] is False
 

@@ -392,3 +392,27 @@ def test_a_parameter_nan_in_every_frame_is_refused_not_a_history_with_no_jump(na
 def test_the_dead_zone_friction_has_the_jump_frictions_bound():
     with pytest.raises(ValueError, match=r"^mu_dz must lie in \[0, 100\]"):
         wall_force_history(surge(), **(MODEL | {"mu_dz": 1e300}))
+
+
+def test_the_frames_held_at_the_downstream_characteristic_are_counted():
+    """The issue's weak flow (lambda k1 < k2): bounded at Fr 0.1 and below, not at Fr 3; never the seed's bore."""
+    from shockmodel.jump import at_characteristic
+
+    h1 = 0.05
+    froude = np.array([3.0, 0.1, 0.01, 0.001])
+    u1 = froude * np.sqrt(G * np.cos(np.deg2rad(40.0)) * h1)
+    kw = {"phi2": 0.61, "slope_deg": 40.0, "rho_p": RHO, "width": WIDTH, "g": G}
+    weak = solve_jump(h1, u1, 0.45, k1=0.8, k2=3.0, **kw)
+    assert at_characteristic(weak.h2, weak.vn, 3.0, 40.0, G).tolist() == [False, True, True, True]
+    c2 = np.sqrt(3.0 * G * np.cos(np.deg2rad(40.0)) * weak.h2[1:])
+    np.testing.assert_allclose(np.abs(weak.vn[1:]), c2, rtol=1e-12)  # bounded: the speed is c2 itself
+    seed = solve_bore(h1, u1, 0.45, **kw)
+    assert not at_characteristic(seed.h2, seed.vn, 1.0, 40.0, G).any()
+    inc = xr.Dataset(
+        {"h1": ("time", np.full(4, h1)), "u1": ("time", u1), "phi1": ("time", np.full(4, 0.45))},
+        coords={"time": [0.0, 0.1, 0.2, 0.3]},
+    )
+    model = {"phi_dz": 0.61, "mu_dz": 0.4, "c_dz": 0.5, "h_plus": 0.0, "m_tot": 40.0, "slope_deg": 40.0}
+    model |= {"rho_p": RHO, "width": WIDTH}
+    assert wall_force_history(inc, **model, k1=0.8, k2=3.0, g=G).attrs["frames_at_characteristic"] == 3
+    assert wall_force_history(inc, **model, g=G).attrs["frames_at_characteristic"] == 0

@@ -207,6 +207,8 @@ def _case_scores(member: Member, ensemble: Ensemble, anchor: str) -> dict[str, d
             any_filled |= (mask & during).values
         scores["filled_frames"] = int(any_filled.sum())
         scores["rise_frames"] = int(during.sum())
+        scores["frames"] = int(model.sizes["time"])
+        scores["bounded_frames"] = int(model.attrs["frames_at_characteristic"])
         out[variant] = scores
     return out
 
@@ -221,16 +223,17 @@ def decomposition_rows(slope: float, anchor: str, per_case: list[dict[str, dict]
     anchor : str
         The window's anchor.
     per_case : list of dict
-        Per packing, variant to its :func:`coupling.study.study.model_scores` with ``filled_frames`` and
-        ``rise_frames``.
+        Per packing, variant to its :func:`coupling.study.study.model_scores` with ``filled_frames``,
+        ``rise_frames``, ``bounded_frames`` (the model's frames whose jump travelled at the downstream
+        characteristic speed, :func:`shockmodel.jump.at_characteristic`) and ``frames``.
 
     Returns
     -------
     list of dict
         One row per variant every packing has: means and sds of :data:`SCORES`, the t interval of
         ``peak_common_error``, ``seed_gap_resolved``, ``gap_closed`` with its interval and ``closes`` (empty where
-        the seed's gap is not resolved), the filled frames and the finite packing count; the ``all`` row also has
-        ``interaction`` and its interval.
+        the seed's gap is not resolved), the filled frames, the frames at the characteristic bound (of all
+        frames) and the finite packing count; the ``all`` row also has ``interaction`` and its interval.
     """
     seed = np.array([c["seed"]["peak_common_error"] for c in per_case])
     seed_gap = resolved(mean_interval(seed))
@@ -253,6 +256,8 @@ def decomposition_rows(slope: float, anchor: str, per_case: list[dict[str, dict]
             row["closes"] = _closes(share) if seed_gap else ""
         row["filled_frames"] = sum(c[variant]["filled_frames"] for c in per_case)
         row["rise_frames"] = sum(c[variant]["rise_frames"] for c in per_case)
+        row["bounded_frames"] = sum(c[variant]["bounded_frames"] for c in per_case)
+        row["frames"] = sum(c[variant]["frames"] for c in per_case)
         rows.append(row)
     singles = [v for v in VARIANTS if v not in ("seed", "all") and v in gains]
     if "all" in gains and singles:
@@ -378,6 +383,8 @@ SCORE_COLUMNS = [
     ("interaction_high", "95 % high", "+.2f"),
     ("filled_frames", "rise frames with a filled parameter", "d"),
     ("rise_frames", "", "d"),
+    ("bounded_frames", "frames at the characteristic bound", "d"),
+    ("frames", "", "d"),
 ]
 MEASUREMENT_COLUMNS = [
     ("slope_deg", "slope", "g"),
