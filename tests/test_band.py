@@ -29,7 +29,7 @@ from coupling.study.band import (
 from shockmodel import wall_force_history
 from shockmodel.constants import GRAVITY
 
-from conftest import cf_problems
+from conftest import ROOT, cf_problems
 
 SLOPE, RHO, WIDTH = 40.0, 2500.0, 0.2
 TIME = np.linspace(0.0, 2.0, 101)
@@ -162,9 +162,9 @@ def test_tables_whose_shapes_disagree_are_refused_before_any_model_run():
         check_tables(dataclasses.replace(tables, u1=tables.u1[..., :-1]))
 
 
-@pytest.mark.parametrize("base", [0, 1, 24, 1000])
-def test_a_design_base_that_is_not_a_power_of_two_is_refused(base):
-    with pytest.raises(ValueError, match=f"base must be a power of 2, >= 2; got {base}"):
+@pytest.mark.parametrize("base", [0, 1, 24, 1000, 2**21, 2**30])
+def test_a_design_base_that_is_not_a_power_of_two_within_the_limit_is_refused(base):
+    with pytest.raises(ValueError, match=f"base must be a power of 2 from 2 to 1048576; got {base}"):
         saltelli_design(3, base)
 
 
@@ -180,7 +180,7 @@ def test_sobol_outputs_of_the_wrong_count_or_not_finite_are_refused():
 def test_the_band_command_refuses_a_bad_base_and_a_missing_campaign_in_one_line(tmp_path, capsys):
     out = tmp_path / "band"
     assert main(["band", "nowhere.toml", "--base", "1000", "-o", str(out)]) == 2
-    assert "wallimpact band: error: --base must be a power of 2, >= 2; got 1000" in capsys.readouterr().err
+    assert "wallimpact band: error: --base must be a power of 2 from 2 to 1048576; got 1000" in capsys.readouterr().err
     assert main(["band", str(tmp_path / "nowhere.toml"), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("wallimpact band: error: ") and "nowhere.toml" in err[0]
@@ -213,3 +213,15 @@ def test_the_band_figure_reads_as_a_papers(tmp_path, monkeypatch):
     (fig,) = drawn
     assert label_problems(fig, unitless=("model input", "Sobol index")) == []
     assert [ax.get_title(loc="left") for ax in fig.axes] == ["(a)", "(b)"]
+
+
+def test_a_results_folder_that_does_not_exist_is_named(tmp_path, capsys):
+    """It read "no finished case to analyse (run it first)", as if the campaign had run there and failed."""
+    missing = tmp_path / "nowhere"
+    assert (
+        main(["band", str(ROOT / "campaigns" / "slopes.toml"), "--results", str(missing), "-o", str(tmp_path / "b")])
+        == 2
+    )
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.endswith(f"its results folder {missing} does not exist (run it first, or give the folder it ran into)")
+    assert not (tmp_path / "b").exists()

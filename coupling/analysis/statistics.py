@@ -497,10 +497,15 @@ def slope_trend(rows: list[dict]) -> tuple[Estimate, str]:
     return trend, verdict(trend, high=IMPROVES_WITH_SLOPE)
 
 
+#: The largest Saltelli base accepted: 2^20 base points make about 10^7 model histories a slope.
+SOBOL_BASE_MAX = 2**20
+
+
 def check_sobol_base(base: int, name: str) -> None:
-    """Refuse a Saltelli base that is not a power of 2 of at least 2 (the Sobol sequence's balance), naming it."""
-    if base < 2 or base & (base - 1):
-        raise ValueError(f"{name} must be a power of 2, >= 2; got {base}")
+    """Refuse a Saltelli base that is not a power of 2 from 2 to :data:`SOBOL_BASE_MAX` (the Sobol sequence's
+    balance; the memory of the design), naming it."""
+    if base < 2 or base & (base - 1) or base > SOBOL_BASE_MAX:
+        raise ValueError(f"{name} must be a power of 2 from 2 to {SOBOL_BASE_MAX}; got {base}")
 
 
 def saltelli_design(dimensions: int, base: int, seed: int = 0) -> np.ndarray:

@@ -218,7 +218,19 @@ def resume_stage(campaign: Campaign, case: Case) -> str:
 
 
 def ensemble(campaign: Campaign) -> Ensemble:
-    """The cases of a campaign that finished successfully, as the analyses read them."""
+    """The cases of a campaign that finished successfully, as the analyses read them.
+
+    Raises
+    ------
+    ValueError
+        The campaign's results folder does not exist (one line naming it: a wrong ``--results``, or a campaign
+        not run).
+    """
+    if not campaign.output.is_dir():
+        raise ValueError(
+            f"campaign {campaign.name}: no finished case to analyse: its results folder {campaign.output} does not "
+            "exist (run it first, or give the folder it ran into)"
+        )
     members = []
     for case in campaign.cases:
         status = finished_status(campaign, case)

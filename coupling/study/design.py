@@ -53,6 +53,7 @@ from coupling.analysis.statistics import sd_interval
 from coupling.dem.scene import Particles
 from coupling.fields.incoming import incoming_flow
 from coupling.records import limit_text
+from coupling.study.report import write_json
 from coupling.study.study import SEED_WINDOW, model_scores, packing_means, rise_window
 from shockmodel import hydrodynamic_force, hydrostatic_force, solve_bore, wall_force_history
 from shockmodel.constants import GRAVITY
@@ -442,9 +443,9 @@ def group_rows(rows: list[dict]) -> list[dict]:
 
 
 def write_coefficients(fit: dict, path: Path) -> Path:
-    """Write a fit as JSON (the package's copy is :data:`COEFFICIENTS_FILE` beside this module)."""
-    path.write_text(json.dumps(fit, indent=2) + "\n")
-    return path
+    """Write a fit as strict JSON, whole (:func:`coupling.study.report.write_json`; the package's copy is
+    :data:`COEFFICIENTS_FILE` beside this module)."""
+    return write_json(fit, Path(path), indent=2)
 
 
 #: Accepted ranges of the design command's inputs: name -> (low, high, unit); every bound is inclusive but the

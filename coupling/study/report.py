@@ -127,9 +127,10 @@ class Report:
         """Append Markdown text as it is."""
         self.parts.extend(text)
 
-    def table(self, rows: list[dict], columns: list[Column], name: str | None = None) -> str:
-        """Append a table (:func:`write_table`), also written as ``<name>.md`` when a name is given; its text."""
-        text = write_table(rows, columns, self.path(f"{name}.md") if name is not None else None)
+    def table(self, rows: list[dict], columns: list[Column], name: str | None = None, heading: str = "") -> str:
+        """Append a table (:func:`write_table`), also written as ``<name>.md`` when a name is given, after
+        ``heading`` there (what the table holds, for a reader of the file alone); its text."""
+        text = write_table(rows, columns, self.path(f"{name}.md") if name is not None else None, heading)
         self.parts.append(text)
         return text
 

@@ -472,7 +472,13 @@ def _slopes_section(report: Report, slopes: Ensemble) -> None:
     )
     report.table(main, PARAMETER_COLUMNS, "parameters")
     report.text("\nWindow sensitivity (history L2 error of the model fed with each window):\n\n")
-    report.table(*_window_pivot(rows), "windows")
+    counts = sorted({r["packings"] for r in rows})
+    heading = (
+        f"Window sensitivity, campaign `{slopes.name}`: the relative L2 error of the model's force history against "
+        f"the DEM's (0: identical), the model fed with the flow averaged over each window upstream of the bore "
+        f"(a single section, or 5-30 d50), by slope; means over {'-'.join(map(str, counts))} packings a slope.\n\n"
+    )
+    report.table(*_window_pivot(rows), "windows", heading=heading)
     checked = claims(rows, series)
     report.text("\n## The seed's claims\n\n")
     report.table(checked, CLAIM_COLUMNS, "claims")
