@@ -83,6 +83,15 @@ class Case:
         return s.released_count() * steps
 
 
+def case_directory(output: str | Path, case_id: str) -> CaseDirectory:
+    """Where a campaign's results folder ``output`` keeps the case ``case_id``: ``<output>/cases/<case id>``.
+
+    The one rule of the layout (a campaign's :meth:`Campaign.directory`, and scripts that read a
+    ``campaign.nc``'s cases beside it).
+    """
+    return CaseDirectory(os.path.join(output, "cases", case_id))
+
+
 @dataclass(frozen=True)
 class Campaign:
     name: str
@@ -98,13 +107,9 @@ class Campaign:
         """The results directory (resolved once)."""
         return (self.path.parent / self.settings.output).resolve()
 
-    @functools.cached_property
-    def _cases_folder(self) -> str:
-        return os.path.join(self.output, "cases")
-
     def directory(self, case: Case) -> CaseDirectory:
-        """The case directory of ``case``: ``<output>/cases/<case id>``."""
-        return CaseDirectory(os.path.join(self._cases_folder, case.case_id))
+        """The case directory of ``case`` (:func:`case_directory`)."""
+        return case_directory(self.output, case.case_id)
 
     def settings_key(self) -> str:
         """Identity of what, beyond the scene, determines a case's model file (conversion and model settings)."""

@@ -46,6 +46,7 @@ import xarray as xr
 
 from coupling.analysis.measures import force_measures
 from coupling.analysis.statistics import mean_interval
+from coupling.campaign.config import case_directory
 from coupling.dem.scene import carried_to_engine, scene_from_dict, tier_reads
 from coupling.depthavg.calibration import DilatancyFit, dilatancy_misfit, fit_dilatancy
 from coupling.depthavg.solver import dilatancy_volume_fraction
@@ -122,7 +123,8 @@ def case_fields(path: Path, ds: xr.Dataset, case: int) -> list[xr.Dataset]:
     ids = np.atleast_1d(ds.case_id.isel(case=case).values)
     out = []
     for case_id in ids:
-        with xr.open_dataset(path.parent / "cases" / str(case_id) / "fields.nc") as one:
+        directory = case_directory(path.parent, str(case_id))
+        with xr.open_dataset(directory / directory.FIELDS) as one:
             out.append(one.load())
     return out
 

@@ -15,7 +15,6 @@ Usage: ``python docs/study/scripts/design_ranges.py``
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from coupling.campaign.config import load_campaign
@@ -24,6 +23,7 @@ from coupling.study.design import (
     COEFFICIENTS_FILE,
     case_ranges,
     check_fit,
+    load_coefficients,
     write_coefficients,
 )
 
@@ -61,7 +61,7 @@ def main() -> None:
         }
         for r in rows
     ]
-    fit = json.loads(FIT.read_text())
+    fit = dict(load_coefficients(FIT))  # the package's one loader: a fit that is not one is refused
     fit |= case_ranges(groups)
     write_coefficients(check_fit(fit, FIT), FIT)
     print(f"{FIT}: " + ", ".join(f"{k} {v[0]:g}-{v[1]:g}" for k, v in case_ranges(groups).items()))
