@@ -281,7 +281,22 @@ def statistic_interval(
 
 
 def resolved(estimate: Estimate, reference: float = 0.0) -> bool:
-    """The study's one rule: a quantity is resolved from ``reference`` when its interval excludes it."""
+    """The study's one rule: a quantity is resolved from ``reference`` when its interval excludes it.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The quantity with its 95 % interval (:func:`mean_interval`, :func:`difference_interval`,
+        :func:`ratio_interval`).
+    reference : float
+        The value it is told apart from (0 for a difference, 1 for a ratio).
+
+    Returns
+    -------
+    bool
+        True when the interval lies wholly above or wholly below ``reference``; False when it contains it or is
+        NaN (too few finite packings).
+    """
     return bool(estimate.low > reference or estimate.high < reference)
 
 

@@ -368,7 +368,22 @@ def dem_histories(
 
 
 def inside_fraction(history: np.ndarray, low: np.ndarray, high: np.ndarray, frames: np.ndarray) -> float:
-    """The share of ``frames`` (a mask) where a finite ``history`` lies within ``[low, high]``; NaN if none."""
+    """The share of ``frames`` where a finite ``history`` lies within ``[low, high]``.
+
+    Parameters
+    ----------
+    history : ndarray
+        A force history (the DEM's packing mean), one value a frame.
+    low, high : ndarray
+        The band's edges at the same frames (5th and 95th percentiles of the model's draws).
+    frames : ndarray of bool
+        The frames judged (the rise, or the plateau).
+
+    Returns
+    -------
+    float
+        The fraction in [0, 1]; NaN where no judged frame has a finite history.
+    """
     use = frames & np.isfinite(history)
     if not use.any():
         return math.nan

@@ -294,7 +294,20 @@ def load_validation(path: str | Path | None = None) -> dict:
 
 
 def distance(row: dict, point: dict) -> float:
-    """Distance between a validation case and a design's input, in the units of :data:`DISTANCE_SCALES`."""
+    """Distance between a validation case and a design's input, in the units of :data:`DISTANCE_SCALES`.
+
+    Parameters
+    ----------
+    row : dict
+        A validation row (its ``slope_deg``, ``travel_m``, ``mass_kg``, ``width_m``, ``mu_b``, ``phi``).
+    point : dict
+        The design's inputs, by the same keys.
+
+    Returns
+    -------
+    float
+        The Euclidean norm of the scaled differences (0: the same input).
+    """
     parts = [
         (row["slope_deg"] - point["slope_deg"]) / DISTANCE_SCALES["slope_deg"],
         (row["travel_m"] - point["travel_m"]) / DISTANCE_SCALES["travel_m"],
@@ -309,8 +322,20 @@ def distance(row: dict, point: dict) -> float:
 def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
     """The ``count`` validation cases nearest a design's input (:func:`distance`), nearest first, with it.
 
-    Only the cases of the input's bed friction law (``friction_law``, Coulomb when not given) and volume
-    fraction law (``volume_fraction_law``, constant when not given) are candidates.
+    Parameters
+    ----------
+    record : dict
+        The validation record (:func:`load_validation`).
+    point : dict
+        The design's inputs (:func:`distance`'s keys and the laws).
+    count : int
+        How many cases.
+
+    Returns
+    -------
+    list of dict
+        The rows, each with its ``distance``; only the cases of the input's friction and volume fraction laws
+        (:func:`same_laws`) are candidates.
     """
     ranked = sorted(same_laws(record, point), key=lambda r: distance(r, point))
     return [r | {"distance": distance(r, point)} for r in ranked[:count]]
