@@ -258,6 +258,7 @@ class Outcome:
     inputs: dict = field(default_factory=dict)  # fingerprints of the scene, deck and meshes it was run from
 
     def to_dict(self) -> dict:
+        """The outcome as plain data (for the MPI message and ``status.json``)."""
         return dict(self.__dict__)
 
     @classmethod

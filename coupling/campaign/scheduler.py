@@ -149,12 +149,14 @@ class MPIChannel:
     comm: MPI.Comm
 
     def requests(self) -> Iterator[tuple[int, dict]]:
+        """The pending requests of the other leaders, as (source rank, message), without waiting for any."""
         status = MPI.Status()
         while self.comm.iprobe(source=MPI.ANY_SOURCE, tag=_REQUEST, status=status):
             source = status.Get_source()
             yield source, self.comm.recv(source=source, tag=_REQUEST)
 
     def assign(self, leader: int, index: int | None) -> None:
+        """Send ``leader`` its next case index (``None``: no case left, it stops)."""
         self.comm.send(index, dest=leader, tag=_ASSIGN)
 
 
@@ -188,6 +190,7 @@ class Dispatcher:
         self.queue = collections.deque(self.queue)  # popped from its front: any sequence of indices is taken
 
     def next_case(self) -> int | None:
+        """The next case index of the queue (the longest first), or ``None`` when it is empty."""
         return self.queue.popleft() if self.queue else None
 
     def start(self, leader: int, index: int) -> None:
@@ -209,6 +212,7 @@ class Dispatcher:
         self.report()
 
     def finish(self, index: int, outcome: Outcome) -> None:
+        """Record a case's outcome: in this run's outcomes, the measured costs and the campaign's ledger; log it."""
         case = self.campaign.cases[index]
         self.outcomes[index] = outcome
         entry = ledger_entry(self.campaign, case, outcome, self.run_id)
@@ -226,6 +230,7 @@ class Dispatcher:
         )
 
     def report(self, force: bool = False) -> None:
+        """Log the progress line (done, running, queued, time left), at most once an ``interval`` unless ``force``."""
         now = self.clock()
         if not force and now - self._last_line < self.interval:
             return

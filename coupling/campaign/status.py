@@ -121,6 +121,7 @@ class CaseState:
     simulated: float = 0.0  # s simulated by a queued case's started run
 
     def to_dict(self) -> dict:
+        """The case's state as ``wallimpact status --json`` prints it."""
         c = self.case
         return {
             "case_id": c.case_id,

@@ -92,6 +92,7 @@ class RunResult:
 
     @property
     def ok(self) -> bool:
+        """Whether LIGGGHTS ran to the end (status ``success``)."""
         return self.status == "success"
 
 

@@ -151,6 +151,7 @@ class Batch:
 
     @property
     def size(self) -> int:
+        """The number of scenes in the batch."""
         return int(self.length.size)
 
     def column(self, name: str) -> np.ndarray:

@@ -84,6 +84,7 @@ class Grid:
 
     @property
     def centres(self) -> np.ndarray:
+        """Cell centres, m."""
         return 0.5 * (self.edges[1:] + self.edges[:-1])
 
     @functools.cached_property
@@ -95,6 +96,7 @@ class Grid:
 
     @property
     def size(self) -> int:
+        """The number of cells."""
         return self.edges.size - 1
 
 

@@ -86,6 +86,7 @@ class Frame:
 
     @property
     def count(self) -> int:
+        """The number of rows (particles or contacts) of the frame."""
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
 
