@@ -65,7 +65,7 @@ study: setup
 	mpirun $(MPIRUN_FLAGS) -np 2 wallimpact run campaigns/slopes.toml
 	wallimpact study --ladder campaigns/ladder.toml --check campaigns/ladder_check.toml --slopes campaigns/slopes.toml -o results/study
 
-# The seed's DEM (about 100 min on 2 cores, measured 2026-12-14 and -15: seed_fidelity 35,
+# The seed's DEM (about 120 min on 2 cores, measured 2026-12-14, -15 and -24: seed_fidelity 55 with its 4 packings,
 # shape_ladder 48-52 (its trimer and tetrahedron rungs 37), ladder 13, the rest a few): clumps and the linear law at three
 # slopes, the shape and contact-law rungs, then fidelity.md in results/study
 # (its accuracy-cost figure, with the shape knob, replaces the study's).
