@@ -7,6 +7,7 @@ import json
 import logging
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from coupling.provenance import describe as describe_package
 
@@ -400,7 +401,7 @@ def _allow_large_dumps(parser: argparse.ArgumentParser) -> None:
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line (``wallimpact design: error: ... (see --help)``), exit 2."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         """Print the error in one line naming the command and where its usage is, and exit with status 2."""
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} --help)\n")
 
