@@ -36,7 +36,7 @@ demo: setup
 model: setup
 	wallimpact model campaigns/model_slopes.toml -o results/model_slopes
 
-# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 11 min; 2 974 tests in 10 min 30 s on 2026-12-24, a fresh clone).
+# The whole suite: real LIGGGHTS runs and MPI campaigns included (about 12 min; 3 059 tests in 11 min 53 s on 2026-12-24, a fresh clone under bash .ci/run).
 test: setup
 	$(PYTHON) -m pytest
 
