@@ -88,6 +88,18 @@ def case_directory(output: str | Path, case_id: str) -> CaseDirectory:
 
     The one rule of the layout (a campaign's :meth:`Campaign.directory`, and scripts that read a
     ``campaign.nc``'s cases beside it).
+
+    Parameters
+    ----------
+    output : str or Path
+        The campaign's results folder.
+    case_id : str
+        The case's identifier (its folder name).
+
+    Returns
+    -------
+    CaseDirectory
+        The case's folder, ``<output>/cases/<case_id>`` (not created here).
     """
     return CaseDirectory(os.path.join(output, "cases", case_id))
 

@@ -26,7 +26,26 @@ def ledger_path(campaign: Campaign) -> Path:
 
 
 def ledger_entry(campaign: Campaign, case: Case, outcome: Outcome, run_id: str, **extra) -> dict:
-    """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome."""
+    """The ledger line of one run of a case: when, where, with which versions, how long, and the outcome.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to (its name and ranks per case).
+    case : Case
+        The case that ran (its id, packing and values).
+    outcome : Outcome
+        The run's outcome (time, token, host, ranks, status, stage, reason, timings).
+    run_id : str
+        The identifier of the campaign run that wrote the line.
+    **extra
+        Further keys added to the line as given (e.g. ``recovered=True``).
+
+    Returns
+    -------
+    dict
+        The entry, ready for :func:`append_ledger`.
+    """
     return {
         "time": outcome.finished,
         "run_id": run_id,
@@ -54,6 +73,23 @@ def recover_ledger(campaign: Campaign, run_id: str) -> int:
 
     A case's ``status.json`` is written before its ledger line, by another
     rank; a campaign killed in between would otherwise lose that line.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign whose cases' status files are read and whose ledger is appended to.
+    run_id : str
+        The identifier of the current campaign run, written in each recovered line.
+
+    Returns
+    -------
+    int
+        The number of lines appended (each marked ``recovered``).
+
+    Raises
+    ------
+    ValueError
+        The existing ledger has a line that is not a ledger entry (:func:`read_ledger`).
     """
     path = ledger_path(campaign)
     known = {entry.get("token") for entry in read_ledger(path)}
@@ -101,7 +137,19 @@ def read_ledger(path: Path) -> list[dict]:
 
 
 def append_ledger(path: Path, entry: dict) -> None:
-    """Append one JSON line to the ledger in a single write (no partial line on a kill)."""
+    """Append one JSON line to the ledger in a single write (no partial line on a kill).
+
+    Parameters
+    ----------
+    path : Path
+        The ledger file (created if missing).
+    entry : dict
+        The entry to append (keys sorted; values JSON cannot encode are written as their ``str``).
+
+    Returns
+    -------
+    None
+    """
     line = (json.dumps(entry, sort_keys=True, default=str) + "\n").encode()
     fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
     try:

@@ -121,6 +121,18 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
 
     A status that cannot be trusted (:func:`recorded_status` says why) is
     reported in the log, and the case counts as unfinished.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to (its results folder and settings).
+    case : Case
+        The case.
+
+    Returns
+    -------
+    dict or None
+        The case's ``status.json`` (successful or failed run), or None when the case is to run (again).
     """
     status, problem = recorded_status(campaign, case)
     if problem is not None:
@@ -130,6 +142,13 @@ def finished_status(campaign: Campaign, case: Case) -> dict | None:
 
 def recorded_status(campaign: Campaign, case: Case) -> tuple[dict | None, str | None]:
     """A case's recorded status if it is to be trusted, else why not: the one rule of a finished case.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to (its results folder and settings).
+    case : Case
+        The case.
 
     Returns
     -------
@@ -170,6 +189,20 @@ def kept_run_problem(directory: CaseDirectory, status: dict | None, case_id: str
     fingerprinted ``run.json`` only, and then the other files must be there (the
     conversion checks them as it reads them).  Sizes and times are compared; no
     file is read in full unless it changed.
+
+    Parameters
+    ----------
+    directory : CaseDirectory
+        The case's folder.
+    status : dict or None
+        The case's recorded status (:func:`read_status`), or None if it has none.
+    case_id : str
+        The case's identifier, which the status must record.
+
+    Returns
+    -------
+    str or None
+        The reason, in words, or None when the kept run can be converted again.
     """
     if status is None or status.get("case_id") != case_id:
         return "it has no status of a run"
@@ -198,6 +231,20 @@ def resume_stage(campaign: Campaign, case: Case) -> str:
     its ``fields.nc`` was made with the current conversion and is unchanged;
     ``"convert"`` when only the run is kept; ``"dem"`` (run LIGGGHTS) otherwise,
     or when the scene, deck or meshes are not what the scene renders.
+
+    The depth-averaged tier always starts at ``"dem"`` (its solver is run again).
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to (its results folder and settings).
+    case : Case
+        The case.
+
+    Returns
+    -------
+    str
+        One of :data:`STAGES`.
     """
     if case.scene.numerics.engine == "depth_averaged":  # seconds: its solver is always run again
         return "dem"
@@ -275,6 +322,26 @@ def process_case(
     Never raises for a failing case: the failure (LIGGGHTS, conversion or
     model) is recorded with its reason, so that the other cases go on.
     ``group`` (the world ranks running it) is recorded with the outcome.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to (its results folder and settings).
+    case : Case
+        The case.
+    ranks : int
+        The number of MPI ranks the LIGGGHTS run uses.
+    group : list of int
+        The world ranks running the case, recorded in the outcome.
+    progress : callable, optional
+        Called with the LIGGGHTS run's latest simulated time (s) while it runs (see
+        :func:`coupling.dem.runner.run_case`).
+
+    Returns
+    -------
+    Outcome
+        The recorded outcome (``"success"``, ``"failure"`` or ``"timeout"``), with its timings (s), token, host and
+        ranks; also written to the case's ``status.json``.
     """
     directory = campaign.directory(case)
     timings: dict[str, float] = {}

@@ -42,6 +42,18 @@ def abort_job(comm: MPI.Comm, err: BaseException) -> NoReturn:
 
     Under ``mpirun`` with several ranks this is ``MPI_Abort``; alone, a
     :class:`SystemExit` (which no case's error handling catches).
+
+    Parameters
+    ----------
+    comm : MPI.Comm
+        The job's world communicator.
+    err : BaseException
+        The error, printed to standard error with this rank's number.
+
+    Raises
+    ------
+    SystemExit
+        With code 2, when the job has one rank (with several, ``MPI_Abort`` ends it with code 2).
     """
     print(f"wallimpact run: error on rank {comm.Get_rank()}: {type(err).__name__}: {err}", file=sys.stderr)
     sys.stderr.flush()
@@ -85,6 +97,18 @@ def plan_groups(nodes: Sequence[Sequence[int]], ranks_per_case: int) -> dict[int
     (a case's child ``mpirun`` runs on its leader's node); ranks left over on a
     node sit out (an empty group).
 
+    Parameters
+    ----------
+    nodes : sequence of sequence of int
+        The world ranks on each node.
+    ranks_per_case : int
+        The number of ranks that run one case.
+
+    Returns
+    -------
+    dict
+        For every rank, ``(is a leader, world ranks of its group)``; a rank that sits out has ``(False, [])``.
+
     Raises
     ------
     ValueError
@@ -116,6 +140,20 @@ def plan_groups(nodes: Sequence[Sequence[int]], ranks_per_case: int) -> dict[int
 def groups(comm: MPI.Comm, ranks_per_case: int) -> tuple[bool, list[int]]:
     """This rank's role in the job: ``(is a leader, world ranks of its group)`` (see :func:`plan_groups`).
 
+    Collective: every rank of ``comm`` must call it.
+
+    Parameters
+    ----------
+    comm : MPI.Comm
+        The job's world communicator.
+    ranks_per_case : int
+        The number of ranks that run one case.
+
+    Returns
+    -------
+    tuple of (bool, list of int)
+        Whether this rank leads a group, and the world ranks of its group (empty if it sits out).
+
     Raises
     ------
     ValueError
@@ -138,7 +176,19 @@ class Channel(Protocol):
         ...
 
     def assign(self, leader: int, index: int | None) -> None:
-        """Give ``leader`` the case ``index`` (None: no more work)."""
+        """Give ``leader`` the case ``index`` (None: no more work).
+
+        Parameters
+        ----------
+        leader : int
+            The world rank of the group's leader.
+        index : int or None
+            The case's index in the campaign's cases, or None when no case is left.
+
+        Returns
+        -------
+        None
+        """
         ...
 
 
@@ -156,7 +206,19 @@ class MPIChannel:
             yield source, self.comm.recv(source=source, tag=_REQUEST)
 
     def assign(self, leader: int, index: int | None) -> None:
-        """Send ``leader`` its next case index (``None``: no case left, it stops)."""
+        """Send ``leader`` its next case index (``None``: no case left, it stops).
+
+        Parameters
+        ----------
+        leader : int
+            The world rank of the group's leader.
+        index : int or None
+            The case's index in the campaign's cases, or None when no case is left.
+
+        Returns
+        -------
+        None
+        """
         self.comm.send(index, dest=leader, tag=_ASSIGN)
 
 
@@ -194,7 +256,19 @@ class Dispatcher:
         return self.queue.popleft() if self.queue else None
 
     def start(self, leader: int, index: int) -> None:
-        """Record that ``leader`` runs the case ``index`` from now on."""
+        """Record that ``leader`` runs the case ``index`` from now on.
+
+        Parameters
+        ----------
+        leader : int
+            The world rank of the group's leader.
+        index : int
+            The case's index in the campaign's cases.
+
+        Returns
+        -------
+        None
+        """
         self.running[leader] = index
         self.since[leader] = self.clock()
 
@@ -212,7 +286,19 @@ class Dispatcher:
         self.report()
 
     def finish(self, index: int, outcome: Outcome) -> None:
-        """Record a case's outcome: in this run's outcomes, the measured costs and the campaign's ledger; log it."""
+        """Record a case's outcome: in this run's outcomes, the measured costs and the campaign's ledger; log it.
+
+        Parameters
+        ----------
+        index : int
+            The case's index in the campaign's cases.
+        outcome : Outcome
+            What happened to the case.
+
+        Returns
+        -------
+        None
+        """
         case = self.campaign.cases[index]
         self.outcomes[index] = outcome
         entry = ledger_entry(self.campaign, case, outcome, self.run_id)
@@ -272,6 +358,18 @@ def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], in
     from their kept LIGGGHTS run (:func:`coupling.campaign.process.resume_stage`);
     those whose run's files are gone are counted and said in one line, and run
     again with LIGGGHTS.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign.
+    retry_failed : bool
+        Whether cases whose recorded run failed are run again (else they count as finished).
+
+    Returns
+    -------
+    tuple of (list of int, int)
+        The indices of the cases to run, in the campaign's order, and the number of cases skipped as finished.
     """
     todo, skipped, rerun, first = [], 0, 0, ""
     for i, case in enumerate(campaign.cases):

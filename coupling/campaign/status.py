@@ -85,7 +85,22 @@ def cost_per_particle_step(runs: Iterable[tuple[float, float]]) -> float | None:
 
 
 def measured_runs(campaign: Campaign, entries: Iterable[dict]) -> list[tuple[float, float]]:
-    """``(core-seconds, particle-steps)`` of every successful run of a case of ``campaign`` in ledger ``entries``."""
+    """``(core-seconds, particle-steps)`` of every successful run of a case of ``campaign`` in ledger ``entries``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign (its cases and ranks per case).
+    entries : iterable of dict
+        Ledger lines (:func:`coupling.campaign.ledger.ledger_entry`); those of other cases or of unsuccessful runs
+        are left out.
+
+    Returns
+    -------
+    list of tuple of (float, float)
+        Per successful run, its core-seconds (:func:`run_core_seconds`) and its case's particle-steps
+        (:meth:`coupling.campaign.config.Case.estimated_cost`).
+    """
     rpc = campaign.settings.ranks_per_case
     by_id = {case.case_id: case for case in campaign.cases}
     return [
@@ -96,14 +111,45 @@ def measured_runs(campaign: Campaign, entries: Iterable[dict]) -> list[tuple[flo
 
 
 def core_seconds_left(cases: Iterable[tuple[Case, float]], rate: float | None) -> float | None:
-    """Core-seconds still to spend on ``(case, share of its simulated time done)`` at ``rate`` (None: unknown)."""
+    """Core-seconds still to spend on ``(case, share of its simulated time done)`` at ``rate`` (None: unknown).
+
+    Parameters
+    ----------
+    cases : iterable of tuple of (Case, float)
+        The cases still to run, each with the share (0 to 1) of its simulated time already done.
+    rate : float or None
+        Core-seconds per particle-step (:func:`cost_per_particle_step`); None when unknown.
+
+    Returns
+    -------
+    float or None
+        The core-seconds left, or None when ``rate`` is None.
+    """
     if rate is None:
         return None
     return sum(rate * case.estimated_cost() * max(0.0, 1.0 - done) for case, done in cases)
 
 
 def wall_seconds_left(cases: Sequence[tuple[Case, float]], rate: float | None, groups: int, ranks: int) -> float | None:
-    """Wall seconds left of a job of ``groups`` groups of ``ranks`` ranks (module docstring; None: unknown)."""
+    """Wall seconds left of a job of ``groups`` groups of ``ranks`` ranks (module docstring; None: unknown).
+
+    Parameters
+    ----------
+    cases : sequence of tuple of (Case, float)
+        The cases still to run, each with the share (0 to 1) of its simulated time already done.
+    rate : float or None
+        Core-seconds per particle-step (:func:`cost_per_particle_step`); None when unknown.
+    groups : int
+        The job's number of groups (cases run at once).
+    ranks : int
+        The ranks of one group.
+
+    Returns
+    -------
+    float or None
+        The wall time left (s): the core-seconds left over all the job's cores, and at least the largest single
+        case's over one group's ranks; None when ``rate`` is None.
+    """
     total = core_seconds_left(cases, rate)
     if total is None:
         return None
@@ -135,7 +181,21 @@ class CaseState:
 
 
 def case_state(campaign: Campaign, case: Case) -> CaseState:
-    """The state of one case of ``campaign`` (module docstring), read from its folder only."""
+    """The state of one case of ``campaign`` (module docstring), read from its folder only.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign the case belongs to.
+    case : Case
+        The case.
+
+    Returns
+    -------
+    CaseState
+        ``"stale"`` with the reason its status is not trusted, ``"finished"``, ``"failed"`` with the recorded
+        status and reason, or ``"queued"`` with the time (s) its started run simulated so far.
+    """
     status, problem = recorded_status(campaign, case)
     if problem is not None:
         return CaseState(case, "stale", problem)
