@@ -123,6 +123,18 @@ class CaseDirectory:
     def read_json(self, name: str, *, missing_ok: bool = False) -> Any:
         """The parsed JSON file ``name`` of the case.
 
+        Parameters
+        ----------
+        name : str
+            The file's name in the case directory (one of the class's file names).
+        missing_ok : bool, optional
+            Return None for a missing file instead of raising.
+
+        Returns
+        -------
+        Any
+            The parsed content, or None when the file is missing and ``missing_ok``.
+
         Raises
         ------
         FileNotFoundError
@@ -162,14 +174,50 @@ class CaseDirectory:
         return path
 
     def write_json(self, name: str, data: Any) -> Path:
-        """Write ``data`` as the JSON file ``name``, atomically (temporary name, then rename)."""
+        """Write ``data`` as the JSON file ``name``, atomically (temporary name, then rename).
+
+        Parameters
+        ----------
+        name : str
+            The file's name in the case directory.
+        data : Any
+            The content (keys sorted, indented; values JSON cannot encode are written as their ``str``).
+
+        Returns
+        -------
+        Path
+            The file written.
+
+        Raises
+        ------
+        ValueError
+            The file, or a folder on the way to it, is a link (:meth:`inside`).
+        """
         path = self.inside(name)
         with atomic_output(path) as tmp:
             tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
         return path
 
     def write_text(self, name: str, text: str) -> Path:
-        """Write the text file ``name``, atomically."""
+        """Write the text file ``name``, atomically.
+
+        Parameters
+        ----------
+        name : str
+            The file's name in the case directory (its parent folders are created).
+        text : str
+            The file's content.
+
+        Returns
+        -------
+        Path
+            The file written.
+
+        Raises
+        ------
+        ValueError
+            The file, or a folder on the way to it, is a link (:meth:`inside`).
+        """
         path = self.inside(name)
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_output(path) as tmp:

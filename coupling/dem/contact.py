@@ -41,6 +41,20 @@ LEAST_RESTITUTION = math.exp(-2.0)
 def yade_stiffness(young_1: float, radius_1: float, young_2: float, radius_2: float) -> float:
     """Normal stiffness of a contact by YADE's rule, N m-1: half the harmonic mean of ``2 E_i R_i``.
 
+    Parameters
+    ----------
+    young_1, young_2 : float
+        The Young's moduli of the two bodies, Pa.
+    radius_1, radius_2 : float
+        The radii of the two bodies, m.
+
+    Returns
+    -------
+    float
+        The normal stiffness, N m-1: ``2 a b / (a + b)`` with ``a = E_1 R_1``, ``b = E_2 R_2``.
+
+    Examples
+    --------
     >>> yade_stiffness(1e7, 0.01, 1e7, 0.01)
     100000.0
     """

@@ -121,7 +121,20 @@ def _prime_at_least(n: int) -> int:
 
 
 def seeds(scene: Scene, count: int) -> list[int]:
-    """``count`` distinct prime seeds derived from ``numerics.seed``."""
+    """``count`` distinct prime seeds derived from ``numerics.seed``.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene whose ``numerics.seed`` the seeds derive from.
+    count : int
+        The number of seeds.
+
+    Returns
+    -------
+    list of int
+        Increasing primes above 10007, the same for the same seed.
+    """
     base = 10007 + 104729 * (scene.numerics.seed - 1) % 2_000_000_000
     out: list[int] = []
     n = base
@@ -623,6 +636,18 @@ def final_step(scene: Scene, arrested_step: int | None = None) -> int:
     step at which the arrest check stopped the run (``arrested_step`` of its
     run record), or, when it never did, the end of the last arrest chunk
     (``run_arrest.j2`` runs whole chunks).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    arrested_step : int or None, optional
+        The step at which the arrest check stopped the run (its run record's), or None if it did not.
+
+    Returns
+    -------
+    int
+        The last time step, counted from the release.
     """
     dt = scene.timestep()
     run_steps = _steps(scene.numerics.duration, dt)
@@ -637,7 +662,20 @@ def final_step(scene: Scene, arrested_step: int | None = None) -> int:
 def dump_frame_steps(scene: Scene, arrested_step: int | None = None) -> range:
     """The time steps of the frames a successful run of the scene's deck writes into each dump (particles and,
     with ``outputs.stress``, the contact dumps): every ``dump_steps`` from the release (step 0) to
-    :func:`final_step`, that step included when it falls on one.  Empty without a dump."""
+    :func:`final_step`, that step included when it falls on one.  Empty without a dump.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene.
+    arrested_step : int or None, optional
+        The step at which the arrest check stopped the run (see :func:`final_step`), or None.
+
+    Returns
+    -------
+    range
+        The frames' time steps, counted from the release.
+    """
     if scene.outputs.dump_interval == 0:
         return range(0)
     every = _steps(scene.outputs.dump_interval, scene.timestep())
@@ -785,6 +823,18 @@ def verified_scene(directory: str | Path, expected_id: str | None = None) -> Sce
     ``in.liggghts`` and every mesh are what ``scene.json`` renders now.  A case
     that fails is to be written again, never run or converted as it is.
 
+    Parameters
+    ----------
+    directory : str or Path
+        The case directory.
+    expected_id : str or None, optional
+        The case id the scene must hash to as well (a campaign's case directory is named by it).
+
+    Returns
+    -------
+    Scene
+        The case's scene.
+
     Raises
     ------
     ValueError
@@ -808,7 +858,20 @@ def verified_scene(directory: str | Path, expected_id: str | None = None) -> Sce
 
 
 def case_problem(directory: str | Path, expected_id: str | None = None) -> str | None:
-    """What makes a case directory differ from what its scene renders (see :func:`verified_scene`), or None."""
+    """What makes a case directory differ from what its scene renders (see :func:`verified_scene`), or None.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The case directory.
+    expected_id : str or None, optional
+        The case id the scene must hash to as well.
+
+    Returns
+    -------
+    str or None
+        What differs, in one line, or None when the directory is what its scene renders.
+    """
     try:
         verified_scene(directory, expected_id)
     except ValueError as err:
@@ -823,6 +886,18 @@ def deck_target_problem(scene: Scene, directory: str | Path) -> str | None:
     scene may take it (the last only with ``overwrite``: :func:`write_case`);
     any other folder, a campaign's say, or a case folder of another scene is
     refused, so that a typo in ``-o`` never mixes a deck into foreign files.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene whose deck is to be written.
+    directory : str or Path
+        The target folder.
+
+    Returns
+    -------
+    str or None
+        Why the folder is refused, in words, or None when it may take the deck.
     """
     case = CaseDirectory(directory)
     if not case.path.is_dir() or not any(case.path.iterdir()):

@@ -60,14 +60,26 @@ def diagnose(
 ) -> tuple[str, str, dict]:
     """Status, reason and counts from the LIGGGHTS output of a run.
 
-    Returns ``(status, reason, facts)``: status ``"success"``, ``"failure"`` or
-    ``"timeout"``; the reason of a failure; and the counts the output holds
-    (``released``, ``released_mass``, ``final_particles``, ``simulated_time``,
-    ``arrested_step``).
+    Parameters
+    ----------
+    text : str
+        The run's LIGGGHTS output (its log and screen output).
+    returncode : int or None
+        The LIGGGHTS process's exit code (negative: killed by that signal), or None.
+    timed_out : bool
+        Whether the run was stopped at its timeout.
+    timeout : float or None
+        The timeout, s (named in the reason of a timeout).
+    counts_particles : bool
+        Whether the thermo count column counts the released particles (spheres); for clumps it counts their
+        spheres, and only LIGGGHTS' own lost check applies.
 
-    ``counts_particles``: the thermo count column counts the released particles
-    (spheres); for clumps it counts their spheres, and only LIGGGHTS' own lost
-    check applies.
+    Returns
+    -------
+    tuple of (str, str, dict)
+        ``(status, reason, facts)``: status ``"success"``, ``"failure"`` or ``"timeout"``; the reason of a failure
+        ("" on success); and the counts the output holds (``released``, ``released_mass``, ``final_particles``,
+        ``simulated_time``, ``arrested_step``).
     """
     facts: dict = {}
     inserted = _INSERTED.findall(text)

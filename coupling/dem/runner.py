@@ -122,6 +122,25 @@ def command(ranks: int, *, liggghts: str = "liggghts", mpirun: str = "mpirun") -
     under a batch scheduler the child job would otherwise take the whole
     allocation's node list and place its ranks on other nodes, on cores that
     other cases are using.
+
+    Parameters
+    ----------
+    ranks : int
+        The number of MPI ranks (1: no ``mpirun``).
+    liggghts : str, optional
+        The LIGGGHTS executable.
+    mpirun : str, optional
+        The ``mpirun`` executable, used with several ranks.
+
+    Returns
+    -------
+    list of str
+        The command's arguments (LIGGGHTS' output line-buffered through ``stdbuf``), to run in the case directory.
+
+    Raises
+    ------
+    ValueError
+        ``ranks`` is less than 1.
     """
     if ranks < 1:
         raise ValueError(f"ranks must be >= 1; got {ranks}")

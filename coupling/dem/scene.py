@@ -743,6 +743,21 @@ def tiers_name(engines: Iterable[str]) -> str:
 def tier_reads(engine: str, key: str) -> bool:
     """Whether the tier ``engine`` reads the dotted scene key ``key``.
 
+    Parameters
+    ----------
+    engine : str
+        The tier, one of :data:`ENGINES` (``"dem"`` or ``"depth_averaged"``).
+    key : str
+        A dotted scene key, ``section.field``.
+
+    Returns
+    -------
+    bool
+        False for the depth-averaged section on the DEM tier, and for the DEM-only sections and keys on the
+        depth-averaged tier; else True.
+
+    Examples
+    --------
     >>> tier_reads("dem", "depth_averaged.mu_b"), tier_reads("depth_averaged", "contacts.law")
     (False, False)
     """
@@ -761,6 +776,23 @@ def carried_to_engine(data: dict, engine: str) -> dict:
 
     A campaign that sweeps ``numerics.engine`` over a DEM base scene uses it,
     so that a depth-averaged case is identified by what decides it only.
+
+    Parameters
+    ----------
+    data : dict
+        A scene mapping (sections of dicts), not changed.
+    engine : str
+        The tier, one of :data:`ENGINES`.
+
+    Returns
+    -------
+    dict
+        A new mapping without the keys the tier does not read, with ``numerics.engine`` set to ``engine``.
+
+    Raises
+    ------
+    ConfigError
+        ``engine`` is not a tier.
     """
     if engine not in ENGINES:
         raise ConfigError(f"numerics.engine must be one of {', '.join(map(repr, ENGINES))}; got {engine!r}")
@@ -1063,6 +1095,21 @@ def scene_with(base: Scene, data: dict, changed: Iterable[str]) -> Scene:
     The same scene, and the same errors, as :func:`scene_from_dict` of ``data``, at a fraction of its cost when
     many scenes differ from one base in a few sections (a campaign's sweep): only the changed sections are built
     and checked again (the others are ``base``'s, already checked), then every cross-field rule.
+
+    Parameters
+    ----------
+    base : Scene
+        The validated scene ``data`` was edited from.
+    data : dict
+        The edited scene mapping.
+    changed : iterable of str
+        The names of the sections of ``data`` that differ from ``base``'s (a section ``data`` leaves out takes its
+        defaults).
+
+    Returns
+    -------
+    Scene
+        The validated scene.
 
     Raises
     ------
