@@ -105,7 +105,26 @@ def fit_dilatancy(runs: Sequence[xr.Dataset]) -> DilatancyFit:
 
 
 def dilatancy_misfit(runs: Sequence[xr.Dataset], law: DilatancyFit) -> float:
-    """The q-weighted rms misfit of ``phi`` of a law on other fields files (how a fit transfers)."""
+    """The q-weighted rms misfit of ``phi`` of a law on other fields files (how a fit transfers).
+
+    Parameters
+    ----------
+    runs : sequence of xarray.Dataset
+        DEM fields files (at least one), their wet cells taken as by :func:`dilatancy_samples`.
+    law : DilatancyFit
+        The fitted law (e.g. of :func:`fit_dilatancy` on other files).
+
+    Returns
+    -------
+    float
+        The root-mean-square of the law's ``phi`` less the measured one over all samples, each weighted by its
+        ``q`` (the particle volume per area, m).
+
+    Raises
+    ------
+    ValueError
+        A file has no wet cell (:func:`dilatancy_samples`).
+    """
     parts = [dilatancy_samples(ds) for ds in runs]
     s = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     model = dilatancy_volume_fraction(

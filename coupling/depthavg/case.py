@@ -27,6 +27,18 @@ def case_problem(directory: str | Path, expected_id: str) -> str | None:
     """What makes a depth-averaged case folder differ from its case, in one line, or None.
 
     Its ``scene.json`` must be a valid depth-averaged scene hashing to ``expected_id``.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The case folder.
+    expected_id : str
+        The case id its scene must hash to (the folder's name in a campaign).
+
+    Returns
+    -------
+    str or None
+        What differs (a missing, unreadable or invalid ``scene.json``, a DEM scene, another case id), or None.
     """
     case = CaseDirectory(directory)
     try:

@@ -304,6 +304,30 @@ def hll_fluxes(
     :func:`_wave_speeds` then gives); the lower end is a reflecting wall.  Between two cells without
     momentum the mass flux is zero and the momentum flux the mean of their pressures (the rest rule of
     the module docstring).
+
+    Parameters
+    ----------
+    h : numpy.ndarray
+        The packed thickness of every cell ``(B, cells)``, m.
+    m : numpy.ndarray
+        The momentum per area over the density of every cell, ``h u``, ``(B, cells)``, m2 s-1.
+    k : numpy.ndarray
+        The earth pressure coefficient of every cell ``(B, cells)`` (scaled by ``phi_rest / phi`` with the
+        dilatancy closure).
+    g_cos : numpy.ndarray
+        Gravity's component normal to the bed of each run, m s-2 (broadcast against ``h``).
+    left : tuple
+        The ghost state beyond the upper end, ``(h, m, k)`` or ``(h, m, k, spread)``, each ``(B, 1)``.
+    dry : numpy.ndarray
+        The thickness at or below which a cell has no velocity, m (broadcast against ``h``).
+    spread : numpy.ndarray or None, optional
+        The dilatancy closure's spread of every cell ``(B, cells)``; None with a constant volume fraction.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The mass flux (m2 s-1) and the momentum flux (m3 s-2) through every face, ``(B, cells + 1)``, and the
+        fastest wave speed of each run ``(B, 1)``, m s-1.
     """
     h_l = np.concatenate([left[0], h], axis=1)
     m_l = np.concatenate([left[1], m], axis=1)
@@ -504,5 +528,18 @@ def run(batch: Batch, h0: np.ndarray, u0: np.ndarray) -> Result:
 
 
 def cell_centres(length: float, cells: int) -> np.ndarray:
-    """Centres of ``cells`` equal cells on ``[0, length]``, m."""
+    """Centres of ``cells`` equal cells on ``[0, length]``, m.
+
+    Parameters
+    ----------
+    length : float
+        The length divided, m.
+    cells : int
+        The number of cells.
+
+    Returns
+    -------
+    numpy.ndarray
+        The ``cells`` centres, m, increasing.
+    """
     return (np.arange(cells) + 0.5) * (length / cells)
