@@ -55,6 +55,20 @@ def any_invalid(values, positive, largest):
     ``min`` and ``max`` on one frame's values.  Values beyond ``LARGEST`` are refused with the infinite ones:
     the loops take differences of positions and sums of radii, which must not overflow (velocities are held to
     ``LARGEST_VELOCITY``: the loops take their squares).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The values, one-dimensional.
+    positive : bool
+        Whether the values must also be above zero.
+    largest : float
+        The largest magnitude allowed.
+
+    Returns
+    -------
+    bool
+        True when a value is NaN, infinite, beyond ``largest`` in magnitude or (with ``positive``) not above zero.
     """
     bad = False
     if positive:
@@ -70,7 +84,22 @@ def any_invalid(values, positive, largest):
 def any_invalid_of(arrays, positive, largest):
     """Whether any of the ``arrays`` (a tuple) holds a value that :func:`any_invalid` refuses, ``positive[k]`` and
     ``largest[k]`` its rule for ``arrays[k]``: one call for a frame's values, where a call from Python costs as
-    much as checking a few thousand values."""
+    much as checking a few thousand values.
+
+    Parameters
+    ----------
+    arrays : tuple of numpy.ndarray
+        The one-dimensional arrays to check.
+    positive : tuple of bool
+        For each array, whether its values must also be above zero.
+    largest : tuple of float
+        For each array, the largest magnitude allowed.
+
+    Returns
+    -------
+    bool
+        True when any array holds a refused value.
+    """
     for k in range(len(arrays)):
         if any_invalid(arrays[k], positive[k], largest[k]):
             return True
@@ -79,14 +108,40 @@ def any_invalid_of(arrays, positive, largest):
 
 @compiled
 def lucy_cdf(s, width):
-    """Cumulative distribution of the Lucy kernel of support ``width`` at offset ``s`` (m) from its centre."""
+    """Cumulative distribution of the Lucy kernel of support ``width`` at offset ``s`` (m) from its centre.
+
+    Parameters
+    ----------
+    s : float
+        The offset from the kernel's centre, m.
+    width : float
+        The kernel's support radius, m (positive).
+
+    Returns
+    -------
+    float
+        The kernel's mass below ``s``: 0 at ``s <= -width``, 1/2 at the centre, 1 at ``s >= width``.
+    """
     u = min(abs(s) / width, 1.0)
     return 0.5 + math.copysign(1.25 * u * (1.0 + u * u * (-2.0 + u * (2.0 - 0.6 * u))), s)
 
 
 @compiled
 def gaussian_cdf(s, width):
-    """Cumulative distribution of the Gaussian kernel (sd ``width``, cut at 3 sd, renormalised) at offset ``s``."""
+    """Cumulative distribution of the Gaussian kernel (sd ``width``, cut at 3 sd, renormalised) at offset ``s``.
+
+    Parameters
+    ----------
+    s : float
+        The offset from the kernel's centre, m.
+    width : float
+        The kernel's standard deviation, m (positive).
+
+    Returns
+    -------
+    float
+        The kernel's mass below ``s``, in ``[0, 1]`` (0 below ``-3 width``, 1 above ``3 width``).
+    """
     return 0.5 + 0.5 * min(max(math.erf(s / (width * math.sqrt(2.0))) / _GAUSS_CUT, -1.0), 1.0)
 
 
@@ -96,6 +151,18 @@ def cell_of(edges, x):
 
     A first guess from the mean cell length, corrected against the edges, so
     that the answer is exactly that of a search of the edges.
+
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        The cell edges of the grid, increasing, m.
+    x : float
+        The position, m.
+
+    Returns
+    -------
+    int
+        The cell's index, ``0`` to ``edges.size - 2`` (positions beyond the grid go to its end cells).
     """
     n = edges.size - 1
     j = int(min(max((x - edges[0]) * (n / (edges[n] - edges[0])), 0.0), n - 1.0))
@@ -116,6 +183,27 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
     particles ``i`` before ``j`` in one cell, ``z[j] - r[j] > z[i] - slack`` and ``z[i] + r[i] < z[j] +
     slack``.  ``which`` (one per particle) and ``bins`` (``4 * count + 17``, at least ``cells``) are
     scratch.
+
+    Parameters
+    ----------
+    x, z, r, m, vx : numpy.ndarray
+        Each particle's position along the bed (m), height (m), radius (m), mass (kg) and velocity along the
+        bed (m s-1).
+    edges : numpy.ndarray
+        The cell edges of the grid, increasing, m.
+    key, order : numpy.ndarray
+        Integer arrays of one element per particle, filled.
+    cell_start : numpy.ndarray
+        Integer array of ``cells + 1`` elements, filled.
+    which, bins : numpy.ndarray
+        Integer scratch arrays (sizes as above).
+    sorted_values : numpy.ndarray
+        Float array ``(5, count)``, filled.
+
+    Returns
+    -------
+    float
+        The height tolerance ``slack``, m (0 without particles).
     """
     cells = edges.size - 1
     count = z.size
@@ -168,7 +256,20 @@ def sort_particles(x, z, r, m, vx, edges, key, order, cell_start, which, bins, s
 
 @inlined
 def kernel_centre(x, lo, hi):
-    """The centre of the kernel of a particle at ``x`` on a grid from ``lo`` to ``hi``: ``x`` clipped to the grid."""
+    """The centre of the kernel of a particle at ``x`` on a grid from ``lo`` to ``hi``: ``x`` clipped to the grid.
+
+    Parameters
+    ----------
+    x : float
+        The particle's position, m.
+    lo, hi : float
+        The grid's first and last edges, m.
+
+    Returns
+    -------
+    float
+        ``x`` clipped to ``[lo, hi]``, m.
+    """
     return min(max(x, lo), hi)
 
 
@@ -192,7 +293,22 @@ def _lucy_rows(x, first, edges, width, rows, stride, count):
 
 @compiled
 def kernel_cdf(s, code, width):
-    """Cumulative distribution at offset ``s`` (m) of the kernel ``code`` (heaviside: a step at 0)."""
+    """Cumulative distribution at offset ``s`` (m) of the kernel ``code`` (heaviside: a step at 0).
+
+    Parameters
+    ----------
+    s : float
+        The offset from the kernel's centre, m.
+    code : int
+        The kernel: 0 (heaviside), :data:`LUCY` or :data:`GAUSSIAN`.
+    width : float
+        The kernel's width, m (:func:`lucy_cdf`, :func:`gaussian_cdf`; unused by the heaviside).
+
+    Returns
+    -------
+    float
+        The kernel's mass below ``s``, in ``[0, 1]`` (heaviside: 1 for ``s > 0``, else 0).
+    """
     if code == 0:
         return 1.0 if s > 0.0 else 0.0
     if code == LUCY:
@@ -223,6 +339,31 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
     reach) are evaluated first, together (:func:`_lucy_rows`, into ``(span + 1) * min(BLOCK, count)``
     floats of scratch), the Gaussian's (an ``erf`` each, not vectorised) one particle at a time over the
     edges it reaches.
+
+    Parameters
+    ----------
+    x, m, vx, volume : numpy.ndarray
+        Each particle's position along the bed (m), mass (kg), velocity along the bed (m s-1) and volume (m3).
+    edges : numpy.ndarray
+        The cell edges of the grid, increasing, m.
+    code : int
+        The kernel: 0 (heaviside), :data:`LUCY` or :data:`GAUSSIAN`.
+    width : float
+        The kernel's width, m.
+    reach : float
+        The half-width of the kernel's support, m.
+    span : int
+        The most cells one particle's window holds.
+    first : numpy.ndarray
+        Integer array of one element per particle, filled with the first cell of its window.
+    window : numpy.ndarray
+        Float array of ``span`` elements per particle, filled with its weights.
+    sums : tuple of numpy.ndarray
+        The four per-cell sums, zeroed by the caller, added to.
+
+    Returns
+    -------
+    None
     """
     mass, momentum, solid, flux = sums
     n = edges.size - 1
@@ -279,7 +420,23 @@ def kernel_pass(x, m, vx, volume, edges, code, width, reach, span, first, window
 
 @compiled
 def cell_tops(z, r, first, window, span, tops):
-    """Fill ``tops`` (per cell) with the highest sphere top of the particles with a positive weight there, or 0."""
+    """Fill ``tops`` (per cell) with the highest sphere top of the particles with a positive weight there, or 0.
+
+    Parameters
+    ----------
+    z, r : numpy.ndarray
+        Each particle's height and radius, m.
+    first, window : numpy.ndarray
+        Each particle's first cell and weights, as :func:`kernel_pass` fills them.
+    span : int
+        The weights per particle in ``window``.
+    tops : numpy.ndarray
+        Float array of one element per cell, filled (m).
+
+    Returns
+    -------
+    None
+    """
     tops[:] = -np.inf
     for p in range(z.size):
         for j in range(span):
@@ -349,6 +506,30 @@ def layer_heights_sorted(z, r, m, first, window, span, cell_start, slack, total,
     Long because it is one compiled loop nest: the reach of the windows, the brackets and the safeguarded
     Newton search share their per-cell state in registers, and a split would pass a dozen arrays between
     compiled calls on the conversion's hottest path.
+
+    Parameters
+    ----------
+    z, r, m : numpy.ndarray
+        The sorted particles' heights (m), radii (m) and masses (kg) (rows of ``sorted_values`` of
+        :func:`sort_particles`).
+    first, window : numpy.ndarray
+        Each sorted particle's first cell and weights (:func:`kernel_pass`).
+    span : int
+        The weights per particle in ``window``.
+    cell_start : numpy.ndarray
+        Where each cell's run of sorted particles starts (:func:`sort_particles`), ``cells + 1``.
+    slack : float
+        The height tolerance of the sort, m.
+    total : numpy.ndarray
+        The weighted mass per cell, kg.
+    fraction : float
+        The share of the mass below the base (the surface has ``1 - fraction`` below it).
+    base, surface : numpy.ndarray
+        Float arrays of one element per cell, filled (m).
+
+    Returns
+    -------
+    None
     """
     cells = total.size
     low_of = np.full(cells, np.inf)
@@ -428,6 +609,21 @@ def cell_fields(mass, momentum, volume, flux, thickness, area, out):
     solid volume and momentum flux per unit bed area, the velocity (NaN without mass), the volume fraction
     (0 where the thickness is 0, NaN where it is NaN) and the momentum shape factor ``flux * mass /
     momentum**2``, as a product of two ratios so that it cannot underflow (NaN without mass or momentum).
+
+    Parameters
+    ----------
+    mass, momentum, volume, flux : numpy.ndarray
+        The weighted sums per cell (kg, kg m s-1, m3, kg m2 s-2), as :func:`kernel_pass` adds them.
+    thickness : numpy.ndarray
+        The thickness of each cell, m.
+    area : numpy.ndarray
+        The bed area of each cell, m2.
+    out : numpy.ndarray
+        Float array ``(7, cells)``, filled.
+
+    Returns
+    -------
+    None
     """
     for c in range(mass.size):
         m, p, v, f = mass[c] / area[c], momentum[c] / area[c], volume[c] / area[c], flux[c] / area[c]
