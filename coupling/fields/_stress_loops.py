@@ -45,7 +45,29 @@ def _h(s, code, width):
 
 @compiled
 def segment_cdf(e, x0, b, code, width, scale):
-    """Mean over ``x`` in the segment ``[x0, x0 + b]`` of ``F(e - x)`` (``scale``: the kernel width, m)."""
+    """Mean over ``x`` in the segment ``[x0, x0 + b]`` of ``F(e - x)`` (``scale``: the kernel width, m).
+
+    Parameters
+    ----------
+    e : float
+        The position ``F`` is taken at (a cell edge), m.
+    x0 : float
+        The segment's start, m.
+    b : float
+        The segment's extent along x from ``x0``, m (either sign).
+    code : int
+        The kernel: 0 (heaviside), ``LUCY`` or ``GAUSSIAN`` (``F`` is its cumulative distribution).
+    width : float
+        The kernel's width, m.
+    scale : float
+        The length scale, m: a segment shorter than ``SHORT_BRANCH * scale`` counts as a point at its middle
+        (the kernel width; :func:`contact_pass` gives the mean cell length for the heaviside).
+
+    Returns
+    -------
+    float
+        The mean of ``F(e - x)`` over the segment, in ``[0, 1]``.
+    """
     if abs(b) < SHORT_BRANCH * scale:
         return kernel_cdf(e - (x0 + 0.5 * b), code, width)
     return 0.5 + (_h(e - x0, code, width) - _h(e - x0 - b, code, width)) / b
@@ -81,6 +103,29 @@ def contact_pass(x0, b, fx, fz, bx, bz, edges, code, width, reach, sxx, szz, sxz
     it, as particles are), with force ``(fx, fz)`` and branch ``(bx, bz)``.  ``code`` 0 (heaviside): the
     segment's share in each cell is the share of its length there.  With a kernel, the parts of it beyond
     the grid's ends are folded back (mirror images of the segment), as for the particles' weights.
+
+    Parameters
+    ----------
+    x0, b : numpy.ndarray
+        Each contact's segment start along x and its extent from there, m.
+    fx, fz : numpy.ndarray
+        Each contact's force components, N.
+    bx, bz : numpy.ndarray
+        Each contact's branch vector components, m.
+    edges : numpy.ndarray
+        The cell edges of the grid, increasing, m.
+    code : int
+        The kernel: 0 (heaviside), ``LUCY`` or ``GAUSSIAN``.
+    width : float
+        The kernel's width, m.
+    reach : float
+        The half-width of the kernel's support, m.
+    sxx, szz, sxz : numpy.ndarray
+        The per-cell sums of ``fx bx``, ``fz bz`` and ``fx bz`` (N m), added to.
+
+    Returns
+    -------
+    None
     """
     n = edges.size - 1
     lo, hi = edges[0], edges[n]
@@ -105,6 +150,29 @@ def kinetic_pass(z, m, vx, vz, first, window, span, layer, layers, cells, means,
     Particle ``p`` has weight ``window[span * p + j]`` in cell ``first[p] + j`` (:func:`kernel_pass`) and lies
     in layer ``min(floor(z / layer), layers - 1)`` (0 below the bed).  ``means`` (``cells * layers * 3``) is
     scratch: first the weighted mass and momenta of each (cell, layer), then its mean velocity.
+
+    Parameters
+    ----------
+    z, m, vx, vz : numpy.ndarray
+        Each particle's height (m), mass (kg) and velocity components (m s-1).
+    first, window : numpy.ndarray
+        Each particle's first cell and weights (:func:`kernel_pass`).
+    span : int
+        The weights per particle in ``window``.
+    layer : float
+        The thickness of a layer, m.
+    layers : int
+        The number of layers.
+    cells : int
+        The number of cells.
+    means : numpy.ndarray
+        Float scratch of ``cells * layers * 3`` elements.
+    sxx, szz, sxz : numpy.ndarray
+        The per-cell sums of ``m v'_x v'_x``, ``m v'_z v'_z`` and ``m v'_x v'_z`` (kg m2 s-2), added to.
+
+    Returns
+    -------
+    None
     """
     means[:] = 0.0
     for p in range(z.size):

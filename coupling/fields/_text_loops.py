@@ -34,12 +34,26 @@ def _is_blank(c):
 def parse_rows(buf, start, nrows, ncols, out):
     """Parse ``nrows`` rows of ``ncols`` numbers from ``buf[start:]`` into ``out`` (flat, row by row).
 
-    Returns ``(status, position, rows, slow)``: :data:`PARSED` with the
-    position after the last row's newline, :data:`TRUNCATED` (the buffer ends
-    inside a row) or :data:`MALFORMED` (a row with another number of values)
-    with the position of that row; the number of complete rows; and the number
-    of tokens this parse could not convert exactly (their ``out`` entries are
-    unset: the caller converts the rows with ``float()`` instead).
+    Parameters
+    ----------
+    buf : numpy.ndarray
+        The text's bytes.
+    start : int
+        The position in ``buf`` of the first row.
+    nrows, ncols : int
+        The number of rows and of numbers in a row.
+    out : numpy.ndarray
+        Float array of ``nrows * ncols`` elements, filled.
+
+    Returns
+    -------
+    tuple of (int, int, int, int)
+        ``(status, position, rows, slow)``: :data:`PARSED` with the
+        position after the last row's newline, :data:`TRUNCATED` (the buffer ends
+        inside a row) or :data:`MALFORMED` (a row with another number of values)
+        with the position of that row; the number of complete rows; and the number
+        of tokens this parse could not convert exactly (their ``out`` entries are
+        unset: the caller converts the rows with ``float()`` instead).
     """
     n = buf.size
     pos = start
