@@ -101,7 +101,25 @@ class Grid:
 
 
 def uniform_grid(x_low: float, x_high: float, spacing: float) -> Grid:
-    """A grid of equal cells covering ``[x_low, x_high]`` with spacing at most ``spacing``."""
+    """A grid of equal cells covering ``[x_low, x_high]`` with spacing at most ``spacing``.
+
+    Parameters
+    ----------
+    x_low, x_high : float
+        The grid's ends, m.
+    spacing : float
+        The largest cell length, m.
+
+    Returns
+    -------
+    Grid
+        At least one cell, the fewest equal cells no longer than ``spacing`` (to a relative 1e-9).
+
+    Raises
+    ------
+    ValueError
+        ``x_high`` is not above ``x_low``, or ``spacing`` is not positive.
+    """
     if not x_high > x_low or not spacing > 0:
         raise ValueError(f"grid needs x_high > x_low and spacing > 0; got {x_low}, {x_high}, {spacing}")
     n = max(1, math.ceil((x_high - x_low) / spacing - 1e-9))
@@ -115,7 +133,25 @@ def sphere_volume(radius: np.ndarray) -> np.ndarray:
 
 
 def support_radius(kernel: str, width: float) -> float:
-    """Half-width of the kernel's support, m."""
+    """Half-width of the kernel's support, m.
+
+    Parameters
+    ----------
+    kernel : {"heaviside", "lucy", "gaussian"}
+        The kernel.
+    width : float
+        The kernel's width, m.
+
+    Returns
+    -------
+    float
+        0 for the heaviside, ``width`` for the Lucy kernel, ``3 width`` for the Gaussian (cut at 3 widths), m.
+
+    Raises
+    ------
+    KeyError
+        ``kernel`` is not one of :data:`KERNELS`.
+    """
     return {"heaviside": 0.0, "lucy": width, "gaussian": 3.0 * width}[kernel]
 
 

@@ -508,7 +508,20 @@ def convert_case(case_dir: str | Path, settings: Conversion | None = None) -> xr
 
 
 def write_fields(ds: xr.Dataset, path: str | Path) -> Path:
-    """Write a fields Dataset (:func:`convert_case`) as CF netCDF4, atomically (:mod:`coupling.fields.cf`)."""
+    """Write a fields Dataset (:func:`convert_case`) as CF netCDF4, atomically (:mod:`coupling.fields.cf`).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The fields of a case, with the ``liggghts_version`` and ``kernel`` attributes :func:`convert_case` sets.
+    path : str or Path
+        The file to write.
+
+    Returns
+    -------
+    Path
+        The file written (compressed).
+    """
     source = (
         f"LIGGGHTS {ds.attrs['liggghts_version']} DEM run (discrete element method), coarse-grained into "
         f"depth-averaged fields with the {ds.attrs['kernel']} kernel by wallimpact"

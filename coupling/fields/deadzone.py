@@ -271,6 +271,34 @@ def dead_zone_measures(
 
     Values are 0 (length, area, mass) and NaN (volume fraction, shape
     coefficient) without a dead zone.  ``workspace``: scratch memory to reuse.
+
+    Parameters
+    ----------
+    x, z, r, mass : ndarray
+        Positions along and normal to the bed (m), radii (m) and masses (kg) of a frame's particles.
+    members : ndarray of bool
+        Which particles are in the dead zone (:func:`dead_zone_members`).
+    grid : Grid
+        The cells of the side-view area.
+    wall_x : float
+        Position of the wall, m.
+    width_y : float
+        The chute's width, m (the volume fraction's depth).
+    runup : float
+        The run-up ``h_dz`` (:func:`wall_runup`), m.
+    workspace : Workspace, optional
+        Scratch memory to reuse.
+
+    Returns
+    -------
+    dict of str to float
+        ``length`` (m), ``area`` (m2), ``mass`` (kg), ``volume_fraction`` and ``shape_coefficient``.
+
+    Raises
+    ------
+    ValueError
+        A dead-zone particle's value is not finite, or a radius is not positive
+        (:func:`coupling.fields.coarse.checked_particles`).
     """
     if not members.any():
         return {"length": 0.0, "area": 0.0, "mass": 0.0, "volume_fraction": np.nan, "shape_coefficient": np.nan}
@@ -297,7 +325,30 @@ def wall_runup(
     slab: float,
     workspace: Workspace | None = None,
 ) -> float:
-    """Cumulative-rule thickness of the particles whose centres lie within ``slab`` of the wall, m."""
+    """Cumulative-rule thickness of the particles whose centres lie within ``slab`` of the wall, m.
+
+    Parameters
+    ----------
+    x, z, r, mass : ndarray
+        Positions along and normal to the bed (m), radii (m) and masses (kg) of a frame's particles.
+    wall_x : float
+        Position of the wall, m.
+    slab : float
+        Distance from the wall within which centres count, m (the conversion gives one d50).
+    workspace : Workspace, optional
+        Scratch memory to reuse.
+
+    Returns
+    -------
+    float
+        The run-up ``h_dz``, m; 0 without a particle near the wall.
+
+    Raises
+    ------
+    ValueError
+        A value of a particle near the wall is not finite, or a radius is not positive
+        (:func:`coupling.fields.coarse.checked_particles`).
+    """
     near = x >= wall_x - slab
     if not near.any():
         return 0.0
