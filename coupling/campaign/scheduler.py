@@ -369,7 +369,8 @@ def pending_cases(campaign: Campaign, retry_failed: bool) -> tuple[list[int], in
     Returns
     -------
     tuple of (list of int, int)
-        The indices of the cases to run, in the campaign's order, and the number of cases skipped as finished.
+        The indices of the cases to run, in the campaign's order (longest first), and the number of cases
+        skipped as finished.
     """
     todo, skipped, rerun, first = [], 0, 0, ""
     for i, case in enumerate(campaign.cases):
