@@ -88,7 +88,20 @@ def unit_text(units: str) -> str:
 
 
 def with_unit(text: str, units: str) -> str:
-    """``text (unit)``, or ``text`` alone for a dimensionless quantity or a name."""
+    """``text (unit)``, or ``text`` alone for a dimensionless quantity or a name.
+
+    Parameters
+    ----------
+    text : str
+        The label's words.
+    units : str
+        A CF unit string (``m s-1``, ``degree``, ``1``), written by :func:`unit_text`.
+
+    Returns
+    -------
+    str
+        ``text`` followed by the unit in parentheses, or ``text`` alone where the unit writes as nothing.
+    """
     unit = unit_text(units)
     return f"{text} ({unit})" if unit else text
 
@@ -144,7 +157,21 @@ def scene_label(name: str) -> str:
 
 
 def setting_text(name: str, value: Any) -> str:
-    """One swept value as words: ``slope = 35 degrees``, ``particle shape = dimer``."""
+    """One swept value as words: ``slope = 35 degrees``, ``particle shape = dimer``.
+
+    Parameters
+    ----------
+    name : str
+        A scene key or the coordinate name of one (:func:`scene_key`); an unknown name is used as it is, with no unit.
+    value : Any
+        The swept value: a number is written with ``:g``, anything else as ``str``; an engine's code is written by its
+        name in :data:`coupling.dem.scene.ENGINE_NAMES`.
+
+    Returns
+    -------
+    str
+        ``name = value`` with the key's declared unit after a non-string value.
+    """
     key = scene_key(name)
     shown = f"{value:g}" if isinstance(value, (int, float, np.number)) and not isinstance(value, bool) else str(value)
     if key == "numerics.engine":
@@ -160,6 +187,21 @@ def variable_label(name: str, model: bool = False, prefix: str = "") -> str:
     ``model``, or when the fields declare no such name: the shock model's
     (its variables, parameters and jump parameters).  ``prefix`` (``"DEM "``)
     is put in front; an unknown name comes back as it is.
+
+    Parameters
+    ----------
+    name : str
+        The variable's code name.
+    model : bool
+        Look the name up in the shock model's declarations first, instead of the fields'.
+    prefix : str
+        Text put in front of the label.
+
+    Returns
+    -------
+    str
+        The label with its unit in parentheses (none for a dimensionless variable), or ``prefix + name`` for a name
+        no table declares.
     """
     tables = (MODEL_VARIABLES, PARAMETERS, JUMP_PARAMETERS) if model else (FIELD_VARIABLES,)
     declared = next((t[name] for t in (*tables, MODEL_VARIABLES, PARAMETERS, JUMP_PARAMETERS) if name in t), None)
@@ -188,7 +230,21 @@ def letter_panels(axes: Iterable[Axes]) -> list[str]:
 
 
 def spread_note(counts: Sequence[int] | np.ndarray, what: str = "bands and bars") -> str:
-    """What a figure's bands and bars are, with the true packing count (``sd over 3 packings``)."""
+    """What a figure's bands and bars are, with the true packing count (``sd over 3 packings``).
+
+    Parameters
+    ----------
+    counts : sequence of int or numpy.ndarray
+        The packing count behind each plotted point; non-finite entries are ignored.
+    what : str
+        What the note describes (the start of the note).
+
+    Returns
+    -------
+    str
+        The note, with the count or its range (``2-3``); a sentence saying no spread is drawn where no setting has two
+        packings.
+    """
     counts = sorted({int(c) for c in np.ravel(counts) if np.isfinite(c)})
     if not counts or counts[-1] < 2:
         return "one packing per setting: no spread is drawn"
@@ -200,6 +256,13 @@ def footnote(fig: Figure, text: str) -> None:
     """Write ``text`` under the figure's panels: as the title of its figure legend if it has one, else on its own.
 
     Call it after :func:`figure_legend`; :func:`footnote_of` reads it back.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure written on (in place).
+    text : str
+        The note.
     """
     if fig.legends:
         fig.legends[-1].set_title(text, prop=FontProperties(size="small"))
@@ -227,6 +290,13 @@ def plain_log_ticks(ax: Axes, axis: str = "x") -> None:
     """Plain numbers on a log axis (``20``, ``500``), at 1, 2, 5 per decade over two decades or less, else 1.
 
     The minor ticks carry no label, so labels do not collide.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel whose axis is set (in place), after its limits are.
+    axis : str
+        ``"x"`` for the x axis, anything else for the y axis.
     """
     low, high = sorted(ax.get_xlim() if axis == "x" else ax.get_ylim())
     decades = np.log10(high / low) if low > 0 else np.inf
@@ -238,7 +308,19 @@ def plain_log_ticks(ax: Axes, axis: str = "x") -> None:
 
 
 def legend_below(ax: Axes, extra: Iterable[Axes] = (), ncol: int = 2, **options: Any) -> None:
-    """One legend under a panel, outside its data, with the entries of ``ax`` and of ``extra`` (a twin axis)."""
+    """One legend under a panel, outside its data, with the entries of ``ax`` and of ``extra`` (a twin axis).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel the legend is put under, and whose entries come first.
+    extra : iterable of matplotlib.axes.Axes
+        Further axes whose entries are added (a twin axis).
+    ncol : int
+        The legend's number of columns.
+    **options : Any
+        Further keyword arguments of :meth:`matplotlib.axes.Axes.legend`.
+    """
     handles, labels = ax.get_legend_handles_labels()
     for other in extra:
         more = other.get_legend_handles_labels()
@@ -247,7 +329,17 @@ def legend_below(ax: Axes, extra: Iterable[Axes] = (), ncol: int = 2, **options:
 
 
 def figure_legend(fig: Figure, axes: Iterable[Axes], ncol: int | None = None) -> None:
-    """One legend for all panels, under them (each label once)."""
+    """One legend for all panels, under them (each label once).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure the legend is added to.
+    axes : iterable of matplotlib.axes.Axes
+        The panels whose entries are gathered; the first handle of a label is kept.
+    ncol : int, optional
+        The number of columns; by default the number of labels, at most 4.
+    """
     handles: dict = {}
     for ax in axes:
         for handle, label in zip(*ax.get_legend_handles_labels()):
@@ -257,7 +349,17 @@ def figure_legend(fig: Figure, axes: Iterable[Axes], ncol: int | None = None) ->
 
 
 def label_outer(axes: np.ndarray, xlabel: str, ylabel: str) -> None:
-    """Axis labels on the outer panels of a grid only: x on the bottom visible row of each column, y on the left."""
+    """Axis labels on the outer panels of a grid only: x on the bottom visible row of each column, y on the left.
+
+    Parameters
+    ----------
+    axes : numpy.ndarray
+        The grid of panels (a 1-d array is taken as one row); hidden panels are skipped.
+    xlabel : str
+        The x label, on the lowest visible panel of each column (the others' are cleared).
+    ylabel : str
+        The y label, on the panels of the first column (the others' are cleared).
+    """
     grid = np.atleast_2d(axes)
     for (row, col), ax in np.ndenumerate(grid):
         if not ax.get_visible():
