@@ -39,13 +39,43 @@ LABEL_WIDTH = 45
 
 
 def new_figure(figsize: tuple[float, float], rows: int = 1, cols: int = 1, **subplots: Any) -> tuple[Figure, Any]:
-    """A figure with constrained layout and its axes (``Figure.subplots`` with ``subplots`` options)."""
+    """A figure with constrained layout and its axes (``Figure.subplots`` with ``subplots`` options).
+
+    Parameters
+    ----------
+    figsize : tuple of float
+        The figure's (width, height), in inches.
+    rows, cols : int
+        The grid of panels.
+    **subplots : Any
+        Further keyword arguments of :meth:`matplotlib.figure.Figure.subplots` (``squeeze``, ``sharex``, ...).
+
+    Returns
+    -------
+    tuple of (matplotlib.figure.Figure, Any)
+        The figure and what ``Figure.subplots`` returns (one axes, or an array of them).
+    """
     fig = Figure(figsize=figsize, layout="constrained")
     return fig, fig.subplots(rows, cols, **subplots)
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Write a figure (format from the suffix), atomically; return its path."""
+    """Write a figure (format from the suffix), atomically; return its path.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or pathlib.Path
+        The file written; its suffix chooses the format.
+    dpi : int
+        The resolution, in dots per inch.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     path = Path(path)
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
@@ -53,7 +83,20 @@ def save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
 
 
 def colours(name: str, values: np.ndarray) -> np.ndarray:
-    """Colours of a named colormap for ``values``, scaled to their range."""
+    """Colours of a named colormap for ``values``, scaled to their range.
+
+    Parameters
+    ----------
+    name : str
+        A matplotlib colormap's name.
+    values : numpy.ndarray
+        The values coloured; the lowest gets the map's first colour, the highest its last.
+
+    Returns
+    -------
+    numpy.ndarray
+        One RGBA row per value.
+    """
     values = np.asarray(values, dtype=float)
     span = max(float(np.ptp(values)), 1e-9) if values.size else 1.0
     return matplotlib.colormaps[name]((values - values.min()) / span)
@@ -74,6 +117,23 @@ def band(ax, t, mean, std, colour, width, label):
 
     Samples without a mean are left out, so that the line joins the samples it has: a campaign of cases on
     different grids (the two tiers) holds each case on the union of their times, NaN at the others'.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel drawn on.
+    t : array_like
+        The sample times, in s.
+    mean : array_like
+        The mean over packings at each time (NaN: no sample).
+    std : array_like or float
+        The standard deviation over packings, broadcast to ``mean``'s shape (NaN: no band there).
+    colour : str
+        A matplotlib colour, of the line and its band.
+    width : float
+        The line width, in points.
+    label : str
+        The line's legend label.
     """
     t, mean = np.asarray(t, dtype=float), np.asarray(mean, dtype=float)
     std = np.broadcast_to(np.asarray(std, dtype=float), mean.shape)
@@ -158,6 +218,23 @@ def measure_errorbars(
     :data:`MEASURE_STYLES`; ``line`` is appended to each marker (``"-"``
     joins the points); ``measured`` names the tier that measured the ``dem_*``
     measures (:func:`coupling.dem.scene.tiers_name`).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel drawn on.
+    x : array_like
+        The abscissa of the points (one per setting).
+    mean : callable
+        The measure's name -> its values at ``x``.
+    sd : callable
+        The measure's name -> the half-lengths of its error bars (sd over packings) at ``x``.
+    line : str
+        Appended to each marker's format string.
+    measured : str
+        The tier named in the labels of the measured forces.
+    **style
+        Further keyword arguments of :meth:`matplotlib.axes.Axes.errorbar`.
     """
     for name, marker, colour, label in MEASURE_STYLES:
         text = label.format(measured=measured)
@@ -186,6 +263,18 @@ def case_label(ds: xr.Dataset, i: int) -> str:
     """What distinguishes setting ``i`` of a campaign Dataset: its swept values, or its slope and width.
 
     The packing count follows when there is more than one packing.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A campaign Dataset, with a ``case`` dimension (and a ``scene`` variable where nothing is swept).
+    i : int
+        The setting's position along ``case``.
+
+    Returns
+    -------
+    str
+        The swept values as words (:func:`coupling.analysis.figure_style.setting_text`), comma-separated.
     """
     parts = [setting_text(n, ds[n].values[i]) for n in swept_coordinates(ds)]
     if not parts:  # nothing swept: say what the one setting is
