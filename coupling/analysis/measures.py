@@ -43,24 +43,84 @@ def _window_mean(force: xr.DataArray, dim: str, start: xr.DataArray, length: flo
 
 
 def late_samples(t, share: float = RESIDUAL_SHARE):
-    """The samples of the record's last ``share``, ``t >= t_end - share (t_end - t_start)``: the residual's window."""
+    """The samples of the record's last ``share``, ``t >= t_end - share (t_end - t_start)``: the residual's window.
+
+    Parameters
+    ----------
+    t : array_like or xarray.DataArray
+        The record's sample times, in s, increasing.
+    share : float
+        The share of the record's duration, at its end, that is kept (0 to 1).
+
+    Returns
+    -------
+    array_like or xarray.DataArray
+        A boolean mask of ``t``'s shape: True for the late samples.
+    """
     return t >= float(t[-1]) - share * float(t[-1] - t[0])
 
 
 def residual_force(force: xr.DataArray, dim: str = "force_time", share: float = RESIDUAL_SHARE) -> xr.DataArray:
-    """Mean force over the last ``share`` of the record (:func:`late_samples`), N."""
+    """Mean force over the last ``share`` of the record (:func:`late_samples`), N.
+
+    Parameters
+    ----------
+    force : xarray.DataArray
+        Wall force along ``dim``, in N (any leading dimensions).
+    dim : str
+        The time dimension.
+    share : float
+        The share of the record, at its end, averaged over.
+
+    Returns
+    -------
+    xarray.DataArray
+        The residual force, in N, without ``dim``.
+    """
     return force.where(late_samples(force[dim], share)).mean(dim)
 
 
 def first_contact(force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD) -> xr.DataArray:
-    """Time of the first sample whose force exceeds ``threshold`` (N), s; NaN if none does."""
+    """Time of the first sample whose force exceeds ``threshold`` (N), s; NaN if none does.
+
+    Parameters
+    ----------
+    force : xarray.DataArray
+        Wall force along ``dim``, in N (any leading dimensions).
+    dim : str
+        The time dimension.
+    threshold : float
+        The force that marks contact, in N (strictly exceeded).
+
+    Returns
+    -------
+    xarray.DataArray
+        The contact time, in s, without ``dim``.
+    """
     above = force > threshold
     t = force[dim].broadcast_like(force)
     return t.where(above).min(dim)
 
 
 def running_mean(force: xr.DataArray, dim: str, window: float) -> xr.DataArray:
-    """Centred running mean over ``window`` seconds (an odd number of samples, at least 1)."""
+    """Centred running mean over ``window`` seconds (an odd number of samples, at least 1).
+
+    The sample spacing is the median step of ``dim``.
+
+    Parameters
+    ----------
+    force : xarray.DataArray
+        The series averaged, along ``dim``.
+    dim : str
+        The time dimension.
+    window : float
+        The window's length, in s.
+
+    Returns
+    -------
+    xarray.DataArray
+        The running mean, of ``force``'s shape; NaN within half a window of either end.
+    """
     dt = float(force[dim].diff(dim).median())
     samples = max(1, round(window / dt) // 2 * 2 + 1)
     return force.rolling({dim: samples}, center=True, min_periods=samples).mean()
@@ -220,7 +280,23 @@ def over_packings(values: xr.DataArray | xr.Dataset, dim: str = "packing", confi
 def align_on_contact(
     force: xr.DataArray, dim: str = "force_time", threshold: float = CONTACT_THRESHOLD
 ) -> xr.DataArray:
-    """Shift each history so that t = 0 at its first wall contact (linear interpolation onto the common grid)."""
+    """Shift each history so that t = 0 at its first wall contact (linear interpolation onto the common grid).
+
+    Parameters
+    ----------
+    force : xarray.DataArray
+        Wall force along ``dim``, in N (any leading dimensions).
+    dim : str
+        The time dimension.
+    threshold : float
+        The force that marks contact, in N (:func:`first_contact`).
+
+    Returns
+    -------
+    xarray.DataArray
+        The shifted histories on the same ``dim`` values, now time since contact; NaN outside each shifted record and
+        throughout a history that never reaches contact.
+    """
     contact = first_contact(force, dim, threshold)
     t = force[dim].values
 
