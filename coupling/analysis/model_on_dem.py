@@ -76,6 +76,16 @@ class ModelSettings:
 def measured_parameters(fields: xr.Dataset, scene: Scene, settings: ModelSettings) -> dict[str, Any]:
     """Model parameters measured from a case's DEM fields (``h_plus`` excluded: it needs the model).
 
+    Parameters
+    ----------
+    fields : xarray.Dataset
+        The case's fields (:func:`coupling.fields.convert.convert_case`): its last frame's dead zone, its
+        ``total_mass`` and, for a fitted ``mu_dz``, its ``force_wall``.
+    scene : Scene
+        The case's scene (its slope, engine and particle-bed friction).
+    settings : ModelSettings
+        Where ``mu_dz`` comes from (``settings.mu_dz``).
+
     Returns
     -------
     dict
@@ -139,6 +149,18 @@ def capped_phi1(phi1, phi_dz):
     """The incoming ``phi1`` capped at ``phi_dz`` (a window that caught a denser patch than the deposit's mean).
 
     ``phi1`` and ``phi_dz`` are numpy arrays or DataArrays that broadcast; NaN stays NaN.
+
+    Parameters
+    ----------
+    phi1 : numpy.ndarray or xarray.DataArray
+        The incoming volume fraction.
+    phi_dz : float, numpy.ndarray or xarray.DataArray
+        The dead zone's volume fraction, the cap.
+
+    Returns
+    -------
+    numpy.ndarray or xarray.DataArray
+        ``phi1`` with every value above ``phi_dz`` set to it.
     """
     return phi1.clip(max=phi_dz)
 
@@ -215,7 +237,25 @@ def model_on_dem(
 
 
 def write_model(model: xr.Dataset, path: str | Path) -> Path:
-    """Write a case's model Dataset (:func:`model_on_dem`) as CF netCDF4, atomically."""
+    """Write a case's model Dataset (:func:`model_on_dem`) as CF netCDF4, atomically.
+
+    Parameters
+    ----------
+    model : xarray.Dataset
+        The model Dataset; its ``title`` and ``case_id`` attributes name the file's title and source.
+    path : str or pathlib.Path
+        The file written.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (:func:`coupling.fields.cf.write_netcdf`).
+
+    Raises
+    ------
+    KeyError
+        Where ``model`` has no ``case_id`` or ``title`` attribute.
+    """
     source = (
         "the depth-averaged shock model (shockmodel) fed with the incoming flow of the DEM case "
         f"{model.attrs['case_id']} (its fields.nc)"
