@@ -69,7 +69,20 @@ def finite(values: Iterable[float]) -> np.ndarray:
 
 
 def t_quantile(dof: float, confidence: float = CONFIDENCE) -> float:
-    """The two-sided Student quantile at ``dof`` degrees of freedom (NaN below one degree)."""
+    """The two-sided Student quantile at ``dof`` degrees of freedom (NaN below one degree).
+
+    Parameters
+    ----------
+    dof : float
+        The degrees of freedom.
+    confidence : float
+        The two-sided confidence (0.95: the 97.5 % quantile).
+
+    Returns
+    -------
+    float
+        The quantile ``t`` with ``P(|T| < t) = confidence``; NaN where ``dof < 1``.
+    """
     return float(stats.t.ppf(0.5 + confidence / 2, dof)) if dof >= 1 else math.nan
 
 
@@ -396,7 +409,20 @@ def correlation_interval(x: Iterable[float], means: Iterable[float], sds: Iterab
 
 
 def interval_text(estimate: Estimate, fmt: str = "+.2f") -> str:
-    """``value [low, high]`` of an estimate, for a table's measure column (``n/a`` bounds where NaN)."""
+    """``value [low, high]`` of an estimate, for a table's measure column (``n/a`` bounds where NaN).
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The estimate written.
+    fmt : str
+        The format specification of the value and its bounds.
+
+    Returns
+    -------
+    str
+        The value, then its bounds in brackets or ``n/a``.
+    """
     bounds = "n/a" if math.isnan(estimate.low) else f"[{estimate.low:{fmt}}, {estimate.high:{fmt}}]"
     return f"{estimate.value:{fmt}} {bounds}"
 
@@ -518,7 +544,20 @@ SOBOL_BASE_MAX = 2**20
 
 def check_sobol_base(base: int, name: str) -> None:
     """Refuse a Saltelli base that is not a power of 2 from 2 to :data:`SOBOL_BASE_MAX` (the Sobol sequence's
-    balance; the memory of the design), naming it."""
+    balance; the memory of the design), naming it.
+
+    Parameters
+    ----------
+    base : int
+        The number of base points ``N``.
+    name : str
+        What the base is called in the error message.
+
+    Raises
+    ------
+    ValueError
+        ``base`` below 2, above :data:`SOBOL_BASE_MAX`, or not a power of 2.
+    """
     if base < 2 or base & (base - 1) or base > SOBOL_BASE_MAX:
         raise ValueError(f"{name} must be a power of 2 from 2 to {SOBOL_BASE_MAX}; got {base}")
 
