@@ -434,6 +434,20 @@ def _digest(text: str) -> str:
 def flatten_keys(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     """Dotted keys of a nested mapping.
 
+    Parameters
+    ----------
+    mapping : Mapping
+        The nested mapping; a value that is itself a mapping is flattened, anything else (a list too) is a leaf.
+    prefix : str
+        Put in front of every key (the recursion's path, ending in ``.``).
+
+    Returns
+    -------
+    dict
+        Every leaf by its dotted key, in the mapping's order.
+
+    Examples
+    --------
     >>> flatten_keys({"geometry": {"slope_deg": 40}, "seed": 1})
     {'geometry.slope_deg': 40, 'seed': 1}
     """
