@@ -241,7 +241,22 @@ def draw_inputs(tables: CaseTables, unit: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def model_forces(tables: CaseTables, drawn: dict[str, np.ndarray], chunk: int = CHUNK) -> np.ndarray:
-    """The model's wall force per unit width for every draw, ``(draws, time)``, N/m, vectorised chunk by chunk."""
+    """The model's wall force per unit width for every draw, ``(draws, time)``, N/m, vectorised chunk by chunk.
+
+    Parameters
+    ----------
+    tables : CaseTables
+        What the draws index (the slope's flows, masses and the model's constants).
+    drawn : dict of str to numpy.ndarray
+        Each input's drawn value or level index, one entry per draw (:func:`draw_inputs`).
+    chunk : int
+        Draws per vectorised call of the model, >= 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        The force per unit width, N/m, one row per draw on the frame times ``tables.time``.
+    """
     rows = drawn["inflow"].size
     out = np.empty((rows, tables.time.size))
     for start in range(0, rows, chunk):
@@ -355,6 +370,15 @@ def dem_histories(
 ) -> tuple[np.ndarray, tuple[float, float]]:
     """Each packing's running-mean DEM wall force per unit width at the frame times, and the mean's rise.
 
+    Parameters
+    ----------
+    cases : list of Member
+        The slope's packings (their scenes give the chute width, m).
+    fields : list of xarray.Dataset
+        Their fields, in the same order (each with its ``force_wall`` along ``force_time``).
+    time : numpy.ndarray
+        The frame times the running mean is interpolated to, s.
+
     Returns
     -------
     tuple
@@ -445,7 +469,30 @@ def propagate(tables: CaseTables, base: int = BASE, seed: int = 0, chunk: int = 
 
 
 def slope_band(cases: list[Member], ensemble: Ensemble, base: int = BASE, seed: int = 0) -> BandResult:
-    """The band of one slope's packings against their DEM histories (module docstring)."""
+    """The band of one slope's packings against their DEM histories (module docstring).
+
+    Parameters
+    ----------
+    cases : list of Member
+        The slope's packings (members of ``ensemble``, whose fields are read).
+    ensemble : Ensemble
+        Their campaign (its model settings).
+    base : int
+        Saltelli's base points, a power of 2 (:func:`propagate`).
+    seed : int
+        The design's and the bootstrap's seed.
+
+    Returns
+    -------
+    BandResult
+        The band's quantiles, the DEM's running-mean histories and rise, the draws' peaks and residuals, the Sobol
+        indices and the number of draws.
+
+    Raises
+    ------
+    ValueError
+        The packings cannot be drawn from (:func:`check_tables`), or ``base`` is not a power of 2 of at least 2.
+    """
     fields = [c.fields() for c in cases]
     tables = case_tables(cases, ensemble, fields)
     run = propagate(tables, base, seed)
@@ -458,10 +505,26 @@ def slope_band(cases: list[Member], ensemble: Ensemble, base: int = BASE, seed: 
 def campaign_band(ensemble: Ensemble, base: int = BASE, seed: int = 0) -> list[BandResult]:
     """:func:`slope_band` of every slope of a campaign, in ascending slope.
 
+    Parameters
+    ----------
+    ensemble : Ensemble
+        The campaign.
+    base : int
+        Saltelli's base points per slope, a power of 2 from 2 to
+        :data:`~coupling.analysis.statistics.SOBOL_BASE_MAX`.
+    seed : int
+        The design's and the bootstrap's seed, the same at every slope.
+
+    Returns
+    -------
+    list of BandResult
+        One band per slope.
+
     Raises
     ------
     ValueError
-        The campaign has no finished case, or a slope cannot be drawn from (:func:`check_tables`).
+        The campaign has no finished case, a slope cannot be drawn from (:func:`check_tables`), or ``base`` is out
+        of range (:func:`coupling.analysis.statistics.check_sobol_base`).
     """
     check_finished(ensemble)
     check_sobol_base(base, "band: base")
