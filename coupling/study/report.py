@@ -60,6 +60,22 @@ def write_table(rows: list[dict], columns: list[Column], path: Path | None, head
     Booleans (Python's or numpy's) read ``yes`` / ``no``; other numbers are formatted with their column's format;
     anything else, and a missing key (an empty cell), as text.  ``heading`` is written before the table in the
     file (not in the returned text); the file is replaced whole or not at all.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The table's rows, by column key.
+    columns : list of Column
+        Each column's row key, header and number format, in order.
+    path : pathlib.Path or None
+        The Markdown file written; ``None`` writes nothing.
+    heading : str
+        Text put before the table in the file.
+
+    Returns
+    -------
+    str
+        The table's Markdown (without ``heading``), ending in a newline.
     """
     lines = ["| " + " | ".join(h for _, h, _ in columns) + " |", "|" + "---|" * len(columns)]
     for row in rows:
@@ -98,6 +114,22 @@ def write_json(data: object, path: Path, indent: int = 1, sort_keys: bool = Fals
 
     The one JSON writer of the study's records (a reader in any language can parse them; Python's ``NaN`` is not
     JSON); ``indent`` and ``sort_keys`` as :func:`json.dumps` takes them.
+
+    Parameters
+    ----------
+    data : object
+        What is written, after :func:`plain`.
+    path : pathlib.Path
+        The file written.
+    indent : int
+        The indentation of nested levels.
+    sort_keys : bool
+        Write each mapping's keys sorted.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     with atomic_output(path) as tmp:
         tmp.write_text(json.dumps(plain(data), indent=indent, sort_keys=sort_keys, allow_nan=False) + "\n")
@@ -114,7 +146,29 @@ class Report:
 
     @classmethod
     def start(cls, directory: Path, name: str, *text: str, ensembles: Iterable[Ensemble | None] = ()) -> Report:
-        """Check the campaigns (:func:`check_finished`), make the directory, and begin the report with ``text``."""
+        """Check the campaigns (:func:`check_finished`), make the directory, and begin the report with ``text``.
+
+        Parameters
+        ----------
+        directory : pathlib.Path
+            Where the report and its files are written (made, with its parents, if missing).
+        name : str
+            The report's name: it is written as ``<name>.md``.
+        *text : str
+            The report's first Markdown parts.
+        ensembles : iterable of Ensemble or None
+            The campaigns the report analyses (``None``: one not given).
+
+        Returns
+        -------
+        Report
+            The report begun.
+
+        Raises
+        ------
+        ValueError
+            A given campaign has no finished case.
+        """
         check_finished(*ensembles)
         directory.mkdir(parents=True, exist_ok=True)
         return cls(directory, name, list(text))
@@ -129,17 +183,55 @@ class Report:
 
     def table(self, rows: list[dict], columns: list[Column], name: str | None = None, heading: str = "") -> str:
         """Append a table (:func:`write_table`), also written as ``<name>.md`` when a name is given, after
-        ``heading`` there (what the table holds, for a reader of the file alone); its text."""
+        ``heading`` there (what the table holds, for a reader of the file alone); its text.
+
+        Parameters
+        ----------
+        rows : list of dict
+            The table's rows.
+        columns : list of Column
+            Its columns (key, header, format).
+        name : str, optional
+            The stem of the table's own file in the report's directory; without it no file is written.
+        heading : str
+            Text put before the table in its own file (not in the report).
+
+        Returns
+        -------
+        str
+            The table's Markdown.
+        """
         text = write_table(rows, columns, self.path(f"{name}.md") if name is not None else None, heading)
         self.parts.append(text)
         return text
 
     def figures(self, paths: list[Path], alt: str | None = None) -> None:
-        """Append links to figures already drawn, one a line, set off by blank lines (alt text: the file's stem)."""
+        """Append links to figures already drawn, one a line, set off by blank lines (alt text: the file's stem).
+
+        Parameters
+        ----------
+        paths : list of pathlib.Path
+            The figures; each is linked by its file name, relative to the report.
+        alt : str, optional
+            One alt text for every link, instead of each file's stem.
+        """
         self.parts.append("\n" + "\n".join(f"![{alt or p.stem}]({p.name})" for p in paths) + "\n")
 
     def json(self, name: str, data: dict) -> Path:
-        """Write ``data`` as ``<name>.json`` beside the report (:func:`write_json`)."""
+        """Write ``data`` as ``<name>.json`` beside the report (:func:`write_json`).
+
+        Parameters
+        ----------
+        name : str
+            The file's stem.
+        data : dict
+            What is written, as strict JSON.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         return write_json(data, self.path(f"{name}.json"))
 
     def finish(self) -> Path:
