@@ -167,7 +167,20 @@ def sobol_columns(results: list[BandResult]) -> list[tuple[str, str, str]]:
 
 
 def band_figure(r: BandResult, path: Path) -> Path:
-    """One slope: (a) the DEM mean, its packing spread and packings against the model's band; (b) Sobol indices."""
+    """One slope: (a) the DEM mean, its packing spread and packings against the model's band; (b) Sobol indices.
+
+    Parameters
+    ----------
+    r : BandResult
+        The slope's band (:func:`coupling.study.band.slope_band`).
+    path : pathlib.Path
+        The figure's file (format from the suffix).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     fig, (left, right) = new_figure((13, 5.4), 1, 2, width_ratios=(1.5, 1))
     t = r.tables.time
     mean = packing_mean(r.dem)
