@@ -444,7 +444,20 @@ def group_rows(rows: list[dict]) -> list[dict]:
 
 def write_coefficients(fit: dict, path: Path) -> Path:
     """Write a fit as strict JSON, whole (:func:`coupling.study.report.write_json`; the package's copy is
-    :data:`COEFFICIENTS_FILE` beside this module)."""
+    :data:`COEFFICIENTS_FILE` beside this module).
+
+    Parameters
+    ----------
+    fit : dict
+        The fit written.
+    path : pathlib.Path
+        The file written.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     return write_json(fit, Path(path), indent=2)
 
 
