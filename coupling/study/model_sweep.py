@@ -170,10 +170,22 @@ def plot_model_sweep(ds: xr.Dataset, path: str | Path) -> Path:
 def run(config_path: str | Path, out_dir: str | Path) -> tuple[Path, Path]:
     """Load a config, evaluate it, write ``model.nc`` and ``model.png`` into ``out_dir``.
 
+    Parameters
+    ----------
+    config_path : str or Path
+        The model-sweep config (:func:`load_config`).
+    out_dir : str or Path
+        The directory written into (made, with its parents, if missing).
+
     Returns
     -------
     tuple of Path
         The netCDF file and the figure.
+
+    Raises
+    ------
+    ConfigError
+        The config is invalid (:func:`load_config`).
     """
     config = load_config(config_path)
     ds = evaluate(config)
