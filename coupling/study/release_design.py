@@ -271,7 +271,22 @@ def validation_row(scene: Scene, dem: dict[str, np.ndarray], campaign: str, cali
 
 
 def write_validation(rows: list[dict], path: str | Path, source: str) -> Path:
-    """Write the validation record (JSON): its rows and what produced them."""
+    """Write the validation record (JSON): its rows and what produced them.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The validation rows, one per case.
+    path : str or Path
+        The file written (strict JSON, keys sorted: :func:`coupling.study.report.write_json`).
+    source : str
+        What produced the rows, stored as the record's ``source``.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     return write_json({"source": source, "rows": rows}, Path(path), indent=2, sort_keys=True)
 
 
@@ -343,7 +358,20 @@ def nearest_cases(record: dict, point: dict, count: int = 2) -> list[dict]:
 
 def same_laws(record: dict, point: dict) -> list[dict]:
     """The validation rows of a design's bed friction law (``friction_law``, Coulomb when not given) and volume
-    fraction law (``volume_fraction_law``, constant when not given): the only cases it is compared with."""
+    fraction law (``volume_fraction_law``, constant when not given): the only cases it is compared with.
+
+    Parameters
+    ----------
+    record : dict
+        The validation record (:func:`load_validation`).
+    point : dict
+        The design's inputs; only its ``friction_law`` and ``volume_fraction_law`` are read.
+
+    Returns
+    -------
+    list of dict
+        The record's rows with both laws the design's (a row without a law has the default), in the record's order.
+    """
     laws = {"friction_law": "coulomb", "volume_fraction_law": "constant"}
     wanted = {key: point.get(key, default) for key, default in laws.items()}
     return [r for r in record["rows"] if all(r.get(key, default) == wanted[key] for key, default in laws.items())]
