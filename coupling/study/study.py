@@ -78,7 +78,22 @@ def _common(a: xr.DataArray, b: xr.DataArray, dim: str, step: float = 0.005) -> 
 
 
 def l2_error(model: xr.DataArray, reference: xr.DataArray, dim: str = "force_time") -> float:
-    """``||model - reference|| / ||reference||`` on a common 5 ms grid."""
+    """``||model - reference|| / ||reference||`` on a common 5 ms grid.
+
+    Parameters
+    ----------
+    model : xarray.DataArray
+        The history scored, along ``dim`` (s).
+    reference : xarray.DataArray
+        The history it is scored against, along ``dim`` (s).
+    dim : str
+        The time dimension of both.
+
+    Returns
+    -------
+    float
+        The relative L2 error, both interpolated linearly on ``0, 0.005, ...`` s up to the earlier of their ends.
+    """
     a, b = _common(model, reference, dim)
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
@@ -243,11 +258,23 @@ def within_verdict(row: dict, tolerance: float = TOLERANCE) -> tuple[str, int | 
     reference's at 95 %: both ratios' intervals inside ``1 +- tolerance`` hold, either wholly outside fails, else
     undecided (:func:`coupling.analysis.statistics.verdict` and ``all_hold``).
 
+    Parameters
+    ----------
+    row : dict
+        A ladder row, with each ratio of :data:`RATIOS` and its ``_low``, ``_high`` and ``_count``.
+    tolerance : float
+        The accepted relative difference (0.05: 5 %).
+
     Returns
     -------
     tuple
         The verdict and, where it is undecided, the packings that would decide it at the measured spreads (the
         largest over the bounds the intervals straddle; None where no count up to 1000 would, or it is unknown).
+
+    Raises
+    ------
+    KeyError
+        ``row`` lacks a ratio of :data:`RATIOS` or one of its bounds or counts.
     """
     verdicts, needed = [], []
     for name in RATIOS:
@@ -269,6 +296,18 @@ def cheapest_within(rows: list[dict], tolerance: float = TOLERANCE) -> dict[str,
 
     The finest rung holds by definition, so every knob present gets a rung: the finest itself where no cheaper
     rung is shown within at 95 % (with three packings and a few per cent of packing spread, none can be).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The ladder's rows (each with its ``knob``, its ``core_s`` and the ratios :func:`within_verdict` reads).
+    tolerance : float
+        The accepted relative difference of the peaks.
+
+    Returns
+    -------
+    dict of str to dict
+        Each knob of :data:`FINEST` that has a holding rung, to that rung's row of least ``core_s``.
     """
     out = {}
     for knob in FINEST:
@@ -283,6 +322,20 @@ def kernel_rows(ensemble: Ensemble, widths=(1.0, 2.0, 4.0)) -> list[dict]:
 
     The width does not change the DEM; it changes the model's input.  Errors
     are those of the model's peak and residual force against the finest width.
+
+    Parameters
+    ----------
+    ensemble : Ensemble
+        The ladder campaign; its members with no swept value are the base case's packings.
+    widths : sequence of float
+        The coarse-graining widths tried (``conversion.width``, in d50); the smallest is the reference.
+
+    Returns
+    -------
+    list of dict
+        One row per width: ``knob``, ``value``, ``reference``, ``packings``, ``core_s`` (the median conversion time,
+        s), the model's ``model_peak_error`` and ``model_residual_error`` against the reference width and its
+        ``model_peak_spread`` (relative sd over packings, NaN with one).
     """
     base = [m for m in ensemble.members if not m.values]
     results = {}
@@ -364,7 +417,20 @@ def slope_rows(
     of the dead-zone length, of the distance of the jump's toe from the wall,
     and of the model's ``L_s``.
 
-    Returns the rows and, per slope, the packing-mean series used by the figures.
+    Parameters
+    ----------
+    ensemble : Ensemble
+        The slope campaign (finished cases).
+    windows : sequence of float or None
+        The incoming-flow windows, in d50; ``None`` is the single section.
+    anchor : str, optional
+        Where each window is placed (``dead_zone`` or ``toe``); by default the campaign's ``conversion.anchor``.
+
+    Returns
+    -------
+    tuple of (list of dict, dict)
+        The rows, one per slope and window, and, per slope, the packing-mean series used by the figures (its
+        packings' DEM wall forces ``dem``, run-ups ``runup`` and, per window, the model Datasets ``models``).
     """
     anchor = anchor or ensemble.conversion.anchor
     rows: list[dict] = []
@@ -541,7 +607,22 @@ def packing_means(per_case: list[dict[str, float]]) -> dict[str, float]:
 
 
 def rise_rates(times: xr.DataArray, values: xr.DataArray, start: float, end: float) -> float:
-    """Slope of a least-squares line through ``values`` between ``start`` and ``end`` (per second)."""
+    """Slope of a least-squares line through ``values`` between ``start`` and ``end`` (per second).
+
+    Parameters
+    ----------
+    times : xarray.DataArray
+        The sample times, s.
+    values : xarray.DataArray
+        The samples at ``times``; non-finite ones are left out.
+    start, end : float
+        The fitted interval, s (closed).
+
+    Returns
+    -------
+    float
+        The line's slope, in the unit of ``values`` per second; NaN with fewer than 3 finite samples inside.
+    """
     t = np.asarray(times)
     inside = (t >= start) & (t <= end) & np.isfinite(np.asarray(values))
     if inside.sum() < 3:
