@@ -118,6 +118,15 @@ def ladder_figure(rows: list[dict], kernel: list[dict], path: Path) -> None:
     (the model's peak against the kernel width; its conversion seconds
     written beside each point).  The reference is a star; the cheapest rung
     within 5 % (:func:`cheapest_within`) a green ring.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The ladder's rows, each with its ``knob`` and cost ``core_s`` (core-seconds).
+    kernel : list of dict
+        The coarse-graining width rows (:func:`coupling.study.study.kernel_rows`); empty: no kernel panel.
+    path : pathlib.Path
+        The figure's file (format from the suffix).
     """
     knobs = list(dict.fromkeys(r["knob"] for r in rows))
     chosen = cheapest_within(rows)
@@ -205,6 +214,20 @@ def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None
     so the law lies above the DEM peak here (1.3-2.6 times on the slope
     study); the constant ``k`` is not drawn, as fed so it gives 7-15 times the
     DEM peak.  Means over packings, bars their sd.
+
+    Parameters
+    ----------
+    series : dict
+        Per slope, the packing series of :func:`coupling.study.study.slope_rows` (its models at the seed's window).
+    rows : list of dict
+        The rows of :func:`coupling.study.study.slope_rows`; those at the seed's window are drawn.
+    fit : dict, optional
+        The design law's coefficients (``alpha``, ``kappa``, ``c_d_constant``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (not written).
     """
     slopes = sorted(series)
     main = [r for r in rows if r["window_d50"] == SEED_WINDOW]
@@ -223,7 +246,23 @@ def peak_residual_figure(series: dict, rows: list[dict], fit: dict | None = None
 
 
 def slope_figures(series: dict, rows: list[dict], directory: Path) -> list[Path]:
-    """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity."""
+    """Figures 4-6 of the seed (force histories, peak and residual, run-up) and the window sensitivity.
+
+    Parameters
+    ----------
+    series : dict
+        Per slope, the packing series of :func:`coupling.study.study.slope_rows`.
+    rows : list of dict
+        Its rows, at every window and the single section.
+    directory : pathlib.Path
+        Where the figures are written.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``fig4_force_histories.png``, ``fig5_peak_residual.png``, ``fig6_runup_bore.png`` and
+        ``window_sensitivity.png``.
+    """
     slopes = sorted(series)
     n = len(slopes)
     force = variable_label("force_wall", model=True)
@@ -255,6 +294,18 @@ def claims(rows: list[dict], series: dict) -> list[dict]:
     each slope's t interval over its packings (paired where both scores are of the same packing), combined over
     the slopes by :func:`coupling.analysis.statistics.all_hold`.  ``packings`` is the smallest finite packing count
     behind a verdict; ``to_decide`` the count that would decide an undecided one (spread as measured).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of :func:`coupling.study.study.slope_rows`; those at the seed's window are read.
+    series : dict
+        Its per-slope series (with the models at the seed's window and at the single section).
+
+    Returns
+    -------
+    list of dict
+        One claims-table row per claim (:func:`coupling.analysis.statistics.claim_row`), in the seed's order.
     """
     main = sorted((r for r in rows if r["window_d50"] == SEED_WINDOW), key=lambda r: r["slope_deg"])
     slopes = [r["slope_deg"] for r in main]
