@@ -173,6 +173,18 @@ def check_slope_and_gravity(slope_deg: RealLike, g: RealLike) -> None:
     """Validate the chute inclination, degrees in (0, 90), and the gravitational acceleration, a scalar > 0.
 
     Raises ``ValueError`` naming the parameter and its allowed range.
+
+    Parameters
+    ----------
+    slope_deg : array_like or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    g : float
+        Gravitational acceleration, m s-2, > 0 and finite.
+
+    Raises
+    ------
+    ValueError
+        ``slope_deg`` or ``g`` not made of real numbers or outside its range, or ``g`` not a scalar.
     """
     check_range("slope_deg", slope_deg, 0.0, 90.0, high_open=True)
     check_range("g", g, 0.0, None)
