@@ -294,6 +294,22 @@ def check_incoming(h1: RealLike, u1: RealLike, phi1: RealLike, phi2: RealLike) -
     of real numbers (:func:`shockmodel._arrays.as_real`), ``h1`` >= 0, ``phi1``
     in [0, phi2]; NaN entries are accepted (see the module docstring).  ``u1``
     may have any sign.
+
+    Parameters
+    ----------
+    h1 : array_like or xarray.DataArray
+        Incoming flow thickness normal to the bed, m, >= 0 (NaN accepted).
+    u1 : array_like or xarray.DataArray
+        Incoming depth-averaged velocity, m/s, of magnitude at most :data:`U_MAX` (NaN accepted).
+    phi1 : array_like or xarray.DataArray
+        Incoming solid volume fraction, in [0, phi2] (NaN accepted).
+    phi2 : array_like or xarray.DataArray
+        Dead-zone solid volume fraction, in (0, :data:`PHI_MAX`]; NaN refused.
+
+    Raises
+    ------
+    ValueError
+        An input not made of real numbers or outside its range, or ``phi1`` above ``phi2``; one line naming it.
     """
     check_range("phi2", phi2, 0.0, PHI_MAX)
     check_range("h1", h1, 0.0, None, low_open=False, allow_nan=True)
@@ -309,6 +325,22 @@ def check_flow_parameters(slope_deg: RealLike, rho_p: RealLike, width: RealLike,
     """Validate the parameters shared by all shock-model functions.
 
     Raises ``ValueError`` naming the parameter and its allowed range.
+
+    Parameters
+    ----------
+    slope_deg : array_like or xarray.DataArray
+        Chute inclination, degrees, in (0, 90).
+    rho_p : array_like or xarray.DataArray
+        Particle (solid) density, kg/m3, > 0.
+    width : array_like or xarray.DataArray
+        Chute width, m, > 0.
+    g : float
+        Gravitational acceleration, m s-2, a scalar > 0.
+
+    Raises
+    ------
+    ValueError
+        A parameter not made of real numbers, outside its range, or ``g`` not a scalar.
     """
     check_slope_and_gravity(slope_deg, g)
     check_range("rho_p", rho_p, 0.0, None)
