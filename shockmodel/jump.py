@@ -451,6 +451,26 @@ def check_jump_parameters(
 
     Raises ``ValueError`` naming the first offending parameter and its allowed
     range; NaN entries are accepted (their jumps are NaN).
+
+    Parameters
+    ----------
+    beta1 : array_like or xarray.DataArray
+        Momentum shape factor of the incoming flow, in [1, :data:`COEFFICIENT_MAX`].
+    k1 : array_like or xarray.DataArray
+        Upstream earth-pressure coefficient, in [0, :data:`COEFFICIENT_MAX`].
+    k2 : array_like or xarray.DataArray
+        Downstream earth-pressure coefficient, in [:data:`K2_MIN`, :data:`COEFFICIENT_MAX`].
+    jump_length : array_like or xarray.DataArray
+        Length of the jump along the bed, m, in [0, :data:`LENGTH_MAX`].
+    phi_jump : array_like or xarray.DataArray
+        Mean solid volume fraction inside the jump, in (0, :data:`~shockmodel.bore.PHI_MAX`].
+    mu_jump : array_like or xarray.DataArray
+        Coulomb friction coefficient of the bed under the jump, in [0, :data:`FRICTION_MAX`].
+
+    Raises
+    ------
+    ValueError
+        A parameter not made of real numbers or outside its range; one line naming it.
     """
     check_range("beta1", beta1, 1.0, COEFFICIENT_MAX, low_open=False, allow_nan=True)
     check_range("k1", k1, 0.0, COEFFICIENT_MAX, low_open=False, allow_nan=True)
