@@ -120,11 +120,11 @@ def release_scene(
     inputs: dict[str, float | None] = {"m_tot": mass, "travel": travel, "slope": slope, "width": width}
     inputs |= {"mu_b": mu_b, "phi": phi, "release_length": release_length, "rho_p": rho_p, "d50": d50}
     check_design_inputs(inputs | {"duration": duration})
-    window = Conversion().window * d50
-    if window > travel:
+    window_d50 = Conversion().window  # the incoming window's length in d50, as a DEM case's conversion reads it
+    if window_d50 * d50 > travel:
         raise ValueError(
-            f"--d50 must be at most {limit_text(travel / Conversion().window, upper=True)} m: the incoming window "
-            f"({Conversion().window:g} d50 = {window:.3g} m) must fit in the travel ({travel:g} m); got {d50!r}"
+            f"--d50 must be at most {limit_text(travel / window_d50, upper=True)} m: the incoming window "
+            f"({window_d50:g} d50 = {window_d50 * d50:.3g} m) must fit in the travel ({travel:g} m); got {d50!r}"
         )
     data = {
         "geometry": {"slope_deg": slope, "chute_length": release_length + travel, "width": width},
